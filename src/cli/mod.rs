@@ -1,0 +1,44 @@
+//! The command line: argument parsing and dispatch. Thin: each subcommand calls the library.
+
+mod info;
+mod quality;
+
+use clap::{Parser, Subcommand};
+
+/// grasp-opt: grasp analysis and local-optimisation grasp synthesis.
+#[derive(Debug, Parser)]
+#[command(name = "grasp-opt", version, about, long_about = None)]
+pub struct Cli {
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// The subcommands, one per pipeline stage.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Print what a hand or object file contains.
+    Info(info::InfoArgs),
+    /// Measure a contact set: force closure, ε, v, worst wrench.
+    Quality(quality::QualityArgs),
+}
+
+/// Parses the command line, runs it, and returns the process exit status
+/// (0 on success, 2 on a user error, which is printed on stderr).
+pub fn main() -> i32 {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Some(Command::Info(args)) => info::run(&args),
+        Some(Command::Quality(args)) => quality::run(&args),
+        None => Err(crate::Error::Usage(
+            "nothing to do: give a subcommand or --start FILE (see --help)".into(),
+        )),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e}");
+            2
+        }
+    }
+}

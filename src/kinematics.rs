@@ -1,0 +1,1 @@
+//! Forward kinematics: joint values and a wrist pose to link poses.

@@ -1,0 +1,1 @@
+//! Hand and object models, materials and the file formats that describe them.
