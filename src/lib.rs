@@ -10,6 +10,7 @@ pub mod contact_set;
 pub mod error;
 pub mod kinematics;
 pub mod model;
+pub mod optimise;
 pub mod quality;
 
 pub use error::{Error, Result};
