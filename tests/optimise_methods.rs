@@ -28,20 +28,20 @@ fn check(outcome: &Outcome, optimum: f64, x_tol: f64, cost_tol: f64, max_evaluat
 #[test]
 fn nelder_mead_sphere_2_and_7() {
     for n in [2, 7] {
-        let s = settings(Method::NelderMead, 20_000, 1e-14, 0.5);
+        let s = settings(Method::NelderMead, 5_000, 1e-14, 0.5);
         let out = minimise(sphere, &vec![-1.0; n], &s);
         assert!(out.converged, "{out:?}");
-        check(&out, 1.0, 1e-4, 1e-8, 20_000);
+        check(&out, 1.0, 1e-4, 1e-8, 5_000);
     }
 }
 
 #[test]
 fn cma_es_sphere_2_and_7() {
     for n in [2, 7] {
-        let s = settings(Method::CmaEs, 20_000, 1e-8, 0.5);
+        let s = settings(Method::CmaEs, 5_000, 1e-8, 0.5);
         let out = minimise(sphere, &vec![-1.0; n], &s);
         assert!(out.converged, "{out:?}");
-        check(&out, 1.0, 1e-6, 1e-12, 20_000);
+        check(&out, 1.0, 1e-6, 1e-12, 5_000);
     }
 }
 
@@ -54,9 +54,9 @@ fn nelder_mead_rosenbrock_2() {
 
 #[test]
 fn nelder_mead_rosenbrock_7() {
-    let s = settings(Method::NelderMead, 50_000, 1e-14, 0.5);
+    let s = settings(Method::NelderMead, 5_000, 1e-14, 0.5);
     let out = minimise(rosenbrock, &[0.0; 7], &s);
-    check(&out, 1.0, 1e-2, 1e-6, 50_000);
+    check(&out, 1.0, 1e-3, 1e-8, 5_000);
 }
 
 #[test]
@@ -64,12 +64,14 @@ fn cma_es_rosenbrock_2_and_7() {
     let s = settings(Method::CmaEs, 5_000, 1e-9, 0.5);
     let out = minimise(rosenbrock, &[-1.2, 1.0], &s);
     check(&out, 1.0, 1e-5, 1e-10, 5_000);
-    let s = settings(Method::CmaEs, 50_000, 1e-9, 0.5);
+    let s = settings(Method::CmaEs, 10_000, 1e-9, 0.5);
     let out = minimise(rosenbrock, &[0.0; 7], &s);
-    check(&out, 1.0, 1e-5, 1e-10, 50_000);
+    check(&out, 1.0, 1e-5, 1e-10, 10_000);
 }
 
-/// f(x) = Σ 10^(6 i/(n−1)) (R x)_i², condition number 1e6, R a fixed random rotation.
+const OPTIMUM: f64 = 0.3;
+
+/// f(x) = Σ 10^(6 i/(n−1)) (R (x − 0.3))_i², condition number 1e6, R a fixed random rotation.
 fn rotated_ellipsoid(n: usize) -> impl Fn(&[f64]) -> f64 {
     use nalgebra::{DMatrix, DVector};
     // A deterministic rotation: QR of a fixed pseudo-random matrix (simple LCG).
@@ -82,7 +84,8 @@ fn rotated_ellipsoid(n: usize) -> impl Fn(&[f64]) -> f64 {
     let r = m.qr().q();
     let scales: Vec<f64> = (0..n).map(|i| 10f64.powf(6.0 * i as f64 / (n - 1) as f64)).collect();
     move |x: &[f64]| {
-        let y = &r * DVector::from_column_slice(x);
+        let shifted: Vec<f64> = x.iter().map(|v| v - OPTIMUM).collect();
+        let y = &r * DVector::from_column_slice(&shifted);
         y.iter().zip(&scales).map(|(v, s)| s * v * v).sum()
     }
 }
@@ -90,14 +93,11 @@ fn rotated_ellipsoid(n: usize) -> impl Fn(&[f64]) -> f64 {
 #[test]
 fn cma_es_rotated_ellipsoid_7() {
     let f = rotated_ellipsoid(7);
-    let x0 = [1.0; 7];
-    let s = settings(Method::CmaEs, 30_000, 1e-9, 0.5);
+    let x0 = [-1.0; 7];
+    let s = settings(Method::CmaEs, 10_000, 1e-9, 0.5);
     let out = minimise(&f, &x0, &s);
     assert!(out.converged, "{out:?}");
     assert!(out.best_cost < 1e-10, "{out:?}");
-    assert!(out.best_x.iter().all(|v| v.abs() < 1e-3), "{out:?}");
-
-    // The coordinate-aligned simplex does much worse with the same budget.
-    let nm = minimise(&f, &x0, &Settings { method: Method::NelderMead, ..s });
-    assert!(out.best_cost < nm.best_cost, "cma {} vs nm {}", out.best_cost, nm.best_cost);
+    assert!(max_error(&out, OPTIMUM) < 1e-4, "{out:?}");
+    assert!(out.evaluations <= 10_000);
 }

@@ -227,7 +227,10 @@ where
         let mut costs: Vec<f64> = Vec::with_capacity(self.lambda);
         let mut xs: Vec<Vec<f64>> = Vec::with_capacity(self.lambda);
         for _ in 0..self.lambda {
-            let z = DVector::from_iterator(n, (0..n).map(|_| self.rng.sample::<f64, _>(StandardNormal)));
+            let z = DVector::from_iterator(
+                n,
+                (0..n).map(|_| self.rng.sample::<f64, _>(StandardNormal)),
+            );
             let y = &self.b * z.component_mul(&self.d);
             let u = &self.mean + &y * self.sigma;
             let x = self.to_original(&u);

@@ -216,7 +216,9 @@ impl Settings {
             ));
         }
         if let Some(s) = self.initial_step.iter().find(|s| !(s.is_finite() && **s != 0.0)) {
-            return usage(format!("optimiser: initial_step values must be finite and non-zero, not {s}"));
+            return usage(format!(
+                "optimiser: initial_step values must be finite and non-zero, not {s}"
+            ));
         }
         Ok(())
     }
@@ -274,7 +276,12 @@ pub fn minimise<F: FnMut(&[f64]) -> f64>(cost: F, x0: &[f64], settings: &Setting
 }
 
 /// [`minimise`], calling `progress` after every call of the cost (for a progress bar).
-pub fn minimise_with_progress<F, P>(cost: F, x0: &[f64], settings: &Settings, progress: P) -> Outcome
+pub fn minimise_with_progress<F, P>(
+    cost: F,
+    x0: &[f64],
+    settings: &Settings,
+    progress: P,
+) -> Outcome
 where
     F: FnMut(&[f64]) -> f64,
     P: FnMut(&Progress),

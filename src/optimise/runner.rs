@@ -173,8 +173,11 @@ where
 {
     let n = x0.len();
     let steps = settings.steps_for(n);
-    let tolerance =
-        if settings.tolerance.is_finite() && settings.tolerance > 0.0 { settings.tolerance } else { 0.0 };
+    let tolerance = if settings.tolerance.is_finite() && settings.tolerance > 0.0 {
+        settings.tolerance
+    } else {
+        0.0
+    };
     let tracker = Tracker {
         cost: RefCell::new(cost),
         progress: RefCell::new(progress),
@@ -193,9 +196,7 @@ where
         (0, MAX_EVALUATIONS_REACHED.to_string(), false)
     } else {
         match settings.method {
-            Method::NelderMead => {
-                execute(nelder_mead::solver(x0, &steps, tolerance), &tracker, x0)
-            }
+            Method::NelderMead => execute(nelder_mead::solver(x0, &steps, tolerance), &tracker, x0),
             Method::CmaEs => execute(
                 CmaEs::new(x0, &steps, settings.seed).with_tolerance(tolerance),
                 &tracker,
