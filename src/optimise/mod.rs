@@ -271,6 +271,17 @@ impl<F: Fn(&[f64]) -> f64 + Sync> Objective for F {
 
 /// Minimises `cost` from `x0` with `settings`. Never fails and never panics on bad settings
 /// (see [`Settings`] for how they are repaired; [`Settings::validate`] reports them instead).
+///
+/// ```
+/// use grasp_opt::optimise::{minimise, Method, Settings};
+///
+/// let settings = Settings { method: Method::CmaEs, tolerance: 1e-8, ..Settings::default() };
+/// let mut calls = 0; // the cost may own mutable state
+/// let out = minimise(|x| { calls += 1; (x[0] - 1.0).powi(2) + (x[1] + 2.0).powi(2) }, &[0.0, 0.0], &settings);
+/// assert!(out.best_cost <= out.initial_cost && out.best_cost < 1e-10);
+/// assert_eq!(out.evaluations, calls);
+/// assert!(out.evaluations <= settings.max_evaluations);
+/// ```
 pub fn minimise<F: FnMut(&[f64]) -> f64>(cost: F, x0: &[f64], settings: &Settings) -> Outcome {
     runner::run(cost, x0, settings, |_: &Progress| {})
 }
