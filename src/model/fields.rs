@@ -1,0 +1,228 @@
+//! Reading TOML tables field by field, so that every error names the file and the dotted field.
+
+use std::path::Path;
+
+use toml::{Table, Value};
+
+use crate::{Error, Result};
+
+/// Parses a whole TOML file into a table (syntax errors carry the parser's line and column).
+pub(crate) fn parse_file(path: &Path) -> Result<Table> {
+    let text = crate::error::read_text(path)?;
+    text.parse::<Table>().map_err(|e| Error::syntax(path, e.to_string().trim_end().to_string()))
+}
+
+/// A length unit and its size in metres.
+pub(crate) fn unit_scale(name: &str) -> Option<f64> {
+    match name {
+        "m" => Some(1.0),
+        "cm" => Some(0.01),
+        "mm" => Some(0.001),
+        "in" => Some(0.0254),
+        _ => None,
+    }
+}
+
+/// The units accepted by `length_unit`.
+pub(crate) const UNITS: &str = "\"m\", \"cm\", \"mm\" or \"in\"";
+
+/// A TOML table being read, with its position in the file.
+#[derive(Clone, Copy)]
+pub(crate) struct Tab<'a> {
+    /// The table.
+    pub t: &'a Table,
+    /// Its dotted path ("" for the root).
+    pub at: &'a str,
+    /// The file.
+    pub path: &'a Path,
+}
+
+/// Owned dotted path plus a borrowed table (for nested tables whose path is built at run time).
+pub(crate) struct OwnedTab<'a> {
+    pub t: &'a Table,
+    pub at: String,
+    pub path: &'a Path,
+}
+
+impl<'a> OwnedTab<'a> {
+    /// Borrows as a [`Tab`].
+    pub fn tab(&self) -> Tab<'_> {
+        Tab { t: self.t, at: &self.at, path: self.path }
+    }
+}
+
+fn type_name(v: &Value) -> &'static str {
+    match v {
+        Value::String(_) => "a string",
+        Value::Integer(_) => "an integer",
+        Value::Float(_) => "a number",
+        Value::Boolean(_) => "a boolean",
+        Value::Datetime(_) => "a date",
+        Value::Array(_) => "an array",
+        Value::Table(_) => "a table",
+    }
+}
+
+/// Converts a TOML value to a finite number.
+pub(crate) fn finite(path: &Path, field: &str, v: &Value) -> Result<f64> {
+    let x = match v {
+        Value::Integer(i) => *i as f64,
+        Value::Float(f) => *f,
+        other => {
+            return Err(Error::invalid(
+                path,
+                field,
+                format!("expected a number, found {}", type_name(other)),
+            ))
+        }
+    };
+    if !x.is_finite() {
+        return Err(Error::invalid(path, field, format!("expected a finite number, found {x}")));
+    }
+    Ok(x)
+}
+
+impl<'a> Tab<'a> {
+    /// The dotted path of `key` in this table.
+    pub fn field(&self, key: &str) -> String {
+        if self.at.is_empty() {
+            key.to_string()
+        } else {
+            format!("{}.{}", self.at, key)
+        }
+    }
+
+    /// An error about `key`.
+    pub fn err(&self, key: &str, message: impl Into<String>) -> Error {
+        Error::invalid(self.path, self.field(key), message)
+    }
+
+    /// Rejects keys not in `allowed` (catches typos such as `min_degs`).
+    pub fn check_keys(&self, allowed: &[&str]) -> Result<()> {
+        for k in self.t.keys() {
+            if !allowed.contains(&k.as_str()) {
+                return Err(
+                    self.err(k, format!("unknown key; expected one of: {}", allowed.join(", ")))
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether `key` is present.
+    pub fn has(&self, key: &str) -> bool {
+        self.t.contains_key(key)
+    }
+
+    /// An optional string.
+    pub fn str_opt(&self, key: &str) -> Result<Option<&'a str>> {
+        match self.t.get(key) {
+            None => Ok(None),
+            Some(Value::String(s)) => Ok(Some(s.as_str())),
+            Some(v) => Err(self.err(key, format!("expected a string, found {}", type_name(v)))),
+        }
+    }
+
+    /// A required string.
+    pub fn str_req(&self, key: &str) -> Result<&'a str> {
+        self.str_opt(key)?.ok_or_else(|| self.err(key, "missing; expected a string"))
+    }
+
+    /// An optional boolean.
+    pub fn bool_opt(&self, key: &str) -> Result<Option<bool>> {
+        match self.t.get(key) {
+            None => Ok(None),
+            Some(Value::Boolean(b)) => Ok(Some(*b)),
+            Some(v) => {
+                Err(self.err(key, format!("expected true or false, found {}", type_name(v))))
+            }
+        }
+    }
+
+    /// An optional finite number.
+    pub fn num_opt(&self, key: &str) -> Result<Option<f64>> {
+        match self.t.get(key) {
+            None => Ok(None),
+            Some(v) => finite(self.path, &self.field(key), v).map(Some),
+        }
+    }
+
+    /// A required finite number.
+    pub fn num_req(&self, key: &str) -> Result<f64> {
+        self.num_opt(key)?.ok_or_else(|| self.err(key, "missing; expected a number"))
+    }
+
+    /// An optional angle given as `key` (radians) or `key_deg` (degrees), in radians.
+    pub fn angle_opt(&self, key: &str) -> Result<Option<f64>> {
+        let deg = format!("{key}_deg");
+        match (self.num_opt(key)?, self.num_opt(&deg)?) {
+            (Some(_), Some(_)) => Err(self
+                .err(key, format!("give either `{key}` (radians) or `{deg}` (degrees), not both"))),
+            (Some(r), None) => Ok(Some(r)),
+            (None, Some(d)) => Ok(Some(d.to_radians())),
+            (None, None) => Ok(None),
+        }
+    }
+
+    /// An array of exactly `n` finite numbers.
+    pub fn nums_opt(&self, key: &str, n: usize) -> Result<Option<Vec<f64>>> {
+        match self.t.get(key) {
+            None => Ok(None),
+            Some(v) => numbers(self.path, &self.field(key), v, Some(n)).map(Some),
+        }
+    }
+
+    /// An optional sub-table.
+    pub fn table_opt(&self, key: &str) -> Result<Option<&'a Table>> {
+        match self.t.get(key) {
+            None => Ok(None),
+            Some(Value::Table(t)) => Ok(Some(t)),
+            Some(v) => Err(self.err(key, format!("expected a table, found {}", type_name(v)))),
+        }
+    }
+
+    /// An optional array of tables (`[[key]]` or `key = [{..}, {..}]`), each with its dotted path.
+    pub fn tables(&self, key: &str) -> Result<Vec<OwnedTab<'a>>> {
+        match self.t.get(key) {
+            None => Ok(Vec::new()),
+            Some(Value::Array(items)) => items
+                .iter()
+                .enumerate()
+                .map(|(i, v)| match v {
+                    Value::Table(t) => {
+                        Ok(OwnedTab { t, at: format!("{}[{i}]", self.field(key)), path: self.path })
+                    }
+                    other => Err(Error::invalid(
+                        self.path,
+                        format!("{}[{i}]", self.field(key)),
+                        format!("expected a table, found {}", type_name(other)),
+                    )),
+                })
+                .collect(),
+            Some(v) => {
+                Err(self.err(key, format!("expected an array of tables, found {}", type_name(v))))
+            }
+        }
+    }
+}
+
+/// An array of finite numbers (of length `n` when given).
+pub(crate) fn numbers(path: &Path, field: &str, v: &Value, n: Option<usize>) -> Result<Vec<f64>> {
+    let Value::Array(items) = v else {
+        return Err(Error::invalid(
+            path,
+            field,
+            format!("expected an array of numbers, found {}", type_name(v)),
+        ));
+    };
+    if let Some(n) = n {
+        if items.len() != n {
+            return Err(Error::invalid(
+                path,
+                field,
+                format!("expected {n} numbers, found {}", items.len()),
+            ));
+        }
+    }
+    items.iter().enumerate().map(|(i, x)| finite(path, &format!("{field}[{i}]"), x)).collect()
+}

@@ -1,0 +1,223 @@
+//! Poses and convex link geometry as written in hand files.
+//!
+//! A pose is `translation = [x, y, z]` (or `center`, in the file's length unit) plus a rotation,
+//! either `rotate_deg = [[rx, ry, rz], …]` (a sequence of rotation vectors in degrees, applied
+//! one after the other about the axes produced by the previous ones, so R = R1·R2·…; e.g.
+//! `[[0, -90, 0], [0, 0, -90]]` is −90° about y then −90° about the new z) or
+//! `rpy_deg = [roll, pitch, yaw]` (R = Rz(yaw)·Ry(pitch)·Rx(roll)). `rotate` and `rpy` take radians.
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use parry3d_f64::shape::ConvexPolyhedron;
+
+use super::fields::{numbers, Tab};
+use super::hand::ConvexPiece;
+use crate::Result;
+
+/// Default number of facets around a round primitive.
+pub const DEFAULT_SEGMENTS: usize = 16;
+
+/// The shape keys a geometry piece may use (exactly one of them).
+pub const SHAPE_KEYS: &[&str] = &["box", "sphere", "cylinder", "capsule", "mesh", "points"];
+
+/// The pose keys a geometry piece or chain base may use.
+pub const POSE_KEYS: &[&str] = &["translation", "center", "rotate_deg", "rotate", "rpy_deg", "rpy"];
+
+/// Reads a pose (`translation`/`center`, `rotate_deg`/`rotate`/`rpy_deg`/`rpy`); lengths are
+/// multiplied by `scale` (metres per file unit).
+pub(crate) fn read_pose(tab: &Tab, scale: f64) -> Result<Isometry3<f64>> {
+    let t = match (tab.nums_opt("translation", 3)?, tab.nums_opt("center", 3)?) {
+        (Some(_), Some(_)) => {
+            return Err(tab.err("center", "give either `translation` or `center`, not both"))
+        }
+        (Some(v), None) | (None, Some(v)) => Vector3::new(v[0], v[1], v[2]) * scale,
+        (None, None) => Vector3::zeros(),
+    };
+    let given: Vec<&str> =
+        ["rotate_deg", "rotate", "rpy_deg", "rpy"].into_iter().filter(|k| tab.has(k)).collect();
+    if given.len() > 1 {
+        return Err(
+            tab.err(given[1], format!("give only one of `{}` and `{}`", given[0], given[1]))
+        );
+    }
+    let mut r = UnitQuaternion::identity();
+    match given.first().copied() {
+        Some(k @ ("rotate_deg" | "rotate")) => {
+            let f = if k == "rotate_deg" { PI / 180.0 } else { 1.0 };
+            let field = tab.field(k);
+            let list = match tab.t.get(k) {
+                Some(toml::Value::Array(a)) => a,
+                _ => {
+                    return Err(
+                        tab.err(k, "expected a list of rotation vectors, e.g. [[0, 180, 0]]")
+                    )
+                }
+            };
+            for (i, v) in list.iter().enumerate() {
+                let x = numbers(tab.path, &format!("{field}[{i}]"), v, Some(3))?;
+                r *= UnitQuaternion::from_scaled_axis(Vector3::new(x[0], x[1], x[2]) * f);
+            }
+        }
+        Some(k @ ("rpy_deg" | "rpy")) => {
+            let f = if k == "rpy_deg" { PI / 180.0 } else { 1.0 };
+            let x = tab.nums_opt(k, 3)?.unwrap_or_default();
+            r = UnitQuaternion::from_euler_angles(x[0] * f, x[1] * f, x[2] * f);
+        }
+        _ => {}
+    }
+    Ok(Isometry3::from_parts(Translation3::from(t), r))
+}
+
+/// The 8 corners of a box of size `s`, centred at the origin.
+pub fn box_points(s: [f64; 3]) -> Vec<Point3<f64>> {
+    let mut v = Vec::with_capacity(8);
+    for i in 0..8 {
+        let sx = if i & 1 == 0 { -0.5 } else { 0.5 };
+        let sy = if i & 2 == 0 { -0.5 } else { 0.5 };
+        let sz = if i & 4 == 0 { -0.5 } else { 0.5 };
+        v.push(Point3::new(sx * s[0], sy * s[1], sz * s[2]));
+    }
+    v
+}
+
+/// Points of a faceted sphere of radius `r` (`n` segments around, `n/2` rings), centred at the
+/// origin; all points lie on the sphere.
+pub fn sphere_points(r: f64, n: usize) -> Vec<Point3<f64>> {
+    capsule_points(r, 0.0, n)
+}
+
+/// Points of a faceted capsule along x: two hemispheres of radius `r` whose centres are
+/// `length` apart, centred at the origin (`length = 0` is a sphere).
+pub fn capsule_points(r: f64, length: f64, n: usize) -> Vec<Point3<f64>> {
+    let n = n.max(4);
+    let rings = (n / 2).max(2);
+    let mut v =
+        vec![Point3::new(-0.5 * length - r, 0.0, 0.0), Point3::new(0.5 * length + r, 0.0, 0.0)];
+    for k in 1..rings {
+        let phi = PI * k as f64 / rings as f64; // polar angle from −x
+        let x = -r * phi.cos();
+        let rr = r * phi.sin();
+        // Rings on the −x half belong to the −x hemisphere, the others to the +x one; the
+        // equator ring appears on both ends.
+        let shifts: &[f64] = if 2 * k == rings && length > 0.0 {
+            &[-0.5, 0.5]
+        } else if 2 * k == rings {
+            &[0.0]
+        } else if 2 * k < rings {
+            &[-0.5]
+        } else {
+            &[0.5]
+        };
+        for &s in shifts {
+            for j in 0..n {
+                let a = 2.0 * PI * j as f64 / n as f64;
+                v.push(Point3::new(x + s * length, rr * a.cos(), rr * a.sin()));
+            }
+        }
+    }
+    v
+}
+
+/// Points of a faceted cylinder of radius `r` and length `length` along x, centred.
+pub fn cylinder_points(r: f64, length: f64, n: usize) -> Vec<Point3<f64>> {
+    let n = n.max(3);
+    let mut v = Vec::with_capacity(2 * n);
+    for s in [-0.5, 0.5] {
+        for j in 0..n {
+            let a = 2.0 * PI * j as f64 / n as f64;
+            v.push(Point3::new(s * length, r * a.cos(), r * a.sin()));
+        }
+    }
+    v
+}
+
+fn positive(tab: &Tab, key: &str, x: f64) -> Result<f64> {
+    if x > 0.0 {
+        Ok(x)
+    } else {
+        Err(tab.err(key, format!("expected a size > 0, found {x}")))
+    }
+}
+
+/// Reads one convex piece: exactly one shape key (`box = [x, y, z]`, `sphere = r`,
+/// `cylinder = [r, length]`, `capsule = [r, length]` (both along x), `mesh = "file"` (its convex
+/// hull, in the hand file's length unit), `points = [[x, y, z], …]` (their convex hull)), plus an
+/// optional pose and `segments` (facets around a round shape).
+pub(crate) fn read_piece(tab: &Tab, scale: f64, dir: &Path) -> Result<ConvexPiece> {
+    let mut allowed: Vec<&str> = SHAPE_KEYS.to_vec();
+    allowed.extend_from_slice(POSE_KEYS);
+    allowed.push("segments");
+    tab.check_keys(&allowed)?;
+    let shapes: Vec<&str> = SHAPE_KEYS.iter().copied().filter(|k| tab.has(k)).collect();
+    let key = match shapes.as_slice() {
+        [k] => *k,
+        [] => {
+            return Err(tab.err(
+                "box",
+                format!("missing geometry; expected one of: {}", SHAPE_KEYS.join(", ")),
+            ))
+        }
+        [a, b, ..] => {
+            return Err(tab.err(b, format!("give only one shape per piece (found `{a}` and `{b}`)")))
+        }
+    };
+    let segments = match tab.num_opt("segments")? {
+        None => DEFAULT_SEGMENTS,
+        Some(s) if (3.0..=256.0).contains(&s) && s.fract() == 0.0 => s as usize,
+        Some(s) => {
+            return Err(
+                tab.err("segments", format!("expected a whole number from 3 to 256, found {s}"))
+            )
+        }
+    };
+    let points: Vec<Point3<f64>> = match key {
+        "box" => {
+            let s = tab.nums_opt("box", 3)?.unwrap_or_default();
+            for &x in &s {
+                positive(tab, "box", x)?;
+            }
+            box_points([s[0] * scale, s[1] * scale, s[2] * scale])
+        }
+        "sphere" => {
+            let r = positive(tab, "sphere", tab.num_req("sphere")?)?;
+            sphere_points(r * scale, segments)
+        }
+        "cylinder" | "capsule" => {
+            let s = tab.nums_opt(key, 2)?.unwrap_or_default();
+            let r = positive(tab, key, s[0])? * scale;
+            if key == "cylinder" {
+                cylinder_points(r, positive(tab, key, s[1])? * scale, segments)
+            } else {
+                if s[1] < 0.0 {
+                    return Err(tab.err(key, format!("expected a length ≥ 0, found {}", s[1])));
+                }
+                capsule_points(r, s[1] * scale, segments)
+            }
+        }
+        "mesh" => {
+            let file = dir.join(tab.str_req("mesh")?);
+            let m = super::mesh_io::read_mesh(&file)?;
+            m.vertices.iter().map(|p| Point3::from(p.coords * scale)).collect()
+        }
+        _ => {
+            let list = match tab.t.get("points") {
+                Some(toml::Value::Array(a)) => a,
+                _ => return Err(tab.err("points", "expected a list of points [[x, y, z], …]")),
+            };
+            let field = tab.field("points");
+            let mut pts = Vec::new();
+            for (i, v) in list.iter().enumerate() {
+                let x = numbers(tab.path, &format!("{field}[{i}]"), v, Some(3))?;
+                pts.push(Point3::new(x[0], x[1], x[2]) * scale);
+            }
+            pts
+        }
+    };
+    let local = read_pose(tab, scale)?;
+    let shape = ConvexPolyhedron::from_convex_hull(&points).ok_or_else(|| {
+        tab.err(key, "the points do not span a solid (their convex hull is flat or empty)")
+    })?;
+    Ok(ConvexPiece { local, shape })
+}

@@ -1,0 +1,551 @@
+//! Hands: a palm plus kinematic chains (fingers) in Denavit–Hartenberg form, driven by DOFs
+//! through linear couplings. The file format is described in docs/readme-models.md.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use nalgebra::Isometry3;
+use parry3d_f64::shape::ConvexPolyhedron;
+use toml::Value;
+
+use super::fields::{self, Tab};
+use super::geometry::{self, POSE_KEYS, SHAPE_KEYS};
+use super::material::MaterialTable;
+use crate::Result;
+
+/// A hand: immutable once loaded (joint values and poses live elsewhere).
+#[derive(Debug, Clone)]
+pub struct Hand {
+    /// Display name.
+    pub name: String,
+    /// The file it was loaded from.
+    pub path: PathBuf,
+    /// The degrees of freedom a user sets.
+    pub dofs: Vec<Dof>,
+    /// The palm link (its frame is the hand frame; approach direction +z).
+    pub palm: Link,
+    /// The fingers.
+    pub chains: Vec<Chain>,
+}
+
+/// A degree of freedom: one value that drives one or more joints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dof {
+    /// Its name, as joints refer to it.
+    pub name: String,
+    /// Lower end of its range (radians or metres): the intersection of what its joints allow.
+    pub min: f64,
+    /// Upper end of its range.
+    pub max: f64,
+    /// The value used when none is given.
+    pub default: f64,
+    /// Breakaway: when a proximal link is blocked, the joints after it keep closing.
+    pub breakaway: bool,
+}
+
+/// The kind of a joint (and of the DOF driving it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the z axis of the joint's frame; the variable adds to θ.
+    Revolute,
+    /// Translation along the z axis of the joint's frame; the variable adds to d.
+    Prismatic,
+}
+
+/// One joint in standard DH form: T = Rz(θ)·Tz(d)·Tx(a)·Rx(α).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    /// Its name.
+    pub name: String,
+    /// Revolute or prismatic.
+    pub kind: JointKind,
+    /// DH θ constant (radians); the joint value is added to it for a revolute joint.
+    pub theta: f64,
+    /// DH d constant (metres); the joint value is added to it for a prismatic joint.
+    pub d: f64,
+    /// DH a (metres).
+    pub a: f64,
+    /// DH α (radians).
+    pub alpha: f64,
+    /// Index of the driving DOF in [`Hand::dofs`].
+    pub dof: usize,
+    /// Coupling: q = ratio · dof_value + offset.
+    pub ratio: f64,
+    /// Coupling offset (radians or metres).
+    pub offset: f64,
+    /// Lower limit on the joint value q.
+    pub min: f64,
+    /// Upper limit on the joint value q.
+    pub max: f64,
+}
+
+impl Joint {
+    /// The joint value for a DOF value: ratio · dof_value + offset.
+    pub fn value(&self, dof_value: f64) -> f64 {
+        self.ratio * dof_value + self.offset
+    }
+}
+
+/// A rigid link: a union of convex pieces with one material.
+#[derive(Debug, Clone)]
+pub struct Link {
+    /// Its name.
+    pub name: String,
+    /// Index (in its chain) of the joint after which the link is attached; `None` for the palm.
+    pub joint: Option<usize>,
+    /// The convex pieces, in metres in the link frame.
+    pub pieces: Vec<ConvexPiece>,
+    /// Material name (a key of the [`MaterialTable`]).
+    pub material: String,
+}
+
+/// A convex piece of a link.
+#[derive(Debug, Clone)]
+pub struct ConvexPiece {
+    /// Its pose in the link frame.
+    pub local: Isometry3<f64>,
+    /// The shape, in metres, in its own frame.
+    pub shape: ConvexPolyhedron,
+}
+
+/// A finger: a base pose in the palm frame, joints, and links attached after them.
+#[derive(Debug, Clone)]
+pub struct Chain {
+    /// Its name.
+    pub name: String,
+    /// Pose of the chain base (frame 0) in the palm frame.
+    pub base: Isometry3<f64>,
+    /// Joints from the base outward.
+    pub joints: Vec<Joint>,
+    /// Links.
+    pub links: Vec<Link>,
+    /// How the finger closes, if it does.
+    pub closing: Option<Closing>,
+}
+
+/// A finger's closing DOF and direction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Closing {
+    /// Index of the closing DOF (the finger's last active joint's DOF).
+    pub dof: usize,
+    /// +1.0: closes from its min toward its max; −1.0: from max toward min.
+    pub direction: f64,
+}
+
+impl Chain {
+    /// Index of the last joint driven by the closing DOF (the joint the locator moves).
+    pub fn closing_joint(&self) -> Option<usize> {
+        let c = self.closing?;
+        self.joints.iter().rposition(|j| j.dof == c.dof)
+    }
+}
+
+impl Hand {
+    /// Loads a hand file with the built-in material table.
+    pub fn load(path: &Path) -> Result<Hand> {
+        Hand::load_with(path, &MaterialTable::builtin())
+    }
+
+    /// Loads a hand file, checking link materials against `materials`.
+    pub fn load_with(path: &Path, materials: &MaterialTable) -> Result<Hand> {
+        let root = fields::parse_file(path)?;
+        parse_hand(path, &root, materials)
+    }
+
+    /// The index of the DOF called `name`.
+    pub fn dof_index(&self, name: &str) -> Option<usize> {
+        self.dofs.iter().position(|d| d.name == name)
+    }
+
+    /// The kind of DOF `i` (that of the joints it drives).
+    pub fn dof_kind(&self, i: usize) -> JointKind {
+        self.chains
+            .iter()
+            .flat_map(|c| c.joints.iter())
+            .find(|j| j.dof == i)
+            .map_or(JointKind::Revolute, |j| j.kind)
+    }
+
+    /// The default value of every DOF.
+    pub fn default_dofs(&self) -> Vec<f64> {
+        self.dofs.iter().map(|d| d.default).collect()
+    }
+
+    /// Every link with its chain index (`None` for the palm) and its index in the chain.
+    pub fn links(&self) -> impl Iterator<Item = (Option<usize>, usize, &Link)> {
+        std::iter::once((None, 0, &self.palm)).chain(
+            self.chains
+                .iter()
+                .enumerate()
+                .flat_map(|(c, ch)| ch.links.iter().enumerate().map(move |(k, l)| (Some(c), k, l))),
+        )
+    }
+}
+
+const LINK_KEYS: &[&str] = &["name", "joint", "material", "pieces"];
+
+/// Reads a link: `name`, `material`, `joint` (chains only) and either `pieces = [{…}, …]` or the
+/// keys of a single piece inline.
+fn read_link(
+    tab: &Tab,
+    default_name: &str,
+    default_material: Option<&str>,
+    joint: Option<usize>,
+    scale: f64,
+    dir: &Path,
+    materials: &MaterialTable,
+) -> Result<Link> {
+    let mut allowed: Vec<&str> = LINK_KEYS.to_vec();
+    allowed.extend_from_slice(SHAPE_KEYS);
+    allowed.extend_from_slice(POSE_KEYS);
+    allowed.push("segments");
+    tab.check_keys(&allowed)?;
+    let name = tab.str_opt("name")?.unwrap_or(default_name).to_string();
+    let material = match (tab.str_opt("material")?, default_material) {
+        (Some(m), _) | (None, Some(m)) => m.to_string(),
+        (None, None) => return Err(tab.err("material", "missing; expected a material name")),
+    };
+    if !materials.contains(&material) {
+        return Err(tab.err("material", materials.unknown_message(&material)));
+    }
+    let inline = SHAPE_KEYS.iter().any(|k| tab.has(k));
+    let mut pieces = Vec::new();
+    if tab.has("pieces") {
+        if inline {
+            return Err(tab.err("pieces", "give either `pieces` or one inline shape, not both"));
+        }
+        for p in tab.tables("pieces")? {
+            pieces.push(geometry::read_piece(&p.tab(), scale, dir)?);
+        }
+        if pieces.is_empty() {
+            return Err(tab.err("pieces", "expected at least one piece"));
+        }
+    } else {
+        // Inline single piece: only the shape and pose keys belong to it.
+        let mut piece = toml::Table::new();
+        for (k, v) in tab.t {
+            if !LINK_KEYS.contains(&k.as_str()) {
+                piece.insert(k.clone(), v.clone());
+            }
+        }
+        let ptab = Tab { t: &piece, at: tab.at, path: tab.path };
+        pieces.push(geometry::read_piece(&ptab, scale, dir)?);
+    }
+    Ok(Link { name, joint, pieces, material })
+}
+
+/// Reads a range limit pair for a joint or DOF of the given kind.
+fn read_limit(tab: &Tab, key: &str, kind: JointKind, scale: f64) -> Result<Option<f64>> {
+    match kind {
+        JointKind::Revolute => tab.angle_opt(key),
+        JointKind::Prismatic => Ok(tab.num_opt(key)?.map(|x| x * scale)),
+    }
+}
+
+fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Result<Hand> {
+    let top = Tab { t: root, at: "", path };
+    top.check_keys(&["name", "length_unit", "material", "dofs", "palm", "chains"])?;
+    let unit = top.str_opt("length_unit")?.unwrap_or("m");
+    let scale = fields::unit_scale(unit).ok_or_else(|| {
+        top.err("length_unit", format!("unknown unit `{unit}`; expected {}", fields::UNITS))
+    })?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = match top.str_opt("name")? {
+        Some(n) => n.to_string(),
+        None => path.file_stem().and_then(|s| s.to_str()).unwrap_or("hand").to_string(),
+    };
+    let default_material = top.str_opt("material")?;
+
+    // DOF names first, so joints can refer to them.
+    let dof_tabs = top.tables("dofs")?;
+    if dof_tabs.is_empty() {
+        return Err(top.err("dofs", "missing; expected at least one [[dofs]] entry"));
+    }
+    let mut dof_names: HashMap<String, usize> = HashMap::new();
+    for (i, d) in dof_tabs.iter().enumerate() {
+        let d = d.tab();
+        d.check_keys(&[
+            "name",
+            "default",
+            "default_deg",
+            "breakaway",
+            "min",
+            "min_deg",
+            "max",
+            "max_deg",
+        ])?;
+        let n = d.str_req("name")?;
+        if dof_names.insert(n.to_string(), i).is_some() {
+            return Err(d.err("name", format!("DOF `{n}` is defined twice")));
+        }
+    }
+
+    let palm_table = top
+        .table_opt("palm")?
+        .ok_or_else(|| top.err("palm", "missing; expected a [palm] table"))?;
+    let palm_at = "palm".to_string();
+    let palm_tab = Tab { t: palm_table, at: &palm_at, path };
+    if palm_tab.has("joint") {
+        return Err(palm_tab.err("joint", "the palm is not attached to a joint"));
+    }
+    let palm = read_link(&palm_tab, "palm", default_material, None, scale, dir, materials)?;
+
+    let mut chains = Vec::new();
+    // Per DOF: its kind (from the first joint that uses it), and the range its joints allow.
+    let mut kinds: Vec<Option<JointKind>> = vec![None; dof_tabs.len()];
+    let mut ranges: Vec<(f64, f64)> = vec![(f64::NEG_INFINITY, f64::INFINITY); dof_tabs.len()];
+    let chain_tabs = top.tables("chains")?;
+    if chain_tabs.is_empty() {
+        return Err(top.err("chains", "missing; expected at least one [[chains]] entry"));
+    }
+    for (ci, c) in chain_tabs.iter().enumerate() {
+        let c = c.tab();
+        c.check_keys(&["name", "base", "joints", "links", "closing"])?;
+        let cname = c.str_opt("name")?.map_or(format!("chain{ci}"), str::to_string);
+        let base = match c.table_opt("base")? {
+            None => Isometry3::identity(),
+            Some(b) => {
+                let at = c.field("base");
+                let bt = Tab { t: b, at: &at, path };
+                bt.check_keys(POSE_KEYS)?;
+                geometry::read_pose(&bt, scale)?
+            }
+        };
+        let mut joints = Vec::new();
+        for (ji, j) in c.tables("joints")?.iter().enumerate() {
+            let j = j.tab();
+            let kind =
+                match j.str_opt("type")?.unwrap_or("revolute") {
+                    "revolute" => JointKind::Revolute,
+                    "prismatic" => JointKind::Prismatic,
+                    other => return Err(j.err(
+                        "type",
+                        format!(
+                            "unknown joint type `{other}`; expected \"revolute\" or \"prismatic\""
+                        ),
+                    )),
+                };
+            let common = [
+                "name",
+                "type",
+                "theta",
+                "theta_deg",
+                "d",
+                "a",
+                "alpha",
+                "alpha_deg",
+                "dof",
+                "ratio",
+            ];
+            let mut allowed: Vec<&str> = common.to_vec();
+            match kind {
+                JointKind::Revolute => {
+                    allowed.extend(["offset", "offset_deg", "min", "min_deg", "max", "max_deg"])
+                }
+                JointKind::Prismatic => allowed.extend(["offset", "min", "max"]),
+            }
+            j.check_keys(&allowed)?;
+            let jname = j.str_opt("name")?.map_or(format!("{cname}.joint{ji}"), str::to_string);
+            if joints.iter().any(|x: &Joint| x.name == jname) {
+                return Err(
+                    j.err("name", format!("joint `{jname}` appears twice in chain `{cname}`"))
+                );
+            }
+            let dname = j.str_req("dof")?;
+            let dof = *dof_names.get(dname).ok_or_else(|| {
+                let mut known: Vec<&str> = dof_names.keys().map(String::as_str).collect();
+                known.sort();
+                j.err(
+                    "dof",
+                    format!(
+                        "DOF `{dname}` is not defined in [[dofs]] (defined: {})",
+                        known.join(", ")
+                    ),
+                )
+            })?;
+            match kinds[dof] {
+                None => kinds[dof] = Some(kind),
+                Some(k) if k != kind => {
+                    return Err(j.err(
+                        "dof",
+                        format!("DOF `{dname}` drives both revolute and prismatic joints"),
+                    ))
+                }
+                _ => {}
+            }
+            let ratio = j.num_opt("ratio")?.unwrap_or(1.0);
+            if ratio == 0.0 {
+                return Err(j.err("ratio", "expected a non-zero coupling ratio"));
+            }
+            let offset = read_limit(&j, "offset", kind, scale)?.unwrap_or(0.0);
+            let min = read_limit(&j, "min", kind, scale)?.ok_or_else(|| {
+                j.err(
+                    "min",
+                    "missing; every joint needs limits (`min`/`max`, or `min_deg`/`max_deg`)",
+                )
+            })?;
+            let max = read_limit(&j, "max", kind, scale)?.ok_or_else(|| {
+                j.err(
+                    "max",
+                    "missing; every joint needs limits (`min`/`max`, or `min_deg`/`max_deg`)",
+                )
+            })?;
+            if min > max {
+                let key = if j.has("min_deg") { "min_deg" } else { "min" };
+                return Err(j.err(
+                    key,
+                    format!(
+                        "min > max: {} > {} (the lower limit must not exceed the upper)",
+                        num(j.t, key),
+                        num(j.t, if key == "min" { "max" } else { "max_deg" })
+                    ),
+                ));
+            }
+            let (mut lo, mut hi) = ((min - offset) / ratio, (max - offset) / ratio);
+            if lo > hi {
+                std::mem::swap(&mut lo, &mut hi);
+            }
+            ranges[dof].0 = ranges[dof].0.max(lo);
+            ranges[dof].1 = ranges[dof].1.min(hi);
+            joints.push(Joint {
+                name: jname,
+                kind,
+                theta: j.angle_opt("theta")?.unwrap_or(0.0),
+                d: j.num_opt("d")?.unwrap_or(0.0) * scale,
+                a: j.num_opt("a")?.unwrap_or(0.0) * scale,
+                alpha: j.angle_opt("alpha")?.unwrap_or(0.0),
+                dof,
+                ratio,
+                offset,
+                min,
+                max,
+            });
+        }
+        if joints.is_empty() {
+            return Err(c.err("joints", "missing; expected at least one [[chains.joints]] entry"));
+        }
+        let mut links = Vec::new();
+        for (li, l) in c.tables("links")?.iter().enumerate() {
+            let l = l.tab();
+            let joint = match l.t.get("joint") {
+                Some(Value::String(s)) => {
+                    joints.iter().position(|j| &j.name == s).ok_or_else(|| {
+                        l.err("joint", format!("no joint named `{s}` in chain `{cname}`"))
+                    })?
+                }
+                Some(Value::Integer(i)) if *i >= 0 && (*i as usize) < joints.len() => *i as usize,
+                Some(v) => {
+                    return Err(l.err(
+                        "joint",
+                        format!(
+                            "expected a joint name or an index 0…{}, found {v}",
+                            joints.len() - 1
+                        ),
+                    ))
+                }
+                None => {
+                    return Err(
+                        l.err("joint", "missing; expected the name of the joint the link follows")
+                    )
+                }
+            };
+            let default_name = format!("{cname}.link{li}");
+            links.push(read_link(
+                &l,
+                &default_name,
+                default_material,
+                Some(joint),
+                scale,
+                dir,
+                materials,
+            )?);
+        }
+        let closing = match c.table_opt("closing")? {
+            None => None,
+            Some(t) => {
+                let at = c.field("closing");
+                let ct = Tab { t, at: &at, path };
+                ct.check_keys(&["dof", "direction"])?;
+                let dname = ct.str_req("dof")?;
+                let dof = *dof_names.get(dname).ok_or_else(|| {
+                    ct.err("dof", format!("DOF `{dname}` is not defined in [[dofs]]"))
+                })?;
+                if !joints.iter().any(|j| j.dof == dof) {
+                    return Err(
+                        ct.err("dof", format!("DOF `{dname}` drives no joint of chain `{cname}`"))
+                    );
+                }
+                let direction = match ct.t.get("direction") {
+                    None => 1.0,
+                    Some(Value::String(s)) if s == "+" || s == "+1" => 1.0,
+                    Some(Value::String(s)) if s == "-" || s == "-1" => -1.0,
+                    Some(Value::Integer(1)) => 1.0,
+                    Some(Value::Integer(-1)) => -1.0,
+                    Some(v) => {
+                        return Err(
+                            ct.err("direction", format!("expected \"+\" or \"-\", found {v}"))
+                        )
+                    }
+                };
+                Some(Closing { dof, direction })
+            }
+        };
+        chains.push(Chain { name: cname, base, joints, links, closing });
+    }
+
+    let mut dofs = Vec::new();
+    for (i, d) in dof_tabs.iter().enumerate() {
+        let d = d.tab();
+        let name = d.str_req("name")?.to_string();
+        let Some(kind) = kinds[i] else {
+            return Err(d.err("name", format!("DOF `{name}` drives no joint")));
+        };
+        let (mut min, mut max) = ranges[i];
+        let umin = read_limit(&d, "min", kind, scale)?;
+        let umax = read_limit(&d, "max", kind, scale)?;
+        if let (Some(a), Some(b)) = (umin, umax) {
+            if a > b {
+                return Err(d.err(
+                    if d.has("min_deg") { "min_deg" } else { "min" },
+                    format!("min > max for DOF `{name}`"),
+                ));
+            }
+        }
+        if let Some(a) = umin {
+            min = min.max(a);
+        }
+        if let Some(b) = umax {
+            max = max.min(b);
+        }
+        if min > max + 1e-12 {
+            return Err(d.err(
+                "name",
+                format!("the limits of the joints driven by DOF `{name}` leave no common range ({min} > {max})"),
+            ));
+        }
+        let max = max.max(min);
+        let default = match read_limit(&d, "default", kind, scale)? {
+            Some(v) if v < min - 1e-12 || v > max + 1e-12 => {
+                let key = if d.has("default_deg") { "default_deg" } else { "default" };
+                return Err(
+                    d.err(key, format!("default {v} is outside the DOF's range [{min}, {max}]"))
+                );
+            }
+            Some(v) => v.clamp(min, max),
+            None => 0.0_f64.clamp(min, max),
+        };
+        dofs.push(Dof {
+            name,
+            min,
+            max,
+            default,
+            breakaway: d.bool_opt("breakaway")?.unwrap_or(false),
+        });
+    }
+    Ok(Hand { name, path: path.to_path_buf(), dofs, palm, chains })
+}
+
+/// A number field rendered for messages ("?" when absent).
+fn num(t: &toml::Table, key: &str) -> String {
+    t.get(key).map_or("?".to_string(), |v| v.to_string())
+}

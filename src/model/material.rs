@@ -1,0 +1,169 @@
+//! Materials and their static friction coefficients.
+//!
+//! The built-in table ([`BUILTIN_FRICTION`]) is REFERENCE.md's table; it is defined here and
+//! nowhere else. A user TOML file can add materials and override pairs:
+//!
+//! ```toml
+//! # materials.toml: each [[pair]] sets μ for two materials (symmetric)
+//! [[pair]]
+//! a = "rubber"
+//! b = "ice"
+//! mu = 0.05
+//! ```
+//!
+//! `frictionless` is special: μ = 0 against every material.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use super::fields::{self, Tab};
+use crate::Result;
+
+/// The name of the material that has μ = 0 against everything.
+pub const FRICTIONLESS: &str = "frictionless";
+
+/// The built-in static friction coefficients (REFERENCE.md), each unordered pair once.
+pub const BUILTIN_FRICTION: &[(&str, &str, f64)] = &[
+    ("glass", "glass", 0.2),
+    ("glass", "metal", 0.2),
+    ("glass", "plastic", 0.2),
+    ("glass", "wood", 0.3),
+    ("glass", "rubber", 1.0),
+    ("glass", "stone", 0.3),
+    ("metal", "metal", 0.2),
+    ("metal", "plastic", 0.2),
+    ("metal", "wood", 0.3),
+    ("metal", "rubber", 1.0),
+    ("metal", "stone", 0.4),
+    ("plastic", "plastic", 0.3),
+    ("plastic", "wood", 0.4),
+    ("plastic", "rubber", 1.0),
+    ("plastic", "stone", 0.4),
+    ("wood", "wood", 0.4),
+    ("wood", "rubber", 1.0),
+    ("wood", "stone", 0.6),
+    ("rubber", "rubber", 2.0),
+    ("rubber", "stone", 1.5),
+    ("stone", "stone", 0.7),
+];
+
+/// A symmetric table of friction coefficients between named materials.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MaterialTable {
+    /// μ for each unordered pair, keyed with the smaller name first.
+    pairs: BTreeMap<(String, String), f64>,
+}
+
+fn key(a: &str, b: &str) -> (String, String) {
+    if a <= b {
+        (a.to_string(), b.to_string())
+    } else {
+        (b.to_string(), a.to_string())
+    }
+}
+
+impl MaterialTable {
+    /// The built-in table of REFERENCE.md (plus `frictionless`).
+    pub fn builtin() -> MaterialTable {
+        let mut t = MaterialTable { pairs: BTreeMap::new() };
+        for &(a, b, mu) in BUILTIN_FRICTION {
+            t.set(a, b, mu);
+        }
+        t
+    }
+
+    /// Sets μ for the pair (a, b) (and (b, a)).
+    pub fn set(&mut self, a: &str, b: &str, mu: f64) {
+        self.pairs.insert(key(a, b), mu);
+    }
+
+    /// Reads a user override file (`[[pair]]` entries with `a`, `b`, `mu`) and merges it over the
+    /// built-in table.
+    pub fn load(path: &Path) -> Result<MaterialTable> {
+        let root = fields::parse_file(path)?;
+        let tab = Tab { t: &root, at: "", path };
+        tab.check_keys(&["pair"])?;
+        let mut table = MaterialTable::builtin();
+        for p in tab.tables("pair")? {
+            let p = p.tab();
+            p.check_keys(&["a", "b", "mu"])?;
+            let a = p.str_req("a")?;
+            let b = p.str_req("b")?;
+            for (k, name) in [("a", a), ("b", b)] {
+                if name.trim().is_empty() {
+                    return Err(p.err(k, "expected a material name, found an empty string"));
+                }
+                if name == FRICTIONLESS {
+                    return Err(
+                        p.err(k, "`frictionless` has μ = 0 against everything and cannot be set")
+                    );
+                }
+            }
+            let mu = p.num_req("mu")?;
+            if mu < 0.0 {
+                return Err(p.err("mu", format!("expected a friction coefficient ≥ 0, found {mu}")));
+            }
+            table.set(a, b, mu);
+        }
+        Ok(table)
+    }
+
+    /// μ between materials `a` and `b` (symmetric); `None` if the pair is not in the table.
+    /// `frictionless` gives 0 against every material in the table.
+    pub fn mu(&self, a: &str, b: &str) -> Option<f64> {
+        if (a == FRICTIONLESS && self.contains(b)) || (b == FRICTIONLESS && self.contains(a)) {
+            return Some(0.0);
+        }
+        self.pairs.get(&key(a, b)).copied()
+    }
+
+    /// Whether `name` is a known material.
+    pub fn contains(&self, name: &str) -> bool {
+        name == FRICTIONLESS || self.pairs.keys().any(|(a, b)| a == name || b == name)
+    }
+
+    /// All material names, sorted (including `frictionless`).
+    pub fn names(&self) -> Vec<String> {
+        let mut v: Vec<String> =
+            self.pairs.keys().flat_map(|(a, b)| [a.clone(), b.clone()]).collect();
+        v.push(FRICTIONLESS.to_string());
+        v.sort();
+        v.dedup();
+        v
+    }
+
+    /// An error message tail listing the known materials.
+    pub(crate) fn unknown_message(&self, name: &str) -> String {
+        format!("unknown material `{name}`; expected one of: {}", self.names().join(", "))
+    }
+}
+
+impl Default for MaterialTable {
+    fn default() -> Self {
+        MaterialTable::builtin()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_is_symmetric_and_complete() {
+        let t = MaterialTable::builtin();
+        let names = ["glass", "metal", "plastic", "wood", "rubber", "stone"];
+        for a in names {
+            for b in names {
+                assert_eq!(t.mu(a, b), t.mu(b, a));
+                assert!(t.mu(a, b).is_some(), "{a}-{b}");
+            }
+            assert_eq!(t.mu(a, FRICTIONLESS), Some(0.0));
+        }
+        assert_eq!(t.mu("rubber", "plastic"), Some(1.0));
+        assert_eq!(t.mu("stone", "rubber"), Some(1.5));
+        assert_eq!(t.mu("rubber", "rubber"), Some(2.0));
+        assert_eq!(t.mu("plastic", "unobtainium"), None);
+        assert!(!t.contains("unobtainium"));
+        assert_eq!(t.names().len(), 7);
+    }
+}

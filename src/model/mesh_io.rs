@@ -1,0 +1,285 @@
+//! Reading triangle meshes: Wavefront OBJ (via `tobj`), STL ASCII and binary (via `stl_io`) and
+//! OFF (our own parser). All give vertices and triangle indices in the file's own units;
+//! polygons are fan-triangulated and exactly coincident vertices are welded.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use nalgebra::Point3;
+
+use crate::{Error, Result};
+
+/// A triangle mesh as read from a file, in the file's units.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RawMesh {
+    /// Vertex positions.
+    pub vertices: Vec<Point3<f64>>,
+    /// Triangles as indices into `vertices`.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl RawMesh {
+    /// Merges vertices with identical coordinates (as STL files and multi-group OBJ files
+    /// repeat them), keeping the first occurrence's order.
+    pub fn weld(&mut self) {
+        let mut map: HashMap<[u64; 3], u32> = HashMap::new();
+        let mut remap = Vec::with_capacity(self.vertices.len());
+        let mut out = Vec::new();
+        for p in &self.vertices {
+            // +0.0 so that -0.0 and 0.0 weld together.
+            let k = [(p.x + 0.0).to_bits(), (p.y + 0.0).to_bits(), (p.z + 0.0).to_bits()];
+            let idx = *map.entry(k).or_insert_with(|| {
+                out.push(*p);
+                (out.len() - 1) as u32
+            });
+            remap.push(idx);
+        }
+        for t in &mut self.triangles {
+            for i in t.iter_mut() {
+                *i = remap[*i as usize];
+            }
+        }
+        self.vertices = out;
+    }
+}
+
+/// Reads a mesh, choosing the format by the extension (`.obj`, `.stl`, `.off`, any case).
+pub fn read_mesh(path: &Path) -> Result<RawMesh> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let mut mesh = match ext.as_str() {
+        "obj" => read_obj(path)?,
+        "stl" => read_stl(path)?,
+        "off" => read_off(path)?,
+        _ => {
+            return Err(Error::syntax(
+                path,
+                format!("unknown mesh format `.{ext}`; expected a .obj, .stl or .off file"),
+            ))
+        }
+    };
+    for (i, p) in mesh.vertices.iter().enumerate() {
+        if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
+            return Err(Error::syntax(
+                path,
+                format!("vertex {i} is not finite: ({}, {}, {})", p.x, p.y, p.z),
+            ));
+        }
+    }
+    mesh.weld();
+    Ok(mesh)
+}
+
+/// Reads a Wavefront OBJ file (all its groups, polygons triangulated).
+pub fn read_obj(path: &Path) -> Result<RawMesh> {
+    let text = crate::error::read_text(path)?;
+    let opts = tobj::LoadOptions { triangulate: true, ..Default::default() };
+    let mut reader = std::io::BufReader::new(text.as_bytes());
+    let loaded = tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed));
+    let models = match loaded {
+        Ok((models, _)) => models,
+        Err(e) => {
+            let hint = obj_bad_line(&text).map(|l| format!("line {l}: ")).unwrap_or_default();
+            return Err(Error::syntax(path, format!("{hint}not a valid OBJ file: {e}")));
+        }
+    };
+    let mut mesh = RawMesh::default();
+    for m in models {
+        let base = mesh.vertices.len() as u64;
+        let pos = &m.mesh.positions;
+        for c in pos.chunks_exact(3) {
+            mesh.vertices.push(Point3::new(c[0] as f64, c[1] as f64, c[2] as f64));
+        }
+        let n = (pos.len() / 3) as u64;
+        for t in m.mesh.indices.chunks_exact(3) {
+            if t.iter().any(|&i| i as u64 >= n) {
+                return Err(Error::syntax(path, "a face refers to a vertex that does not exist"));
+            }
+            let ix = |i: u32| (base + i as u64) as u32;
+            mesh.triangles.push([ix(t[0]), ix(t[1]), ix(t[2])]);
+        }
+    }
+    Ok(mesh)
+}
+
+/// Finds the first `v` or `f` line of an OBJ text that does not parse (for error messages).
+fn obj_bad_line(text: &str) -> Option<usize> {
+    let nv = text.lines().filter(|l| l.split_whitespace().next() == Some("v")).count() as i64;
+    for (i, line) in text.lines().enumerate() {
+        let mut w = line.split_whitespace();
+        match w.next() {
+            Some("v") => {
+                let nums: Vec<_> = w.take(3).map(|s| s.parse::<f64>()).collect();
+                if nums.len() < 3 || nums.iter().any(|r| r.is_err()) {
+                    return Some(i + 1);
+                }
+            }
+            Some("f") => {
+                let idx: Vec<_> =
+                    w.map(|s| s.split('/').next().unwrap_or("").parse::<i64>()).collect();
+                if idx.len() < 3
+                    || idx.iter().any(|r| match r {
+                        Ok(k) => *k == 0 || k.abs() > nv,
+                        Err(_) => true,
+                    })
+                {
+                    return Some(i + 1);
+                }
+            }
+            _ => {}
+        }
+    }
+    None
+}
+
+/// Reads an STL file, ASCII or binary.
+pub fn read_stl(path: &Path) -> Result<RawMesh> {
+    let bytes = std::fs::read(path).map_err(|e| Error::read(path, e))?;
+    let mut cursor = std::io::Cursor::new(bytes);
+    let stl = stl_io::read_stl(&mut cursor)
+        .map_err(|e| Error::syntax(path, format!("not a valid STL file: {e}")))?;
+    let vertices =
+        stl.vertices.iter().map(|v| Point3::new(v[0] as f64, v[1] as f64, v[2] as f64)).collect();
+    let n = stl.vertices.len();
+    let mut triangles = Vec::with_capacity(stl.faces.len());
+    for f in &stl.faces {
+        if f.vertices.iter().any(|&i| i >= n) {
+            return Err(Error::syntax(path, "a facet refers to a vertex that does not exist"));
+        }
+        triangles.push([f.vertices[0] as u32, f.vertices[1] as u32, f.vertices[2] as u32]);
+    }
+    Ok(RawMesh { vertices, triangles })
+}
+
+/// Reads an OFF file: `OFF`, then `nv nf ne`, `nv` vertex lines `x y z`, `nf` face lines
+/// `n i1 … in` (polygons are fan-triangulated). `#` starts a comment; extra colour columns are
+/// ignored.
+pub fn read_off(path: &Path) -> Result<RawMesh> {
+    let text = crate::error::read_text(path)?;
+    parse_off(path, &text)
+}
+
+/// Parses OFF text (see [`read_off`]); errors name `path` and the line.
+pub fn parse_off(path: &Path, text: &str) -> Result<RawMesh> {
+    let err = |line: usize, msg: String| Error::syntax(path, format!("line {line}: {msg}"));
+    // Non-empty lines with comments stripped, with their 1-based line numbers.
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.split('#').next().unwrap_or("").trim()))
+        .filter(|(_, l)| !l.is_empty());
+    let Some((hl, header)) = lines.next() else {
+        return Err(Error::syntax(path, "empty file; expected an `OFF` header"));
+    };
+    let mut words = header.split_whitespace();
+    let magic = words.next().unwrap_or("");
+    if !magic.ends_with("OFF") {
+        return Err(err(hl, format!("expected the `OFF` header, found `{magic}`")));
+    }
+    if magic != "OFF" {
+        return Err(err(hl, format!("`{magic}` files are not supported; expected plain `OFF`")));
+    }
+    // The counts may follow the header on the same line.
+    let rest: Vec<&str> = words.collect();
+    let (cl, counts) = if rest.is_empty() {
+        match lines.next() {
+            Some((l, s)) => (l, s.split_whitespace().collect::<Vec<_>>()),
+            None => return Err(err(hl, "expected the counts `vertices faces edges`".into())),
+        }
+    } else {
+        (hl, rest)
+    };
+    if counts.len() < 2 {
+        return Err(err(cl, "expected the counts `vertices faces edges`".into()));
+    }
+    let parse_count = |s: &str| {
+        s.parse::<usize>()
+            .map_err(|_| err(cl, format!("expected a vertex or face count, found `{s}`")))
+    };
+    let nv = parse_count(counts[0])?;
+    let nf = parse_count(counts[1])?;
+    let mut mesh = RawMesh::default();
+    for k in 0..nv {
+        let Some((l, s)) = lines.next() else {
+            return Err(Error::syntax(path, format!("end of file after {k} of {nv} vertices")));
+        };
+        let xs: Vec<&str> = s.split_whitespace().collect();
+        if xs.len() < 3 {
+            return Err(err(l, format!("expected three coordinates `x y z`, found `{s}`")));
+        }
+        let mut c = [0.0; 3];
+        for j in 0..3 {
+            c[j] = xs[j]
+                .parse::<f64>()
+                .map_err(|_| err(l, format!("expected a number, found `{}`", xs[j])))?;
+            if !c[j].is_finite() {
+                return Err(err(l, format!("expected a finite coordinate, found `{}`", xs[j])));
+            }
+        }
+        mesh.vertices.push(Point3::new(c[0], c[1], c[2]));
+    }
+    for k in 0..nf {
+        let Some((l, s)) = lines.next() else {
+            return Err(Error::syntax(path, format!("end of file after {k} of {nf} faces")));
+        };
+        let xs: Vec<&str> = s.split_whitespace().collect();
+        let n = xs
+            .first()
+            .and_then(|w| w.parse::<usize>().ok())
+            .ok_or_else(|| err(l, format!("expected a face `n i1 … in`, found `{s}`")))?;
+        if n < 3 || xs.len() < n + 1 {
+            return Err(err(
+                l,
+                format!("expected a face of at least 3 vertex indices, found `{s}`"),
+            ));
+        }
+        let mut idx = Vec::with_capacity(n);
+        for w in &xs[1..=n] {
+            let i = w
+                .parse::<usize>()
+                .map_err(|_| err(l, format!("expected a vertex index, found `{w}`")))?;
+            if i >= nv {
+                return Err(err(
+                    l,
+                    format!("vertex index {i} out of range (the file has {nv} vertices)"),
+                ));
+            }
+            idx.push(i as u32);
+        }
+        for j in 1..n - 1 {
+            mesh.triangles.push([idx[0], idx[j], idx[j + 1]]);
+        }
+    }
+    Ok(mesh)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn off_parses_quads_and_reports_lines() {
+        let p = Path::new("t.off");
+        let m = parse_off(p, "OFF\n# c\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n").unwrap();
+        assert_eq!(m.vertices.len(), 4);
+        assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+        let e = parse_off(p, "OFF\n3 1 0\n0 0 0\n1 x 0\n0 1 0\n3 0 1 2\n").unwrap_err().to_string();
+        assert!(e.contains("t.off") && e.contains("line 4"), "{e}");
+        let e = parse_off(p, "OFF 3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n").unwrap_err().to_string();
+        assert!(e.contains("line 5") && e.contains("out of range"), "{e}");
+    }
+
+    #[test]
+    fn weld_merges_duplicates() {
+        let mut m = RawMesh {
+            vertices: vec![
+                Point3::origin(),
+                Point3::new(1.0, 0.0, 0.0),
+                Point3::new(-0.0, 0.0, 0.0),
+            ],
+            triangles: vec![[0, 1, 2]],
+        };
+        m.weld();
+        assert_eq!(m.vertices.len(), 2);
+        assert_eq!(m.triangles, vec![[0, 1, 0]]);
+    }
+}

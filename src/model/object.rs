@@ -1,0 +1,344 @@
+//! Objects: a triangle mesh with a material and mass properties.
+//!
+//! Mass properties assume uniform density. For a closed, consistently oriented mesh the volume
+//! and centre of mass come from signed tetrahedra (the divergence theorem). Fallback for a mesh
+//! that is open or non-manifold (some edge not shared by exactly two triangles, or triangles
+//! that cannot be oriented consistently): a warning in [`Object::warnings`], the centre of mass
+//! is the area-weighted centroid of the surface and the volume is that of the vertices' convex
+//! hull. A closed mesh whose triangles are inconsistently oriented is re-oriented, and a mesh
+//! that is inside out (negative volume) is flipped, both with a warning. A mesh with no
+//! triangles, or whose triangles all have zero area, or closed with zero volume, is an error.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Point3, Vector3};
+use parry3d_f64::shape::TriMesh;
+
+use super::fields::{self, Tab};
+use super::material::MaterialTable;
+use super::mesh_io;
+use crate::{Error, Result};
+
+/// An object to grasp: immutable once loaded.
+#[derive(Debug, Clone)]
+pub struct Object {
+    /// Display name.
+    pub name: String,
+    /// The object file it was loaded from.
+    pub path: PathBuf,
+    /// The mesh in metres; the object frame is the world frame, coordinates as in the mesh file
+    /// (after unit conversion, not recentred); outward-facing triangles.
+    pub mesh: TriMesh,
+    /// Material name.
+    pub material: String,
+    /// Volume (m³).
+    pub volume: f64,
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of mass (m, object frame).
+    pub center_of_mass: Point3<f64>,
+    /// ρ: the largest distance from the centre of mass to a vertex (m).
+    pub max_radius: f64,
+    /// Whether the mesh is a closed, consistently oriented 2-manifold.
+    pub closed: bool,
+    /// Things the user should know (open mesh and the fallback used, re-orientation, …).
+    pub warnings: Vec<String>,
+}
+
+impl Object {
+    /// Loads an object file with the built-in material table.
+    pub fn load(path: &Path) -> Result<Object> {
+        Object::load_with(path, &MaterialTable::builtin())
+    }
+
+    /// Loads an object file, checking its material against `materials`.
+    pub fn load_with(path: &Path, materials: &MaterialTable) -> Result<Object> {
+        let root = fields::parse_file(path)?;
+        let tab = Tab { t: &root, at: "", path };
+        tab.check_keys(&["name", "mesh", "length_unit", "material", "mass", "density"])?;
+        let unit = tab.str_opt("length_unit")?.unwrap_or("m");
+        let scale = fields::unit_scale(unit).ok_or_else(|| {
+            tab.err("length_unit", format!("unknown unit `{unit}`; expected {}", fields::UNITS))
+        })?;
+        let material = tab.str_req("material")?.to_string();
+        if !materials.contains(&material) {
+            return Err(tab.err("material", materials.unknown_message(&material)));
+        }
+        let mass = tab.num_opt("mass")?;
+        let density = tab.num_opt("density")?;
+        match (mass, density) {
+            (Some(_), Some(_)) => {
+                return Err(tab.err("density", "give either `mass` or `density`, not both"))
+            }
+            (None, None) => {
+                return Err(tab.err("mass", "missing; expected `mass` (kg) or `density` (kg/m³)"))
+            }
+            (Some(m), _) if m <= 0.0 => {
+                return Err(tab.err("mass", format!("expected a mass > 0, found {m}")))
+            }
+            (_, Some(d)) if d <= 0.0 => {
+                return Err(tab.err("density", format!("expected a density > 0, found {d}")))
+            }
+            _ => {}
+        }
+        let mesh_name = tab.str_req("mesh")?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let mesh_path = dir.join(mesh_name);
+        let raw = mesh_io::read_mesh(&mesh_path)?;
+        let vertices: Vec<Point3<f64>> =
+            raw.vertices.iter().map(|p| Point3::from(p.coords * scale)).collect();
+        let a = analyse_mesh(&vertices, raw.triangles)
+            .map_err(|m| Error::invalid(path, "mesh", format!("{}: {m}", mesh_path.display())))?;
+        let mass =
+            match (mass, density) {
+                (Some(m), _) => m,
+                (None, Some(d)) if a.volume > 0.0 => d * a.volume,
+                _ => return Err(tab.err(
+                    "density",
+                    "cannot derive the mass from a density: the mesh has no volume; give `mass`",
+                )),
+            };
+        let mesh = TriMesh::new(vertices, a.triangles.clone())
+            .map_err(|e| Error::invalid(path, "mesh", format!("{}: {e}", mesh_path.display())))?;
+        let name = match tab.str_opt("name")? {
+            Some(n) => n.to_string(),
+            None => path.file_stem().and_then(|s| s.to_str()).unwrap_or("object").to_string(),
+        };
+        Ok(Object {
+            name,
+            path: path.to_path_buf(),
+            mesh,
+            material,
+            volume: a.volume,
+            mass,
+            center_of_mass: a.center_of_mass,
+            max_radius: a.max_radius,
+            closed: a.closed,
+            warnings: a.warnings,
+        })
+    }
+
+    /// The number of triangles.
+    pub fn triangles(&self) -> usize {
+        self.mesh.indices().len()
+    }
+}
+
+/// The result of [`analyse_mesh`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshAnalysis {
+    /// The triangles, re-oriented outward where that was possible; degenerate index triples
+    /// (a repeated vertex) removed.
+    pub triangles: Vec<[u32; 3]>,
+    /// Volume (closed) or the convex hull's volume (fallback).
+    pub volume: f64,
+    /// Centre of mass (closed) or area-weighted surface centroid (fallback).
+    pub center_of_mass: Point3<f64>,
+    /// Largest distance from the centre of mass to a vertex used by a triangle.
+    pub max_radius: f64,
+    /// Closed, consistently orientable 2-manifold.
+    pub closed: bool,
+    /// Warnings for the user.
+    pub warnings: Vec<String>,
+}
+
+fn tri_pts(v: &[Point3<f64>], t: &[u32; 3]) -> [Point3<f64>; 3] {
+    [v[t[0] as usize], v[t[1] as usize], v[t[2] as usize]]
+}
+
+/// Signed volume and first moment (Σ Vᵢ·cᵢ) of a triangle set about `r`.
+fn signed_volume(v: &[Point3<f64>], tris: &[[u32; 3]], r: &Point3<f64>) -> (f64, Vector3<f64>) {
+    let mut vol = 0.0;
+    let mut moment = Vector3::zeros();
+    for t in tris {
+        let [a, b, c] = tri_pts(v, t);
+        let (a, b, c) = (a - r, b - r, c - r);
+        let dv = a.dot(&b.cross(&c)) / 6.0;
+        vol += dv;
+        moment += dv * (a + b + c) / 4.0;
+    }
+    (vol, moment)
+}
+
+/// Checks a triangle mesh and computes its volume, centre of mass and ρ (see the module
+/// documentation for the rules). Vertex indices must be in range. Returns an error message for
+/// an empty or degenerate mesh.
+pub fn analyse_mesh(
+    vertices: &[Point3<f64>],
+    triangles: Vec<[u32; 3]>,
+) -> std::result::Result<MeshAnalysis, String> {
+    let mut warnings = Vec::new();
+    if let Some(t) = triangles.iter().find(|t| t.iter().any(|&i| i as usize >= vertices.len())) {
+        return Err(format!("triangle {t:?} refers to a vertex that does not exist"));
+    }
+    let n0 = triangles.len();
+    let mut tris: Vec<[u32; 3]> =
+        triangles.into_iter().filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2]).collect();
+    if n0 > tris.len() {
+        warnings.push(format!("{} triangles with a repeated vertex were dropped", n0 - tris.len()));
+    }
+    if tris.is_empty() {
+        return Err("the mesh has no triangles; expected a closed triangle mesh".into());
+    }
+    // Scale of the mesh, for tolerances.
+    let used: Vec<usize> = {
+        let mut u: Vec<usize> = tris.iter().flat_map(|t| t.iter().map(|&i| i as usize)).collect();
+        u.sort_unstable();
+        u.dedup();
+        u
+    };
+    let mut lo = vertices[used[0]].coords;
+    let mut hi = lo;
+    for &i in &used {
+        lo = lo.inf(&vertices[i].coords);
+        hi = hi.sup(&vertices[i].coords);
+    }
+    let diag = (hi - lo).norm();
+    let reference = Point3::from((lo + hi) / 2.0);
+    let areas: Vec<f64> = tris
+        .iter()
+        .map(|t| {
+            let [a, b, c] = tri_pts(vertices, t);
+            (b - a).cross(&(c - a)).norm() / 2.0
+        })
+        .collect();
+    let area: f64 = areas.iter().sum();
+    if !(diag > 0.0) || area <= 1e-12 * diag * diag {
+        return Err("the mesh is degenerate: its triangles have zero area (all points coincide or are collinear)".into());
+    }
+
+    // Edge use: undirected edge -> (triangle, whether it runs low->high).
+    let mut edges: HashMap<(u32, u32), Vec<(usize, bool)>> = HashMap::new();
+    for (ti, t) in tris.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            edges.entry((a.min(b), a.max(b))).or_default().push((ti, a < b));
+        }
+    }
+    let bad: Vec<(&(u32, u32), usize)> =
+        edges.iter().filter(|(_, u)| u.len() != 2).map(|(e, u)| (e, u.len())).collect();
+    let mut closed = bad.is_empty();
+    let mut problem = String::new();
+    if !closed {
+        let boundary = bad.iter().filter(|(_, n)| *n == 1).count();
+        let (e, n) =
+            bad.iter().min_by_key(|(e, _)| **e).map(|(e, n)| (**e, *n)).unwrap_or(((0, 0), 0));
+        problem = format!(
+            "{} of {} edges are not shared by exactly two triangles ({boundary} open boundary edges; e.g. edge {}–{} is used {n} times)",
+            bad.len(),
+            edges.len(),
+            e.0,
+            e.1
+        );
+    }
+    if closed {
+        // Orient each connected component consistently (breadth-first over shared edges).
+        let mut flip: Vec<Option<bool>> = vec![None; tris.len()];
+        let mut adj: Vec<Vec<(usize, bool, bool)>> = vec![Vec::new(); tris.len()];
+        for uses in edges.values() {
+            let (t0, d0) = uses[0];
+            let (t1, d1) = uses[1];
+            adj[t0].push((t1, d0, d1));
+            adj[t1].push((t0, d1, d0));
+        }
+        let mut reoriented = 0usize;
+        let mut components: Vec<(Vec<usize>, bool)> = Vec::new();
+        'outer: for start in 0..tris.len() {
+            if flip[start].is_some() {
+                continue;
+            }
+            flip[start] = Some(false);
+            let mut comp = vec![start];
+            let mut changed = false;
+            let mut i = 0;
+            while i < comp.len() {
+                let t = comp[i];
+                i += 1;
+                let ft = flip[t].unwrap_or(false);
+                for &(u, dt, du) in &adj[t] {
+                    // Consistent neighbours traverse the shared edge in opposite directions.
+                    let want = (dt ^ ft) == du; // flip u so that (du ^ fu) != (dt ^ ft)
+                    match flip[u] {
+                        None => {
+                            flip[u] = Some(want);
+                            changed |= want;
+                            comp.push(u);
+                        }
+                        Some(fu) if fu != want => {
+                            closed = false;
+                            problem = "the surface is not orientable (its triangles cannot be oriented consistently)".into();
+                            break 'outer;
+                        }
+                        _ => {}
+                    }
+                }
+            }
+            components.push((comp, changed));
+        }
+        if closed {
+            for (comp, changed) in &components {
+                if !changed {
+                    continue;
+                }
+                for &t in comp {
+                    if flip[t] == Some(true) {
+                        tris[t].swap(1, 2);
+                        reoriented += 1;
+                    }
+                }
+                // A re-oriented component's sign was chosen arbitrarily: make it outward.
+                let sub: Vec<[u32; 3]> = comp.iter().map(|&t| tris[t]).collect();
+                if signed_volume(vertices, &sub, &reference).0 < 0.0 {
+                    for &t in comp {
+                        tris[t].swap(1, 2);
+                    }
+                }
+            }
+            if reoriented > 0 {
+                warnings.push(format!(
+                    "{reoriented} triangles were inconsistently oriented and have been re-oriented"
+                ));
+            }
+        }
+    }
+
+    let (volume, com) = if closed {
+        let (mut vol, mut moment) = signed_volume(vertices, &tris, &reference);
+        if vol < 0.0 {
+            for t in &mut tris {
+                t.swap(1, 2);
+            }
+            vol = -vol;
+            moment = -moment;
+            warnings.push(
+                "the mesh was inside out (negative volume); all triangles have been flipped".into(),
+            );
+        }
+        if vol <= 1e-12 * diag * diag * diag {
+            return Err(format!(
+                "the mesh is degenerate: it is closed but encloses no volume ({vol:e} m³)"
+            ));
+        }
+        (vol, reference + moment / vol)
+    } else {
+        // Fallback: area-weighted surface centroid and the convex hull's volume.
+        let mut c = Vector3::zeros();
+        for (t, a) in tris.iter().zip(&areas) {
+            let [p, q, r] = tri_pts(vertices, t);
+            c += *a * (p.coords + q.coords + r.coords) / 3.0;
+        }
+        let com = Point3::from(c / area);
+        let pts: Vec<Point3<f64>> = used.iter().map(|&i| vertices[i]).collect();
+        let hull_volume = match parry3d_f64::transformation::try_convex_hull(&pts) {
+            Ok((hv, hi)) => signed_volume(&hv, &hi, &reference).0.abs(),
+            Err(_) => 0.0,
+        };
+        warnings.push(format!(
+            "the mesh is not a closed manifold: {problem}; the centre of mass is the area-weighted surface centroid and the volume is that of the convex hull ({hull_volume:e} m³)"
+        ));
+        (hull_volume, com)
+    };
+    let max_radius = used.iter().map(|&i| (vertices[i] - com).norm()).fold(0.0, f64::max);
+    Ok(MeshAnalysis { triangles: tris, volume, center_of_mass: com, max_radius, closed, warnings })
+}
