@@ -1,12 +1,288 @@
-//! `grasp-opt info`.
+//! `grasp-opt info`: prints what a hand or object file contains.
 
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use nalgebra::Isometry3;
+use serde_json::{json, Value};
+
+use crate::model::{self, Hand, JointKind, Link, MaterialTable, ModelKind, Object};
 use crate::Result;
 
 /// Arguments of `grasp-opt info`.
+///
+/// Loads FILE (a hand file such as hands/barrett.toml, or an object file such as
+/// objects/phone.toml; the kind is told from its keys) and prints a summary. Hands: DOFs with
+/// their ranges (degrees for revolute DOFs, mm for prismatic ones), chains with their joints,
+/// links with their materials. Objects: volume, mass, centre of mass, ρ (largest distance from
+/// the centre of mass to a vertex), triangle count and any warnings about the mesh.
+/// With --json all values are in SI units (m, rad, kg, m³).
 #[derive(Debug, clap::Args)]
-pub struct InfoArgs {}
+pub struct InfoArgs {
+    /// The hand or object file (TOML).
+    pub file: PathBuf,
+    /// Print machine-readable JSON (SI units) instead of a readable summary.
+    #[arg(long)]
+    pub json: bool,
+    /// A friction-table override (TOML with [[pair]] a, b, mu entries) to check materials against.
+    #[arg(long, value_name = "FILE")]
+    pub materials: Option<PathBuf>,
+}
 
 /// Runs `grasp-opt info`.
-pub fn run(_args: &InfoArgs) -> Result<()> {
-    Err(crate::Error::Usage("`info` is not implemented yet".into()))
+pub fn run(args: &InfoArgs) -> Result<()> {
+    let materials = match &args.materials {
+        Some(p) => MaterialTable::load(p)?,
+        None => MaterialTable::builtin(),
+    };
+    let out = match model::detect(&args.file)? {
+        ModelKind::Hand => {
+            let h = Hand::load_with(&args.file, &materials)?;
+            if args.json {
+                pretty(&hand_json(&h))
+            } else {
+                hand_text(&h)
+            }
+        }
+        ModelKind::Object => {
+            let o = Object::load_with(&args.file, &materials)?;
+            if args.json {
+                pretty(&object_json(&o))
+            } else {
+                object_text(&o)
+            }
+        }
+    };
+    print!("{out}");
+    Ok(())
+}
+
+fn pretty(v: &Value) -> String {
+    let mut s = serde_json::to_string_pretty(v).unwrap_or_else(|_| v.to_string());
+    s.push('\n');
+    s
+}
+
+fn pose_json(p: &Isometry3<f64>) -> Value {
+    let t = p.translation.vector;
+    let r = p.rotation.scaled_axis();
+    json!({ "translation": [t.x, t.y, t.z], "rotation_vector": [r.x, r.y, r.z] })
+}
+
+fn link_json(hand: &Hand, chain: Option<usize>, l: &Link) -> Value {
+    let joint = match (chain, l.joint) {
+        (Some(c), Some(j)) => Value::String(hand.chains[c].joints[j].name.clone()),
+        _ => Value::Null,
+    };
+    json!({
+        "name": l.name,
+        "joint": joint,
+        "material": l.material,
+        "pieces": l.pieces.len(),
+        "vertices": l.pieces.iter().map(|p| p.shape.points().len()).sum::<usize>(),
+    })
+}
+
+fn kind_name(k: JointKind) -> &'static str {
+    match k {
+        JointKind::Revolute => "revolute",
+        JointKind::Prismatic => "prismatic",
+    }
+}
+
+/// The JSON form of a hand (SI units: m, rad).
+pub fn hand_json(h: &Hand) -> Value {
+    let dofs: Vec<Value> = h
+        .dofs
+        .iter()
+        .enumerate()
+        .map(|(i, d)| {
+            json!({
+                "name": d.name, "kind": kind_name(h.dof_kind(i)),
+                "min": d.min, "max": d.max, "default": d.default, "breakaway": d.breakaway,
+            })
+        })
+        .collect();
+    let chains: Vec<Value> = h
+        .chains
+        .iter()
+        .enumerate()
+        .map(|(ci, c)| {
+            let joints: Vec<Value> = c
+                .joints
+                .iter()
+                .map(|j| {
+                    json!({
+                        "name": j.name, "kind": kind_name(j.kind), "dof": h.dofs[j.dof].name,
+                        "ratio": j.ratio, "offset": j.offset,
+                        "theta": j.theta, "d": j.d, "a": j.a, "alpha": j.alpha,
+                        "min": j.min, "max": j.max,
+                    })
+                })
+                .collect();
+            let closing = c.closing.map_or(Value::Null, |cl| {
+                json!({ "dof": h.dofs[cl.dof].name, "direction": cl.direction,
+                        "joint": c.closing_joint().map(|j| c.joints[j].name.clone()) })
+            });
+            json!({
+                "name": c.name,
+                "base": pose_json(&c.base),
+                "joints": joints,
+                "links": c.links.iter().map(|l| link_json(h, Some(ci), l)).collect::<Vec<_>>(),
+                "closing": closing,
+            })
+        })
+        .collect();
+    json!({
+        "kind": "hand",
+        "name": h.name,
+        "path": h.path.display().to_string(),
+        "dofs": dofs,
+        "palm": link_json(h, None, &h.palm),
+        "chains": chains,
+    })
+}
+
+fn fmt_value(k: JointKind, x: f64) -> String {
+    match k {
+        JointKind::Revolute => format!("{:.1}°", x.to_degrees()),
+        JointKind::Prismatic => format!("{:.1} mm", x * 1000.0),
+    }
+}
+
+fn pieces(l: &Link) -> String {
+    let n = l.pieces.len();
+    format!("{n} convex piece{}", if n == 1 { "" } else { "s" })
+}
+
+/// The readable summary of a hand.
+pub fn hand_text(h: &Hand) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "hand: {} ({})", h.name, h.path.display());
+    let _ = writeln!(s, "DOFs ({}):", h.dofs.len());
+    for (i, d) in h.dofs.iter().enumerate() {
+        let k = h.dof_kind(i);
+        let _ = writeln!(
+            s,
+            "  {:<12} {:>9} … {:<9} default {}{}",
+            d.name,
+            fmt_value(k, d.min),
+            fmt_value(k, d.max),
+            fmt_value(k, d.default),
+            if d.breakaway { "  breakaway" } else { "" }
+        );
+    }
+    let _ = writeln!(s, "palm: {}, {}, {}", h.palm.name, h.palm.material, pieces(&h.palm));
+    let _ = writeln!(s, "chains ({}):", h.chains.len());
+    for c in &h.chains {
+        let t = c.base.translation.vector * 1000.0;
+        let closing = c.closing.map_or("does not close".to_string(), |cl| {
+            format!(
+                "closes with {} ({})",
+                h.dofs[cl.dof].name,
+                if cl.direction > 0.0 { "+" } else { "−" }
+            )
+        });
+        let _ = writeln!(
+            s,
+            "  {}: base at ({:.1}, {:.1}, {:.1}) mm; {}",
+            c.name, t.x, t.y, t.z, closing
+        );
+        for j in &c.joints {
+            let coupling = if j.ratio == 1.0 && j.offset == 0.0 {
+                h.dofs[j.dof].name.clone()
+            } else {
+                format!("{:.4}·{} + {}", j.ratio, h.dofs[j.dof].name, fmt_value(j.kind, j.offset))
+            };
+            let _ = writeln!(
+                s,
+                "    joint {:<16} {:<9} q = {:<16} θ {:.1}°, d {:.1} mm, a {:.1} mm, α {:.1}°; q in [{}, {}]",
+                j.name,
+                kind_name(j.kind),
+                coupling,
+                j.theta.to_degrees(),
+                j.d * 1000.0,
+                j.a * 1000.0,
+                j.alpha.to_degrees(),
+                fmt_value(j.kind, j.min),
+                fmt_value(j.kind, j.max)
+            );
+        }
+        for l in &c.links {
+            let after = l.joint.map_or("-".to_string(), |j| c.joints[j].name.clone());
+            let _ = writeln!(
+                s,
+                "    link  {:<22} after {:<16} {:<8} {}",
+                l.name,
+                after,
+                l.material,
+                pieces(l)
+            );
+        }
+    }
+    s
+}
+
+fn bounds(o: &Object) -> ([f64; 3], [f64; 3]) {
+    let v = o.mesh.vertices();
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in v {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    (lo, hi)
+}
+
+/// The JSON form of an object (SI units: m, m³, kg).
+pub fn object_json(o: &Object) -> Value {
+    let c = o.center_of_mass;
+    let (lo, hi) = bounds(o);
+    json!({
+        "kind": "object",
+        "name": o.name,
+        "path": o.path.display().to_string(),
+        "material": o.material,
+        "volume": o.volume,
+        "mass": o.mass,
+        "center_of_mass": [c.x, c.y, c.z],
+        "max_radius": o.max_radius,
+        "triangles": o.triangles(),
+        "vertices": o.mesh.vertices().len(),
+        "closed": o.closed,
+        "bounds": { "min": lo, "max": hi },
+        "warnings": o.warnings,
+    })
+}
+
+/// The readable summary of an object.
+pub fn object_text(o: &Object) -> String {
+    let mut s = String::new();
+    let c = o.center_of_mass;
+    let (lo, hi) = bounds(o);
+    let _ = writeln!(s, "object: {} ({})", o.name, o.path.display());
+    let _ = writeln!(s, "  material        {}", o.material);
+    let _ = writeln!(
+        s,
+        "  triangles       {} ({} vertices), {}",
+        o.triangles(),
+        o.mesh.vertices().len(),
+        if o.closed { "closed" } else { "NOT closed" }
+    );
+    let _ = writeln!(s, "  volume          {:.6e} m³", o.volume);
+    let _ = writeln!(s, "  mass            {:.4} kg", o.mass);
+    let z = |x: f64| if x.abs() < 5e-6 { 0.0 } else { x }; // no "-0.00000"
+    let _ = writeln!(s, "  centre of mass  ({:.5}, {:.5}, {:.5}) m", z(c.x), z(c.y), z(c.z));
+    let _ = writeln!(s, "  max radius ρ    {:.5} m", o.max_radius);
+    let _ = writeln!(
+        s,
+        "  bounds          x {:.4}…{:.4}, y {:.4}…{:.4}, z {:.4}…{:.4} m",
+        lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]
+    );
+    for w in &o.warnings {
+        let _ = writeln!(s, "  warning: {w}");
+    }
+    s
 }

@@ -314,17 +314,18 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         let mut joints = Vec::new();
         for (ji, j) in c.tables("joints")?.iter().enumerate() {
             let j = j.tab();
-            let kind =
-                match j.str_opt("type")?.unwrap_or("revolute") {
-                    "revolute" => JointKind::Revolute,
-                    "prismatic" => JointKind::Prismatic,
-                    other => return Err(j.err(
+            let kind = match j.str_opt("type")?.unwrap_or("revolute") {
+                "revolute" => JointKind::Revolute,
+                "prismatic" => JointKind::Prismatic,
+                other => {
+                    return Err(j.err(
                         "type",
                         format!(
                             "unknown joint type `{other}`; expected \"revolute\" or \"prismatic\""
                         ),
-                    )),
-                };
+                    ))
+                }
+            };
             let common = [
                 "name",
                 "type",

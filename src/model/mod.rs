@@ -10,3 +10,34 @@ pub mod object;
 pub use hand::{Chain, Closing, ConvexPiece, Dof, Hand, Joint, JointKind, Link};
 pub use material::MaterialTable;
 pub use object::Object;
+
+use std::path::Path;
+
+/// What a model file describes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelKind {
+    /// A hand file (it has `chains`, `dofs` or `palm`).
+    Hand,
+    /// An object file (it has `mesh`).
+    Object,
+}
+
+/// Decides from its top-level keys whether a TOML file is a hand or an object file.
+pub fn detect(path: &Path) -> crate::Result<ModelKind> {
+    let root = fields::parse_file(path)?;
+    let hand = ["chains", "dofs", "palm"].iter().any(|k| root.contains_key(*k));
+    match (hand, root.contains_key("mesh")) {
+        (true, false) => Ok(ModelKind::Hand),
+        (false, true) => Ok(ModelKind::Object),
+        (true, true) => Err(crate::Error::invalid(
+            path,
+            "mesh",
+            "a file has either `mesh` (an object) or `chains`/`dofs`/`palm` (a hand), not both",
+        )),
+        (false, false) => Err(crate::Error::invalid(
+            path,
+            "mesh",
+            "cannot tell what this file is: expected `mesh` (an object file) or `chains`, `dofs` and `palm` (a hand file)",
+        )),
+    }
+}
