@@ -18,6 +18,16 @@ use crate::Result;
 /// the centre of mass to a vertex), triangle count and any warnings about the mesh.
 /// With --json all values are in SI units (m, rad, kg, m³).
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "FILE is a hand file (with `chains`, `dofs`, `palm`, e.g. hands/barrett.toml) or an \
+object file (with `mesh`, e.g. objects/phone.toml).\n\
+Hands: DOFs with ranges (degrees for revolute, mm for prismatic), chains with their joints, links \
+with their materials.\n\
+Objects: volume, mass, centre of mass, max radius (rho: largest distance from the centre of mass \
+to a vertex), triangle count, and warnings about the mesh.\n\
+--json prints SI units (m, rad, kg, m^3); keys include `dofs` and `chains` (hands) or `volume`, \
+`mass`, `center_of_mass`, `max_radius`, `triangles` (objects). Errors exit with status 2."
+)]
 pub struct InfoArgs {
     /// The hand or object file (TOML).
     pub file: PathBuf,

@@ -1,0 +1,256 @@
+//! Object loading and mass properties.
+
+use std::path::PathBuf;
+
+use grasp_opt::model::mesh_io::read_mesh;
+use grasp_opt::model::object::analyse_mesh;
+use grasp_opt::model::Object;
+use nalgebra::{Point3, Vector3};
+use proptest::prelude::*;
+
+fn objects() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("objects")
+}
+
+fn load(name: &str) -> Object {
+    Object::load(&objects().join(name)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn near(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol
+}
+
+/// A unit cube [0,1]³ as 12 outward triangles.
+fn unit_cube() -> (Vec<Point3<f64>>, Vec<[u32; 3]>) {
+    let v: Vec<Point3<f64>> = (0..8)
+        .map(|i| Point3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64))
+        .collect();
+    // Faces as quads (outward, counter-clockwise seen from outside).
+    let quads =
+        [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+    let t = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+    (v, t)
+}
+
+#[test]
+fn unit_cube_volume_and_com() {
+    let (v, t) = unit_cube();
+    let a = analyse_mesh(&v, t).unwrap();
+    assert!(a.closed && a.warnings.is_empty(), "{:?}", a.warnings);
+    assert!(near(a.volume, 1.0, 1e-12));
+    assert!((a.center_of_mass - Point3::new(0.5, 0.5, 0.5)).norm() < 1e-12);
+    assert!(near(a.max_radius, 0.75f64.sqrt(), 1e-12));
+}
+
+#[test]
+fn box_object() {
+    // objects/box.obj: 60 × 40 × 100 mm centred at the origin; wood, density 700 kg/m³.
+    let o = load("box.toml");
+    assert!(near(o.volume, 0.06 * 0.04 * 0.10, 1e-12));
+    assert!(near(o.mass, 700.0 * 2.4e-4, 1e-9));
+    assert!(o.center_of_mass.coords.norm() < 1e-12);
+    assert!(near(
+        o.max_radius,
+        (0.03f64.powi(2) + 0.02f64.powi(2) + 0.05f64.powi(2)).sqrt(),
+        1e-12
+    ));
+    assert_eq!(o.triangles(), 12);
+    assert!(o.closed && o.warnings.is_empty());
+    assert_eq!(o.material, "wood");
+}
+
+#[test]
+fn sphere_volume_within_facet_error() {
+    // The faceted sphere's vertices lie on r = 40 mm, so it is inscribed: its volume is below
+    // 4/3 π r³, and above 4/3 π d³ where d is the smallest distance from the centre to a face
+    // plane (the ball of radius d lies inside the polyhedron).
+    let o = load("sphere.toml");
+    let r = 0.040;
+    let v = o.mesh.vertices();
+    let mut d = f64::INFINITY;
+    for t in o.mesh.indices() {
+        let (a, b, c) = (v[t[0] as usize], v[t[1] as usize], v[t[2] as usize]);
+        let n = (b - a).cross(&(c - a)).normalize();
+        // Outward orientation: the centre is behind every face.
+        assert!(n.dot(&a.coords) > 0.0, "face {t:?} faces inward");
+        d = d.min(n.dot(&a.coords));
+    }
+    let ball = |x: f64| 4.0 / 3.0 * std::f64::consts::PI * x.powi(3);
+    assert!(d > 0.95 * r, "facets too coarse: d = {d}");
+    assert!(
+        o.volume < ball(r) && o.volume > ball(d),
+        "{} not in ({}, {})",
+        o.volume,
+        ball(d),
+        ball(r)
+    );
+    // Rel. error below 5 % (here ≈ 2.9 %).
+    assert!((ball(r) - o.volume) / ball(r) < 0.05);
+    assert!(o.center_of_mass.coords.norm() < 1e-7);
+    assert!(near(o.max_radius, r, 1e-6));
+    assert_eq!(o.triangles(), 528);
+}
+
+#[test]
+fn phone_matches_reference_spans() {
+    let o = load("phone.toml");
+    let v = o.mesh.vertices();
+    assert_eq!(v.len(), 24);
+    assert_eq!(o.triangles(), 44);
+    assert!(o.closed && o.warnings.is_empty(), "{:?}", o.warnings);
+    let (mut lo, mut hi) = (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY));
+    for p in v {
+        lo = lo.inf(&p.coords);
+        hi = hi.sup(&p.coords);
+    }
+    let want_lo = Vector3::new(-0.0285, -0.1071, -0.0301);
+    let want_hi = Vector3::new(0.0285, 0.0959, 0.0219);
+    assert!((lo - want_lo).norm() < 1e-9 && (hi - want_hi).norm() < 1e-9, "{lo:?} {hi:?}");
+    assert_eq!(o.mass, 0.5);
+    assert_eq!(o.material, "plastic");
+    // Roughly symmetric about x = 0; reference point to farthest vertex ≈ 111 mm.
+    assert!(o.center_of_mass.x.abs() < 1e-4);
+    let r0 = v.iter().map(|p| p.coords.norm()).fold(0.0, f64::max);
+    assert!((r0 - 0.111).abs() < 0.002, "{r0}");
+    assert!(o.volume > 2.0e-4 && o.volume < 57e-3 * 203e-3 * 52e-3);
+}
+
+#[test]
+fn bracket_com_by_hand() {
+    // L profile in x–z: foot 60 × 10 (area 600, centroid (30, 5)), upright 10 × 40 (area 400,
+    // centroid (5, 30)); 30 mm deep along y, centred on y = 0.
+    // x̄ = (600·30 + 400·5)/1000 = 20 mm, z̄ = (600·5 + 400·30)/1000 = 15 mm;
+    // V = 1000 mm² · 30 mm = 3·10⁴ mm³ = 3·10⁻⁵ m³; mass = 2700 · 3·10⁻⁵ = 0.081 kg.
+    let o = load("bracket.toml");
+    assert!(o.closed && o.warnings.is_empty());
+    assert!(near(o.volume, 3e-5, 1e-15));
+    assert!((o.center_of_mass - Point3::new(0.020, 0.0, 0.015)).norm() < 1e-12);
+    assert!(near(o.mass, 0.081, 1e-12));
+    // Farthest vertex from the COM: the foot's tip (60, ±15, 0) mm → √(40² + 15² + 15²) = √2050
+    // mm (the upright's top (0, ±15, 50) is only √(20² + 15² + 35²) = √1850 away).
+    assert!(near(o.max_radius, 2050f64.sqrt() / 1000.0, 1e-12));
+}
+
+#[test]
+fn can_is_a_32_gon_prism() {
+    // Area of a regular 32-gon of circumradius 33 mm: ½·32·33²·sin(2π/32); height 115 mm.
+    let o = load("can.toml");
+    let area = 0.5 * 32.0 * 0.033f64.powi(2) * (2.0 * std::f64::consts::PI / 32.0).sin();
+    assert!((o.volume - area * 0.115).abs() / o.volume < 1e-5, "{}", o.volume); // STL is f32
+    assert!((o.center_of_mass - Point3::new(0.0, 0.0, 0.0575)).norm() < 1e-6);
+    assert!(o.closed);
+}
+
+#[test]
+fn shipped_meshes_use_three_formats() {
+    for f in ["phone.off", "box.obj", "can.stl", "sphere.stl", "bracket.obj"] {
+        let m = read_mesh(&objects().join(f)).unwrap_or_else(|e| panic!("{e}"));
+        assert!(!m.triangles.is_empty());
+    }
+    // sphere.stl is binary, can.stl ASCII.
+    let head = std::fs::read(objects().join("sphere.stl")).unwrap();
+    assert!(!head.starts_with(b"solid"));
+    let head = std::fs::read(objects().join("can.stl")).unwrap();
+    assert!(head.starts_with(b"solid"));
+}
+
+#[test]
+fn open_mesh_warns_and_falls_back() {
+    let (v, mut t) = unit_cube();
+    t.pop(); // remove one triangle: 3 boundary edges
+    let a = analyse_mesh(&v, t.clone()).unwrap();
+    assert!(!a.closed);
+    assert_eq!(a.warnings.len(), 1);
+    let w = &a.warnings[0];
+    assert!(
+        w.contains("not a closed manifold")
+            && w.contains("surface centroid")
+            && w.contains("convex hull"),
+        "{w}"
+    );
+    // Fallback volume = convex hull volume = 1; COM = area-weighted centroid of 11 triangles.
+    assert!(near(a.volume, 1.0, 1e-9));
+    let mut c = Vector3::zeros();
+    for tri in &t {
+        c += (v[tri[0] as usize].coords + v[tri[1] as usize].coords + v[tri[2] as usize].coords)
+            / 3.0
+            * 0.5;
+    }
+    c /= 5.5;
+    assert!((a.center_of_mass.coords - c).norm() < 1e-12);
+    assert!(
+        (a.center_of_mass - Point3::new(0.5, 0.5, 0.5)).norm() > 1e-3,
+        "not silently the true COM"
+    );
+}
+
+#[test]
+fn non_manifold_edge_warns() {
+    let (mut v, mut t) = unit_cube();
+    // A fin: an extra triangle on the edge 0–1 makes that edge shared by three triangles.
+    v.push(Point3::new(0.5, -1.0, -1.0));
+    t.push([0, 1, 8]);
+    let a = analyse_mesh(&v, t).unwrap();
+    assert!(!a.closed);
+    assert!(a.warnings[0].contains("used 3 times"), "{}", a.warnings[0]);
+}
+
+#[test]
+fn inside_out_mesh_is_flipped() {
+    let (v, t) = unit_cube();
+    let flipped: Vec<[u32; 3]> = t.iter().map(|t| [t[0], t[2], t[1]]).collect();
+    let a = analyse_mesh(&v, flipped).unwrap();
+    assert!(a.closed && near(a.volume, 1.0, 1e-12));
+    assert!(a.warnings.iter().any(|w| w.contains("inside out")));
+    assert_eq!(a.triangles, t, "triangles restored to outward orientation");
+}
+
+#[test]
+fn inconsistent_triangles_are_reoriented() {
+    let (v, t) = unit_cube();
+    let mut bad = t.clone();
+    bad[3] = [bad[3][0], bad[3][2], bad[3][1]];
+    bad[7] = [bad[7][0], bad[7][2], bad[7][1]];
+    let a = analyse_mesh(&v, bad).unwrap();
+    assert!(a.closed && near(a.volume, 1.0, 1e-12), "{a:?}");
+    assert!((a.center_of_mass - Point3::new(0.5, 0.5, 0.5)).norm() < 1e-12);
+    assert!(a.warnings.iter().any(|w| w.contains("re-oriented")));
+    assert_eq!(a.triangles, t);
+}
+
+#[test]
+fn degenerate_meshes_are_errors() {
+    let (v, _) = unit_cube();
+    assert!(analyse_mesh(&v, vec![]).unwrap_err().contains("no triangles"));
+    // Collinear points: zero area.
+    let line: Vec<Point3<f64>> = (0..4).map(|i| Point3::new(i as f64, 0.0, 0.0)).collect();
+    let e = analyse_mesh(&line, vec![[0, 1, 2], [1, 2, 3], [0, 2, 3]]).unwrap_err();
+    assert!(e.contains("degenerate"), "{e}");
+    // A closed but flat surface (two triangles back to back): zero volume.
+    let e = analyse_mesh(&v, vec![[0, 1, 2], [0, 2, 1]]).unwrap_err();
+    assert!(e.contains("no volume"), "{e}");
+    // Only triangles with a repeated vertex.
+    assert!(analyse_mesh(&v, vec![[0, 0, 1]]).unwrap_err().contains("no triangles"));
+}
+
+proptest! {
+    /// Translating a mesh leaves its volume and ρ unchanged and moves its COM with it.
+    #[test]
+    fn translation_invariance(tx in -10.0f64..10.0, ty in -10.0f64..10.0, tz in -10.0f64..10.0,
+                              which in 0usize..3) {
+        let (v, t) = match which {
+            0 => unit_cube(),
+            _ => {
+                let m = read_mesh(&objects().join(["phone.off", "bracket.obj"][which - 1])).unwrap();
+                (m.vertices, m.triangles)
+            }
+        };
+        let a = analyse_mesh(&v, t.clone()).unwrap();
+        let d = Vector3::new(tx, ty, tz);
+        let moved: Vec<Point3<f64>> = v.iter().map(|p| p + d).collect();
+        let b = analyse_mesh(&moved, t).unwrap();
+        prop_assert!((a.volume - b.volume).abs() <= 1e-9 * a.volume);
+        prop_assert!((a.center_of_mass + d - b.center_of_mass).norm() <= 1e-9 * (1.0 + d.norm()));
+        prop_assert!((a.max_radius - b.max_radius).abs() <= 1e-9 * (1.0 + d.norm()));
+    }
+}
