@@ -216,8 +216,33 @@ pub(crate) fn read_piece(tab: &Tab, scale: f64, dir: &Path) -> Result<ConvexPiec
         }
     };
     let local = read_pose(tab, scale)?;
-    let shape = ConvexPolyhedron::from_convex_hull(&points).ok_or_else(|| {
+    let shape = solid_hull(&points).ok_or_else(|| {
         tab.err(key, "the points do not span a solid (their convex hull is flat or empty)")
     })?;
     Ok(ConvexPiece { local, shape })
+}
+
+/// The convex hull of `points` as a [`ConvexPolyhedron`], or `None` when the points do not span
+/// a solid (parry accepts a flat set and returns a two-faced "polyhedron"; we do not).
+pub fn solid_hull(points: &[Point3<f64>]) -> Option<ConvexPolyhedron> {
+    let (v, t) = parry3d_f64::transformation::try_convex_hull(points).ok()?;
+    let mut lo = v.first()?.coords;
+    let mut hi = lo;
+    for p in &v {
+        lo = lo.inf(&p.coords);
+        hi = hi.sup(&p.coords);
+    }
+    let diag = (hi - lo).norm();
+    let c = Point3::from((lo + hi) / 2.0);
+    let volume: f64 = t
+        .iter()
+        .map(|f| {
+            let (a, b, d) = (v[f[0] as usize] - c, v[f[1] as usize] - c, v[f[2] as usize] - c);
+            a.dot(&b.cross(&d)) / 6.0
+        })
+        .sum();
+    if !(diag > 0.0) || volume.abs() <= 1e-9 * diag * diag * diag {
+        return None;
+    }
+    ConvexPolyhedron::from_convex_mesh(v, &t)
 }

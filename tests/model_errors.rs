@@ -1,0 +1,201 @@
+//! Every loader error names the file, the field or line, and what was expected.
+
+use std::path::{Path, PathBuf};
+
+use grasp_opt::model::{Hand, MaterialTable, Object};
+use grasp_opt::Error;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn barrett_text() -> String {
+    std::fs::read_to_string(root().join("hands/barrett.toml")).unwrap()
+}
+
+/// Writes `text` as `name` in a fresh temporary directory.
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Loads a Barrett file with `from` replaced by `to` (exactly once), expecting an error.
+fn barrett_error(from: &str, to: &str) -> (PathBuf, Error) {
+    let text = barrett_text();
+    assert_eq!(text.matches(from).count(), 1, "fixture `{from}` must occur once");
+    let dir = tempfile::tempdir().unwrap().keep();
+    let p = write(&dir, "bad_hand.toml", &text.replacen(from, to, 1));
+    let Err(e) = Hand::load(&p) else { panic!("{from} -> {to}: must fail") };
+    (p, e)
+}
+
+fn assert_invalid(e: &Error, path: &Path, field: &str, words: &[&str]) {
+    match e {
+        Error::Invalid { path: p, field: f, message } => {
+            assert_eq!(p, path);
+            assert_eq!(f, field, "{e}");
+            for w in words {
+                assert!(message.contains(w), "`{message}` lacks `{w}`");
+            }
+        }
+        other => panic!("expected Error::Invalid for {field}, got {other:?}"),
+    }
+    let s = e.to_string();
+    assert!(s.contains(&path.display().to_string()) && s.contains(field), "{s}");
+}
+
+#[test]
+fn missing_file() {
+    let p = root().join("hands/no_such_hand.toml");
+    let e = Hand::load(&p).unwrap_err();
+    assert!(matches!(e, Error::Io { .. }), "{e:?}");
+    assert!(e.to_string().contains("no_such_hand.toml"));
+    let e = Object::load(&root().join("objects/nope.toml")).unwrap_err();
+    assert!(e.to_string().contains("nope.toml"));
+}
+
+#[test]
+fn missing_mesh_file_names_the_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "o.toml", "mesh = \"gone.off\"\nmaterial = \"wood\"\nmass = 1\n");
+    let e = Object::load(&p).unwrap_err();
+    assert!(matches!(e, Error::Io { .. }) && e.to_string().contains("gone.off"), "{e}");
+}
+
+#[test]
+fn malformed_toml_names_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "h.toml", "name = \"x\"\n[[dofs]\nname = 3\n");
+    let e = Hand::load(&p).unwrap_err();
+    assert!(matches!(e, Error::Syntax { .. }), "{e:?}");
+    let s = e.to_string();
+    assert!(s.contains("h.toml") && s.contains("line 2"), "{s}");
+}
+
+#[test]
+fn unknown_material() {
+    let (p, e) = barrett_error("material = \"rubber\"", "material = \"unobtainium\"");
+    assert_invalid(&e, &p, "palm.material", &["unknown material `unobtainium`", "rubber"]);
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(root().join("objects/box.obj"), dir.path().join("box.obj")).unwrap();
+    let p = write(dir.path(), "o.toml", "mesh = \"box.obj\"\nmaterial = \"cheese\"\nmass = 1\n");
+    assert_invalid(&Object::load(&p).unwrap_err(), &p, "material", &["cheese"]);
+}
+
+#[test]
+fn link_material_error_names_the_link() {
+    let text = barrett_text().replacen(
+        "name = \"F2 distal link\"",
+        "name = \"F2 distal link\"\nmaterial = \"jelly\"",
+        1,
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "h.toml", &text);
+    assert_invalid(&Hand::load(&p).unwrap_err(), &p, "chains[1].links[1].material", &["jelly"]);
+}
+
+#[test]
+fn undefined_dof() {
+    let (p, e) = barrett_error(
+        "dof = \"f3\"\nmin_deg = 0\nmax_deg = 144",
+        "dof = \"f9\"\nmin_deg = 0\nmax_deg = 144",
+    );
+    assert_invalid(&e, &p, "chains[2].joints[0].dof", &["`f9`", "not defined"]);
+    let (p, e) = barrett_error("closing = { dof = \"f2\"", "closing = { dof = \"thumb\"");
+    assert_invalid(&e, &p, "chains[1].closing.dof", &["`thumb`"]);
+}
+
+#[test]
+fn min_greater_than_max() {
+    let (p, e) = barrett_error(
+        "name = \"F2 proximal\"\ntheta_deg = 5\na = 70\ndof = \"f2\"\nmin_deg = 0",
+        "name = \"F2 proximal\"\ntheta_deg = 5\na = 70\ndof = \"f2\"\nmin_deg = 150",
+    );
+    assert_invalid(&e, &p, "chains[1].joints[1].min_deg", &["min > max"]);
+}
+
+#[test]
+fn nan_and_infinity() {
+    let (p, e) = barrett_error("a = 55\ndof = \"f3\"", "a = nan\ndof = \"f3\"");
+    assert_invalid(&e, &p, "chains[2].joints[1].a", &["finite"]);
+    let (p, e) = barrett_error("translation = [-25, 0, -1]", "translation = [-25, inf, -1]");
+    assert_invalid(&e, &p, "chains[1].base.translation[1]", &["finite"]);
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(root().join("objects/box.obj"), dir.path().join("box.obj")).unwrap();
+    let p = write(dir.path(), "o.toml", "mesh = \"box.obj\"\nmaterial = \"wood\"\nmass = -inf\n");
+    assert_invalid(&Object::load(&p).unwrap_err(), &p, "mass", &["finite"]);
+    // A NaN inside a mesh file: the OFF parser names the line.
+    let m = write(dir.path(), "nan.off", "OFF\n3 1 0\n0 0 0\n1 nan 0\n0 1 0\n3 0 1 2\n");
+    let p = write(dir.path(), "n.toml", "mesh = \"nan.off\"\nmaterial = \"wood\"\nmass = 1\n");
+    let e = Object::load(&p).unwrap_err().to_string();
+    assert!(
+        e.contains(&m.display().to_string()) && e.contains("line 4") && e.contains("finite"),
+        "{e}"
+    );
+}
+
+#[test]
+fn empty_and_degenerate_meshes() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "empty.off", "OFF\n0 0 0\n");
+    let p = write(dir.path(), "e.toml", "mesh = \"empty.off\"\nmaterial = \"wood\"\nmass = 1\n");
+    assert_invalid(&Object::load(&p).unwrap_err(), &p, "mesh", &["empty.off", "no triangles"]);
+    write(dir.path(), "line.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n");
+    let p = write(dir.path(), "l.toml", "mesh = \"line.obj\"\nmaterial = \"wood\"\nmass = 1\n");
+    assert_invalid(&Object::load(&p).unwrap_err(), &p, "mesh", &["degenerate"]);
+    // A geometry piece whose points are flat.
+    let (p, e) = barrett_error(
+        "box = [89, 89, 40]",
+        "points = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]]",
+    );
+    assert_invalid(&e, &p, "palm.points", &["flat"]);
+}
+
+#[test]
+fn other_field_errors() {
+    let (p, e) = barrett_error("length_unit = \"mm\"", "length_unit = \"furlong\"");
+    assert_invalid(&e, &p, "length_unit", &["furlong", "mm"]);
+    let (p, e) = barrett_error(
+        "min_deg = 0\nmax_deg = 180\n\n[[chains.joints]]\nname = \"F1 proximal\"",
+        "min_degs = 0\nmax_deg = 180\n\n[[chains.joints]]\nname = \"F1 proximal\"",
+    );
+    assert_invalid(&e, &p, "chains[0].joints[0].min_degs", &["unknown key"]);
+    let (p, e) = barrett_error("joint = \"F3 distal\"", "joint = \"F3 knuckle\"");
+    assert_invalid(&e, &p, "chains[2].links[1].joint", &["F3 knuckle"]);
+    let (p, e) =
+        barrett_error("name = \"f2\"\nbreakaway = true", "name = \"f1\"\nbreakaway = true");
+    assert_invalid(&e, &p, "dofs[2].name", &["twice"]);
+    let (p, e) = barrett_error(
+        "ratio = 0.3333333333333333\nmin_deg = 0\nmax_deg = 48\n\n[[chains.links]]\nname = \"F3",
+        "ratio = 0\nmin_deg = 0\nmax_deg = 48\n\n[[chains.links]]\nname = \"F3",
+    );
+    assert_invalid(&e, &p, "chains[2].joints[1].ratio", &["non-zero"]);
+}
+
+#[test]
+fn material_override_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "m.toml", "[[pair]]\na = \"rubber\"\nb = \"ice\"\nmu = 0.05\n\n[[pair]]\na = \"plastic\"\nb = \"rubber\"\nmu = 0.8\n");
+    let t = MaterialTable::load(&p).unwrap();
+    assert_eq!(t.mu("ice", "rubber"), Some(0.05));
+    assert_eq!(t.mu("rubber", "plastic"), Some(0.8)); // overridden
+    assert_eq!(t.mu("wood", "stone"), Some(0.6)); // built-in kept
+    assert_eq!(t.mu("ice", "frictionless"), Some(0.0));
+    assert!(t.contains("ice"));
+    let p = write(dir.path(), "bad.toml", "[[pair]]\na = \"rubber\"\nb = \"ice\"\nmu = -1\n");
+    assert_invalid(&MaterialTable::load(&p).unwrap_err(), &p, "pair[0].mu", &["≥ 0"]);
+    let p = write(dir.path(), "nan.toml", "[[pair]]\na = \"rubber\"\nb = \"ice\"\nmu = nan\n");
+    assert_invalid(&MaterialTable::load(&p).unwrap_err(), &p, "pair[0].mu", &["finite"]);
+    // A hand may use a material from the override table.
+    let text = barrett_text().replacen("material = \"rubber\"", "material = \"ice\"", 1);
+    let h = write(dir.path(), "h.toml", &text);
+    assert!(Hand::load(&h).is_err());
+    let t = MaterialTable::load(&write(
+        dir.path(),
+        "ok.toml",
+        "[[pair]]\na = \"rubber\"\nb = \"ice\"\nmu = 0.05\n",
+    ))
+    .unwrap();
+    assert_eq!(Hand::load_with(&h, &t).unwrap().palm.material, "ice");
+}
