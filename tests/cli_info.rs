@@ -1,0 +1,172 @@
+//! `grasp-opt info` run as a program: output for hands and objects, exit status 2 on errors.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_grasp-opt")).args(args).current_dir(root()).output().unwrap()
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let o = run(args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+/// Runs `info FILE` and checks the exit status 2 and that stderr names the file and `words`.
+fn fails(file: &Path, words: &[&str]) {
+    let o = run(&["info", file.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "stderr: {err}");
+    assert!(o.stdout.is_empty());
+    assert!(err.contains(&file.display().to_string()), "stderr does not name the file: {err}");
+    for w in words {
+        assert!(err.contains(w), "stderr lacks `{w}`: {err}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn hand_json_has_dofs_and_chains() {
+    let v = json(&["info", "hands/barrett.toml", "--json"]);
+    let dofs = v["dofs"].as_array().unwrap();
+    assert_eq!(dofs.len(), 4);
+    assert_eq!(dofs[0]["name"], "spread");
+    assert!((dofs[0]["max"].as_f64().unwrap() - std::f64::consts::PI).abs() < 1e-12);
+    assert!((dofs[1]["max"].as_f64().unwrap() - 144f64.to_radians()).abs() < 1e-12);
+    assert_eq!(dofs[1]["min"].as_f64(), Some(0.0));
+    let chains = v["chains"].as_array().unwrap();
+    assert_eq!(chains.len(), 3);
+    assert_eq!(chains[2]["joints"].as_array().unwrap().len(), 2);
+    assert_eq!(chains[0]["links"][1]["material"], "rubber");
+    assert_eq!(chains[0]["closing"]["dof"], "f1");
+    let v = json(&["info", "hands/dlr.toml", "--json"]);
+    assert_eq!(v["dofs"].as_array().unwrap().len(), 12);
+    assert_eq!(v["palm"]["material"], "metal");
+    let v = json(&["info", "hands/gripper.toml", "--json"]);
+    assert_eq!(v["dofs"][0]["kind"], "prismatic");
+}
+
+#[test]
+fn hand_text_lists_dofs_chains_links() {
+    let o = run(&["info", "hands/barrett.toml"]);
+    assert!(o.status.success());
+    let s = String::from_utf8(o.stdout).unwrap();
+    assert!(s.contains("hand: Barrett BH8"));
+    assert!(s.contains("144.0°") && s.contains("180.0°") && s.contains("breakaway"), "{s}");
+    assert!(s.contains("F3 distal link") && s.contains("rubber"));
+}
+
+#[test]
+fn object_json_has_mass_properties() {
+    let v = json(&["info", "objects/bracket.toml", "--json"]);
+    assert!((v["volume"].as_f64().unwrap() - 3e-5).abs() < 1e-15);
+    assert!((v["mass"].as_f64().unwrap() - 0.081).abs() < 1e-12);
+    let c: Vec<f64> =
+        v["center_of_mass"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert!((c[0] - 0.02).abs() < 1e-12 && c[1].abs() < 1e-12 && (c[2] - 0.015).abs() < 1e-12);
+    assert!(v["max_radius"].as_f64().unwrap() > 0.045);
+    assert_eq!(v["triangles"], 20);
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 0);
+    let v = json(&["info", "objects/phone.toml", "--json"]);
+    assert_eq!(v["triangles"], 44);
+    assert_eq!(v["mass"].as_f64(), Some(0.5));
+}
+
+#[test]
+fn object_text_and_open_mesh_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    // A cube with one face missing: open, so a warning and the documented fallback.
+    write(
+        dir.path(),
+        "open.obj",
+        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n\
+         f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\n",
+    );
+    let p = write(dir.path(), "open.toml", "mesh = \"open.obj\"\nmaterial = \"wood\"\nmass = 1\n");
+    let o = run(&["info", p.to_str().unwrap()]);
+    assert!(o.status.success());
+    let s = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        s.contains("NOT closed") && s.contains("warning:") && s.contains("surface centroid"),
+        "{s}"
+    );
+    let o = run(&["info", "objects/phone.toml"]);
+    let s = String::from_utf8(o.stdout).unwrap();
+    assert!(s.contains("triangles       44") && s.contains("mass            0.5000 kg"), "{s}");
+}
+
+#[test]
+fn errors_exit_2_and_name_file_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let barrett = std::fs::read_to_string(root().join("hands/barrett.toml")).unwrap();
+    std::fs::copy(root().join("objects/box.obj"), d.join("box.obj")).unwrap();
+    // Missing file.
+    fails(&d.join("missing.toml"), &["cannot read"]);
+    // Malformed TOML.
+    fails(&write(d, "bad.toml", "mesh = \"box.obj\nmaterial = 1\n"), &["line 1"]);
+    // Unknown material.
+    fails(
+        &write(d, "mat.toml", "mesh = \"box.obj\"\nmaterial = \"cheese\"\nmass = 1\n"),
+        &["material", "cheese"],
+    );
+    // Undefined DOF.
+    fails(
+        &write(
+            d,
+            "dof.toml",
+            &barrett.replacen("dof = \"f2\"\nmin_deg", "dof = \"f7\"\nmin_deg", 1),
+        ),
+        &["chains[1].joints[1].dof", "f7"],
+    );
+    // min > max.
+    fails(
+        &write(
+            d,
+            "minmax.toml",
+            &barrett.replacen("min_deg = 0\nmax_deg = 48", "min_deg = 50\nmax_deg = 48", 1),
+        ),
+        &["chains[0].joints[2].min_deg", "min > max"],
+    );
+    // NaN / inf.
+    fails(
+        &write(d, "nan.toml", &barrett.replacen("a = 70", "a = nan", 1)),
+        &["chains[0].joints[1].a", "finite"],
+    );
+    fails(
+        &write(d, "inf.toml", "mesh = \"box.obj\"\nmaterial = \"wood\"\ndensity = inf\n"),
+        &["density", "finite"],
+    );
+    // Empty and degenerate meshes.
+    write(d, "empty.off", "OFF\n0 0 0\n");
+    fails(
+        &write(d, "empty.toml", "mesh = \"empty.off\"\nmaterial = \"wood\"\nmass = 1\n"),
+        &["mesh", "no triangles"],
+    );
+    write(d, "flat.off", "OFF\n3 1 0\n0 0 0\n1 1 1\n2 2 2\n3 0 1 2\n");
+    fails(
+        &write(d, "flat.toml", "mesh = \"flat.off\"\nmaterial = \"wood\"\nmass = 1\n"),
+        &["mesh", "degenerate"],
+    );
+    // Neither a hand nor an object.
+    fails(&write(d, "what.toml", "colour = \"red\"\n"), &["cannot tell"]);
+}
+
+#[test]
+fn help_explains_info() {
+    let o = run(&["info", "--help"]);
+    assert!(o.status.success());
+    let s = String::from_utf8(o.stdout).unwrap();
+    assert!(s.contains("--json") && s.contains("max radius") && s.contains("status 2"), "{s}");
+}
