@@ -241,7 +241,7 @@ pub fn solid_hull(points: &[Point3<f64>]) -> Option<ConvexPolyhedron> {
             a.dot(&b.cross(&d)) / 6.0
         })
         .sum();
-    if !(diag > 0.0) || volume.abs() <= 1e-9 * diag * diag * diag {
+    if diag.is_nan() || diag <= 0.0 || volume.abs() <= 1e-9 * diag * diag * diag {
         return None;
     }
     ConvexPolyhedron::from_convex_mesh(v, &t)

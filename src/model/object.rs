@@ -204,7 +204,7 @@ pub fn analyse_mesh(
         })
         .collect();
     let area: f64 = areas.iter().sum();
-    if !(diag > 0.0) || area <= 1e-12 * diag * diag {
+    if diag.is_nan() || diag <= 0.0 || area <= 1e-12 * diag * diag {
         return Err("the mesh is degenerate: its triangles have zero area (all points coincide or are collinear)".into());
     }
 
