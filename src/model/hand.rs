@@ -238,7 +238,15 @@ fn read_link(
 fn read_limit(tab: &Tab, key: &str, kind: JointKind, scale: f64) -> Result<Option<f64>> {
     match kind {
         JointKind::Revolute => tab.angle_opt(key),
-        JointKind::Prismatic => Ok(tab.num_opt(key)?.map(|x| x * scale)),
+        JointKind::Prismatic => {
+            let deg = format!("{key}_deg");
+            if tab.has(&deg) {
+                return Err(
+                    tab.err(&deg, format!("a prismatic DOF or joint takes a length: use `{key}`"))
+                );
+            }
+            Ok(tab.num_opt(key)?.map(|x| x * scale))
+        }
     }
 }
 
