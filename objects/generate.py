@@ -99,7 +99,7 @@ def phone():
     ]
     v = []
     for y, wt, wm, zt, zm, zb in sections:
-        # hexagon, counter-clockwise seen from +y... orientation fixed below
+        # hexagon: top edge, right ridge, bottom edge, left ridge
         v += [(-wt, y, zt), (wt, y, zt), (wm, y, zm), (wt, y, zb), (-wt, y, zb), (-wm, y, zm)]
     f = []
     for s in range(3):
@@ -107,14 +107,10 @@ def phone():
             j = (i + 1) % 6
             a, b, c, d = 6 * s + i, 6 * s + j, 6 * (s + 1) + j, 6 * (s + 1) + i
             f += [(a, b, c), (a, c, d)]
-    for i in range(1, 5):
+    for i in range(1, 5):  # end caps, fan-triangulated
         f.append((0, i + 1, i))
         f.append((18, 18 + i, 18 + i + 1))
-    # Make the bands and caps agree, then orient outward.
-    f = f[:36] + f[36:]
-    if signed_volume(v, f[:36] + [t for t in f[36:]]) < 0:
-        f = [(a, c, b) for a, b, c in f]
-    write_off("phone.off", v, f)
+    write_off("phone.off", v, orient(v, f))
 
 
 def box():
