@@ -212,3 +212,12 @@ fn dh_transform_matches_definition() {
     let want = rz * tz * tx * rx;
     assert!((dh_transform(j, q).to_homogeneous() - want).norm() < 1e-12);
 }
+
+#[test]
+fn closing_joints_follow_the_closing_dof() {
+    let h = hand("barrett.toml");
+    assert_eq!(h.chains[0].closing_joints(), vec![1, 2]); // F1: proximal + coupled distal
+    assert_eq!(h.chains[2].closing_joints(), vec![0, 1]); // F3 has no spread joint
+    let d = hand("dlr.toml");
+    assert_eq!(d.chains[1].closing_joints(), vec![2, 3]); // medial + distal
+}

@@ -132,7 +132,7 @@ pub fn hand_json(h: &Hand) -> Value {
                 .collect();
             let closing = c.closing.map_or(Value::Null, |cl| {
                 json!({ "dof": h.dofs[cl.dof].name, "direction": cl.direction,
-                        "joint": c.closing_joint().map(|j| c.joints[j].name.clone()) })
+                        "joints": c.closing_joints().iter().map(|&j| c.joints[j].name.clone()).collect::<Vec<_>>() })
             });
             json!({
                 "name": c.name,
@@ -202,11 +202,14 @@ pub fn hand_text(h: &Hand) -> String {
             let coupling = if j.ratio == 1.0 && j.offset == 0.0 {
                 h.dofs[j.dof].name.clone()
             } else {
-                format!("{:.4}·{} + {}", j.ratio, h.dofs[j.dof].name, fmt_value(j.kind, j.offset))
+                let r = format!("{:.4}", j.ratio);
+                let r = r.trim_end_matches('0').trim_end_matches('.');
+                let sign = if j.offset < 0.0 { "−" } else { "+" };
+                format!("{r}·{} {sign} {}", h.dofs[j.dof].name, fmt_value(j.kind, j.offset.abs()))
             };
             let _ = writeln!(
                 s,
-                "    joint {:<16} {:<9} q = {:<16} θ {:.1}°, d {:.1} mm, a {:.1} mm, α {:.1}°; q in [{}, {}]",
+                "    joint {:<16} {:<9} q = {:<20} θ {:.1}°, d {:.1} mm, a {:.1} mm, α {:.1}°; q in [{}, {}]",
                 j.name,
                 kind_name(j.kind),
                 coupling,

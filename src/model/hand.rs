@@ -133,7 +133,14 @@ pub struct Closing {
 }
 
 impl Chain {
-    /// Index of the last joint driven by the closing DOF (the joint the locator moves).
+    /// Indices of the joints of this chain driven by the closing DOF (for the Barrett hand the
+    /// proximal joint and its coupled distal joint), in order from the base.
+    pub fn closing_joints(&self) -> Vec<usize> {
+        let Some(c) = self.closing else { return Vec::new() };
+        (0..self.joints.len()).filter(|&i| self.joints[i].dof == c.dof).collect()
+    }
+
+    /// Index of the last joint driven by the closing DOF (the most distal joint it moves).
     pub fn closing_joint(&self) -> Option<usize> {
         let c = self.closing?;
         self.joints.iter().rposition(|j| j.dof == c.dof)
