@@ -199,3 +199,105 @@ fn material_override_file() {
     .unwrap();
     assert_eq!(Hand::load_with(&h, &t).unwrap().palm.material, "ice");
 }
+
+mod fuzz {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+        /// Replacing any number in a shipped hand file by an arbitrary value never panics: the
+        /// loader returns a hand or an error.
+        #[test]
+        fn hand_loader_never_panics(file in 0usize..3, which in 0usize..400,
+                                    value in prop_oneof![
+                                        Just("nan".to_string()), Just("-inf".to_string()), Just("0".to_string()),
+                                        Just("1e308".to_string()), Just("-1e-320".to_string()), Just("\"x\"".to_string()),
+                                        Just("[]".to_string()), Just("[1, 2]".to_string()), Just("{}".to_string()),
+                                        (-1e4f64..1e4).prop_map(|x| format!("{x}")),
+                                    ]) {
+            let name = ["barrett.toml", "dlr.toml", "gripper.toml"][file];
+            let text = std::fs::read_to_string(root().join("hands").join(name)).unwrap();
+            // Find the `which`-th "= <number>" and replace the number.
+            let mut spans = Vec::new();
+            for (i, _) in text.match_indices("= ") {
+                let rest = &text[i + 2..];
+                let n = rest.find(|c: char| !(c.is_ascii_digit() || c == '-' || c == '.')).unwrap_or(rest.len());
+                if n > 0 && rest[..n].parse::<f64>().is_ok() {
+                    spans.push((i + 2, i + 2 + n));
+                }
+            }
+            prop_assume!(!spans.is_empty());
+            let (a, b) = spans[which % spans.len()];
+            let mutated = format!("{}{}{}", &text[..a], value, &text[b..]);
+            let dir = tempfile::tempdir().unwrap();
+            let p = write(dir.path(), name, &mutated);
+            if let Ok(h) = Hand::load(&p) {
+                for d in &h.dofs {
+                    prop_assert!(d.min.is_finite() && d.max.is_finite() && d.min <= d.max);
+                    prop_assert!(d.default >= d.min && d.default <= d.max);
+                }
+            }
+        }
+    }
+}
+
+mod mesh_fuzz {
+    use super::*;
+    use grasp_opt::model::mesh_io::read_mesh;
+    use proptest::prelude::*;
+
+    fn line() -> impl Strategy<Value = String> {
+        let num = prop_oneof![
+            Just("0".to_string()),
+            Just("1".to_string()),
+            Just("-1".to_string()),
+            Just("nan".to_string()),
+            Just("1e999".to_string()),
+            Just("x".to_string()),
+            Just("3".to_string()),
+            Just("-7".to_string()),
+            Just("99999999999".to_string()),
+            Just("1/2/3".to_string()),
+            Just("2//1".to_string())
+        ];
+        (
+            prop_oneof![
+                Just("v"),
+                Just("f"),
+                Just("vn"),
+                Just("#"),
+                Just("OFF"),
+                Just("3"),
+                Just("4"),
+                Just("g")
+            ],
+            proptest::collection::vec(num, 0..5),
+        )
+            .prop_map(|(k, ns)| format!("{k} {}", ns.join(" ")))
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+        /// Garbage OBJ / OFF / STL files give an error or a mesh, never a panic.
+        #[test]
+        fn mesh_readers_never_panic(lines in proptest::collection::vec(line(), 0..12), ext in 0usize..3,
+                                    bytes in proptest::collection::vec(any::<u8>(), 0..200)) {
+            let dir = tempfile::tempdir().unwrap();
+            let name = ["m.obj", "m.off", "m.stl"][ext];
+            let p = dir.path().join(name);
+            if ext == 2 {
+                std::fs::write(&p, &bytes).unwrap();
+            } else {
+                std::fs::write(&p, lines.join("\n")).unwrap();
+            }
+            if let Ok(m) = read_mesh(&p) {
+                for t in &m.triangles {
+                    prop_assert!(t.iter().all(|&i| (i as usize) < m.vertices.len()));
+                }
+                let obj = write(dir.path(), "o.toml", &format!("mesh = \"{name}\"\nmaterial = \"wood\"\nmass = 1\n"));
+                let _ = Object::load(&obj);
+            }
+        }
+    }
+}

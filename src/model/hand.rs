@@ -533,6 +533,12 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         if let Some(b) = umax {
             max = max.min(b);
         }
+        if !(min.is_finite() && max.is_finite()) {
+            return Err(d.err(
+                "name",
+                format!("the range of DOF `{name}` is not finite ([{min}, {max}]); check its joints' limits and ratios"),
+            ));
+        }
         if min > max + 1e-12 {
             return Err(d.err(
                 "name",
