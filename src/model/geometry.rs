@@ -246,3 +246,46 @@ pub fn solid_hull(points: &[Point3<f64>]) -> Option<ConvexPolyhedron> {
     }
     ConvexPolyhedron::from_convex_mesh(v, &t)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pose(text: &str) -> Isometry3<f64> {
+        let t: toml::Table = text.parse().unwrap();
+        read_pose(&Tab { t: &t, at: "base", path: Path::new("t.toml") }, 0.001).unwrap()
+    }
+
+    #[test]
+    fn rotations_compose_intrinsically() {
+        // −90° about y, then −90° about the new z: x ↦ −y, y ↦ z (the Barrett F3 base).
+        let p = pose("translation = [0, -50, -1]\nrotate_deg = [[0, -90, 0], [0, 0, -90]]");
+        assert!((p.rotation * Vector3::x() + Vector3::y()).norm() < 1e-12);
+        assert!((p.rotation * Vector3::y() - Vector3::z()).norm() < 1e-12);
+        assert!((p.translation.vector - Vector3::new(0.0, -0.05, -0.001)).norm() < 1e-15);
+        // rpy: R = Rz(yaw)·Ry(pitch)·Rx(roll); yaw 90° maps x to y.
+        let p = pose("rpy_deg = [0, 0, 90]");
+        assert!((p.rotation * Vector3::x() - Vector3::y()).norm() < 1e-12);
+        let t: toml::Table = "rpy_deg = [0, 0, 90]\nrotate_deg = [[0, 0, 90]]".parse().unwrap();
+        let e = read_pose(&Tab { t: &t, at: "base", path: Path::new("t.toml") }, 1.0).unwrap_err();
+        assert!(e.to_string().contains("only one"), "{e}");
+    }
+
+    #[test]
+    fn round_primitives_have_the_right_extent() {
+        let c = capsule_points(1.0, 4.0, 12);
+        let xs = c.iter().map(|p| p.x);
+        assert_eq!(xs.clone().fold(f64::INFINITY, f64::min), -3.0);
+        assert_eq!(xs.fold(f64::NEG_INFINITY, f64::max), 3.0);
+        assert!(c.iter().all(|p| {
+            let q = Vector3::new(p.x - p.x.clamp(-2.0, 2.0), p.y, p.z);
+            (q.norm() - 1.0).abs() < 1e-12
+        }));
+        let s = sphere_points(2.0, 16);
+        assert!(s.iter().all(|p| (p.coords.norm() - 2.0).abs() < 1e-12));
+        assert!(solid_hull(&s).is_some());
+        assert!(solid_hull(&cylinder_points(1.0, 2.0, 8)).is_some());
+        let flat: Vec<Point3<f64>> = box_points([1.0, 1.0, 0.0]);
+        assert!(solid_hull(&flat).is_none());
+    }
+}
