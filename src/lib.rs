@@ -6,6 +6,7 @@
 //! `render` draws, and `cli` is the thin command-line layer.
 
 pub mod cli;
+pub mod contact;
 pub mod contact_set;
 pub mod error;
 pub mod kinematics;

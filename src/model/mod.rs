@@ -1,1 +1,7 @@
-//! Hand and object models, materials and the file formats that describe them.
+//! MOCK (replaced by the models branch at merge).
+pub mod hand;
+pub mod material;
+pub mod object;
+pub use hand::*;
+pub use material::MaterialTable;
+pub use object::Object;

@@ -1,0 +1,170 @@
+//! Tests of the contact locator on synthetic hands with known answers.
+
+use super::fixtures::*;
+use super::locate::*;
+use nalgebra::{Isometry3, Vector3};
+use rand::{Rng, SeedableRng};
+
+fn config(wrist: Isometry3<f64>, dofs: usize) -> Configuration {
+    Configuration { wrist, dofs: vec![0.0; dofs] }
+}
+
+/// The bar's far upper corner (0.1, 0.005) reaches the plane y = 0.05 − threshold at
+/// 0.1 sin q + 0.005 cos q = 0.0499: q = asin(0.0499 / r) − atan2(0.005, 0.1), r = |(0.1, 0.005)|.
+#[test]
+fn one_link_stops_at_the_analytic_angle() {
+    let hand = one_link_hand();
+    let object = box_object([-0.5, 0.05, -0.5], [0.5, 0.3, 0.5]);
+    let located = locate(
+        &hand,
+        &object,
+        &config(Isometry3::identity(), 1),
+        &LocateOptions::default(),
+        &mut LocatorState::default(),
+    );
+    let r = (0.1f64 * 0.1 + 0.005 * 0.005).sqrt();
+    let expected = (0.0499 / r).asin() - 0.005f64.atan2(0.1);
+    assert!(located.infeasible.is_none());
+    assert!((located.dofs[0] - expected).abs() < 1e-6, "{} vs {expected}", located.dofs[0]);
+    assert_eq!(located.fingers[0].stopped_by, vec![0]);
+    assert!(located.queries < 40, "{} queries", located.queries);
+}
+
+/// A plate 0.2 mm thick across the sweep stops the finger: it is never stepped through.
+#[test]
+fn a_thin_plate_is_not_stepped_through() {
+    let hand = one_link_hand();
+    let object = box_object([0.02, 0.0499, -0.5], [0.5, 0.0501, 0.5]);
+    let located = locate(
+        &hand,
+        &object,
+        &config(Isometry3::identity(), 1),
+        &LocateOptions::default(),
+        &mut LocatorState::default(),
+    );
+    assert_eq!(located.fingers[0].stopped_by, vec![0]);
+    assert!(located.dofs[0] < 0.5, "{}", located.dofs[0]);
+}
+
+#[test]
+fn a_finger_that_misses_reaches_its_limit() {
+    let hand = one_link_hand();
+    let object = box_object([0.3, 0.3, 0.3], [0.5, 0.5, 0.5]);
+    let located = locate(
+        &hand,
+        &object,
+        &config(Isometry3::identity(), 1),
+        &LocateOptions::default(),
+        &mut LocatorState::default(),
+    );
+    assert!(located.fingers[0].reached_limit);
+    assert!(located.fingers[0].stopped_by.is_empty());
+    assert!((located.dofs[0] - 2.0).abs() < 1e-12);
+}
+
+#[test]
+fn a_palm_inside_the_object_is_infeasible() {
+    let hand = one_link_hand();
+    let object = box_object([-0.5, -0.5, -0.5], [0.5, 0.5, 0.5]);
+    let located = locate(
+        &hand,
+        &object,
+        &config(Isometry3::identity(), 1),
+        &LocateOptions::default(),
+        &mut LocatorState::default(),
+    );
+    let reason = located.infeasible.expect("infeasible");
+    assert!(reason.contains("palm"), "{reason}");
+}
+
+#[test]
+fn a_link_through_the_object_is_infeasible() {
+    let hand = one_link_hand();
+    let object = box_object([0.05, -0.02, -0.02], [0.08, 0.02, 0.02]);
+    let located = locate(
+        &hand,
+        &object,
+        &config(Isometry3::identity(), 1),
+        &LocateOptions::default(),
+        &mut LocatorState::default(),
+    );
+    let reason = located.infeasible.expect("infeasible");
+    assert!(reason.contains("bar"), "{reason}");
+}
+
+/// A box over the proximal link's path: the proximal link stops, and with breakaway the distal
+/// link closes on until it touches too; without breakaway it stays at the coupled value.
+#[test]
+fn breakaway_lets_the_distal_link_close_on() {
+    let object = box_object([0.0, 0.03, -0.5], [0.04, 0.3, 0.5]);
+    let with = locate(
+        &two_link_hand(true),
+        &object,
+        &config(Isometry3::identity(), 1),
+        &LocateOptions::default(),
+        &mut LocatorState::default(),
+    );
+    let without = locate(
+        &two_link_hand(false),
+        &object,
+        &config(Isometry3::identity(), 1),
+        &LocateOptions::default(),
+        &mut LocatorState::default(),
+    );
+    assert_eq!(without.fingers[0].stopped_by, vec![0]);
+    assert_eq!(with.fingers[0].stopped_by[0], 0);
+    assert!(
+        (with.joints[0][0] - without.joints[0][0]).abs() < 1e-9,
+        "proximal joint stops at the same angle"
+    );
+    assert!(
+        with.joints[0][1] > without.joints[0][1] + 0.1,
+        "distal closes on: {:?} vs {:?}",
+        with.joints,
+        without.joints
+    );
+    assert!(
+        (without.joints[0][1] - without.joints[0][0] / 3.0).abs() < 1e-12,
+        "coupled without breakaway"
+    );
+}
+
+/// Warm search over a random walk of small wrist steps gives the cold answer with fewer queries,
+/// including steps that bring the object closer so the contact comes earlier.
+#[test]
+fn warm_search_matches_cold_with_fewer_queries() {
+    let hand = two_link_hand(true);
+    let object = box_object([-0.02, 0.06, -0.5], [0.2, 0.3, 0.5]);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut warm_state = LocatorState::default();
+    let mut wrist = Isometry3::identity();
+    let warm = LocateOptions::default();
+    let cold = LocateOptions { search: ContactSearch::Cold, ..warm };
+    let (mut warm_queries, mut cold_queries) = (0, 0);
+    for step in 0..60 {
+        let t = Vector3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        ) * 1e-4;
+        let r = Vector3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        ) * 1e-3;
+        wrist = Isometry3::new(t, r) * wrist;
+        let c = config(wrist, 1);
+        let a = locate(&hand, &object, &c, &warm, &mut warm_state);
+        let b = locate(&hand, &object, &c, &cold, &mut LocatorState::default());
+        for (ja, jb) in a.joints[0].iter().zip(&b.joints[0]) {
+            assert!((ja - jb).abs() < 1e-6, "step {step}: warm {:?} cold {:?}", a.joints, b.joints);
+        }
+        assert_eq!(a.fingers, b.fingers, "step {step}");
+        if step > 0 {
+            warm_queries += a.queries;
+            cold_queries += b.queries;
+        }
+    }
+    eprintln!("warm {warm_queries} cold {cold_queries}");
+    assert!(warm_queries * 2 < cold_queries, "warm {warm_queries} cold {cold_queries}");
+}

@@ -1,0 +1,11 @@
+//! Contacts: closing the fingers until they touch ([`locate`]) and turning the touching link
+//! patches into point contacts with normals and friction ([`analyse`]).
+
+pub mod locate;
+
+pub use locate::{locate, Configuration, ContactSearch, LocateOptions, Located, LocatorState};
+
+#[cfg(test)]
+mod fixtures;
+#[cfg(test)]
+mod locate_tests;
