@@ -1,0 +1,263 @@
+//! Contact analysis: the patches between touching links and the object, classified as point,
+//! line or plane contacts, turned into point contacts with normals and friction.
+//!
+//! For each link piece within the contact threshold, parry's contact manifold against the object
+//! mesh gives the patch's corner points, each with the pair of features that touch:
+//! - one feature is a face: the normal is that face's normal (parry's manifold normal);
+//! - edge on edge: the normal is along the cross product of the two edges (parry's closest-point
+//!   direction, which is perpendicular to both);
+//! - vertex on edge, vertex on vertex: no tangent plane; the point is discarded as unstable.
+//!
+//! A link's points are grouped by normal (cos > [`SAME_NORMAL_COS`]); within a group, points
+//! closer than the merge distance are merged and the rest reduced to the corners of their 2-D
+//! convex hull. A group of one point is a point contact, two a line contact, more a plane contact.
+//! Normals point into the object: the direction the link pushes.
+
+use crate::contact_set::{ContactSet, PointContact, DEFAULT_CONE_EDGES};
+use crate::kinematics;
+use crate::model::{Hand, Link, MaterialTable, Object};
+use nalgebra::{Isometry3, Point3, Vector3};
+use parry3d_f64::query::{ContactManifold, DefaultQueryDispatcher, PersistentQueryDispatcher};
+use parry3d_f64::shape::Shape;
+
+/// Normals within this cosine belong to one contact patch.
+pub const SAME_NORMAL_COS: f64 = 0.999;
+/// The default distance below which two contact points are merged (m).
+pub const DEFAULT_MERGE_DISTANCE: f64 = 1e-3;
+
+/// The kind of a contact patch, by its number of corners.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ContactKind {
+    /// A single point.
+    Point,
+    /// Two points: a segment.
+    Line,
+    /// Three or more points: a polygon.
+    Plane,
+}
+
+/// One contact patch between a link and the object.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkContact {
+    /// The link's name.
+    pub link: String,
+    /// The chain of the link; `None` for the palm.
+    pub chain: Option<usize>,
+    /// Point, line or plane.
+    pub kind: ContactKind,
+    /// The patch corners in the object frame (m).
+    pub points: Vec<Point3<f64>>,
+    /// Unit normal into the object.
+    pub normal: Vector3<f64>,
+    /// The friction coefficient between the link's and the object's materials.
+    pub mu: f64,
+}
+
+/// Settings of the contact analysis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AnalyseOptions {
+    /// Points farther apart than this are separate contacts (m).
+    pub prediction: f64,
+    /// Points closer than this are merged (m).
+    pub merge_distance: f64,
+}
+
+/// All contacts of a grasp.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Analysis {
+    /// The contact patches.
+    pub contacts: Vec<LinkContact>,
+    /// Points discarded as unstable (vertex on edge, vertex on vertex).
+    pub discarded: usize,
+}
+
+/// Finds and classifies every contact between the hand (at `wrist` with `joints`) and the object.
+pub fn analyse(
+    hand: &Hand,
+    object: &Object,
+    wrist: &Isometry3<f64>,
+    joints: &[Vec<f64>],
+    materials: &MaterialTable,
+    options: &AnalyseOptions,
+) -> Analysis {
+    let poses = kinematics::forward(hand, wrist, joints);
+    let mut analysis = Analysis::default();
+    let links = std::iter::once((None, &hand.palm, poses.palm)).chain(
+        hand.chains.iter().enumerate().flat_map(|(c, chain)| {
+            chain.links.iter().zip(&poses.chains[c].links).map(move |(l, p)| (Some(c), l, *p))
+        }),
+    );
+    for (chain, link, pose) in links {
+        let (points, discarded) = link_points(link, &pose, object, options.prediction);
+        analysis.discarded += discarded;
+        // Friction: the loaders check both materials against the table, so this is found.
+        let mu = materials.mu(&link.material, &object.material).unwrap_or(0.0);
+        for (normal, group) in group_by_normal(points) {
+            let corners = patch_corners(&group, &normal, options.merge_distance);
+            let kind = match corners.len() {
+                1 => ContactKind::Point,
+                2 => ContactKind::Line,
+                _ => ContactKind::Plane,
+            };
+            analysis.contacts.push(LinkContact {
+                link: link.name.clone(),
+                chain,
+                kind,
+                points: corners,
+                normal,
+                mu,
+            });
+        }
+    }
+    analysis
+}
+
+/// The contact points (object frame) and their normals between `link` at `pose` and the object
+/// within `prediction`, and the number of unstable points discarded.
+fn link_points(
+    link: &Link,
+    pose: &Isometry3<f64>,
+    object: &Object,
+    prediction: f64,
+) -> (Vec<(Point3<f64>, Vector3<f64>)>, usize) {
+    let mut points = Vec::new();
+    let mut discarded = 0;
+    let dispatcher = DefaultQueryDispatcher;
+    for piece in &link.pieces {
+        let piece_pose = pose * piece.local;
+        let mut manifolds: Vec<ContactManifold<(), ()>> = Vec::new();
+        let pos12 = piece_pose.inverse();
+        if dispatcher
+            .contact_manifolds(
+                &pos12,
+                &piece.shape as &dyn Shape,
+                &object.mesh as &dyn Shape,
+                prediction,
+                &mut manifolds,
+                &mut None,
+            )
+            .is_err()
+        {
+            continue;
+        }
+        for manifold in &manifolds {
+            let normal = (piece_pose.rotation * manifold.local_n1).normalize();
+            if !normal.iter().all(|x| x.is_finite()) {
+                continue;
+            }
+            for contact in &manifold.points {
+                if contact.dist > prediction {
+                    continue;
+                }
+                let stable = contact.fid1.is_face()
+                    || contact.fid2.is_face()
+                    || (contact.fid1.is_edge() && contact.fid2.is_edge())
+                    || contact.fid1.is_unknown()
+                    || contact.fid2.is_unknown();
+                if !stable {
+                    discarded += 1;
+                    continue;
+                }
+                let on_object = manifold.subshape_pos2.map_or(contact.local_p2, |p| p * contact.local_p2);
+                points.push((on_object, normal));
+            }
+        }
+    }
+    (points, discarded)
+}
+
+/// Groups points whose normals agree (cos > [`SAME_NORMAL_COS`]); each group's normal is the
+/// normalised mean of its members'.
+fn group_by_normal(points: Vec<(Point3<f64>, Vector3<f64>)>) -> Vec<(Vector3<f64>, Vec<Point3<f64>>)> {
+    let mut groups: Vec<(Vector3<f64>, Vector3<f64>, Vec<Point3<f64>>)> = Vec::new();
+    for (p, n) in points {
+        match groups.iter_mut().find(|(first, _, _)| first.dot(&n) > SAME_NORMAL_COS) {
+            Some((_, sum, members)) => {
+                *sum += n;
+                members.push(p);
+            }
+            None => groups.push((n, n, vec![p])),
+        }
+    }
+    groups.into_iter().map(|(_, sum, members)| (sum.normalize(), members)).collect()
+}
+
+/// Merges points closer than `merge` and keeps the corners of their convex hull in the plane
+/// perpendicular to `normal` (all of them when they are collinear: the two ends).
+fn patch_corners(points: &[Point3<f64>], normal: &Vector3<f64>, merge: f64) -> Vec<Point3<f64>> {
+    let mut merged: Vec<Point3<f64>> = Vec::new();
+    for p in points {
+        if merged.iter().all(|q| (p - q).norm() >= merge) {
+            merged.push(*p);
+        }
+    }
+    if merged.len() <= 2 {
+        return merged;
+    }
+    let t1 = crate::quality::wrench::default_tangent(normal);
+    let t2 = normal.cross(&t1);
+    let origin = merged[0];
+    let planar: Vec<(f64, f64)> = merged.iter().map(|p| ((p - origin).dot(&t1), (p - origin).dot(&t2))).collect();
+    hull_2d(&planar).into_iter().map(|i| merged[i]).collect()
+}
+
+/// Indices of the convex hull corners of 2-D points (Andrew's monotone chain), counter-clockwise.
+/// Collinear points give the two extremes.
+fn hull_2d(points: &[(f64, f64)]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by(|&a, &b| points[a].0.total_cmp(&points[b].0).then(points[a].1.total_cmp(&points[b].1)));
+    let scale = points.iter().map(|p| p.0.abs().max(p.1.abs())).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    let cross = |o: usize, a: usize, b: usize| {
+        let (o, a, b) = (points[o], points[a], points[b]);
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let tolerance = 1e-12 * scale * scale;
+    let mut hull: Vec<usize> = Vec::new();
+    for pass in 0..2 {
+        let start = hull.len();
+        let sequence: Vec<usize> = if pass == 0 { order.clone() } else { order.iter().rev().copied().collect() };
+        for i in sequence {
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], i) <= tolerance {
+                hull.pop();
+            }
+            hull.push(i);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+/// The contact set of `analysis` for the quality measures: every patch corner as a point contact,
+/// the object's centre of mass as torque origin and ρ as torque radius.
+pub fn contact_set(analysis: &Analysis, object: &Object, cone_edges: Option<usize>) -> ContactSet {
+    ContactSet {
+        cone_edges: cone_edges.unwrap_or(DEFAULT_CONE_EDGES),
+        torque_origin: object.center_of_mass,
+        torque_radius: object.max_radius,
+        contacts: analysis
+            .contacts
+            .iter()
+            .flat_map(|c| {
+                c.points.iter().map(|p| PointContact { position: *p, normal: c.normal, mu: c.mu, tangent: None })
+            })
+            .collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hull_2d_keeps_corners_and_drops_interior_and_collinear_points() {
+        let square = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0), (0.5, 0.5), (0.5, 0.0)];
+        let mut hull = hull_2d(&square);
+        hull.sort();
+        assert_eq!(hull, vec![0, 1, 2, 3]);
+        let line = [(0.0, 0.0), (2.0, 0.0), (1.0, 0.0)];
+        let mut ends = hull_2d(&line);
+        ends.sort();
+        assert_eq!(ends, vec![0, 1]);
+    }
+}
