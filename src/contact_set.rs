@@ -34,3 +34,207 @@ pub struct ContactSet {
     /// The point contacts.
     pub contacts: Vec<PointContact>,
 }
+
+use crate::{Error, Result};
+use serde_json::{json, Map, Value};
+use std::path::Path;
+
+const TOP_KEYS: [&str; 4] = ["cone_edges", "torque_origin", "torque_radius", "contacts"];
+const CONTACT_KEYS: [&str; 4] = ["position", "normal", "mu", "tangent"];
+
+fn number(path: &Path, field: &str, v: &Value) -> Result<f64> {
+    let x = v
+        .as_f64()
+        .ok_or_else(|| Error::invalid(path, field, format!("expected a number, found {v}")))?;
+    if !x.is_finite() {
+        return Err(Error::invalid(path, field, "must be finite"));
+    }
+    Ok(x)
+}
+
+fn vec3(path: &Path, field: &str, v: &Value) -> Result<Vector3<f64>> {
+    let a = v.as_array().filter(|a| a.len() == 3).ok_or_else(|| {
+        Error::invalid(path, field, format!("expected an array of 3 numbers, found {v}"))
+    })?;
+    let mut out = Vector3::zeros();
+    for (i, x) in a.iter().enumerate() {
+        out[i] = number(path, &format!("{field}[{i}]"), x)?;
+    }
+    Ok(out)
+}
+
+fn check_keys(path: &Path, prefix: &str, obj: &Map<String, Value>, allowed: &[&str]) -> Result<()> {
+    for k in obj.keys() {
+        if !allowed.contains(&k.as_str()) {
+            return Err(Error::invalid(
+                path,
+                format!("{prefix}{k}"),
+                format!("unknown field (expected one of: {})", allowed.join(", ")),
+            ));
+        }
+    }
+    Ok(())
+}
+
+impl ContactSet {
+    /// Parses a contact set from its JSON text; `path` names the file in errors.
+    ///
+    /// Format: `{"cone_edges": 8, "torque_origin": [x, y, z], "torque_radius": ρ, "contacts":
+    /// [{"position": [x, y, z], "normal": [nx, ny, nz], "mu": μ, "tangent": [tx, ty, tz]}]}`.
+    /// Optional, with defaults: `cone_edges` ([`DEFAULT_CONE_EDGES`]), `torque_origin` (the
+    /// origin), `torque_radius` (the largest distance from the torque origin to a contact),
+    /// `tangent` (DESIGN.md's recipe). Normals are normalised; a given tangent is projected onto
+    /// the contact plane and normalised. Unknown fields are errors (they are usually typos).
+    pub fn from_json_str(text: &str, path: &Path) -> Result<ContactSet> {
+        let root: Value = serde_json::from_str(text).map_err(|e| {
+            Error::syntax(
+                path,
+                format!("invalid JSON at line {}, column {}: {e}", e.line(), e.column()),
+            )
+        })?;
+        let obj = root
+            .as_object()
+            .ok_or_else(|| Error::invalid(path, "(top level)", "expected a JSON object"))?;
+        check_keys(path, "", obj, &TOP_KEYS)?;
+        let cone_edges = match obj.get("cone_edges") {
+            None => DEFAULT_CONE_EDGES,
+            Some(v) => {
+                let m = v.as_u64().ok_or_else(|| {
+                    Error::invalid(
+                        path,
+                        "cone_edges",
+                        format!("expected a whole number >= 3, found {v}"),
+                    )
+                })?;
+                if m < 3 {
+                    return Err(Error::invalid(
+                        path,
+                        "cone_edges",
+                        format!("must be at least 3, found {m}"),
+                    ));
+                }
+                if m > 4096 {
+                    return Err(Error::invalid(
+                        path,
+                        "cone_edges",
+                        format!("must be at most 4096, found {m}"),
+                    ));
+                }
+                m as usize
+            }
+        };
+        let torque_origin = match obj.get("torque_origin") {
+            None => Point3::origin(),
+            Some(v) => Point3::from(vec3(path, "torque_origin", v)?),
+        };
+        let list = obj
+            .get("contacts")
+            .ok_or_else(|| {
+                Error::invalid(path, "contacts", "missing (a list of contacts is required)")
+            })?
+            .as_array()
+            .ok_or_else(|| Error::invalid(path, "contacts", "expected an array of contacts"))?;
+        if list.is_empty() {
+            return Err(Error::invalid(path, "contacts", "no contacts: at least one is required"));
+        }
+        let mut contacts = Vec::with_capacity(list.len());
+        for (i, c) in list.iter().enumerate() {
+            let field = |name: &str| format!("contacts[{i}].{name}");
+            let co = c.as_object().ok_or_else(|| {
+                Error::invalid(path, format!("contacts[{i}]"), "expected an object")
+            })?;
+            check_keys(path, &format!("contacts[{i}]."), co, &CONTACT_KEYS)?;
+            let get = |name: &str| {
+                co.get(name).ok_or_else(|| Error::invalid(path, field(name), "missing"))
+            };
+            let position = Point3::from(vec3(path, &field("position"), get("position")?)?);
+            let normal = vec3(path, &field("normal"), get("normal")?)?;
+            let len = normal.norm();
+            if !(len > 1e-12) {
+                return Err(Error::invalid(path, field("normal"), "has zero length"));
+            }
+            let normal = normal / len;
+            let mu = number(path, &field("mu"), get("mu")?)?;
+            if mu < 0.0 {
+                return Err(Error::invalid(path, field("mu"), format!("must be >= 0, found {mu}")));
+            }
+            let tangent = match co.get("tangent") {
+                None | Some(Value::Null) => None,
+                Some(v) => {
+                    let t = vec3(path, &field("tangent"), v)?;
+                    let tn = t.norm();
+                    let t = t - normal * normal.dot(&t);
+                    if !(tn > 0.0) || !(t.norm() > 1e-6 * tn) {
+                        return Err(Error::invalid(
+                            path,
+                            field("tangent"),
+                            "has zero length or is parallel to the normal",
+                        ));
+                    }
+                    Some(t.normalize())
+                }
+            };
+            contacts.push(PointContact { position, normal, mu, tangent });
+        }
+        let torque_radius = match obj.get("torque_radius") {
+            Some(v) => {
+                let r = number(path, "torque_radius", v)?;
+                if !(r > 0.0) {
+                    return Err(Error::invalid(
+                        path,
+                        "torque_radius",
+                        format!("must be > 0, found {r}"),
+                    ));
+                }
+                r
+            }
+            None => {
+                let r = contacts
+                    .iter()
+                    .map(|c| (c.position - torque_origin).norm())
+                    .fold(0.0, f64::max);
+                if !(r > 0.0) {
+                    return Err(Error::invalid(
+                        path,
+                        "torque_radius",
+                        "defaults to the largest contact distance from the torque origin, which is 0: give it",
+                    ));
+                }
+                r
+            }
+        };
+        Ok(ContactSet { cone_edges, torque_origin, torque_radius, contacts })
+    }
+
+    /// Reads a contact set from a JSON file (see [`ContactSet::from_json_str`]).
+    pub fn load(path: &Path) -> Result<ContactSet> {
+        let text = crate::error::read_text(path)?;
+        Self::from_json_str(&text, path)
+    }
+
+    /// The JSON form [`ContactSet::from_json_str`] reads, with every optional field written out
+    /// (a contact without a tangent gets the default recipe's tangent, which gives the same
+    /// wrenches).
+    pub fn to_json(&self) -> Value {
+        let v3 = |v: &Vector3<f64>| json!([v.x, v.y, v.z]);
+        let contacts: Vec<Value> = self
+            .contacts
+            .iter()
+            .map(|c| {
+                let mut o = Map::new();
+                o.insert("position".into(), v3(&c.position.coords));
+                o.insert("normal".into(), v3(&c.normal));
+                o.insert("mu".into(), json!(c.mu));
+                let t = c.tangent.unwrap_or_else(|| crate::quality::default_tangent(&c.normal));
+                o.insert("tangent".into(), v3(&t));
+                Value::Object(o)
+            })
+            .collect();
+        json!({
+            "cone_edges": self.cone_edges,
+            "torque_origin": v3(&self.torque_origin.coords),
+            "torque_radius": self.torque_radius,
+            "contacts": contacts,
+        })
+    }
+}

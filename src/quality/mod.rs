@@ -11,3 +11,11 @@
 /// Wrenches are normalised (unit normal force, torques divided by ρ), so this is an absolute
 /// distance in wrench space.
 pub const FORCE_CLOSURE_TOLERANCE: f64 = 1e-9;
+
+pub mod hull;
+pub mod metrics;
+pub mod wrench;
+
+pub use hull::{Facet, Hull, HullError, HullOptions};
+pub use metrics::{evaluate, evaluate_wrenches, nearest_point, Quality, QualityOptions};
+pub use wrench::{default_tangent, primitive_wrenches};

@@ -1,0 +1,281 @@
+//! Force closure, ε, v, signed distance and the worst-case wrench of a wrench set.
+
+use super::hull::{complement_normal, Hull, HullError, HullOptions};
+use super::wrench::primitive_wrenches;
+use super::FORCE_CLOSURE_TOLERANCE;
+use crate::contact_set::ContactSet;
+use nalgebra::{DMatrix, DVector, Vector6};
+use serde::Serialize;
+
+/// What to compute besides force closure and ε.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QualityOptions {
+    /// Report the hull volume v (default true). When false, `volume` is reported as 0.
+    pub compute_volume: bool,
+}
+
+impl Default for QualityOptions {
+    fn default() -> Self {
+        QualityOptions { compute_volume: true }
+    }
+}
+
+/// The quality of a grasp (see the module documentation of [`crate::quality`] for the shared
+/// definitions).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Quality {
+    /// The origin is strictly inside the 6-D hull: `signed_distance > FORCE_CLOSURE_TOLERANCE`.
+    pub force_closure: bool,
+    /// Ferrari–Canny ε: `signed_distance` with force closure, else 0.
+    pub epsilon: f64,
+    /// Hull volume v (0 when the hull is not 6-D, or when not computed).
+    pub volume: f64,
+    /// min over unit u of max_i u·w_i: ε inside, −(distance from the origin to the hull) outside.
+    pub signed_distance: f64,
+    /// The minimising unit direction u (the closest facet's outward normal when inside); the
+    /// wrench hardest to resist is −u.
+    pub worst_wrench: [f64; 6],
+    /// Number of (simplicial) hull facets; 0 when the hull is not 6-D.
+    pub facets: usize,
+    /// Number of primitive wrenches.
+    pub wrenches: usize,
+    /// Why the grasp is not force closure (`None` when it is).
+    pub reason: Option<String>,
+}
+
+/// Measures a contact set: its primitive wrenches, then [`evaluate_wrenches`].
+pub fn evaluate(set: &ContactSet, options: &QualityOptions) -> Quality {
+    if set.contacts.is_empty() {
+        return not_closure(0, "no contacts".into(), 0.0, [0.0; 6]);
+    }
+    evaluate_wrenches(&primitive_wrenches(set), options)
+}
+
+fn not_closure(wrenches: usize, reason: String, signed_distance: f64, worst: [f64; 6]) -> Quality {
+    Quality {
+        force_closure: false,
+        epsilon: 0.0,
+        volume: 0.0,
+        signed_distance,
+        worst_wrench: worst,
+        facets: 0,
+        wrenches,
+        reason: Some(reason),
+    }
+}
+
+fn arr(v: &Vector6<f64>) -> [f64; 6] {
+    [v[0], v[1], v[2], v[3], v[4], v[5]]
+}
+
+/// The worst direction and signed distance when the origin is outside (or on the boundary of)
+/// the hull: −p/|p| and −|p| with p the nearest hull point; `None` when p is (numerically) the
+/// origin.
+fn outside(wrenches: &[Vector6<f64>]) -> Option<(f64, Vector6<f64>)> {
+    let p = nearest_point(wrenches)?;
+    let d = p.norm();
+    (d > FORCE_CLOSURE_TOLERANCE).then(|| (-d, -p / d))
+}
+
+/// Measures a set of primitive wrenches (torques already divided by ρ).
+pub fn evaluate_wrenches(wrenches: &[Vector6<f64>], options: &QualityOptions) -> Quality {
+    let n = wrenches.len();
+    if n == 0 {
+        return not_closure(0, "no contacts".into(), 0.0, [0.0; 6]);
+    }
+    if wrenches.iter().any(|w| w.iter().any(|c| !c.is_finite())) {
+        return not_closure(n, "a wrench is not finite".into(), 0.0, [0.0; 6]);
+    }
+    let opt = HullOptions::default();
+    match Hull::<6>::with_options(wrenches, &opt) {
+        Ok(hull) => {
+            let (fi, d) = hull.nearest_facet(&Vector6::zeros()).unwrap_or((0, 0.0));
+            let volume = if options.compute_volume { hull.volume() } else { 0.0 };
+            let facets = hull.facets().len();
+            let normal = hull.facets().get(fi).map(|f| f.normal).unwrap_or_else(Vector6::zeros);
+            if d > FORCE_CLOSURE_TOLERANCE {
+                return Quality {
+                    force_closure: true,
+                    epsilon: d,
+                    volume,
+                    signed_distance: d,
+                    worst_wrench: arr(&normal),
+                    facets,
+                    wrenches: n,
+                    reason: None,
+                };
+            }
+            let (sd, worst, reason) = if d > 0.0 {
+                (d, normal, format!("origin within {d:.3e} of the hull boundary"))
+            } else {
+                match outside(wrenches) {
+                    Some((sd, u)) => (sd, u, format!("origin outside the hull by {:.4}", -sd)),
+                    None => (0.0, normal, "origin on the hull boundary".into()),
+                }
+            };
+            Quality {
+                force_closure: false,
+                epsilon: 0.0,
+                volume,
+                signed_distance: sd,
+                worst_wrench: arr(&worst),
+                facets,
+                wrenches: n,
+                reason: Some(reason),
+            }
+        }
+        Err(HullError::RankDeficient { .. }) | Err(HullError::TooFewPoints { .. }) => {
+            // A flat set: the origin is at best on it (signed distance 0), else outside.
+            let rank = super::hull::rank(wrenches, rank_tol(wrenches)).min(5);
+            let reason = format!("wrenches span only {rank} dimensions");
+            match outside(wrenches) {
+                Some((sd, u)) => not_closure(
+                    n,
+                    format!("{reason}; origin outside the hull by {:.4}", -sd),
+                    sd,
+                    arr(&u),
+                ),
+                None => {
+                    let u = complement_normal(wrenches, rank_tol(wrenches))
+                        .unwrap_or_else(Vector6::zeros);
+                    // Orient u so that h(u) = u·w ≤ 0 (it is constant on the flat).
+                    let u = if u.dot(&wrenches[0]) > 0.0 { -u } else { u };
+                    not_closure(n, reason, 0.0, arr(&u))
+                }
+            }
+        }
+        Err(e) => {
+            let (sd, u) = outside(wrenches).unwrap_or((0.0, Vector6::zeros()));
+            not_closure(n, format!("hull failed: {e}"), sd, arr(&u))
+        }
+    }
+}
+
+/// The rank tolerance the hull uses for this wrench set (relative 1e-10 of its scale).
+fn rank_tol(w: &[Vector6<f64>]) -> f64 {
+    let c = w.iter().fold(Vector6::zeros(), |a, p| a + p) / w.len().max(1) as f64;
+    let scale = w.iter().map(|p| (p - c).amax()).fold(0.0, f64::max);
+    HullOptions::default().rank_tol * scale.max(f64::MIN_POSITIVE)
+}
+
+/// The point of the convex hull of `wrenches` nearest to the origin.
+///
+/// Solved with clarabel as a second-order-cone program over the convex weights
+/// (min t s.t. |Wλ| ≤ t, λ ≥ 0, Σλ = 1; equivalent to min |Wλ|² but accurate in the distance
+/// itself), then polished: the exact minimum-norm point of the affine hull of the active
+/// wrenches replaces it when its weights are non-negative and it is no farther. `None` for an
+/// empty set or when the solver fails.
+pub fn nearest_point(wrenches: &[Vector6<f64>]) -> Option<Vector6<f64>> {
+    use clarabel::algebra::CscMatrix;
+    use clarabel::solver::{
+        DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SecondOrderConeT, SolverStatus,
+        ZeroConeT,
+    };
+    let n = wrenches.len();
+    if n == 0 {
+        return None;
+    }
+    if n == 1 {
+        return Some(wrenches[0]);
+    }
+    // Variables x = (λ_0..λ_{n-1}, y_0..y_5, t).
+    let nv = n + 7;
+    let it = n + 6;
+    // Rows: 0..6 Wλ − y = 0; 6 Σλ = 1; 7..7+n −λ ≤ 0; then SOC rows (t, y): −t, −y.
+    let m = 7 + n + 7;
+    let mut colptr = Vec::with_capacity(nv + 1);
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    colptr.push(0);
+    for (i, w) in wrenches.iter().enumerate() {
+        for k in 0..6 {
+            if w[k] != 0.0 {
+                rowval.push(k);
+                nzval.push(w[k]);
+            }
+        }
+        rowval.push(6);
+        nzval.push(1.0);
+        rowval.push(7 + i);
+        nzval.push(-1.0);
+        colptr.push(rowval.len());
+    }
+    for k in 0..6 {
+        rowval.push(k);
+        nzval.push(-1.0);
+        rowval.push(7 + n + 1 + k);
+        nzval.push(-1.0);
+        colptr.push(rowval.len());
+    }
+    rowval.push(7 + n);
+    nzval.push(-1.0);
+    colptr.push(rowval.len());
+    let a = CscMatrix::new(m, nv, colptr, rowval, nzval);
+    let p = CscMatrix::zeros((nv, nv));
+    let mut q = vec![0.0; nv];
+    q[it] = 1.0;
+    let mut b = vec![0.0; m];
+    b[6] = 1.0;
+    let cones = [ZeroConeT(7), NonnegativeConeT(n), SecondOrderConeT(7)];
+    let settings = DefaultSettings {
+        verbose: false,
+        tol_gap_abs: 1e-11,
+        tol_gap_rel: 1e-11,
+        tol_feas: 1e-11,
+        max_iter: 200,
+        ..DefaultSettings::default()
+    };
+    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).ok()?;
+    solver.solve();
+    let status = solver.solution.status;
+    if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+        return None;
+    }
+    let x = &solver.solution.x;
+    let mut lambda: Vec<f64> = x[..n].iter().map(|&v| v.max(0.0)).collect();
+    let s: f64 = lambda.iter().sum();
+    if !(s > 0.0) || !s.is_finite() {
+        return None;
+    }
+    lambda.iter_mut().for_each(|v| *v /= s);
+    let mut best: Vector6<f64> =
+        wrenches.iter().zip(&lambda).fold(Vector6::zeros(), |acc, (w, &l)| acc + w * l);
+    if let Some(polished) = polish(wrenches, &lambda) {
+        if polished.norm() <= best.norm() + 1e-12 {
+            best = polished;
+        }
+    }
+    Some(best)
+}
+
+/// Exact minimum-norm point of the affine hull of the wrenches with noticeable weight, if its
+/// affine weights are all non-negative (then it is the nearest hull point up to rounding).
+fn polish(wrenches: &[Vector6<f64>], lambda: &[f64]) -> Option<Vector6<f64>> {
+    let lmax = lambda.iter().copied().fold(0.0, f64::max);
+    let active: Vec<usize> = (0..lambda.len()).filter(|&i| lambda[i] > 1e-6 * lmax).collect();
+    let k = active.len();
+    if k == 0 || k > 7 {
+        return None;
+    }
+    // min |s0 + E μ|², E columns s_j − s0; then weights (1 − Σμ, μ).
+    let s0 = wrenches[active[0]];
+    if k == 1 {
+        return Some(s0);
+    }
+    let e = DMatrix::from_fn(6, k - 1, |r, c| wrenches[active[c + 1]][r] - s0[r]);
+    let rhs = -DVector::from_column_slice(s0.as_slice());
+    let svd = e.clone().svd(true, true);
+    let mu = svd.solve(&rhs, 1e-12).ok()?;
+    let w0 = 1.0 - mu.sum();
+    if w0 < -1e-12 || mu.iter().any(|&v| v < -1e-12) {
+        return None;
+    }
+    let p = e * &mu + DVector::from_column_slice(s0.as_slice());
+    let p = Vector6::from_column_slice(p.as_slice());
+    // Optimality certificate: p·w_i ≥ |p|² for every wrench (within rounding).
+    let pn2 = p.norm_squared();
+    if wrenches.iter().any(|w| p.dot(w) < pn2 - 1e-10) {
+        return None;
+    }
+    Some(p)
+}

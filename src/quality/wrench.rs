@@ -1,0 +1,49 @@
+//! Friction pyramids and primitive wrenches (DESIGN.md conventions).
+
+use crate::contact_set::ContactSet;
+use nalgebra::{Vector3, Vector6};
+
+/// DESIGN.md's default first tangent of a contact with unit normal `n`: normalize(n × x̂), or
+/// normalize(n × ẑ) when n is within 1e-6 of ±x̂ (|n × x̂| < 1e-6).
+pub fn default_tangent(normal: &Vector3<f64>) -> Vector3<f64> {
+    let c = normal.cross(&Vector3::x());
+    if c.norm() < 1e-6 {
+        normal.cross(&Vector3::z()).normalize()
+    } else {
+        c.normalize()
+    }
+}
+
+/// The primitive wrenches of a contact set: for each contact with μ > 0, m = `cone_edges`
+/// pyramid edges f_j = n + μ (cos(2πj/m) t1 + sin(2πj/m) t2), t2 = n × t1 (unit normal force,
+/// pyramid inscribed in the Coulomb cone); with μ = 0 the single wrench f = n. Each wrench is
+/// w = (f, (p − c) × f / ρ). Contacts are taken in order, edges j = 0..m within a contact.
+pub fn primitive_wrenches(set: &ContactSet) -> Vec<Vector6<f64>> {
+    let m = set.cone_edges.max(1);
+    let rho = set.torque_radius;
+    let mut out = Vec::with_capacity(set.contacts.len() * m);
+    for c in &set.contacts {
+        let n = c.normal;
+        let r = c.position - set.torque_origin;
+        let push = |f: Vector3<f64>, out: &mut Vec<Vector6<f64>>| {
+            let t = r.cross(&f) / rho;
+            out.push(Vector6::new(f.x, f.y, f.z, t.x, t.y, t.z));
+        };
+        if c.mu == 0.0 {
+            push(n, &mut out);
+            continue;
+        }
+        // A given tangent is projected onto the contact plane (defensive: loading already does).
+        let t1 = match c.tangent.map(|t| t - n * n.dot(&t)) {
+            Some(t) if t.norm() > 1e-9 => t.normalize(),
+            _ => default_tangent(&n),
+        };
+        let t2 = n.cross(&t1);
+        for j in 0..m {
+            let a = std::f64::consts::TAU * j as f64 / m as f64;
+            let f = n + c.mu * (a.cos() * t1 + a.sin() * t2);
+            push(f, &mut out);
+        }
+    }
+    out
+}

@@ -1,0 +1,103 @@
+//! REFERENCE.md "Values for tests", to 1e-6.
+
+use grasp_opt::contact_set::{ContactSet, PointContact};
+use grasp_opt::quality::{evaluate, evaluate_wrenches, QualityOptions};
+use nalgebra::{Point3, Vector3, Vector6};
+
+fn contact(p: [f64; 3], n: [f64; 3], mu: f64) -> PointContact {
+    PointContact {
+        position: Point3::from(p),
+        normal: Vector3::from(n).normalize(),
+        mu,
+        tangent: None,
+    }
+}
+
+fn set(contacts: Vec<PointContact>, rho: f64) -> ContactSet {
+    ContactSet { cone_edges: 8, torque_origin: Point3::origin(), torque_radius: rho, contacts }
+}
+
+#[test]
+fn cross_polytope() {
+    let mut w = Vec::new();
+    for i in 0..6 {
+        for s in [-1.0, 1.0] {
+            let mut v = Vector6::zeros();
+            v[i] = s;
+            w.push(v);
+        }
+    }
+    let q = evaluate_wrenches(&w, &QualityOptions::default());
+    assert!(q.force_closure, "{q:?}");
+    assert!((q.epsilon - 1.0 / 6f64.sqrt()).abs() < 1e-9, "{q:?}");
+    assert!((q.volume - 64.0 / 720.0).abs() < 1e-12, "{q:?}");
+    assert_eq!(q.facets, 64);
+}
+
+#[test]
+fn hypercube() {
+    let mut w = Vec::new();
+    for m in 0..64u32 {
+        w.push(Vector6::from_fn(|i, _| if m >> i & 1 == 1 { 1.0 } else { -1.0 }));
+    }
+    let q = evaluate_wrenches(&w, &QualityOptions::default());
+    assert!(q.force_closure, "{q:?}");
+    assert!((q.epsilon - 1.0).abs() < 1e-9, "{q:?}");
+    assert!((q.volume - 64.0).abs() < 1e-9, "{q:?}");
+}
+
+#[test]
+fn three_equator_contacts() {
+    let cs: Vec<_> = (0..3)
+        .map(|k| {
+            let a = (k as f64) * 120f64.to_radians();
+            let p = [a.cos(), a.sin(), 0.0];
+            contact(p, [-p[0], -p[1], 0.0], 0.5)
+        })
+        .collect();
+    let q = evaluate(&set(cs, 1.0), &QualityOptions::default());
+    assert!(q.force_closure, "{q:?}");
+    assert!((q.epsilon - 0.275925).abs() < 1e-6, "{q:?}");
+    assert!((q.volume - 0.078880).abs() < 1e-6, "{q:?}");
+}
+
+#[test]
+fn six_cube_contacts() {
+    let mut cs = Vec::new();
+    for i in 0..3 {
+        for s in [-1.0, 1.0] {
+            let mut p = [0.0; 3];
+            p[i] = 0.05 * s;
+            let mut n = [0.0; 3];
+            n[i] = -s;
+            cs.push(contact(p, n, 0.5));
+        }
+    }
+    let q = evaluate(&set(cs, 0.05), &QualityOptions::default());
+    assert!(q.force_closure, "{q:?}");
+    assert!((q.epsilon - 0.408248).abs() < 1e-6, "{q:?}");
+    assert!((q.volume - 0.598634).abs() < 1e-6, "{q:?}");
+}
+
+#[test]
+fn two_antipodal_contacts() {
+    let cs = vec![
+        contact([1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], 0.5),
+        contact([-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.5),
+    ];
+    let q = evaluate(&set(cs, 1.0), &QualityOptions::default());
+    assert!(!q.force_closure);
+    assert_eq!(q.epsilon, 0.0);
+    assert_eq!(q.volume, 0.0);
+    assert_eq!(q.signed_distance, 0.0);
+    assert!(q.reason.as_deref().unwrap_or("").contains("5 dimensions"), "{q:?}");
+    // The worst direction is the torque about the axis through the contacts.
+    assert!((q.worst_wrench[3].abs() - 1.0).abs() < 1e-9, "{q:?}");
+}
+
+#[test]
+fn no_contacts() {
+    let q = evaluate(&set(vec![], 1.0), &QualityOptions::default());
+    assert!(!q.force_closure);
+    assert_eq!(q.reason.as_deref(), Some("no contacts"));
+}
