@@ -168,3 +168,45 @@ fn warm_search_matches_cold_with_fewer_queries() {
     eprintln!("warm {warm_queries} cold {cold_queries}");
     assert!(warm_queries * 2 < cold_queries, "warm {warm_queries} cold {cold_queries}");
 }
+
+use super::analyse::{analyse, AnalyseOptions, ContactKind};
+
+fn analyse_options() -> AnalyseOptions {
+    AnalyseOptions { prediction: DEFAULT_THRESHOLD + 1e-6, merge_distance: 1e-3 }
+}
+
+/// The bar closes onto the plane y = 0.05 and touches it with its far edge: a line contact
+/// with the face normal +y (into the object), at x ≈ 0.1 along the bar.
+#[test]
+fn an_edge_on_a_face_is_a_line_contact_with_the_face_normal() {
+    let hand = one_link_hand();
+    let object = box_object([-0.5, 0.05, -0.5], [0.5, 0.3, 0.5]);
+    let c = config(Isometry3::identity(), 1);
+    let located = locate(&hand, &object, &c, &LocateOptions::default(), &mut LocatorState::default());
+    let analysis = analyse(&hand, &object, &c.wrist, &located.joints, &crate::model::MaterialTable::builtin(), &analyse_options());
+    assert_eq!(analysis.contacts.len(), 1, "{analysis:?}");
+    let contact = &analysis.contacts[0];
+    assert_eq!(contact.kind, ContactKind::Line);
+    assert!((contact.normal - Vector3::y()).norm() < 1e-6, "{:?}", contact.normal);
+    for p in &contact.points {
+        assert!((p.y - 0.05).abs() < 1e-9 && (p.coords.xy().norm() - 0.1).abs() < 1e-3, "{p:?}");
+    }
+    assert!((contact.points[0].z - contact.points[1].z).abs() > 9e-3, "the two ends of the 10 mm edge");
+}
+
+/// The palm's lower face 50 µm above a box: a plane contact with four corners, normal −z.
+#[test]
+fn a_face_on_a_face_is_a_plane_contact() {
+    let hand = one_link_hand();
+    let object = box_object([-0.5, -0.5, -0.3], [0.5, 0.5, -0.01505]);
+    let c = config(Isometry3::identity(), 1);
+    let located = locate(&hand, &object, &c, &LocateOptions::default(), &mut LocatorState::default());
+    assert!(located.infeasible.is_none());
+    let analysis = analyse(&hand, &object, &c.wrist, &located.joints, &crate::model::MaterialTable::builtin(), &analyse_options());
+    let palm: Vec<_> = analysis.contacts.iter().filter(|c| c.link == "palm").collect();
+    assert_eq!(palm.len(), 1, "{analysis:?}");
+    assert_eq!(palm[0].kind, ContactKind::Plane);
+    assert_eq!(palm[0].points.len(), 4);
+    assert!((palm[0].normal + Vector3::z()).norm() < 1e-6);
+    assert!((palm[0].mu - 0.2).abs() < 1e-12, "metal on plastic");
+}

@@ -1,6 +1,7 @@
 //! Contacts: closing the fingers until they touch ([`locate`]) and turning the touching link
 //! patches into point contacts with normals and friction ([`analyse`]).
 
+pub mod analyse;
 pub mod locate;
 
 pub use locate::{locate, Configuration, ContactSearch, LocateOptions, Located, LocatorState};

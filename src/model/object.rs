@@ -13,7 +13,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Point3, Vector3};
-use parry3d_f64::shape::TriMesh;
+use parry3d_f64::shape::{TriMesh, TriMeshFlags};
 
 use super::fields::{self, Tab};
 use super::material::MaterialTable;
@@ -99,7 +99,9 @@ impl Object {
                     "cannot derive the mass from a density: the mesh has no volume; give `mass`",
                 )),
             };
-        let mesh = TriMesh::new(vertices, a.triangles.clone())
+        // A closed mesh gets pseudo-normals, so the contact locator can tell a link inside it.
+        let flags = if a.closed { TriMeshFlags::ORIENTED } else { TriMeshFlags::empty() };
+        let mesh = TriMesh::with_flags(vertices, a.triangles.clone(), flags)
             .map_err(|e| Error::invalid(path, "mesh", format!("{}: {e}", mesh_path.display())))?;
         let name = match tab.str_opt("name")? {
             Some(n) => n.to_string(),
