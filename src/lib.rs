@@ -9,6 +9,7 @@ pub mod cli;
 pub mod contact;
 pub mod contact_set;
 pub mod error;
+pub mod evaluate;
 pub mod kinematics;
 pub mod model;
 pub mod optimise;

@@ -1,5 +1,6 @@
 //! The command line: argument parsing and dispatch. Thin: each subcommand calls the library.
 
+mod eval;
 mod info;
 mod quality;
 
@@ -19,6 +20,8 @@ pub struct Cli {
 pub enum Command {
     /// Print what a hand or object file contains.
     Info(info::InfoArgs),
+    /// Evaluate one grasp: close the fingers, find the contacts, measure the quality.
+    Eval(eval::EvalArgs),
     /// Measure a contact set: force closure, ε, v, worst wrench.
     Quality(quality::QualityArgs),
 }
@@ -29,6 +32,7 @@ pub fn main() -> i32 {
     let cli = Cli::parse();
     let result = match cli.command {
         Some(Command::Info(args)) => info::run(&args),
+        Some(Command::Eval(args)) => eval::run(&args),
         Some(Command::Quality(args)) => quality::run(&args),
         None => Err(crate::Error::Usage(
             "nothing to do: give a subcommand or --start FILE (see --help)".into(),

@@ -5,6 +5,7 @@ pub mod geometry;
 pub mod hand;
 pub mod material;
 pub mod mesh_io;
+pub mod grasp;
 pub mod object;
 
 pub use hand::{Chain, Closing, ConvexPiece, Dof, Hand, Joint, JointKind, Link};

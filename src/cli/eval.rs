@@ -1,0 +1,123 @@
+//! `grasp-opt eval`: evaluate one grasp.
+
+use crate::contact::locate::{ContactSearch, LocatorState};
+use crate::evaluate::{evaluate, Evaluation};
+use crate::model::grasp::GraspFile;
+use crate::quality::QualityOptions;
+use crate::Result;
+use std::path::PathBuf;
+
+/// Arguments of `grasp-opt eval`.
+#[derive(Debug, clap::Args)]
+pub struct EvalArgs {
+    /// A grasp or start file (TOML): hand, object, wrist pose and the non-closing DOF values.
+    pub grasp: PathBuf,
+    /// Print one JSON object (with `contact_set` in the format `grasp-opt quality --contacts` reads).
+    #[arg(long)]
+    pub json: bool,
+    /// Contact search; warm and cold give the same result here (there is no previous pose).
+    #[arg(long, value_enum, default_value_t = ContactSearch::Warm)]
+    pub contact_search: ContactSearch,
+}
+
+/// Runs `grasp-opt eval`.
+pub fn run(args: &EvalArgs) -> Result<()> {
+    let grasp = GraspFile::load(&args.grasp)?;
+    let e = evaluate(&grasp, &grasp.config, args.contact_search, &QualityOptions::default(), &mut LocatorState::default());
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&to_json(&grasp, &e)).unwrap_or_default());
+    } else {
+        print!("{}", to_text(&grasp, &e));
+    }
+    Ok(())
+}
+
+/// The JSON form of an evaluation (shared by `eval --json` and the optimiser's report).
+pub fn to_json(grasp: &GraspFile, e: &Evaluation) -> serde_json::Value {
+    let dofs: serde_json::Map<String, serde_json::Value> =
+        grasp.hand.dofs.iter().zip(&e.located.dofs).map(|(d, v)| (d.name.clone(), (*v).into())).collect();
+    let contacts: Vec<serde_json::Value> = e
+        .analysis
+        .contacts
+        .iter()
+        .map(|c| {
+            serde_json::json!({
+                "link": c.link,
+                "kind": c.kind,
+                "points": c.points.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
+                "normal": [c.normal.x, c.normal.y, c.normal.z],
+                "mu": c.mu,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "hand": grasp.hand.name,
+        "object": grasp.object.name,
+        "feasible": e.located.infeasible.is_none(),
+        "dofs": dofs,
+        "joints": e.located.joints,
+        "contacts": contacts,
+        "contact_set": e.contact_set.to_json(),
+        "force_closure": e.quality.force_closure,
+        "epsilon": e.quality.epsilon,
+        "volume": e.quality.volume,
+        "signed_distance": e.quality.signed_distance,
+        "worst_wrench": e.quality.worst_wrench,
+        "facets": e.quality.facets,
+        "reason": e.quality.reason,
+        "clearance_queries": e.located.queries,
+        "locate_ms": e.locate_time.as_secs_f64() * 1e3,
+        "quality_ms": e.quality_time.as_secs_f64() * 1e3,
+    })
+}
+
+/// The readable form of an evaluation.
+pub fn to_text(grasp: &GraspFile, e: &Evaluation) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let _ = writeln!(out, "{} on {}", grasp.hand.name, grasp.object.name);
+    if let Some(reason) = &e.located.infeasible {
+        let _ = writeln!(out, "infeasible: {reason}");
+    }
+    let _ = writeln!(out, "joint values (deg / mm):");
+    for (d, v) in grasp.hand.dofs.iter().zip(&e.located.dofs) {
+        let _ = match grasp.hand.dof_kind(grasp.hand.dof_index(&d.name).unwrap_or(0)) {
+            crate::model::JointKind::Revolute => writeln!(out, "  {:<12} {:>9.3}°", d.name, v.to_degrees()),
+            crate::model::JointKind::Prismatic => writeln!(out, "  {:<12} {:>9.3} mm", d.name, v * 1e3),
+        };
+    }
+    let _ = writeln!(out, "contacts ({} patches, {} points):", e.analysis.contacts.len(), e.contact_set.contacts.len());
+    for c in &e.analysis.contacts {
+        let _ = writeln!(
+            out,
+            "  {:<14} {:<5} μ={:.2} normal=({:+.3}, {:+.3}, {:+.3})",
+            c.link,
+            format!("{:?}", c.kind).to_lowercase(),
+            c.mu,
+            c.normal.x,
+            c.normal.y,
+            c.normal.z
+        );
+        for p in &c.points {
+            let _ = writeln!(out, "      at ({:8.2}, {:8.2}, {:8.2}) mm", p.x * 1e3, p.y * 1e3, p.z * 1e3);
+        }
+    }
+    let q = &e.quality;
+    let _ = writeln!(out, "force closure: {}", if q.force_closure { "yes" } else { "no" });
+    let _ = writeln!(out, "epsilon:       {:.4}", q.epsilon);
+    let _ = writeln!(out, "volume:        {:.4}", q.volume);
+    let _ = writeln!(out, "signed dist.:  {:.4}", q.signed_distance);
+    let w = q.worst_wrench;
+    let _ = writeln!(out, "worst wrench:  ({:+.3}, {:+.3}, {:+.3} | {:+.3}, {:+.3}, {:+.3})", w[0], w[1], w[2], w[3], w[4], w[5]);
+    if let Some(r) = &q.reason {
+        let _ = writeln!(out, "reason:        {r}");
+    }
+    let _ = writeln!(
+        out,
+        "time:          locate {:.2} ms ({} clearance queries), quality {:.2} ms",
+        e.locate_time.as_secs_f64() * 1e3,
+        e.located.queries,
+        e.quality_time.as_secs_f64() * 1e3
+    );
+    out
+}

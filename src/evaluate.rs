@@ -1,0 +1,66 @@
+//! One grasp evaluation: close the fingers, analyse the contacts, measure the quality.
+//! This is the optimiser's black-box objective and what `grasp-opt eval` prints.
+
+use crate::contact::analyse::{self, AnalyseOptions, Analysis};
+use crate::contact::locate::{self, Configuration, LocateOptions, Located, LocatorState};
+use crate::contact_set::ContactSet;
+use crate::model::grasp::GraspFile;
+use crate::quality::{self, Quality, QualityOptions};
+use std::time::{Duration, Instant};
+
+/// Everything one evaluation produces.
+#[derive(Debug, Clone)]
+pub struct Evaluation {
+    /// The final joint and DOF values, and whether the pose is feasible.
+    pub located: Located,
+    /// The contact patches.
+    pub analysis: Analysis,
+    /// The contact set measured.
+    pub contact_set: ContactSet,
+    /// Force closure, ε, v, signed distance, worst wrench. For an infeasible pose, the reason.
+    pub quality: Quality,
+    /// Time spent closing the fingers.
+    pub locate_time: Duration,
+    /// Time spent analysing contacts and measuring quality.
+    pub quality_time: Duration,
+}
+
+/// Evaluates the grasp of `grasp` at `config` (its own pose and DOFs, or an optimiser's).
+pub fn evaluate(
+    grasp: &GraspFile,
+    config: &Configuration,
+    search: locate::ContactSearch,
+    quality_options: &QualityOptions,
+    state: &mut LocatorState,
+) -> Evaluation {
+    let start = Instant::now();
+    let options = LocateOptions { threshold: grasp.threshold, search, ..LocateOptions::default() };
+    let located = locate::locate(&grasp.hand, &grasp.object, config, &options, state);
+    let locate_time = start.elapsed();
+    let start = Instant::now();
+    let (analysis, contact_set, quality) = match &located.infeasible {
+        Some(reason) => {
+            let set = analyse::contact_set(&Analysis::default(), &grasp.object, Some(grasp.cone_edges));
+            let mut q = quality::evaluate(&set, quality_options);
+            q.reason = Some(format!("infeasible pose: {reason}"));
+            (Analysis::default(), set, q)
+        }
+        None => {
+            let analysis = analyse::analyse(
+                &grasp.hand,
+                &grasp.object,
+                &config.wrist,
+                &located.joints,
+                &grasp.materials,
+                &AnalyseOptions {
+                    prediction: grasp.threshold + options.tolerance,
+                    merge_distance: grasp.merge_distance,
+                },
+            );
+            let set = analyse::contact_set(&analysis, &grasp.object, Some(grasp.cone_edges));
+            let q = quality::evaluate(&set, quality_options);
+            (analysis, set, q)
+        }
+    };
+    Evaluation { located, analysis, contact_set, quality, locate_time, quality_time: start.elapsed() }
+}

@@ -1,0 +1,280 @@
+//! Grasp and start files (`starts/*.toml`): a hand, an object, a wrist pose, the non-closing DOF
+//! values, and the contact and optimiser settings. `grasp-opt eval` reads the grasp part;
+//! `grasp-opt --start` reads all of it.
+//!
+//! ```toml
+//! hand = "../hands/barrett.toml"      # relative to this file
+//! object = "../objects/phone.toml"
+//! length_unit = "mm"                  # of the wrist translation and `_mm`-less lengths (default m)
+//! # materials = "my-friction.toml"    # optional friction-table override
+//!
+//! [wrist]                             # the palm pose in the object frame
+//! translation = [0, 0, 80]
+//! rotate_deg = [[180, 0, 0]]          # or rpy_deg = [r, p, y]
+//!
+//! [dofs]                              # non-closing DOFs; NAME_deg in degrees, NAME in SI units
+//! spread_deg = 0
+//!
+//! [contact]
+//! threshold_mm = 0.1                  # contact when the separation is at most this
+//! cone_edges = 8
+//! merge_mm = 1.0
+//!
+//! [optimise]                          # read only by --start
+//! method = "nelder-mead"              # or "cma-es"
+//! objective = "epsilon"               # or "volume"
+//! variables = ["x", "y", "z", "rx", "ry", "rz", "spread"]
+//! step_mm = 5.0                       # initial step of x, y, z
+//! step_deg = 5.0                      # initial step of rx, ry, rz and of revolute DOFs
+//! max_evaluations = 400
+//! tolerance = 1e-5
+//! seed = 1
+//! ```
+
+use super::fields::{self, Tab};
+use super::geometry::read_pose;
+use super::{Hand, JointKind, MaterialTable, Object};
+use crate::contact::locate::{Configuration, DEFAULT_THRESHOLD};
+use crate::contact::analyse::DEFAULT_MERGE_DISTANCE;
+use crate::contact_set::DEFAULT_CONE_EDGES;
+use crate::optimise::Method;
+use crate::{Error, Result};
+use nalgebra::Isometry3;
+use std::path::{Path, PathBuf};
+
+/// What the optimiser maximises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ObjectiveKind {
+    /// The Ferrari–Canny ε (the signed distance before force closure).
+    #[default]
+    Epsilon,
+    /// The hull volume v (the signed distance before force closure).
+    Volume,
+}
+
+/// The optimiser settings of a start file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptimiseSection {
+    /// Nelder–Mead or CMA-ES.
+    pub method: Method,
+    /// ε or v.
+    pub objective: ObjectiveKind,
+    /// The variables: `x`, `y`, `z` (palm-frame translation), `rx`, `ry`, `rz` (palm-frame
+    /// rotation vector), and DOF names.
+    pub variables: Vec<String>,
+    /// Initial step of the translations (m).
+    pub step_length: f64,
+    /// Initial step of the rotations and revolute DOFs (rad).
+    pub step_angle: f64,
+    /// Evaluation budget.
+    pub max_evaluations: usize,
+    /// Stopping tolerance (see `optimise::Settings`).
+    pub tolerance: f64,
+    /// Random seed.
+    pub seed: u64,
+}
+
+impl Default for OptimiseSection {
+    fn default() -> Self {
+        OptimiseSection {
+            method: Method::NelderMead,
+            objective: ObjectiveKind::Epsilon,
+            variables: ["x", "y", "z", "rx", "ry", "rz"].map(String::from).to_vec(),
+            step_length: 0.005,
+            step_angle: 5f64.to_radians(),
+            max_evaluations: 400,
+            tolerance: 1e-5,
+            seed: 1,
+        }
+    }
+}
+
+/// A loaded grasp or start file, with its hand and object.
+#[derive(Debug)]
+pub struct GraspFile {
+    /// The file.
+    pub path: PathBuf,
+    /// The hand.
+    pub hand: Hand,
+    /// The object.
+    pub object: Object,
+    /// The friction table in force.
+    pub materials: MaterialTable,
+    /// Wrist pose and DOF values (closing DOFs at their defaults; the locator sets them).
+    pub config: Configuration,
+    /// Contact threshold (m).
+    pub threshold: f64,
+    /// Friction pyramid edges.
+    pub cone_edges: usize,
+    /// Merge distance of contact points (m).
+    pub merge_distance: f64,
+    /// The optimiser settings (defaults when the file has no `[optimise]`).
+    pub optimise: OptimiseSection,
+}
+
+impl GraspFile {
+    /// Loads a grasp or start file and the hand and object it names.
+    pub fn load(path: &Path) -> Result<GraspFile> {
+        let root = fields::parse_file(path)?;
+        let tab = Tab { t: &root, at: "", path };
+        tab.check_keys(&["hand", "object", "materials", "length_unit", "wrist", "dofs", "contact", "optimise"])?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let materials = match tab.str_opt("materials")? {
+            Some(m) => MaterialTable::load(&dir.join(m))?,
+            None => MaterialTable::builtin(),
+        };
+        let hand = Hand::load_with(&dir.join(tab.str_req("hand")?), &materials)?;
+        let object = Object::load_with(&dir.join(tab.str_req("object")?), &materials)?;
+        let scale = match tab.str_opt("length_unit")? {
+            Some(u) => fields::unit_scale(u)
+                .ok_or_else(|| tab.err("length_unit", format!("unknown unit `{u}`; expected {}", fields::UNITS)))?,
+            None => 1.0,
+        };
+        let wrist = match tab.table_opt("wrist")? {
+            Some(t) => {
+                let w = Tab { t, at: "wrist", path };
+                w.check_keys(super::geometry::POSE_KEYS)?;
+                read_pose(&w, scale)?
+            }
+            None => Isometry3::identity(),
+        };
+        let mut dofs = hand.default_dofs();
+        if let Some(t) = tab.table_opt("dofs")? {
+            let d = Tab { t, at: "dofs", path };
+            for key in t.keys() {
+                let (name, unit) = split_unit(key);
+                let index = hand.dof_index(name).ok_or_else(|| {
+                    let names: Vec<&str> = hand.dofs.iter().map(|d| d.name.as_str()).collect();
+                    d.err(key, format!("no DOF `{name}` in the hand; its DOFs are: {}", names.join(", ")))
+                })?;
+                let raw = d.num_req(key)?;
+                let value = match (unit, hand.dof_kind(index)) {
+                    (Unit::Degrees, JointKind::Revolute) => raw.to_radians(),
+                    (Unit::Millimetres, JointKind::Prismatic) => raw * 1e-3,
+                    (Unit::Si, _) => raw,
+                    _ => return Err(d.err(key, "this unit suffix does not fit the DOF's kind (`_deg` for revolute, `_mm` for prismatic)")),
+                };
+                let dof = &hand.dofs[index];
+                if value < dof.min - 1e-12 || value > dof.max + 1e-12 {
+                    return Err(d.err(key, format!("{raw} is outside the DOF's range [{}, {}] (SI units)", dof.min, dof.max)));
+                }
+                dofs[index] = value;
+            }
+        }
+        let (mut threshold, mut cone_edges, mut merge_distance) =
+            (DEFAULT_THRESHOLD, DEFAULT_CONE_EDGES, DEFAULT_MERGE_DISTANCE);
+        if let Some(t) = tab.table_opt("contact")? {
+            let c = Tab { t, at: "contact", path };
+            c.check_keys(&["threshold_mm", "cone_edges", "merge_mm"])?;
+            if let Some(v) = c.num_opt("threshold_mm")? {
+                threshold = positive(&c, "threshold_mm", v)? * 1e-3;
+            }
+            if let Some(v) = c.num_opt("merge_mm")? {
+                merge_distance = positive(&c, "merge_mm", v)? * 1e-3;
+            }
+            if let Some(v) = c.num_opt("cone_edges")? {
+                if v.fract() != 0.0 || !(3.0..=64.0).contains(&v) {
+                    return Err(c.err("cone_edges", "expected a whole number from 3 to 64"));
+                }
+                cone_edges = v as usize;
+            }
+        }
+        let optimise = match tab.table_opt("optimise")? {
+            Some(t) => read_optimise(&Tab { t, at: "optimise", path }, &hand)?,
+            None => OptimiseSection::default(),
+        };
+        Ok(GraspFile {
+            path: path.to_path_buf(),
+            hand,
+            object,
+            materials,
+            config: Configuration { wrist, dofs },
+            threshold,
+            cone_edges,
+            merge_distance,
+            optimise,
+        })
+    }
+}
+
+enum Unit {
+    Degrees,
+    Millimetres,
+    Si,
+}
+
+fn split_unit(key: &str) -> (&str, Unit) {
+    if let Some(name) = key.strip_suffix("_deg") {
+        (name, Unit::Degrees)
+    } else if let Some(name) = key.strip_suffix("_mm") {
+        (name, Unit::Millimetres)
+    } else {
+        (key, Unit::Si)
+    }
+}
+
+fn positive(tab: &Tab, key: &str, v: f64) -> Result<f64> {
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(tab.err(key, format!("expected a positive number, found {v}")))
+    }
+}
+
+fn read_optimise(o: &Tab, hand: &Hand) -> Result<OptimiseSection> {
+    o.check_keys(&["method", "objective", "variables", "step_mm", "step_deg", "max_evaluations", "tolerance", "seed"])?;
+    let mut s = OptimiseSection::default();
+    if let Some(m) = o.str_opt("method")? {
+        s.method = m.parse().map_err(|_| o.err("method", format!("unknown method `{m}`; expected \"nelder-mead\" or \"cma-es\"")))?;
+    }
+    if let Some(m) = o.str_opt("objective")? {
+        s.objective = match m {
+            "epsilon" => ObjectiveKind::Epsilon,
+            "volume" => ObjectiveKind::Volume,
+            _ => return Err(o.err("objective", format!("unknown objective `{m}`; expected \"epsilon\" or \"volume\""))),
+        };
+    }
+    if let Some(v) = o.t.get("variables") {
+        let field = o.field("variables");
+        let list = v.as_array().ok_or_else(|| Error::invalid(o.path, &field, "expected a list of names"))?;
+        s.variables = Vec::new();
+        for (i, item) in list.iter().enumerate() {
+            let name = item
+                .as_str()
+                .ok_or_else(|| Error::invalid(o.path, format!("{field}[{i}]"), "expected a string"))?;
+            let pose = ["x", "y", "z", "rx", "ry", "rz"].contains(&name);
+            let closing = hand.chains.iter().filter_map(|c| c.closing.as_ref()).any(|c| hand.dofs[c.dof].name == name);
+            if !pose && (hand.dof_index(name).is_none() || closing) {
+                return Err(Error::invalid(
+                    o.path,
+                    format!("{field}[{i}]"),
+                    format!("`{name}` is neither a pose coordinate (x, y, z, rx, ry, rz) nor a non-closing DOF of the hand"),
+                ));
+            }
+            s.variables.push(name.to_string());
+        }
+    }
+    if let Some(v) = o.num_opt("step_mm")? {
+        s.step_length = positive(o, "step_mm", v)? * 1e-3;
+    }
+    if let Some(v) = o.num_opt("step_deg")? {
+        s.step_angle = positive(o, "step_deg", v)?.to_radians();
+    }
+    if let Some(v) = o.num_opt("max_evaluations")? {
+        if v.fract() != 0.0 || v < 1.0 {
+            return Err(o.err("max_evaluations", "expected a positive whole number"));
+        }
+        s.max_evaluations = v as usize;
+    }
+    if let Some(v) = o.num_opt("tolerance")? {
+        s.tolerance = positive(o, "tolerance", v)?;
+    }
+    if let Some(v) = o.num_opt("seed")? {
+        if v.fract() != 0.0 || v < 0.0 {
+            return Err(o.err("seed", "expected a non-negative whole number"));
+        }
+        s.seed = v as u64;
+    }
+    Ok(s)
+}
