@@ -212,7 +212,7 @@ fn hull_2d(points: &[(f64, f64)]) -> Vec<usize> {
         let (o, a, b) = (points[o], points[a], points[b]);
         (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
     };
-    let tolerance = 1e-12 * scale * scale;
+    let tolerance = 1e-6 * scale * scale;
     let mut hull: Vec<usize> = Vec::new();
     for pass in 0..2 {
         let start = hull.len();
