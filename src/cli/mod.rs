@@ -3,13 +3,17 @@
 mod eval;
 mod info;
 mod quality;
+mod start;
 
 use clap::{Parser, Subcommand};
 
 /// grasp-opt: grasp analysis and local-optimisation grasp synthesis.
 #[derive(Debug, Parser)]
-#[command(name = "grasp-opt", version, about, long_about = None)]
+#[command(name = "grasp-opt", version, about, long_about = None, args_conflicts_with_subcommands = true)]
 pub struct Cli {
+    /// The main job's options (`grasp-opt --start FILE`).
+    #[command(flatten)]
+    pub start: start::StartArgs,
     /// The subcommand.
     #[command(subcommand)]
     pub command: Option<Command>,
@@ -34,9 +38,12 @@ pub fn main() -> i32 {
         Some(Command::Info(args)) => info::run(&args),
         Some(Command::Eval(args)) => eval::run(&args),
         Some(Command::Quality(args)) => quality::run(&args),
-        None => Err(crate::Error::Usage(
-            "nothing to do: give a subcommand or --start FILE (see --help)".into(),
-        )),
+        None => match &cli.start.start {
+            Some(path) => start::run(&cli.start, path),
+            None => Err(crate::Error::Usage(
+                "nothing to do: give a subcommand or --start FILE (see --help)".into(),
+            )),
+        },
     };
     match result {
         Ok(()) => 0,

@@ -63,6 +63,7 @@
 
 pub mod cmaes;
 pub mod nelder_mead;
+pub mod objective;
 mod runner;
 
 use std::fmt;

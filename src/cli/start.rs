@@ -1,0 +1,176 @@
+//! The main job: `grasp-opt --start starts/NAME.toml` optimises a grasp from its seed.
+
+use crate::cli::eval::{to_json, to_text};
+use crate::contact::locate::{Configuration, ContactSearch};
+use crate::model::grasp::{GraspFile, ObjectiveKind};
+use crate::optimise::objective::{GraspOptimum, GraspProblem};
+use crate::optimise::{Method, Settings};
+use crate::{Error, Result};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Options of the main job (all override the start file's `[optimise]` section).
+#[derive(Debug, Clone, clap::Args)]
+pub struct StartArgs {
+    /// Start file: hand, object, seed wrist pose and DOFs, optimiser settings.
+    #[arg(long, value_name = "FILE")]
+    pub start: Option<PathBuf>,
+    /// Optimisation method [default: the start file's, else nelder-mead].
+    #[arg(long, value_enum)]
+    pub method: Option<Method>,
+    /// What to maximise [default: the start file's, else epsilon]. Before force closure the
+    /// search follows the signed distance to the wrench-space boundary.
+    #[arg(long, value_enum)]
+    pub objective: Option<ObjectiveKind>,
+    /// Contact search: warm reuses the previous pose's clearance samples; cold starts afresh.
+    #[arg(long, value_enum, default_value_t = ContactSearch::Warm)]
+    pub contact_search: ContactSearch,
+    /// Evaluation budget [default: the start file's, else 400].
+    #[arg(long)]
+    pub max_evaluations: Option<usize>,
+    /// Stopping tolerance: Nelder–Mead's spread of simplex costs; CMA-ES's search width in
+    /// initial steps [default: the start file's, else 1e-5].
+    #[arg(long)]
+    pub tolerance: Option<f64>,
+    /// Random seed (CMA-ES) [default: the start file's, else 1].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Print one JSON object instead of the report.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the optimum as a grasp file that `grasp-opt eval` reads.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+/// Runs the main job.
+pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
+    let grasp = GraspFile::load(path)?;
+    let section = &grasp.optimise;
+    let problem = GraspProblem {
+        grasp: &grasp,
+        variables: section.variables.clone(),
+        objective: args.objective.unwrap_or(section.objective),
+        search: args.contact_search,
+    };
+    let settings = Settings {
+        method: args.method.unwrap_or(section.method),
+        max_evaluations: args.max_evaluations.unwrap_or(section.max_evaluations),
+        tolerance: args.tolerance.unwrap_or(section.tolerance),
+        initial_step: problem.steps(),
+        seed: args.seed.unwrap_or(section.seed),
+    };
+    settings.validate(problem.variables.len())?;
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let bar = indicatif::ProgressBar::new(settings.max_evaluations as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} evaluations, best cost {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    let start = Instant::now();
+    let result = problem.optimise(&settings, |p| {
+        if let Some(bar) = &bar {
+            bar.set_position(p.evaluations as u64);
+            bar.set_message(format!("{:.5}", p.best_cost));
+        }
+    });
+    let elapsed = start.elapsed().as_secs_f64();
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    if let Some(out) = &args.out {
+        write_grasp(&grasp, &result.optimum_config, out)?;
+    }
+    if args.json {
+        let json = serde_json::json!({
+            "start": path,
+            "method": settings.method,
+            "objective": problem.objective,
+            "contact_search": args.contact_search,
+            "variables": problem.variables,
+            "initial": report_json(&grasp, &result.initial, &result.initial_config),
+            "optimum": report_json(&grasp, &result.optimum, &result.optimum_config),
+            "optimum_x": result.outcome.best_x,
+            "evaluations": result.outcome.evaluations,
+            "iterations": result.outcome.iterations,
+            "termination": result.outcome.termination,
+            "clearance_queries": result.clearance_queries,
+            "elapsed_s": elapsed,
+        });
+        println!("{}", serde_json::to_string_pretty(&json).unwrap_or_default());
+    } else {
+        print!("{}", report_text(&grasp, &result, &settings, elapsed));
+    }
+    Ok(())
+}
+
+/// A pose as translation (m) and rotation vector (rad).
+fn pose_json(config: &Configuration) -> serde_json::Value {
+    let t = config.wrist.translation.vector;
+    let r = config.wrist.rotation.scaled_axis();
+    serde_json::json!({ "translation": [t.x, t.y, t.z], "rotation_vector": [r.x, r.y, r.z] })
+}
+
+fn report_json(grasp: &GraspFile, e: &crate::evaluate::Evaluation, config: &Configuration) -> serde_json::Value {
+    let mut v = to_json(grasp, e);
+    v["pose"] = pose_json(config);
+    v
+}
+
+fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed: f64) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    for (title, e, c) in [("seed", &r.initial, &r.initial_config), ("optimum", &r.optimum, &r.optimum_config)] {
+        let t = c.wrist.translation.vector * 1e3;
+        let rv = c.wrist.rotation.scaled_axis().map(f64::to_degrees);
+        let _ = writeln!(out, "== {title} ==");
+        let _ = writeln!(out, "wrist: translation ({:.2}, {:.2}, {:.2}) mm, rotation vector ({:.2}, {:.2}, {:.2})°", t.x, t.y, t.z, rv.x, rv.y, rv.z);
+        out.push_str(&to_text(grasp, e));
+    }
+    let _ = writeln!(out, "== search ==");
+    let _ = writeln!(
+        out,
+        "{} over {}: {} evaluations, {} iterations ({}), {} clearance queries, {:.2} s",
+        settings.method,
+        grasp.optimise.variables.join(", "),
+        r.outcome.evaluations,
+        r.outcome.iterations,
+        r.outcome.termination,
+        r.clearance_queries,
+        elapsed
+    );
+    let _ = writeln!(
+        out,
+        "epsilon {:.4} -> {:.4}, volume {:.4} -> {:.4}",
+        r.initial.quality.epsilon, r.optimum.quality.epsilon, r.initial.quality.volume, r.optimum.quality.volume
+    );
+    out
+}
+
+/// Writes `config` as a grasp file for `grasp`'s hand and object.
+fn write_grasp(grasp: &GraspFile, config: &Configuration, out: &Path) -> Result<()> {
+    let absolute = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let t = config.wrist.translation.vector * 1e3;
+    let r = config.wrist.rotation.scaled_axis().map(f64::to_degrees);
+    let mut text = format!(
+        "# Written by grasp-opt --start {} --out\nhand = {:?}\nobject = {:?}\nlength_unit = \"mm\"\n\n[wrist]\ntranslation = [{:.6}, {:.6}, {:.6}]\nrotate_deg = [[{:.6}, {:.6}, {:.6}]]\n\n[dofs]\n",
+        grasp.path.display(),
+        absolute(&grasp.hand.path).display().to_string(),
+        absolute(&grasp.object.path).display().to_string(),
+        t.x, t.y, t.z, r.x, r.y, r.z
+    );
+    let closing: Vec<usize> = grasp.hand.chains.iter().filter_map(|c| c.closing.as_ref().map(|x| x.dof)).collect();
+    for (i, (d, v)) in grasp.hand.dofs.iter().zip(&config.dofs).enumerate() {
+        if closing.contains(&i) {
+            continue;
+        }
+        match grasp.hand.dof_kind(i) {
+            crate::model::JointKind::Revolute => text.push_str(&format!("{}_deg = {:.6}\n", d.name, v.to_degrees())),
+            crate::model::JointKind::Prismatic => text.push_str(&format!("{}_mm = {:.6}\n", d.name, v * 1e3)),
+        }
+    }
+    std::fs::write(out, text).map_err(|e| Error::write(out, e))
+}

@@ -1,0 +1,149 @@
+//! The grasp objective: a black box of the incremental contact locator and the quality measure,
+//! over the wrist pose (a local translation and rotation vector in the seed palm frame) and the
+//! selected non-closing DOFs.
+
+use super::{minimise_with_progress, Outcome, Progress, Settings};
+use crate::contact::locate::{Configuration, ContactSearch, LocatorState};
+use crate::evaluate::{evaluate, Evaluation};
+use crate::model::grasp::{GraspFile, ObjectiveKind};
+use crate::quality::QualityOptions;
+use nalgebra::{Isometry3, Vector3};
+
+/// The cost of an infeasible pose (penetration in the open configuration, or a DOF outside its
+/// range), plus the distance from the seed in initial steps so the search has a way back. Any
+/// feasible grasp costs less: its cost is −ε, −v or −(signed distance) ≤ about 2.
+pub const INFEASIBLE_COST: f64 = 10.0;
+
+/// A grasp problem: the seed and which variables the optimiser moves.
+pub struct GraspProblem<'a> {
+    /// The grasp file (hand, object, seed configuration, settings).
+    pub grasp: &'a GraspFile,
+    /// The variable names (x, y, z, rx, ry, rz, or DOF names).
+    pub variables: Vec<String>,
+    /// What is maximised.
+    pub objective: ObjectiveKind,
+    /// Warm or cold contact search.
+    pub search: ContactSearch,
+}
+
+/// The result of [`GraspProblem::optimise`].
+pub struct GraspOptimum {
+    /// The seed's evaluation.
+    pub initial: Evaluation,
+    /// The seed's configuration.
+    pub initial_config: Configuration,
+    /// The optimum's evaluation (re-evaluated with a full quality report).
+    pub optimum: Evaluation,
+    /// The optimum's configuration.
+    pub optimum_config: Configuration,
+    /// The optimiser's outcome.
+    pub outcome: Outcome,
+    /// Clearance queries over the whole run.
+    pub clearance_queries: usize,
+}
+
+impl GraspProblem<'_> {
+    /// The configuration at variable vector `x` (the seed at `x = 0`).
+    pub fn configuration(&self, x: &[f64]) -> Configuration {
+        let seed = &self.grasp.config;
+        let (mut t, mut r) = (Vector3::zeros(), Vector3::zeros());
+        let mut dofs = seed.dofs.clone();
+        for (name, value) in self.variables.iter().zip(x) {
+            match name.as_str() {
+                "x" => t.x = *value,
+                "y" => t.y = *value,
+                "z" => t.z = *value,
+                "rx" => r.x = *value,
+                "ry" => r.y = *value,
+                "rz" => r.z = *value,
+                dof => {
+                    if let Some(i) = self.grasp.hand.dof_index(dof) {
+                        dofs[i] += value;
+                    }
+                }
+            }
+        }
+        Configuration { wrist: seed.wrist * Isometry3::new(t, r), dofs }
+    }
+
+    /// The initial step of each variable.
+    pub fn steps(&self) -> Vec<f64> {
+        let o = &self.grasp.optimise;
+        self.variables
+            .iter()
+            .map(|v| match v.as_str() {
+                "x" | "y" | "z" => o.step_length,
+                "rx" | "ry" | "rz" => o.step_angle,
+                dof => match self.grasp.hand.dof_index(dof).map(|i| self.grasp.hand.dof_kind(i)) {
+                    Some(crate::model::JointKind::Prismatic) => o.step_length,
+                    _ => o.step_angle,
+                },
+            })
+            .collect()
+    }
+
+    /// The cost of an evaluation: −ε (or −v) with force closure, −(signed distance) before it,
+    /// [`INFEASIBLE_COST`] plus the distance from the seed for an infeasible pose. Never NaN.
+    pub fn cost_of(&self, e: &Evaluation, x: &[f64]) -> f64 {
+        let q = &e.quality;
+        let cost = if e.located.infeasible.is_some() {
+            f64::NAN
+        } else if q.force_closure {
+            match self.objective {
+                ObjectiveKind::Epsilon => -q.epsilon,
+                ObjectiveKind::Volume => -q.volume,
+            }
+        } else {
+            -q.signed_distance
+        };
+        if cost.is_finite() {
+            cost
+        } else {
+            INFEASIBLE_COST + self.seed_distance(x)
+        }
+    }
+
+    /// The distance of `x` from the seed, in initial steps.
+    fn seed_distance(&self, x: &[f64]) -> f64 {
+        x.iter().zip(self.steps()).map(|(v, s)| (v / s).powi(2)).sum::<f64>().sqrt()
+    }
+
+    /// Whether every DOF of `config` lies in its range.
+    fn in_range(&self, config: &Configuration) -> bool {
+        self.grasp.hand.dofs.iter().zip(&config.dofs).all(|(d, v)| *v >= d.min && *v <= d.max)
+    }
+
+    /// Quality options of the search: the volume only when it is the objective.
+    fn search_quality(&self) -> QualityOptions {
+        QualityOptions { compute_volume: self.objective == ObjectiveKind::Volume }
+    }
+
+    /// Runs the optimiser from the seed; `progress` is called after every evaluation.
+    pub fn optimise(&self, settings: &Settings, progress: impl FnMut(&Progress)) -> GraspOptimum {
+        let mut state = LocatorState::default();
+        let full = QualityOptions::default();
+        let initial_config = self.grasp.config.clone();
+        let initial = evaluate(self.grasp, &initial_config, self.search, &full, &mut state);
+        let search_quality = self.search_quality();
+        let cost = |x: &[f64]| {
+            let config = self.configuration(x);
+            if !self.in_range(&config) {
+                return INFEASIBLE_COST + self.seed_distance(x);
+            }
+            let e = evaluate(self.grasp, &config, self.search, &search_quality, &mut state);
+            self.cost_of(&e, x)
+        };
+        let x0 = vec![0.0; self.variables.len()];
+        let outcome = minimise_with_progress(cost, &x0, settings, progress);
+        let optimum_config = self.configuration(&outcome.best_x);
+        let optimum = evaluate(self.grasp, &optimum_config, self.search, &full, &mut state);
+        GraspOptimum {
+            initial,
+            initial_config,
+            optimum,
+            optimum_config,
+            outcome,
+            clearance_queries: state.total_queries,
+        }
+    }
+}
