@@ -11,3 +11,5 @@
 /// Wrenches are normalised (unit normal force, torques divided by ρ), so this is an absolute
 /// distance in wrench space.
 pub const FORCE_CLOSURE_TOLERANCE: f64 = 1e-9;
+
+pub mod fast;

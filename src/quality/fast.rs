@@ -1,0 +1,784 @@
+//! Fast ε: the signed distance from the origin to the wrench-space boundary without building
+//! the whole hull (issue #6).
+//!
+//! Everything here works through the support mapping of the primitive wrenches,
+//! `s(u) = argmax_i u·w_i`, one O(n) scan per query; `support_queries` counts them.
+//!
+//! # Algorithm
+//!
+//! 1. **Checks.** No wrenches, or a non-finite one, gives a "not force closure" result with a
+//!    reason. All lengths are scaled by `scale = max_i |w_i|`.
+//! 2. **GJK (origin outside?).** The distance from the origin to conv{w_i} is found by GJK with
+//!    Wolfe's minimum-norm-point sub-algorithm (the "recursive barycentric projection"): the
+//!    *corral* is an affinely independent simplex (≤ 7 points) with positive barycentric weights;
+//!    each major step adds `s(−x)` for the current nearest point `x`, each minor step projects the
+//!    origin onto the corral's affine hull (modified Gram–Schmidt QR of the edge vectors, done
+//!    twice) and, if that projection leaves the simplex, walks back to the simplex boundary and
+//!    drops the vertices whose weight reached zero. It stops on the duality gap
+//!    `|x|² − x·s(−x) ≤ |x|·max(1e-12·|x|, 1e-14·scale)`, which bounds the distance error by the
+//!    right-hand side over `|x|`. If `|x| > 1e-13·scale` the origin is outside: the signed
+//!    distance is `−|x|` and the worst direction `−x/|x|`.
+//! 3. **Rank.** Otherwise the origin is in the hull (or within 1e-13·scale of it). A pivoted
+//!    Gram–Schmidt of the wrenches about their farthest-from-the-mean point gives the dimension
+//!    of their affine span: a new direction counts when its residual exceeds
+//!    [`RANK_TOLERANCE`] × the spread (largest distance from the mean). A flat set (< 6
+//!    dimensions) has signed distance 0 and, as worst direction, a unit normal of the span.
+//! 4. **EPA (origin inside).** Starting from a full-dimensional simplex of wrenches (GJK's final
+//!    7-point corral when it is well shaped, else the 7 pivots of step 3), the inner polytope is
+//!    grown toward its closest facet: take the facet with the smallest offset `d`, query
+//!    `h = n·s(n)` along its outward normal `n`; if `h − d ≤ max(1e-12·|d|, 1e-13·scale)` the
+//!    facet lies on the hull and the answer is `h` with worst direction `n`. Otherwise the support
+//!    point is added: the facets visible from it (`n·p − d` above the same tolerance, so
+//!    coplanar points are *not* visible) are found by a breadth-first walk from the closest
+//!    facet, and new facets join the point to the horizon ridges (5-vertex ridges between a
+//!    visible and a hidden facet). Facets are 6-vertex simplices with neighbour links; normals
+//!    are oriented away from the starting simplex's centroid, which stays inside.
+//!
+//! The result is certified: the inner polytope lies inside the hull and contains the origin, so
+//! its smallest facet offset `d` is a lower bound of ε, and `h = max_i n·w_i ≥ ε` is an upper
+//! bound; the stop rule makes them agree to the tolerance. The reported value is `h`, so
+//! `h(worst_wrench) = signed_distance` exactly. Only facets toward the closest part of the hull
+//! are ever built, and each EPA step adds a wrench not yet in the polytope, so EPA takes at most
+//! `n` steps. On a numerical failure (a horizon that does not close) the current bounds are
+//! returned with the reason.
+//!
+//! Everything lives on the stack or in one [`FastWorkspace`], which may be reused across calls
+//! ([`boundary_distance_with`]); the types are `Send`, so many calls run in parallel.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use nalgebra::Vector6;
+
+use super::FORCE_CLOSURE_TOLERANCE;
+
+type V6 = Vector6<f64>;
+
+/// A new affine direction counts toward the rank when its Gram–Schmidt residual exceeds this
+/// fraction of the spread (the largest distance of a wrench from the wrenches' mean).
+pub const RANK_TOLERANCE: f64 = 1e-9;
+
+/// EPA stops when the support value along the closest facet's normal exceeds the facet's offset
+/// by no more than this fraction of the offset (or [`ABSOLUTE_TOLERANCE`] × scale).
+pub const EPA_RELATIVE_TOLERANCE: f64 = 1e-12;
+
+/// Absolute floor of the tolerances, as a fraction of the largest wrench norm.
+pub const ABSOLUTE_TOLERANCE: f64 = 1e-13;
+
+/// GJK's nearest point counts as the origin when its norm is at most this × scale.
+const ZERO_TOLERANCE: f64 = 1e-13;
+/// GJK duality-gap tolerance, relative to |x|.
+const GJK_RELATIVE_GAP: f64 = 1e-12;
+/// GJK duality-gap floor, relative to scale.
+const GJK_ABSOLUTE_GAP: f64 = 1e-14;
+/// Most facets the EPA polytope may create before it gives up (memory bound).
+const MAX_FACETS: usize = 2_000_000;
+
+/// The signed distance from the origin to the boundary of conv{w_i}, and where it is attained.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoundaryDistance {
+    /// ε (> 0) when the origin is inside the hull; minus the Euclidean distance from the origin to
+    /// the hull when it is outside; 0 on the boundary and for a flat set containing the origin.
+    pub signed_distance: f64,
+    /// The unit u minimising h(u) = max_i u·w_i: the closest facet's outward normal when the
+    /// origin is inside, −p/|p| (p the hull's nearest point) when outside. The wrench hardest to
+    /// resist is −u.
+    pub worst_wrench: V6,
+    /// `signed_distance > FORCE_CLOSURE_TOLERANCE`.
+    pub force_closure: bool,
+    /// Number of support-mapping evaluations (each one O(n) scan of the wrenches).
+    pub support_queries: usize,
+    /// Why there is no force closure, or what numerical trouble was met; `None` for an ordinary
+    /// force-closure result.
+    pub reason: Option<String>,
+}
+
+/// Reusable buffers for [`boundary_distance_with`]. Reusing one per thread avoids the few
+/// allocations a call makes.
+#[derive(Debug, Default, Clone)]
+pub struct FastWorkspace {
+    residuals: Vec<V6>,
+    in_polytope: Vec<bool>,
+    vertices: Vec<V6>,
+    vertex_ids: Vec<usize>,
+    facets: Vec<Facet>,
+    heap: BinaryHeap<HeapItem>,
+    visit_mark: Vec<u32>,
+    queue: Vec<u32>,
+    visible: Vec<u32>,
+    horizon: Vec<(u32, u8, u32)>,
+    subridges: Vec<([u32; 4], u32, u8)>,
+}
+
+/// Computes the signed boundary distance (see the module doc). Never panics, never loops
+/// forever and never returns NaN; an empty input gives "not force closure" with reason
+/// "no wrenches".
+pub fn boundary_distance(wrenches: &[V6]) -> BoundaryDistance {
+    let mut ws = FastWorkspace::default();
+    boundary_distance_with(wrenches, &mut ws)
+}
+
+/// [`boundary_distance`] with caller-owned buffers.
+pub fn boundary_distance_with(wrenches: &[V6], ws: &mut FastWorkspace) -> BoundaryDistance {
+    let e0 = V6::x();
+    if wrenches.is_empty() {
+        return result(0.0, e0, 0, Some("no wrenches".to_string()));
+    }
+    if wrenches.iter().any(|w| w.iter().any(|c| !c.is_finite())) {
+        return result(0.0, e0, 0, Some("a wrench has a non-finite component".to_string()));
+    }
+    let scale = wrenches.iter().map(|w| w.norm()).fold(0.0, f64::max);
+    if scale == 0.0 {
+        return result(0.0, e0, 0, Some("all wrenches are zero".to_string()));
+    }
+    let mut sup = Support { w: wrenches, queries: 0 };
+
+    // GJK: distance from the origin to the hull.
+    let gjk = gjk(&mut sup, scale);
+    let dist = gjk.x.norm();
+    if !gjk.inside {
+        let worst = -gjk.x / dist;
+        let mut reason = format!("origin outside the hull (distance {dist:.6e})");
+        if gjk.stalled {
+            reason.push_str("; GJK stopped without meeting its gap tolerance");
+        }
+        return result(-dist, worst, sup.queries, Some(reason));
+    }
+
+    // Rank of the affine span.
+    let basis = affine_basis(wrenches, scale, &mut ws.residuals);
+    if basis.rank < 6 {
+        let normal = complement(&basis.q[..basis.rank]);
+        let reason = format!(
+            "the wrenches span only {} of 6 dimensions (origin on the flat hull)",
+            basis.rank
+        );
+        return result(0.0, normal, sup.queries, Some(reason));
+    }
+
+    // EPA from GJK's corral when it is a well-shaped full simplex, else from the pivots.
+    let mut start = basis.pivots;
+    if gjk.k == 7 && simplex_is_fat(wrenches, &gjk.idx, scale) {
+        start = gjk.idx;
+    }
+    epa(&mut sup, scale, &start, ws)
+}
+
+fn result(signed: f64, worst: V6, queries: usize, reason: Option<String>) -> BoundaryDistance {
+    BoundaryDistance {
+        signed_distance: signed,
+        worst_wrench: worst,
+        force_closure: signed > FORCE_CLOSURE_TOLERANCE,
+        support_queries: queries,
+        reason,
+    }
+}
+
+/// The support mapping with a query counter.
+struct Support<'a> {
+    w: &'a [V6],
+    queries: usize,
+}
+
+impl Support<'_> {
+    /// Index of a wrench maximising u·w (the first one on ties) and the maximum.
+    fn query(&mut self, u: &V6) -> (usize, f64) {
+        self.queries += 1;
+        let mut best = 0;
+        let mut best_v = f64::NEG_INFINITY;
+        for (i, w) in self.w.iter().enumerate() {
+            let v = u.dot(w);
+            if v > best_v {
+                best_v = v;
+                best = i;
+            }
+        }
+        (best, best_v)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// GJK with Wolfe's minimum-norm-point sub-algorithm
+// ---------------------------------------------------------------------------------------------
+
+struct GjkResult {
+    x: V6,
+    idx: [usize; 7],
+    k: usize,
+    inside: bool,
+    stalled: bool,
+}
+
+/// Barycentric weights of the point of the corral's affine hull nearest the origin, or `None`
+/// when the corral is (numerically) affinely dependent.
+fn affine_minimizer(pts: &[V6], alpha: &mut [f64; 7], dep_tol: f64) -> Option<()> {
+    let k = pts.len();
+    let s0 = pts[0];
+    if k == 1 {
+        alpha[0] = 1.0;
+        return Some(());
+    }
+    let m = k - 1;
+    let mut q = [V6::zeros(); 6];
+    let mut r = [[0.0f64; 6]; 6];
+    for j in 0..m {
+        let mut v = pts[j + 1] - s0;
+        for _pass in 0..2 {
+            for i in 0..j {
+                let c = q[i].dot(&v);
+                r[i][j] += c;
+                v -= q[i] * c;
+            }
+        }
+        let nv = v.norm();
+        if nv <= dep_tol {
+            return None;
+        }
+        r[j][j] = nv;
+        q[j] = v / nv;
+    }
+    let mut a = [0.0f64; 6];
+    for i in (0..m).rev() {
+        let mut acc = -q[i].dot(&s0);
+        for j in i + 1..m {
+            acc -= r[i][j] * a[j];
+        }
+        a[i] = acc / r[i][i];
+    }
+    let mut sum = 0.0;
+    for j in 0..m {
+        alpha[j + 1] = a[j];
+        sum += a[j];
+    }
+    alpha[0] = 1.0 - sum;
+    Some(())
+}
+
+fn gjk(sup: &mut Support<'_>, scale: f64) -> GjkResult {
+    let w = sup.w;
+    let n = w.len();
+    // Start from the wrench of smallest norm.
+    let mut start = 0;
+    for i in 1..n {
+        if w[i].norm_squared() < w[start].norm_squared() {
+            start = i;
+        }
+    }
+    let mut idx = [0usize; 7];
+    let mut pts = [V6::zeros(); 7];
+    let mut lam = [0.0f64; 7];
+    let mut alpha = [0.0f64; 7];
+    idx[0] = start;
+    pts[0] = w[start];
+    lam[0] = 1.0;
+    let mut k = 1;
+    let mut x = pts[0];
+    let zero2 = (ZERO_TOLERANCE * scale).powi(2);
+    let dep_tol = 1e-14 * scale;
+    let mut stalled = false;
+    let max_major = 64 + 8 * n;
+    let mut converged = false;
+    for _ in 0..max_major {
+        let xx = x.norm_squared();
+        if xx <= zero2 {
+            converged = true;
+            break;
+        }
+        let (ip, _) = sup.query(&-x);
+        let p = w[ip];
+        let gap = xx - x.dot(&p);
+        let xn = xx.sqrt();
+        if gap <= xn * (GJK_RELATIVE_GAP * xn).max(GJK_ABSOLUTE_GAP * scale) {
+            converged = true;
+            break;
+        }
+        if k == 7 || idx[..k].contains(&ip) {
+            break;
+        }
+        idx[k] = ip;
+        pts[k] = p;
+        lam[k] = 0.0;
+        k += 1;
+        // Minor cycles: at most one per corral vertex.
+        let mut ok = true;
+        for _ in 0..8 {
+            if affine_minimizer(&pts[..k], &mut alpha, dep_tol).is_none() {
+                ok = false;
+                break;
+            }
+            if alpha[..k].iter().all(|&a| a > 0.0) {
+                lam[..k].copy_from_slice(&alpha[..k]);
+                break;
+            }
+            let mut theta = 1.0f64;
+            let mut jmin = usize::MAX;
+            for j in 0..k {
+                if alpha[j] <= 0.0 {
+                    let denom = lam[j] - alpha[j];
+                    let t = if denom > 0.0 { lam[j] / denom } else { 0.0 };
+                    if t < theta {
+                        theta = t;
+                        jmin = j;
+                    }
+                }
+            }
+            for j in 0..k {
+                lam[j] = theta * alpha[j] + (1.0 - theta) * lam[j];
+            }
+            if jmin < k {
+                lam[jmin] = 0.0;
+            }
+            // Drop vertices with non-positive weight.
+            let mut kk = 0;
+            for j in 0..k {
+                if lam[j] > 0.0 {
+                    idx[kk] = idx[j];
+                    pts[kk] = pts[j];
+                    lam[kk] = lam[j];
+                    kk += 1;
+                }
+            }
+            if kk == 0 {
+                // Cannot happen (weights sum to one); keep the best vertex.
+                kk = 1;
+                lam[0] = 1.0;
+            }
+            k = kk;
+        }
+        if !ok {
+            // The new point is in the corral's affine hull: no progress possible.
+            k -= 1;
+            stalled = true;
+            break;
+        }
+        let sum: f64 = lam[..k].iter().sum();
+        let mut nx = V6::zeros();
+        for j in 0..k {
+            lam[j] /= sum;
+            nx += pts[j] * lam[j];
+        }
+        if nx.norm_squared() >= xx {
+            // No decrease (rounding): keep the better point and stop.
+            if nx.norm_squared() <= xx * (1.0 + 1e-12) {
+                x = nx;
+            }
+            converged = true;
+            break;
+        }
+        x = nx;
+    }
+    let inside = x.norm_squared() <= zero2 || k == 7;
+    GjkResult { x, idx, k, inside, stalled: stalled || !converged }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Rank check
+// ---------------------------------------------------------------------------------------------
+
+struct AffineBasis {
+    rank: usize,
+    pivots: [usize; 7],
+    q: [V6; 6],
+}
+
+fn orthogonalise(v: &mut V6, q: &[V6]) {
+    for _pass in 0..2 {
+        for qi in q {
+            let c = qi.dot(v);
+            *v -= qi * c;
+        }
+    }
+}
+
+/// Pivoted Gram–Schmidt of the wrenches about the one farthest from their mean.
+fn affine_basis(w: &[V6], scale: f64, res: &mut Vec<V6>) -> AffineBasis {
+    let n = w.len();
+    let mut mean = V6::zeros();
+    for wi in w {
+        mean += wi;
+    }
+    mean /= n as f64;
+    let mut b0 = 0;
+    let mut spread = -1.0;
+    for (i, wi) in w.iter().enumerate() {
+        let d = (wi - mean).norm();
+        if d > spread {
+            spread = d;
+            b0 = i;
+        }
+    }
+    let mut basis = AffineBasis { rank: 0, pivots: [b0; 7], q: [V6::zeros(); 6] };
+    if spread <= 1e-15 * scale {
+        return basis;
+    }
+    res.clear();
+    res.extend(w.iter().map(|wi| wi - w[b0]));
+    let tol = RANK_TOLERANCE * spread;
+    for k in 0..6 {
+        let mut best = 0;
+        let mut best_n = -1.0;
+        for (i, r) in res.iter().enumerate() {
+            let nr = r.norm_squared();
+            if nr > best_n {
+                best_n = nr;
+                best = i;
+            }
+        }
+        let mut v = w[best] - w[b0];
+        orthogonalise(&mut v, &basis.q[..k]);
+        let nv = v.norm();
+        if nv <= tol {
+            break;
+        }
+        let qk = v / nv;
+        basis.q[k] = qk;
+        basis.pivots[k + 1] = best;
+        basis.rank = k + 1;
+        for r in res.iter_mut() {
+            let c = qk.dot(r);
+            *r -= qk * c;
+        }
+    }
+    basis
+}
+
+/// A unit vector orthogonal to the orthonormal vectors `q` (fewer than 6).
+fn complement(q: &[V6]) -> V6 {
+    let mut best = V6::x();
+    let mut best_n = -1.0;
+    for a in 0..6 {
+        let mut e = V6::zeros();
+        e[a] = 1.0;
+        orthogonalise(&mut e, q);
+        let ne = e.norm();
+        if ne > best_n {
+            best_n = ne;
+            best = e;
+        }
+    }
+    orthogonalise(&mut best, q);
+    best / best.norm()
+}
+
+/// The simplex's centroid is clearly inside every facet (relative to scale).
+fn simplex_is_fat(w: &[V6], idx: &[usize; 7], scale: f64) -> bool {
+    let pts: [V6; 7] = std::array::from_fn(|i| w[idx[i]]);
+    let centroid = pts.iter().sum::<V6>() / 7.0;
+    (0..7).all(|skip| {
+        let mut v = [0u32; 6];
+        let mut c = 0;
+        for i in 0..7 {
+            if i != skip {
+                v[c] = i as u32;
+                c += 1;
+            }
+        }
+        let (nrm, d) = facet_plane(&pts, &v, &centroid);
+        d - nrm.dot(&centroid) > 1e-8 * scale
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// EPA
+// ---------------------------------------------------------------------------------------------
+
+#[derive(Debug, Clone)]
+struct Facet {
+    /// Vertex indices into the polytope's vertex list.
+    v: [u32; 6],
+    /// `nb[s]` is the facet across the ridge opposite `v[s]`.
+    nb: [u32; 6],
+    /// Outward unit normal.
+    n: V6,
+    /// Offset: n·x = d on the facet.
+    d: f64,
+    alive: bool,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct HeapItem(f64, u32);
+
+impl PartialEq for HeapItem {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == Ordering::Equal
+    }
+}
+impl Eq for HeapItem {}
+impl PartialOrd for HeapItem {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for HeapItem {
+    /// Reversed, so the max-heap pops the smallest offset.
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+    }
+}
+
+/// Hyperplane through six vertices, normal oriented away from `interior`.
+fn facet_plane(verts: &[V6], v: &[u32; 6], interior: &V6) -> (V6, f64) {
+    let p0 = verts[v[0] as usize];
+    let mut q = [V6::zeros(); 5];
+    for j in 0..5 {
+        let mut e = verts[v[j + 1] as usize] - p0;
+        orthogonalise(&mut e, &q[..j]);
+        let ne = e.norm();
+        q[j] = if ne > 0.0 { e / ne } else { V6::zeros() };
+    }
+    let mut n = complement(&q);
+    if n.dot(&(interior - p0)) > 0.0 {
+        n = -n;
+    }
+    let d = v.iter().map(|&i| n.dot(&verts[i as usize])).sum::<f64>() / 6.0;
+    (n, d)
+}
+
+fn epa_tol(d: f64, scale: f64) -> f64 {
+    (EPA_RELATIVE_TOLERANCE * d.abs()).max(ABSOLUTE_TOLERANCE * scale)
+}
+
+fn epa(
+    sup: &mut Support<'_>,
+    scale: f64,
+    start: &[usize; 7],
+    ws: &mut FastWorkspace,
+) -> BoundaryDistance {
+    let w = sup.w;
+    let n = w.len();
+    ws.in_polytope.clear();
+    ws.in_polytope.resize(n, false);
+    ws.vertices.clear();
+    ws.vertex_ids.clear();
+    ws.facets.clear();
+    ws.heap.clear();
+    ws.visit_mark.clear();
+    for &i in start {
+        ws.in_polytope[i] = true;
+        ws.vertices.push(w[i]);
+        ws.vertex_ids.push(i);
+    }
+    let interior = ws.vertices.iter().sum::<V6>() / 7.0;
+    for skip in 0..7u32 {
+        let mut v = [0u32; 6];
+        let mut nb = [0u32; 6];
+        let mut c = 0;
+        for i in 0..7u32 {
+            if i != skip {
+                v[c] = i;
+                nb[c] = i; // facet i is the one without vertex i
+                c += 1;
+            }
+        }
+        let (nrm, d) = facet_plane(&ws.vertices, &v, &interior);
+        ws.facets.push(Facet { v, nb, n: nrm, d, alive: true });
+        ws.heap.push(HeapItem(d, skip));
+    }
+    ws.visit_mark.resize(7, 0);
+
+    let mut stamp = 0u32;
+    // Each expansion adds a wrench not yet in the polytope, so n steps suffice.
+    for _ in 0..=n {
+        let f0 = loop {
+            match ws.heap.pop() {
+                Some(HeapItem(_, id)) if ws.facets[id as usize].alive => break Some(id),
+                Some(_) => continue,
+                None => break None,
+            }
+        };
+        let Some(f0) = f0 else {
+            return result(0.0, V6::x(), sup.queries, Some("EPA lost all its facets".into()));
+        };
+        let nrm = ws.facets[f0 as usize].n;
+        let d = ws.facets[f0 as usize].d;
+        let (ip, h) = sup.query(&nrm);
+        let tol = epa_tol(d, scale);
+        if h - d <= tol {
+            return finish(h, nrm, sup.queries, None);
+        }
+        if ws.in_polytope[ip] {
+            let why = format!(
+                "EPA: support point already in the polytope (ε between {d:.6e} and {h:.6e})"
+            );
+            return finish(h, nrm, sup.queries, Some(why));
+        }
+        if ws.facets.len() > MAX_FACETS {
+            let why = format!("EPA: facet limit reached (ε between {d:.6e} and {h:.6e})");
+            return finish(h, nrm, sup.queries, Some(why));
+        }
+        let p = w[ip];
+        ws.in_polytope[ip] = true;
+        let pi = ws.vertices.len() as u32;
+        ws.vertices.push(p);
+        ws.vertex_ids.push(ip);
+
+        // Visible facets: breadth-first from the closest one.
+        stamp = stamp.wrapping_add(2);
+        if stamp < 2 {
+            ws.visit_mark.iter_mut().for_each(|m| *m = 0);
+            stamp = 2;
+        }
+        let visible_mark = stamp;
+        let hidden_mark = stamp + 1;
+        ws.queue.clear();
+        ws.visible.clear();
+        ws.horizon.clear();
+        ws.queue.push(f0);
+        ws.visit_mark[f0 as usize] = visible_mark;
+        let mut qi = 0;
+        while qi < ws.queue.len() {
+            let f = ws.queue[qi];
+            qi += 1;
+            ws.visible.push(f);
+            for s in 0..6u8 {
+                let g = ws.facets[f as usize].nb[s as usize];
+                let gm = ws.visit_mark[g as usize];
+                if gm == visible_mark {
+                    continue;
+                }
+                if gm != hidden_mark {
+                    let fg = &ws.facets[g as usize];
+                    if fg.n.dot(&p) - fg.d > epa_tol(fg.d, scale) {
+                        ws.visit_mark[g as usize] = visible_mark;
+                        ws.queue.push(g);
+                        continue;
+                    }
+                    ws.visit_mark[g as usize] = hidden_mark;
+                }
+                ws.horizon.push((f, s, g));
+            }
+        }
+
+        // New facets on the horizon ridges.
+        ws.subridges.clear();
+        let first_new = ws.facets.len() as u32;
+        for hk in 0..ws.horizon.len() {
+            let (f, s, g) = ws.horizon[hk];
+            let nf = ws.facets.len() as u32;
+            let old = ws.facets[f as usize].v;
+            let mut v = old;
+            v[s as usize] = pi;
+            let mut nb = [u32::MAX; 6];
+            nb[s as usize] = g;
+            let (fn_, fd) = facet_plane(&ws.vertices, &v, &interior);
+            // Re-link g to the new facet.
+            if let Some(t) = ws.facets[g as usize].nb.iter().position(|&x| x == f) {
+                ws.facets[g as usize].nb[t] = nf;
+            }
+            for s2 in 0..6u8 {
+                if s2 == s {
+                    continue;
+                }
+                let mut key = [0u32; 4];
+                let mut c = 0;
+                for (j, &vj) in old.iter().enumerate() {
+                    if j != s as usize && j != s2 as usize {
+                        key[c] = vj;
+                        c += 1;
+                    }
+                }
+                key.sort_unstable();
+                ws.subridges.push((key, nf, s2));
+            }
+            ws.facets.push(Facet { v, nb, n: fn_, d: fd, alive: true });
+            ws.visit_mark.push(0);
+        }
+        for &f in &ws.visible {
+            ws.facets[f as usize].alive = false;
+        }
+        // Pair the new facets along their shared sub-ridges.
+        ws.subridges.sort_unstable_by(|a, b| a.0.cmp(&b.0));
+        let mut ok = ws.subridges.len() % 2 == 0;
+        let mut k = 0;
+        while ok && k + 1 < ws.subridges.len() {
+            let (ka, fa, sa) = ws.subridges[k];
+            let (kb, fb, sb) = ws.subridges[k + 1];
+            if ka != kb || (k + 2 < ws.subridges.len() && ws.subridges[k + 2].0 == ka) {
+                ok = false;
+                break;
+            }
+            ws.facets[fa as usize].nb[sa as usize] = fb;
+            ws.facets[fb as usize].nb[sb as usize] = fa;
+            k += 2;
+        }
+        if !ok {
+            let why = format!(
+                "EPA: the horizon did not close (numerical trouble); ε between {d:.6e} and {h:.6e}"
+            );
+            return finish(h, nrm, sup.queries, Some(why));
+        }
+        for f in first_new..ws.facets.len() as u32 {
+            ws.heap.push(HeapItem(ws.facets[f as usize].d, f));
+        }
+    }
+    // Unreachable in exact arithmetic (each step adds a new wrench); report the best bound.
+    let (best_n, best_d) = ws
+        .facets
+        .iter()
+        .filter(|f| f.alive)
+        .map(|f| (f.n, f.d))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((V6::x(), 0.0));
+    let (_, h) = sup.query(&best_n);
+    let why = format!("EPA: step limit reached (ε between {best_d:.6e} and {h:.6e})");
+    finish(h, best_n, sup.queries, Some(why))
+}
+
+/// EPA's answer: the origin is in the hull, so a tiny negative support value is rounding.
+fn finish(h: f64, n: V6, queries: usize, reason: Option<String>) -> BoundaryDistance {
+    let signed = h.max(0.0);
+    let reason = match reason {
+        Some(r) => Some(r),
+        None if signed <= FORCE_CLOSURE_TOLERANCE => {
+            Some("origin on the hull boundary".to_string())
+        }
+        None => None,
+    };
+    result(signed, n, queries, reason)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cross_polytope() -> Vec<V6> {
+        let mut w = Vec::new();
+        for i in 0..6 {
+            let mut e = V6::zeros();
+            e[i] = 1.0;
+            w.push(e);
+            w.push(-e);
+        }
+        w
+    }
+
+    #[test]
+    fn fast_cross_polytope() {
+        let r = boundary_distance(&cross_polytope());
+        assert!((r.signed_distance - 1.0 / 6f64.sqrt()).abs() < 1e-12, "{r:?}");
+        assert!(r.force_closure);
+    }
+
+    #[test]
+    fn fast_empty_and_nan() {
+        let r = boundary_distance(&[]);
+        assert!(!r.force_closure);
+        assert_eq!(r.reason.as_deref(), Some("no wrenches"));
+        let r = boundary_distance(&[V6::repeat(f64::NAN)]);
+        assert!(!r.force_closure && r.signed_distance == 0.0);
+    }
+
+    #[test]
+    fn fast_outside_single_point() {
+        let r = boundary_distance(&[V6::new(3.0, 4.0, 0.0, 0.0, 0.0, 0.0)]);
+        assert!((r.signed_distance + 5.0).abs() < 1e-12);
+        assert!((r.worst_wrench - V6::new(-0.6, -0.8, 0.0, 0.0, 0.0, 0.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn fast_is_send() {
+        fn send<T: Send>() {}
+        send::<BoundaryDistance>();
+        send::<FastWorkspace>();
+    }
+}
