@@ -1,0 +1,5 @@
+//! Shared test helpers: a seeded wrench-set generator and a brute-force hull oracle.
+#![allow(dead_code)]
+
+pub mod brute_hull;
+pub mod wrench_sets;
