@@ -140,7 +140,7 @@ pub fn boundary_distance_with(wrenches: &[V6], ws: &mut FastWorkspace) -> Bounda
         let worst = -gjk.x / dist;
         let mut reason = format!("origin outside the hull (distance {dist:.6e})");
         if gjk.stalled {
-            reason.push_str("; GJK stopped without meeting its gap tolerance");
+            reason.push_str("; GJK reached its iteration limit");
         }
         return result(-dist, worst, sup.queries, Some(reason));
     }
@@ -237,13 +237,36 @@ fn affine_minimizer(pts: &[V6], alpha: &mut [f64; 7], dep_tol: f64) -> Option<()
         r[j][j] = nv;
         q[j] = v / nv;
     }
+    // Solve R a = −Qᵀ s0, then refine twice on the residual Qᵀ x (x = s0 + Σ a_j (s_j − s0)), so
+    // that x is orthogonal to the corral's edges to working precision even when R is
+    // ill-conditioned (thin corrals).
     let mut a = [0.0f64; 6];
-    for i in (0..m).rev() {
-        let mut acc = -q[i].dot(&s0);
-        for j in i + 1..m {
-            acc -= r[i][j] * a[j];
+    let mut rhs = [0.0f64; 6];
+    for i in 0..m {
+        rhs[i] = -q[i].dot(&s0);
+    }
+    for pass in 0..3 {
+        let mut da = [0.0f64; 6];
+        for i in (0..m).rev() {
+            let mut acc = rhs[i];
+            for j in i + 1..m {
+                acc -= r[i][j] * da[j];
+            }
+            da[i] = acc / r[i][i];
         }
-        a[i] = acc / r[i][i];
+        for i in 0..m {
+            a[i] += da[i];
+        }
+        if pass == 2 {
+            break;
+        }
+        let mut x = s0;
+        for j in 0..m {
+            x += (pts[j + 1] - s0) * a[j];
+        }
+        for i in 0..m {
+            rhs[i] = -q[i].dot(&x);
+        }
     }
     let mut sum = 0.0;
     for j in 0..m {
@@ -275,7 +298,6 @@ fn gjk(sup: &mut Support<'_>, scale: f64) -> GjkResult {
     let mut x = pts[0];
     let zero2 = (ZERO_TOLERANCE * scale).powi(2);
     let dep_tol = 1e-14 * scale;
-    let mut stalled = false;
     let max_major = 64 + 8 * n;
     let mut converged = false;
     for _ in 0..max_major {
@@ -293,6 +315,8 @@ fn gjk(sup: &mut Support<'_>, scale: f64) -> GjkResult {
             break;
         }
         if k == 7 || idx[..k].contains(&ip) {
+            // The support point is already in the corral: x is its minimiser to rounding.
+            converged = true;
             break;
         }
         idx[k] = ip;
@@ -346,9 +370,9 @@ fn gjk(sup: &mut Support<'_>, scale: f64) -> GjkResult {
             k = kk;
         }
         if !ok {
-            // The new point is in the corral's affine hull: no progress possible.
+            // The new point is in the corral's affine hull (to rounding): no progress possible.
             k -= 1;
-            stalled = true;
+            converged = true;
             break;
         }
         let sum: f64 = lam[..k].iter().sum();
@@ -368,7 +392,7 @@ fn gjk(sup: &mut Support<'_>, scale: f64) -> GjkResult {
         x = nx;
     }
     let inside = x.norm_squared() <= zero2 || k == 7;
-    GjkResult { x, idx, k, inside, stalled: stalled || !converged }
+    GjkResult { x, idx, k, inside, stalled: !converged }
 }
 
 // ---------------------------------------------------------------------------------------------
