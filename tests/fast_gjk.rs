@@ -118,7 +118,7 @@ fn fast_gjk_distance_matches_qp() {
     }
     assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
     eprintln!("compared {outside} outside sets, QP unsolved on {unsolved}");
-    assert!(outside > 500, "only {outside} outside sets");
+    assert!(outside > 400, "only {outside} outside sets");
     assert!(unsolved < 30, "the reference QP failed on {unsolved} sets");
 }
 

@@ -48,8 +48,9 @@ fn check(w: &[V6]) -> Result<&'static str, String> {
         }
         Ok("inside")
     } else if o < -tol {
-        // −distance = min over all unit u of h(u) ≤ min over the facet normals.
-        if r.force_closure || s > o + tol || s >= 0.0 {
+        // −distance = min over all unit u of h(u) ≤ min over the facet normals. (Sets 1e-6 thin
+        // lose ~1e-10·scale to rounding in the edge vectors, in the oracle as here.)
+        if r.force_closure || s > o + 1e-9 * scale || s >= 0.0 {
             return Err(format!("outside: oracle min offset {o:e}, fast {r:?}"));
         }
         Ok("outside")

@@ -16,8 +16,11 @@
 //!    twice) and, if that projection leaves the simplex, walks back to the simplex boundary and
 //!    drops the vertices whose weight reached zero. It stops on the duality gap
 //!    `|x|² − x·s(−x) ≤ |x|·max(1e-12·|x|, 1e-14·scale)`, which bounds the distance error by the
-//!    right-hand side over `|x|`. If `|x| > 1e-13·scale` the origin is outside: the signed
-//!    distance is `−|x|` and the worst direction `−x/|x|`.
+//!    right-hand side over `|x|` (a support point already in the corral also ends it: no progress
+//!    is possible in floating point). If `|x| > 1e-13·scale` the origin is outside: the worst
+//!    direction is `u = −x/|x|` and the signed distance is reported as `h(u)`, which is
+//!    certified: `−h(u) ≤ dist ≤ |x|`. The two agree to the gap tolerance except for tiny
+//!    distances, where the direction of `x` is known only to about `1e-16·scale/|x|`.
 //! 3. **Rank.** Otherwise the origin is in the hull (or within 1e-13·scale of it). A pivoted
 //!    Gram–Schmidt of the wrenches about their farthest-from-the-mean point gives the dimension
 //!    of their affine span: a new direction counts when its residual exceeds
@@ -79,6 +82,8 @@ const MAX_FACETS: usize = 2_000_000;
 pub struct BoundaryDistance {
     /// ε (> 0) when the origin is inside the hull; minus the Euclidean distance from the origin to
     /// the hull when it is outside; 0 on the boundary and for a flat set containing the origin.
+    /// It is the support value h(worst_wrench) (clamped to ≥ 0 when the origin was found inside,
+    /// ≤ 0 when outside), hence never below the true minimum of h.
     pub signed_distance: f64,
     /// The unit u minimising h(u) = max_i u·w_i: the closest facet's outward normal when the
     /// origin is inside, −p/|p| (p the hull's nearest point) when outside. The wrench hardest to
@@ -110,6 +115,13 @@ pub struct FastWorkspace {
     subridges: Vec<([u32; 4], u32, u8)>,
 }
 
+/// The most support queries one call makes for `n` wrenches: GJK's major-iteration cap, one
+/// more for the outside answer, or one per EPA step (each adds a wrench not yet in the
+/// polytope) plus one.
+pub fn max_support_queries(n: usize) -> usize {
+    (64 + 8 * n) + (n + 2)
+}
+
 /// Computes the signed boundary distance (see the module doc). Never panics, never loops
 /// forever and never returns NaN; an empty input gives "not force closure" with reason
 /// "no wrenches".
@@ -137,12 +149,15 @@ pub fn boundary_distance_with(wrenches: &[V6], ws: &mut FastWorkspace) -> Bounda
     let gjk = gjk(&mut sup, scale);
     let dist = gjk.x.norm();
     if !gjk.inside {
-        let worst = -gjk.x / dist;
+        // Report the support value along the worst direction (a certified lower bound of the
+        // distance, −h(u) ≤ dist ≤ |x|), so that h(worst_wrench) = signed_distance.
+        let worst = nearest_direction(&sup.w_at(&gjk.idx[..gjk.k]), &gjk.x);
+        let (_, h) = sup.query(&worst);
         let mut reason = format!("origin outside the hull (distance {dist:.6e})");
         if gjk.stalled {
             reason.push_str("; GJK reached its iteration limit");
         }
-        return result(-dist, worst, sup.queries, Some(reason));
+        return result(h.min(0.0), worst, sup.queries, Some(reason));
     }
 
     // Rank of the affine span.
@@ -181,6 +196,15 @@ struct Support<'a> {
 }
 
 impl Support<'_> {
+    /// The wrenches at the given indices (at most 7).
+    fn w_at(&self, idx: &[usize]) -> ([V6; 7], usize) {
+        let mut out = [V6::zeros(); 7];
+        for (o, &i) in out.iter_mut().zip(idx) {
+            *o = self.w[i];
+        }
+        (out, idx.len())
+    }
+
     /// Index of a wrench maximising u·w (the first one on ties) and the maximum.
     fn query(&mut self, u: &V6) -> (usize, f64) {
         self.queries += 1;
@@ -393,6 +417,59 @@ fn gjk(sup: &mut Support<'_>, scale: f64) -> GjkResult {
     }
     let inside = x.norm_squared() <= zero2 || k == 7;
     GjkResult { x, idx, k, inside, stalled: !converged }
+}
+
+/// The outward direction −x/|x| at the corral's nearest point, recomputed in the orthogonal
+/// complement of the corral's edges: x = Σ_c c (c·s0) over an orthonormal basis {c} of that
+/// complement. Rounding then only moves x within the complement, which changes h(−x/|x|) to
+/// second order, whereas x = Σ λ_j s_j carries an absolute error ~1e-16·scale in every
+/// direction (first order in h when the distance is tiny). Falls back to `x` itself.
+fn nearest_direction(corral: &([V6; 7], usize), x: &V6) -> V6 {
+    let (pts, k) = (&corral.0, corral.1);
+    let fallback = -x / x.norm();
+    if k == 0 {
+        return fallback;
+    }
+    let s0 = pts[0];
+    let mut q = [V6::zeros(); 6];
+    let mut m = 0;
+    for j in 1..k {
+        let mut e = pts[j] - s0;
+        orthogonalise(&mut e, &q[..m]);
+        let ne = e.norm();
+        if ne > 0.0 {
+            q[m] = e / ne;
+            m += 1;
+        }
+    }
+    // Extend q by the complement directions, taking the coordinate axis with the largest residual
+    // each time.
+    let mut basis = q;
+    let mut y = V6::zeros();
+    for c in m..6 {
+        let mut best = V6::zeros();
+        let mut best_n = -1.0;
+        for a in 0..6 {
+            let mut e = V6::zeros();
+            e[a] = 1.0;
+            orthogonalise(&mut e, &basis[..c]);
+            let ne = e.norm();
+            if ne > best_n {
+                best_n = ne;
+                best = e;
+            }
+        }
+        orthogonalise(&mut best, &basis[..c]);
+        let cv = best / best.norm();
+        basis[c] = cv;
+        y += cv * cv.dot(&s0);
+    }
+    let ny = y.norm();
+    if ny > 0.0 && y.dot(x) > 0.0 {
+        -y / ny
+    } else {
+        fallback
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
