@@ -433,8 +433,8 @@ fn nearest_direction(corral: &([V6; 7], usize), x: &V6) -> V6 {
     let s0 = pts[0];
     let mut q = [V6::zeros(); 6];
     let mut m = 0;
-    for j in 1..k {
-        let mut e = pts[j] - s0;
+    for pj in &pts[1..k] {
+        let mut e = pj - s0;
         orthogonalise(&mut e, &q[..m]);
         let ne = e.norm();
         if ne > 0.0 {
@@ -788,7 +788,7 @@ fn epa(
             ws.facets[f as usize].alive = false;
         }
         // Pair the new facets along their shared sub-ridges.
-        ws.subridges.sort_unstable_by(|a, b| a.0.cmp(&b.0));
+        ws.subridges.sort_unstable_by_key(|a| a.0);
         let mut ok = ws.subridges.len() % 2 == 0;
         let mut k = 0;
         while ok && k + 1 < ws.subridges.len() {

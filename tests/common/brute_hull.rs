@@ -55,7 +55,7 @@ fn cross5(e: &[V6; 5]) -> Option<V6> {
         n[skip] = sign * m.determinant();
     }
     let scale: f64 = e.iter().map(|v| v.norm()).product();
-    if !(n.norm() > 1e-11 * scale) {
+    if n.norm().is_nan() || n.norm() <= 1e-11 * scale {
         return None;
     }
     Some(n.normalize())
