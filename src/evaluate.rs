@@ -58,7 +58,12 @@ pub fn evaluate(
                 },
             );
             let set = analyse::contact_set(&analysis, &grasp.object, Some(grasp.cone_edges));
-            let q = quality::evaluate(&set, quality_options);
+            // ε alone comes from the fast boundary search; the volume needs the full hull.
+            let q = if quality_options.compute_volume {
+                quality::evaluate(&set, quality_options)
+            } else {
+                quality::fast::evaluate(&set)
+            };
             (analysis, set, q)
         }
     };

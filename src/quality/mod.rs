@@ -12,6 +12,7 @@
 /// distance in wrench space.
 pub const FORCE_CLOSURE_TOLERANCE: f64 = 1e-9;
 
+pub mod fast;
 pub mod hull;
 pub mod metrics;
 pub mod wrench;
