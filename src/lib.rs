@@ -6,8 +6,10 @@
 //! `render` draws, and `cli` is the thin command-line layer.
 
 pub mod cli;
+pub mod contact;
 pub mod contact_set;
 pub mod error;
+pub mod evaluate;
 pub mod kinematics;
 pub mod model;
 pub mod optimise;
