@@ -40,7 +40,8 @@ pub fn evaluate(
     let start = Instant::now();
     let (analysis, contact_set, quality) = match &located.infeasible {
         Some(reason) => {
-            let set = analyse::contact_set(&Analysis::default(), &grasp.object, Some(grasp.cone_edges));
+            let set =
+                analyse::contact_set(&Analysis::default(), &grasp.object, Some(grasp.cone_edges));
             let mut q = quality::evaluate(&set, quality_options);
             q.reason = Some(format!("infeasible pose: {reason}"));
             (Analysis::default(), set, q)
@@ -67,5 +68,12 @@ pub fn evaluate(
             (analysis, set, q)
         }
     };
-    Evaluation { located, analysis, contact_set, quality, locate_time, quality_time: start.elapsed() }
+    Evaluation {
+        located,
+        analysis,
+        contact_set,
+        quality,
+        locate_time,
+        quality_time: start.elapsed(),
+    }
 }

@@ -23,7 +23,13 @@ pub struct EvalArgs {
 /// Runs `grasp-opt eval`.
 pub fn run(args: &EvalArgs) -> Result<()> {
     let grasp = GraspFile::load(&args.grasp)?;
-    let e = evaluate(&grasp, &grasp.config, args.contact_search, &QualityOptions::default(), &mut LocatorState::default());
+    let e = evaluate(
+        &grasp,
+        &grasp.config,
+        args.contact_search,
+        &QualityOptions::default(),
+        &mut LocatorState::default(),
+    );
     if args.json {
         println!("{}", serde_json::to_string_pretty(&to_json(&grasp, &e)).unwrap_or_default());
     } else {
@@ -34,8 +40,13 @@ pub fn run(args: &EvalArgs) -> Result<()> {
 
 /// The JSON form of an evaluation (shared by `eval --json` and the optimiser's report).
 pub fn to_json(grasp: &GraspFile, e: &Evaluation) -> serde_json::Value {
-    let dofs: serde_json::Map<String, serde_json::Value> =
-        grasp.hand.dofs.iter().zip(&e.located.dofs).map(|(d, v)| (d.name.clone(), (*v).into())).collect();
+    let dofs: serde_json::Map<String, serde_json::Value> = grasp
+        .hand
+        .dofs
+        .iter()
+        .zip(&e.located.dofs)
+        .map(|(d, v)| (d.name.clone(), (*v).into()))
+        .collect();
     let contacts: Vec<serde_json::Value> = e
         .analysis
         .contacts
@@ -82,11 +93,20 @@ pub fn to_text(grasp: &GraspFile, e: &Evaluation) -> String {
     let _ = writeln!(out, "joint values (deg / mm):");
     for (d, v) in grasp.hand.dofs.iter().zip(&e.located.dofs) {
         let _ = match grasp.hand.dof_kind(grasp.hand.dof_index(&d.name).unwrap_or(0)) {
-            crate::model::JointKind::Revolute => writeln!(out, "  {:<12} {:>9.3}°", d.name, v.to_degrees()),
-            crate::model::JointKind::Prismatic => writeln!(out, "  {:<12} {:>9.3} mm", d.name, v * 1e3),
+            crate::model::JointKind::Revolute => {
+                writeln!(out, "  {:<12} {:>9.3}°", d.name, v.to_degrees())
+            }
+            crate::model::JointKind::Prismatic => {
+                writeln!(out, "  {:<12} {:>9.3} mm", d.name, v * 1e3)
+            }
         };
     }
-    let _ = writeln!(out, "contacts ({} patches, {} points):", e.analysis.contacts.len(), e.contact_set.contacts.len());
+    let _ = writeln!(
+        out,
+        "contacts ({} patches, {} points):",
+        e.analysis.contacts.len(),
+        e.contact_set.contacts.len()
+    );
     for c in &e.analysis.contacts {
         let _ = writeln!(
             out,
@@ -99,7 +119,13 @@ pub fn to_text(grasp: &GraspFile, e: &Evaluation) -> String {
             c.normal.z
         );
         for p in &c.points {
-            let _ = writeln!(out, "      at ({:8.2}, {:8.2}, {:8.2}) mm", p.x * 1e3, p.y * 1e3, p.z * 1e3);
+            let _ = writeln!(
+                out,
+                "      at ({:8.2}, {:8.2}, {:8.2}) mm",
+                p.x * 1e3,
+                p.y * 1e3,
+                p.z * 1e3
+            );
         }
     }
     let q = &e.quality;
@@ -108,7 +134,11 @@ pub fn to_text(grasp: &GraspFile, e: &Evaluation) -> String {
     let _ = writeln!(out, "volume:        {:.4}", q.volume);
     let _ = writeln!(out, "signed dist.:  {:.4}", q.signed_distance);
     let w = q.worst_wrench;
-    let _ = writeln!(out, "worst wrench:  ({:+.3}, {:+.3}, {:+.3} | {:+.3}, {:+.3}, {:+.3})", w[0], w[1], w[2], w[3], w[4], w[5]);
+    let _ = writeln!(
+        out,
+        "worst wrench:  ({:+.3}, {:+.3}, {:+.3} | {:+.3}, {:+.3}, {:+.3})",
+        w[0], w[1], w[2], w[3], w[4], w[5]
+    );
     if let Some(r) = &q.reason {
         let _ = writeln!(out, "reason:        {r}");
     }

@@ -65,8 +65,10 @@ pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
     let bar = std::io::stderr().is_terminal().then(|| {
         let bar = indicatif::ProgressBar::new(settings.max_evaluations as u64);
         bar.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} evaluations, best cost {msg}")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} evaluations, best cost {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         bar
     });
@@ -114,7 +116,11 @@ fn pose_json(config: &Configuration) -> serde_json::Value {
     serde_json::json!({ "translation": [t.x, t.y, t.z], "rotation_vector": [r.x, r.y, r.z] })
 }
 
-fn report_json(grasp: &GraspFile, e: &crate::evaluate::Evaluation, config: &Configuration) -> serde_json::Value {
+fn report_json(
+    grasp: &GraspFile,
+    e: &crate::evaluate::Evaluation,
+    config: &Configuration,
+) -> serde_json::Value {
     let mut v = to_json(grasp, e);
     v["pose"] = pose_json(config);
     v
@@ -123,11 +129,17 @@ fn report_json(grasp: &GraspFile, e: &crate::evaluate::Evaluation, config: &Conf
 fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed: f64) -> String {
     use std::fmt::Write;
     let mut out = String::new();
-    for (title, e, c) in [("seed", &r.initial, &r.initial_config), ("optimum", &r.optimum, &r.optimum_config)] {
+    for (title, e, c) in
+        [("seed", &r.initial, &r.initial_config), ("optimum", &r.optimum, &r.optimum_config)]
+    {
         let t = c.wrist.translation.vector * 1e3;
         let rv = c.wrist.rotation.scaled_axis().map(f64::to_degrees);
         let _ = writeln!(out, "== {title} ==");
-        let _ = writeln!(out, "wrist: translation ({:.2}, {:.2}, {:.2}) mm, rotation vector ({:.2}, {:.2}, {:.2})°", t.x, t.y, t.z, rv.x, rv.y, rv.z);
+        let _ = writeln!(
+            out,
+            "wrist: translation ({:.2}, {:.2}, {:.2}) mm, rotation vector ({:.2}, {:.2}, {:.2})°",
+            t.x, t.y, t.z, rv.x, rv.y, rv.z
+        );
         out.push_str(&to_text(grasp, e));
     }
     let _ = writeln!(out, "== search ==");
@@ -145,7 +157,10 @@ fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed
     let _ = writeln!(
         out,
         "epsilon {:.4} -> {:.4}, volume {:.4} -> {:.4}",
-        r.initial.quality.epsilon, r.optimum.quality.epsilon, r.initial.quality.volume, r.optimum.quality.volume
+        r.initial.quality.epsilon,
+        r.optimum.quality.epsilon,
+        r.initial.quality.volume,
+        r.optimum.quality.volume
     );
     out
 }
@@ -162,14 +177,19 @@ fn write_grasp(grasp: &GraspFile, config: &Configuration, out: &Path) -> Result<
         absolute(&grasp.object.path).display().to_string(),
         t.x, t.y, t.z, r.x, r.y, r.z
     );
-    let closing: Vec<usize> = grasp.hand.chains.iter().filter_map(|c| c.closing.as_ref().map(|x| x.dof)).collect();
+    let closing: Vec<usize> =
+        grasp.hand.chains.iter().filter_map(|c| c.closing.as_ref().map(|x| x.dof)).collect();
     for (i, (d, v)) in grasp.hand.dofs.iter().zip(&config.dofs).enumerate() {
         if closing.contains(&i) {
             continue;
         }
         match grasp.hand.dof_kind(i) {
-            crate::model::JointKind::Revolute => text.push_str(&format!("{}_deg = {:.6}\n", d.name, v.to_degrees())),
-            crate::model::JointKind::Prismatic => text.push_str(&format!("{}_mm = {:.6}\n", d.name, v * 1e3)),
+            crate::model::JointKind::Revolute => {
+                text.push_str(&format!("{}_deg = {:.6}\n", d.name, v.to_degrees()))
+            }
+            crate::model::JointKind::Prismatic => {
+                text.push_str(&format!("{}_mm = {:.6}\n", d.name, v * 1e3))
+            }
         }
     }
     std::fs::write(out, text).map_err(|e| Error::write(out, e))

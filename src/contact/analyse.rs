@@ -113,6 +113,9 @@ pub fn analyse(
     analysis
 }
 
+/// A contact point on the object (object frame) and the normal of its patch.
+type NormalPoint = (Point3<f64>, Vector3<f64>);
+
 /// The contact points (object frame) and their normals between `link` at `pose` and the object
 /// within `prediction`, and the number of unstable points discarded.
 fn link_points(
@@ -120,7 +123,7 @@ fn link_points(
     pose: &Isometry3<f64>,
     object: &Object,
     prediction: f64,
-) -> (Vec<(Point3<f64>, Vector3<f64>)>, usize) {
+) -> (Vec<NormalPoint>, usize) {
     let mut points = Vec::new();
     let mut discarded = 0;
     let dispatcher = DefaultQueryDispatcher;
@@ -159,7 +162,8 @@ fn link_points(
                     discarded += 1;
                     continue;
                 }
-                let on_object = manifold.subshape_pos2.map_or(contact.local_p2, |p| p * contact.local_p2);
+                let on_object =
+                    manifold.subshape_pos2.map_or(contact.local_p2, |p| p * contact.local_p2);
                 points.push((on_object, normal));
             }
         }
@@ -169,7 +173,8 @@ fn link_points(
 
 /// Groups points whose normals agree (cos > [`SAME_NORMAL_COS`]); each group's normal is the
 /// normalised mean of its members'.
-fn group_by_normal(points: Vec<(Point3<f64>, Vector3<f64>)>) -> Vec<(Vector3<f64>, Vec<Point3<f64>>)> {
+fn group_by_normal(points: Vec<NormalPoint>) -> Vec<(Vector3<f64>, Vec<Point3<f64>>)> {
+    // (first member's normal, sum of normals, members)
     let mut groups: Vec<(Vector3<f64>, Vector3<f64>, Vec<Point3<f64>>)> = Vec::new();
     for (p, n) in points {
         match groups.iter_mut().find(|(first, _, _)| first.dot(&n) > SAME_NORMAL_COS) {
@@ -198,7 +203,8 @@ fn patch_corners(points: &[Point3<f64>], normal: &Vector3<f64>, merge: f64) -> V
     let t1 = crate::quality::wrench::default_tangent(normal);
     let t2 = normal.cross(&t1);
     let origin = merged[0];
-    let planar: Vec<(f64, f64)> = merged.iter().map(|p| ((p - origin).dot(&t1), (p - origin).dot(&t2))).collect();
+    let planar: Vec<(f64, f64)> =
+        merged.iter().map(|p| ((p - origin).dot(&t1), (p - origin).dot(&t2))).collect();
     hull_2d(&planar).into_iter().map(|i| merged[i]).collect()
 }
 
@@ -206,8 +212,11 @@ fn patch_corners(points: &[Point3<f64>], normal: &Vector3<f64>, merge: f64) -> V
 /// Collinear points give the two extremes.
 fn hull_2d(points: &[(f64, f64)]) -> Vec<usize> {
     let mut order: Vec<usize> = (0..points.len()).collect();
-    order.sort_by(|&a, &b| points[a].0.total_cmp(&points[b].0).then(points[a].1.total_cmp(&points[b].1)));
-    let scale = points.iter().map(|p| p.0.abs().max(p.1.abs())).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    order.sort_by(|&a, &b| {
+        points[a].0.total_cmp(&points[b].0).then(points[a].1.total_cmp(&points[b].1))
+    });
+    let scale =
+        points.iter().map(|p| p.0.abs().max(p.1.abs())).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
     let cross = |o: usize, a: usize, b: usize| {
         let (o, a, b) = (points[o], points[a], points[b]);
         (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
@@ -216,9 +225,12 @@ fn hull_2d(points: &[(f64, f64)]) -> Vec<usize> {
     let mut hull: Vec<usize> = Vec::new();
     for pass in 0..2 {
         let start = hull.len();
-        let sequence: Vec<usize> = if pass == 0 { order.clone() } else { order.iter().rev().copied().collect() };
+        let sequence: Vec<usize> =
+            if pass == 0 { order.clone() } else { order.iter().rev().copied().collect() };
         for i in sequence {
-            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], i) <= tolerance {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], i) <= tolerance
+            {
                 hull.pop();
             }
             hull.push(i);
@@ -239,7 +251,12 @@ pub fn contact_set(analysis: &Analysis, object: &Object, cone_edges: Option<usiz
             .contacts
             .iter()
             .flat_map(|c| {
-                c.points.iter().map(|p| PointContact { position: *p, normal: c.normal, mu: c.mu, tangent: None })
+                c.points.iter().map(|p| PointContact {
+                    position: *p,
+                    normal: c.normal,
+                    mu: c.mu,
+                    tangent: None,
+                })
             })
             .collect(),
     }

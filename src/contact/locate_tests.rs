@@ -182,8 +182,16 @@ fn an_edge_on_a_face_is_a_line_contact_with_the_face_normal() {
     let hand = one_link_hand();
     let object = box_object([-0.5, 0.05, -0.5], [0.5, 0.3, 0.5]);
     let c = config(Isometry3::identity(), 1);
-    let located = locate(&hand, &object, &c, &LocateOptions::default(), &mut LocatorState::default());
-    let analysis = analyse(&hand, &object, &c.wrist, &located.joints, &crate::model::MaterialTable::builtin(), &analyse_options());
+    let located =
+        locate(&hand, &object, &c, &LocateOptions::default(), &mut LocatorState::default());
+    let analysis = analyse(
+        &hand,
+        &object,
+        &c.wrist,
+        &located.joints,
+        &crate::model::MaterialTable::builtin(),
+        &analyse_options(),
+    );
     assert_eq!(analysis.contacts.len(), 1, "{analysis:?}");
     let contact = &analysis.contacts[0];
     assert_eq!(contact.kind, ContactKind::Line);
@@ -191,7 +199,10 @@ fn an_edge_on_a_face_is_a_line_contact_with_the_face_normal() {
     for p in &contact.points {
         assert!((p.y - 0.05).abs() < 1e-9 && (p.coords.xy().norm() - 0.1).abs() < 1e-3, "{p:?}");
     }
-    assert!((contact.points[0].z - contact.points[1].z).abs() > 9e-3, "the two ends of the 10 mm edge");
+    assert!(
+        (contact.points[0].z - contact.points[1].z).abs() > 9e-3,
+        "the two ends of the 10 mm edge"
+    );
 }
 
 /// The palm's lower face 50 µm above a box: a plane contact with four corners, normal −z.
@@ -200,9 +211,17 @@ fn a_face_on_a_face_is_a_plane_contact() {
     let hand = one_link_hand();
     let object = box_object([-0.5, -0.5, -0.3], [0.5, 0.5, -0.01505]);
     let c = config(Isometry3::identity(), 1);
-    let located = locate(&hand, &object, &c, &LocateOptions::default(), &mut LocatorState::default());
+    let located =
+        locate(&hand, &object, &c, &LocateOptions::default(), &mut LocatorState::default());
     assert!(located.infeasible.is_none());
-    let analysis = analyse(&hand, &object, &c.wrist, &located.joints, &crate::model::MaterialTable::builtin(), &analyse_options());
+    let analysis = analyse(
+        &hand,
+        &object,
+        &c.wrist,
+        &located.joints,
+        &crate::model::MaterialTable::builtin(),
+        &analyse_options(),
+    );
     let palm: Vec<_> = analysis.contacts.iter().filter(|c| c.link == "palm").collect();
     assert_eq!(palm.len(), 1, "{analysis:?}");
     assert_eq!(palm[0].kind, ContactKind::Plane);

@@ -34,8 +34,8 @@
 use super::fields::{self, Tab};
 use super::geometry::read_pose;
 use super::{Hand, JointKind, MaterialTable, Object};
-use crate::contact::locate::{Configuration, DEFAULT_THRESHOLD};
 use crate::contact::analyse::DEFAULT_MERGE_DISTANCE;
+use crate::contact::locate::{Configuration, DEFAULT_THRESHOLD};
 use crate::contact_set::DEFAULT_CONE_EDGES;
 use crate::optimise::Method;
 use crate::{Error, Result};
@@ -118,7 +118,16 @@ impl GraspFile {
     pub fn load(path: &Path) -> Result<GraspFile> {
         let root = fields::parse_file(path)?;
         let tab = Tab { t: &root, at: "", path };
-        tab.check_keys(&["hand", "object", "materials", "length_unit", "wrist", "dofs", "contact", "optimise"])?;
+        tab.check_keys(&[
+            "hand",
+            "object",
+            "materials",
+            "length_unit",
+            "wrist",
+            "dofs",
+            "contact",
+            "optimise",
+        ])?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let materials = match tab.str_opt("materials")? {
             Some(m) => MaterialTable::load(&dir.join(m))?,
@@ -127,8 +136,9 @@ impl GraspFile {
         let hand = Hand::load_with(&dir.join(tab.str_req("hand")?), &materials)?;
         let object = Object::load_with(&dir.join(tab.str_req("object")?), &materials)?;
         let scale = match tab.str_opt("length_unit")? {
-            Some(u) => fields::unit_scale(u)
-                .ok_or_else(|| tab.err("length_unit", format!("unknown unit `{u}`; expected {}", fields::UNITS)))?,
+            Some(u) => fields::unit_scale(u).ok_or_else(|| {
+                tab.err("length_unit", format!("unknown unit `{u}`; expected {}", fields::UNITS))
+            })?,
             None => 1.0,
         };
         let wrist = match tab.table_opt("wrist")? {
@@ -146,7 +156,10 @@ impl GraspFile {
                 let (name, unit) = split_unit(key);
                 let index = hand.dof_index(name).ok_or_else(|| {
                     let names: Vec<&str> = hand.dofs.iter().map(|d| d.name.as_str()).collect();
-                    d.err(key, format!("no DOF `{name}` in the hand; its DOFs are: {}", names.join(", ")))
+                    d.err(
+                        key,
+                        format!("no DOF `{name}` in the hand; its DOFs are: {}", names.join(", ")),
+                    )
                 })?;
                 let raw = d.num_req(key)?;
                 let value = match (unit, hand.dof_kind(index)) {
@@ -157,7 +170,13 @@ impl GraspFile {
                 };
                 let dof = &hand.dofs[index];
                 if value < dof.min - 1e-12 || value > dof.max + 1e-12 {
-                    return Err(d.err(key, format!("{raw} is outside the DOF's range [{}, {}] (SI units)", dof.min, dof.max)));
+                    return Err(d.err(
+                        key,
+                        format!(
+                            "{raw} is outside the DOF's range [{}, {}] (SI units)",
+                            dof.min, dof.max
+                        ),
+                    ));
                 }
                 dofs[index] = value;
             }
@@ -223,28 +242,50 @@ fn positive(tab: &Tab, key: &str, v: f64) -> Result<f64> {
 }
 
 fn read_optimise(o: &Tab, hand: &Hand) -> Result<OptimiseSection> {
-    o.check_keys(&["method", "objective", "variables", "step_mm", "step_deg", "max_evaluations", "tolerance", "seed"])?;
+    o.check_keys(&[
+        "method",
+        "objective",
+        "variables",
+        "step_mm",
+        "step_deg",
+        "max_evaluations",
+        "tolerance",
+        "seed",
+    ])?;
     let mut s = OptimiseSection::default();
     if let Some(m) = o.str_opt("method")? {
-        s.method = m.parse().map_err(|_| o.err("method", format!("unknown method `{m}`; expected \"nelder-mead\" or \"cma-es\"")))?;
+        s.method = m.parse().map_err(|_| {
+            o.err("method", format!("unknown method `{m}`; expected \"nelder-mead\" or \"cma-es\""))
+        })?;
     }
     if let Some(m) = o.str_opt("objective")? {
         s.objective = match m {
             "epsilon" => ObjectiveKind::Epsilon,
             "volume" => ObjectiveKind::Volume,
-            _ => return Err(o.err("objective", format!("unknown objective `{m}`; expected \"epsilon\" or \"volume\""))),
+            _ => {
+                return Err(o.err(
+                    "objective",
+                    format!("unknown objective `{m}`; expected \"epsilon\" or \"volume\""),
+                ))
+            }
         };
     }
     if let Some(v) = o.t.get("variables") {
         let field = o.field("variables");
-        let list = v.as_array().ok_or_else(|| Error::invalid(o.path, &field, "expected a list of names"))?;
+        let list = v
+            .as_array()
+            .ok_or_else(|| Error::invalid(o.path, &field, "expected a list of names"))?;
         s.variables = Vec::new();
         for (i, item) in list.iter().enumerate() {
-            let name = item
-                .as_str()
-                .ok_or_else(|| Error::invalid(o.path, format!("{field}[{i}]"), "expected a string"))?;
+            let name = item.as_str().ok_or_else(|| {
+                Error::invalid(o.path, format!("{field}[{i}]"), "expected a string")
+            })?;
             let pose = ["x", "y", "z", "rx", "ry", "rz"].contains(&name);
-            let closing = hand.chains.iter().filter_map(|c| c.closing.as_ref()).any(|c| hand.dofs[c.dof].name == name);
+            let closing = hand
+                .chains
+                .iter()
+                .filter_map(|c| c.closing.as_ref())
+                .any(|c| hand.dofs[c.dof].name == name);
             if !pose && (hand.dof_index(name).is_none() || closing) {
                 return Err(Error::invalid(
                     o.path,

@@ -2,10 +2,10 @@
 
 pub(crate) mod fields;
 pub mod geometry;
+pub mod grasp;
 pub mod hand;
 pub mod material;
 pub mod mesh_io;
-pub mod grasp;
 pub mod object;
 
 pub use hand::{Chain, Closing, ConvexPiece, Dof, Hand, Joint, JointKind, Link};

@@ -887,7 +887,8 @@ mod tests {
 /// Measures a contact set by this method alone: force closure, ε, signed distance and the worst
 /// wrench, without building the hull (so `volume` and `facets` are reported as 0).
 pub fn evaluate(set: &crate::contact_set::ContactSet) -> super::Quality {
-    let wrenches = if set.contacts.is_empty() { Vec::new() } else { super::primitive_wrenches(set) };
+    let wrenches =
+        if set.contacts.is_empty() { Vec::new() } else { super::primitive_wrenches(set) };
     let b = boundary_distance(&wrenches);
     let reason = match (set.contacts.is_empty(), b.reason) {
         (true, _) => Some("no contacts".to_string()),
