@@ -175,7 +175,8 @@ fn link_points(
 /// normalised mean of its members'.
 fn group_by_normal(points: Vec<NormalPoint>) -> Vec<(Vector3<f64>, Vec<Point3<f64>>)> {
     // (first member's normal, sum of normals, members)
-    let mut groups: Vec<(Vector3<f64>, Vector3<f64>, Vec<Point3<f64>>)> = Vec::new();
+    type Group = (Vector3<f64>, Vector3<f64>, Vec<Point3<f64>>);
+    let mut groups: Vec<Group> = Vec::new();
     for (p, n) in points {
         match groups.iter_mut().find(|(first, _, _)| first.dot(&n) > SAME_NORMAL_COS) {
             Some((_, sum, members)) => {

@@ -838,6 +838,28 @@ fn finish(h: f64, n: V6, queries: usize, reason: Option<String>) -> BoundaryDist
     result(signed, n, queries, reason)
 }
 
+/// Measures a contact set by this method alone: force closure, ε, signed distance and the worst
+/// wrench, without building the hull (so `volume` and `facets` are reported as 0).
+pub fn evaluate(set: &crate::contact_set::ContactSet) -> super::Quality {
+    let wrenches =
+        if set.contacts.is_empty() { Vec::new() } else { super::primitive_wrenches(set) };
+    let b = boundary_distance(&wrenches);
+    let reason = match (set.contacts.is_empty(), b.reason) {
+        (true, _) => Some("no contacts".to_string()),
+        (false, r) => r,
+    };
+    super::Quality {
+        force_closure: b.force_closure,
+        epsilon: if b.force_closure { b.signed_distance } else { 0.0 },
+        volume: 0.0,
+        signed_distance: b.signed_distance,
+        worst_wrench: b.worst_wrench.into(),
+        facets: 0,
+        wrenches: wrenches.len(),
+        reason,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -881,27 +903,5 @@ mod tests {
         fn send<T: Send>() {}
         send::<BoundaryDistance>();
         send::<FastWorkspace>();
-    }
-}
-
-/// Measures a contact set by this method alone: force closure, ε, signed distance and the worst
-/// wrench, without building the hull (so `volume` and `facets` are reported as 0).
-pub fn evaluate(set: &crate::contact_set::ContactSet) -> super::Quality {
-    let wrenches =
-        if set.contacts.is_empty() { Vec::new() } else { super::primitive_wrenches(set) };
-    let b = boundary_distance(&wrenches);
-    let reason = match (set.contacts.is_empty(), b.reason) {
-        (true, _) => Some("no contacts".to_string()),
-        (false, r) => r,
-    };
-    super::Quality {
-        force_closure: b.force_closure,
-        epsilon: if b.force_closure { b.signed_distance } else { 0.0 },
-        volume: 0.0,
-        signed_distance: b.signed_distance,
-        worst_wrench: b.worst_wrench.into(),
-        facets: 0,
-        wrenches: wrenches.len(),
-        reason,
     }
 }
