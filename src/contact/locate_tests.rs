@@ -9,6 +9,17 @@ fn config(wrist: Isometry3<f64>, dofs: usize) -> Configuration {
     Configuration { wrist, dofs: vec![0.0; dofs] }
 }
 
+/// Closes `hand` on `object` from the identity wrist pose with a fresh state.
+fn locate_once(hand: &crate::model::Hand, object: &crate::model::Object) -> Located {
+    locate(
+        hand,
+        object,
+        &config(Isometry3::identity(), 1),
+        &LocateOptions::default(),
+        &mut LocatorState::default(),
+    )
+}
+
 /// The bar's far upper corner (0.1, 0.005) reaches the plane y = 0.05 − threshold at
 /// 0.1 sin q + 0.005 cos q = 0.0499: q = asin(0.0499 / r) − atan2(0.005, 0.1), r = |(0.1, 0.005)|.
 #[test]
