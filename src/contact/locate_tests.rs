@@ -26,13 +26,7 @@ fn locate_once(hand: &crate::model::Hand, object: &crate::model::Object) -> Loca
 fn one_link_stops_at_the_analytic_angle() {
     let hand = one_link_hand();
     let object = box_object([-0.5, 0.05, -0.5], [0.5, 0.3, 0.5]);
-    let located = locate(
-        &hand,
-        &object,
-        &config(Isometry3::identity(), 1),
-        &LocateOptions::default(),
-        &mut LocatorState::default(),
-    );
+    let located = locate_once(&hand, &object);
     let r = (0.1f64 * 0.1 + 0.005 * 0.005).sqrt();
     let expected = (0.0499 / r).asin() - 0.005f64.atan2(0.1);
     assert!(located.infeasible.is_none());
@@ -46,13 +40,7 @@ fn one_link_stops_at_the_analytic_angle() {
 fn a_thin_plate_is_not_stepped_through() {
     let hand = one_link_hand();
     let object = box_object([0.02, 0.0499, -0.5], [0.5, 0.0501, 0.5]);
-    let located = locate(
-        &hand,
-        &object,
-        &config(Isometry3::identity(), 1),
-        &LocateOptions::default(),
-        &mut LocatorState::default(),
-    );
+    let located = locate_once(&hand, &object);
     assert_eq!(located.fingers[0].stopped_by, vec![0]);
     assert!(located.dofs[0] < 0.5, "{}", located.dofs[0]);
 }
@@ -61,13 +49,7 @@ fn a_thin_plate_is_not_stepped_through() {
 fn a_finger_that_misses_reaches_its_limit() {
     let hand = one_link_hand();
     let object = box_object([0.3, 0.3, 0.3], [0.5, 0.5, 0.5]);
-    let located = locate(
-        &hand,
-        &object,
-        &config(Isometry3::identity(), 1),
-        &LocateOptions::default(),
-        &mut LocatorState::default(),
-    );
+    let located = locate_once(&hand, &object);
     assert!(located.fingers[0].reached_limit);
     assert!(located.fingers[0].stopped_by.is_empty());
     assert!((located.dofs[0] - 2.0).abs() < 1e-12);
@@ -77,13 +59,7 @@ fn a_finger_that_misses_reaches_its_limit() {
 fn a_palm_inside_the_object_is_infeasible() {
     let hand = one_link_hand();
     let object = box_object([-0.5, -0.5, -0.5], [0.5, 0.5, 0.5]);
-    let located = locate(
-        &hand,
-        &object,
-        &config(Isometry3::identity(), 1),
-        &LocateOptions::default(),
-        &mut LocatorState::default(),
-    );
+    let located = locate_once(&hand, &object);
     let reason = located.infeasible.expect("infeasible");
     assert!(reason.contains("palm"), "{reason}");
 }
@@ -92,13 +68,7 @@ fn a_palm_inside_the_object_is_infeasible() {
 fn a_link_through_the_object_is_infeasible() {
     let hand = one_link_hand();
     let object = box_object([0.05, -0.02, -0.02], [0.08, 0.02, 0.02]);
-    let located = locate(
-        &hand,
-        &object,
-        &config(Isometry3::identity(), 1),
-        &LocateOptions::default(),
-        &mut LocatorState::default(),
-    );
+    let located = locate_once(&hand, &object);
     let reason = located.infeasible.expect("infeasible");
     assert!(reason.contains("bar"), "{reason}");
 }
@@ -108,20 +78,8 @@ fn a_link_through_the_object_is_infeasible() {
 #[test]
 fn breakaway_lets_the_distal_link_close_on() {
     let object = box_object([0.0, 0.03, -0.5], [0.04, 0.3, 0.5]);
-    let with = locate(
-        &two_link_hand(true),
-        &object,
-        &config(Isometry3::identity(), 1),
-        &LocateOptions::default(),
-        &mut LocatorState::default(),
-    );
-    let without = locate(
-        &two_link_hand(false),
-        &object,
-        &config(Isometry3::identity(), 1),
-        &LocateOptions::default(),
-        &mut LocatorState::default(),
-    );
+    let with = locate_once(&two_link_hand(true), &object);
+    let without = locate_once(&two_link_hand(false), &object);
     assert_eq!(without.fingers[0].stopped_by, vec![0]);
     assert_eq!(with.fingers[0].stopped_by[0], 0);
     assert!(
@@ -193,8 +151,7 @@ fn an_edge_on_a_face_is_a_line_contact_with_the_face_normal() {
     let hand = one_link_hand();
     let object = box_object([-0.5, 0.05, -0.5], [0.5, 0.3, 0.5]);
     let c = config(Isometry3::identity(), 1);
-    let located =
-        locate(&hand, &object, &c, &LocateOptions::default(), &mut LocatorState::default());
+    let located = locate_once(&hand, &object);
     let analysis = analyse(
         &hand,
         &object,
@@ -222,8 +179,7 @@ fn a_face_on_a_face_is_a_plane_contact() {
     let hand = one_link_hand();
     let object = box_object([-0.5, -0.5, -0.3], [0.5, 0.5, -0.01505]);
     let c = config(Isometry3::identity(), 1);
-    let located =
-        locate(&hand, &object, &c, &LocateOptions::default(), &mut LocatorState::default());
+    let located = locate_once(&hand, &object);
     assert!(located.infeasible.is_none());
     let analysis = analyse(
         &hand,
