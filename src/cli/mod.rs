@@ -1,6 +1,8 @@
 //! The command line: argument parsing and dispatch. Thin: each subcommand calls the library.
 
+mod compare;
 mod eval;
+mod grid;
 mod info;
 mod quality;
 mod start;
@@ -28,6 +30,10 @@ pub enum Command {
     Eval(eval::EvalArgs),
     /// Measure a contact set: force closure, ε, v, worst wrench.
     Quality(quality::QualityArgs),
+    /// Evaluate the quality over a grid of pose coordinates around a seed.
+    Grid(grid::GridArgs),
+    /// Compare hands on one object: optimise each from reproducible seeds around it.
+    Compare(compare::CompareArgs),
 }
 
 /// Parses the command line, runs it, and returns the process exit status
@@ -38,6 +44,8 @@ pub fn main() -> i32 {
         Some(Command::Info(args)) => info::run(&args),
         Some(Command::Eval(args)) => eval::run(&args),
         Some(Command::Quality(args)) => quality::run(&args),
+        Some(Command::Grid(args)) => grid::run(&args),
+        Some(Command::Compare(args)) => compare::run(&args),
         None => match &cli.start.start {
             Some(path) => start::run(&cli.start, path),
             None => Err(crate::Error::Usage(

@@ -166,7 +166,7 @@ fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed
 }
 
 /// Writes `config` as a grasp file for `grasp`'s hand and object.
-fn write_grasp(grasp: &GraspFile, config: &Configuration, out: &Path) -> Result<()> {
+pub(crate) fn write_grasp(grasp: &GraspFile, config: &Configuration, out: &Path) -> Result<()> {
     let absolute = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
     let t = config.wrist.translation.vector * 1e3;
     let r = config.wrist.rotation.scaled_axis().map(f64::to_degrees);

@@ -64,6 +64,7 @@
 pub mod cmaes;
 pub mod nelder_mead;
 pub mod objective;
+pub mod seed;
 mod runner;
 
 use std::fmt;

@@ -1,0 +1,319 @@
+//! `grasp-opt compare`: optimise each hand from the same reproducible seeds around one object
+//! and tabulate how well each does.
+
+use crate::contact::analyse::DEFAULT_MERGE_DISTANCE;
+use crate::contact::locate::{Configuration, ContactSearch, LocatorState, DEFAULT_THRESHOLD};
+use crate::contact_set::DEFAULT_CONE_EDGES;
+use crate::evaluate::evaluate;
+use crate::model::grasp::{GraspFile, ObjectiveKind, OptimiseSection};
+use crate::model::{Hand, MaterialTable, Object};
+use crate::optimise::objective::GraspProblem;
+use crate::optimise::seed::{seed_poses, SeedOptions};
+use crate::optimise::{Method, Settings};
+use crate::quality::QualityOptions;
+use crate::{Error, Result};
+use nalgebra::Isometry3;
+use rayon::prelude::*;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// How far a seed backs off along its approach when the open hand starts inside the object (m).
+pub const BACK_OFF: f64 = 0.01;
+/// How many times a seed backs off (or moves in, when nothing touches) before it is used as is.
+pub const SETTLE_STEPS: usize = 10;
+
+/// Arguments of `grasp-opt compare`.
+#[derive(Debug, clap::Args)]
+pub struct CompareArgs {
+    /// The object file.
+    #[arg(long, value_name = "FILE")]
+    pub object: PathBuf,
+    /// The hand files to compare.
+    #[arg(long, value_name = "FILE", num_args = 1.., required = true)]
+    pub hands: Vec<PathBuf>,
+    /// Seeds per hand (the same approach directions for every hand).
+    #[arg(long, default_value_t = 8)]
+    pub starts: usize,
+    /// Optimisation method.
+    #[arg(long, value_enum, default_value_t = Method::NelderMead)]
+    pub method: Method,
+    /// What to maximise.
+    #[arg(long, value_enum, default_value_t = ObjectiveKind::Epsilon)]
+    pub objective: ObjectiveKind,
+    /// Evaluation budget of each optimisation.
+    #[arg(long, default_value_t = 200)]
+    pub max_evaluations: usize,
+    /// Random seed of the seed poses (and of CMA-ES).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The palm's stand-off from the object's surface along the approach (mm).
+    #[arg(long, default_value_t = 10.0)]
+    pub standoff_mm: f64,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One optimisation of a comparison.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Run {
+    /// Which seed (0-based).
+    pub seed_index: usize,
+    /// Whether the optimum is a feasible pose.
+    pub feasible: bool,
+    /// Force closure at the optimum.
+    pub force_closure: bool,
+    /// ε at the optimum.
+    pub epsilon: f64,
+    /// v at the optimum.
+    pub volume: f64,
+    /// Cost evaluations, seed settling included.
+    pub evaluations: usize,
+    /// Wall time of this run (s).
+    pub elapsed_s: f64,
+}
+
+/// One hand's row of the table.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct HandRow {
+    /// The hand's name.
+    pub hand: String,
+    /// The hand file.
+    pub file: PathBuf,
+    /// The best ε over the seeds.
+    pub best_epsilon: f64,
+    /// The median ε over the seeds.
+    pub median_epsilon: f64,
+    /// The best v over the seeds.
+    pub best_volume: f64,
+    /// The fraction of seeds whose optimum is force closure.
+    pub closure_fraction: f64,
+    /// Cost evaluations over all seeds.
+    pub evaluations: usize,
+    /// Summed run time over all seeds (s).
+    pub time_s: f64,
+    /// Every run.
+    pub runs: Vec<Run>,
+}
+
+/// The median of `v` (0 when empty).
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// A grasp file for `hand` on `object` at `wrist`, with the comparison's optimiser settings.
+fn grasp_file(
+    path: &std::path::Path,
+    hand: &Hand,
+    object: &Object,
+    wrist: Isometry3<f64>,
+    args: &CompareArgs,
+) -> GraspFile {
+    GraspFile {
+        path: path.to_path_buf(),
+        hand: hand.clone(),
+        object: object.clone(),
+        materials: MaterialTable::builtin(),
+        config: Configuration { wrist, dofs: hand.default_dofs() },
+        threshold: DEFAULT_THRESHOLD,
+        cone_edges: DEFAULT_CONE_EDGES,
+        merge_distance: DEFAULT_MERGE_DISTANCE,
+        optimise: OptimiseSection {
+            method: args.method,
+            objective: args.objective,
+            max_evaluations: args.max_evaluations,
+            seed: args.seed,
+            ..OptimiseSection::default()
+        },
+    }
+}
+
+/// Moves a seed along its approach until the open hand is clear of the object and, if possible,
+/// touches it. Returns the settled wrist and the evaluations spent.
+fn settle(grasp: &GraspFile) -> (Isometry3<f64>, usize) {
+    let mut state = LocatorState::default();
+    let fast = QualityOptions { compute_volume: false };
+    let mut wrist = grasp.config.wrist;
+    let mut evaluations = 0;
+    let at = |w: Isometry3<f64>, state: &mut LocatorState| {
+        let config = Configuration { wrist: w, dofs: grasp.config.dofs.clone() };
+        evaluate(grasp, &config, ContactSearch::Cold, &fast, state)
+    };
+    let along = |w: Isometry3<f64>, d: f64| w * Isometry3::translation(0.0, 0.0, d);
+    let mut e = at(wrist, &mut state);
+    evaluations += 1;
+    for _ in 0..SETTLE_STEPS {
+        if e.located.infeasible.is_none() {
+            break;
+        }
+        wrist = along(wrist, -BACK_OFF);
+        e = at(wrist, &mut state);
+        evaluations += 1;
+    }
+    if e.located.infeasible.is_none() && e.analysis.contacts.is_empty() {
+        for _ in 0..SETTLE_STEPS {
+            let next = along(wrist, BACK_OFF / 2.0);
+            let n = at(next, &mut state);
+            evaluations += 1;
+            if n.located.infeasible.is_some() {
+                break;
+            }
+            wrist = next;
+            if !n.analysis.contacts.is_empty() {
+                break;
+            }
+        }
+    }
+    (wrist, evaluations)
+}
+
+/// Runs the comparison and returns one row per hand, in the order given.
+pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
+    if args.starts == 0 {
+        return Err(Error::Usage("--starts must be at least 1".into()));
+    }
+    if !(args.standoff_mm.is_finite() && args.standoff_mm >= 0.0) {
+        return Err(Error::Usage(format!(
+            "--standoff-mm must be a non-negative number, found {}",
+            args.standoff_mm
+        )));
+    }
+    let materials = MaterialTable::builtin();
+    let object = Object::load_with(&args.object, &materials)?;
+    let hands: Vec<Hand> =
+        args.hands.iter().map(|p| Hand::load_with(p, &materials)).collect::<Result<_>>()?;
+    let poses = seed_poses(
+        &object,
+        args.starts,
+        &SeedOptions { standoff: args.standoff_mm * 1e-3, seed: args.seed },
+    );
+    let tasks: Vec<(usize, usize)> =
+        (0..hands.len()).flat_map(|h| (0..poses.len()).map(move |s| (h, s))).collect();
+    let settings_probe = Settings {
+        method: args.method,
+        max_evaluations: args.max_evaluations,
+        tolerance: OptimiseSection::default().tolerance,
+        initial_step: Vec::new(),
+        seed: args.seed,
+    };
+    settings_probe.validate(6)?;
+    let runs: Vec<(usize, Run)> = tasks
+        .par_iter()
+        .map(|&(h, s)| {
+            let start = Instant::now();
+            let seed = grasp_file(&args.hands[h], &hands[h], &object, poses[s], args);
+            let (wrist, settle_evaluations) = settle(&seed);
+            let grasp = grasp_file(&args.hands[h], &hands[h], &object, wrist, args);
+            let problem = GraspProblem {
+                grasp: &grasp,
+                variables: grasp.optimise.variables.clone(),
+                objective: args.objective,
+                search: ContactSearch::Warm,
+            };
+            let settings = Settings { initial_step: problem.steps(), ..settings_probe.clone() };
+            let r = problem.optimise(&settings, |_| {});
+            let feasible = r.optimum.located.infeasible.is_none();
+            let q = &r.optimum.quality;
+            (
+                h,
+                Run {
+                    seed_index: s,
+                    feasible,
+                    force_closure: feasible && q.force_closure,
+                    epsilon: if feasible { q.epsilon } else { 0.0 },
+                    volume: if feasible { q.volume } else { 0.0 },
+                    evaluations: r.outcome.evaluations + settle_evaluations,
+                    elapsed_s: start.elapsed().as_secs_f64(),
+                },
+            )
+        })
+        .collect();
+    Ok(hands
+        .iter()
+        .enumerate()
+        .map(|(h, hand)| {
+            let runs: Vec<Run> =
+                runs.iter().filter(|(i, _)| *i == h).map(|(_, r)| r.clone()).collect();
+            let eps: Vec<f64> = runs.iter().map(|r| r.epsilon).collect();
+            HandRow {
+                hand: hand.name.clone(),
+                file: args.hands[h].clone(),
+                best_epsilon: eps.iter().cloned().fold(0.0, f64::max),
+                median_epsilon: median(eps),
+                best_volume: runs.iter().map(|r| r.volume).fold(0.0, f64::max),
+                closure_fraction: runs.iter().filter(|r| r.force_closure).count() as f64
+                    / runs.len().max(1) as f64,
+                evaluations: runs.iter().map(|r| r.evaluations).sum(),
+                time_s: runs.iter().map(|r| r.elapsed_s).sum(),
+                runs,
+            }
+        })
+        .collect())
+}
+
+/// Runs `grasp-opt compare`.
+pub fn run(args: &CompareArgs) -> Result<()> {
+    let start = Instant::now();
+    let rows = compare(args)?;
+    let elapsed = start.elapsed().as_secs_f64();
+    if args.json {
+        let json = serde_json::json!({
+            "object": args.object,
+            "starts": args.starts,
+            "method": args.method,
+            "objective": args.objective,
+            "max_evaluations": args.max_evaluations,
+            "seed": args.seed,
+            "hands": rows,
+            "elapsed_s": elapsed,
+        });
+        println!("{}", serde_json::to_string_pretty(&json).unwrap_or_default());
+    } else {
+        println!(
+            "{:<22} {:>8} {:>9} {:>8} {:>8} {:>11} {:>8}",
+            "hand", "best ε", "median ε", "best v", "closure", "evaluations", "time s"
+        );
+        for r in &rows {
+            println!(
+                "{:<22} {:>8.4} {:>9.4} {:>8.4} {:>7.0}% {:>11} {:>8.2}",
+                r.hand,
+                r.best_epsilon,
+                r.median_epsilon,
+                r.best_volume,
+                100.0 * r.closure_fraction,
+                r.evaluations,
+                r.time_s
+            );
+        }
+        println!(
+            "{} seeds per hand on {} ({}, ≤ {} evaluations each); wall time {:.2} s",
+            args.starts,
+            args.object.display(),
+            args.method,
+            args.max_evaluations,
+            elapsed
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_of_odd_and_even() {
+        assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(vec![4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert_eq!(median(vec![]), 0.0);
+    }
+}

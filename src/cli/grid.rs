@@ -1,0 +1,325 @@
+//! `grasp-opt grid`: the quality over a grid of pose coordinates around a seed (the paper's
+//! section 4.1.1). Each grid point is evaluated in full (ε and v from the 6-D hull); points where
+//! a link starts inside the object are skipped (reported as infeasible, never the best).
+
+use crate::contact::locate::{Configuration, ContactSearch, LocatorState};
+use crate::evaluate::evaluate;
+use crate::model::grasp::GraspFile;
+use crate::optimise::objective::GraspProblem;
+use crate::quality::QualityOptions;
+use crate::{Error, Result};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The pose coordinates a grid can vary (palm-frame translation in m, rotation vector in rad).
+pub const POSE_COORDINATES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+
+/// The most grid points one run evaluates.
+pub const MAX_GRID_POINTS: usize = 100_000;
+
+/// Arguments of `grasp-opt grid`.
+#[derive(Debug, clap::Args)]
+pub struct GridArgs {
+    /// Start or grasp file: the seed pose at the grid's centre.
+    #[arg(long, value_name = "FILE")]
+    pub start: PathBuf,
+    /// The pose coordinates to vary, comma-separated: x, y, z (palm frame, m), rx, ry, rz
+    /// (palm-frame rotation vector, rad).
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub vary: Vec<String>,
+    /// Grid spacing, in the coordinates' units (m or rad).
+    #[arg(long, default_value_t = 0.015)]
+    pub step: f64,
+    /// Half-width of the grid along each varied coordinate, in its units [default: 6 steps].
+    #[arg(long)]
+    pub range: Option<f64>,
+    /// Contact search of the workers (each owns its locator state; cold is order-independent).
+    #[arg(long, value_enum, default_value_t = ContactSearch::Cold)]
+    pub contact_search: ContactSearch,
+    /// Write every grid point as CSV (coordinates in m / rad).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Write the best grid point as a grasp file that `grasp-opt eval` reads.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One evaluated grid point.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct GridPoint {
+    /// The offsets of the varied coordinates from the seed (m / rad), in `--vary` order.
+    pub offset: Vec<f64>,
+    /// Whether the open hand is clear of the object (false: skipped, quality zero).
+    pub feasible: bool,
+    /// Force closure.
+    pub force_closure: bool,
+    /// ε (0 without force closure).
+    pub epsilon: f64,
+    /// Hull volume v.
+    pub volume: f64,
+    /// Contact patches found.
+    pub contacts: usize,
+}
+
+/// The result of a grid run.
+#[derive(Debug, Clone)]
+pub struct Grid {
+    /// The varied coordinates.
+    pub vary: Vec<String>,
+    /// Every grid point, in row-major order (the last coordinate fastest).
+    pub points: Vec<GridPoint>,
+    /// The index of the best feasible point (largest ε, then largest v), if any is feasible.
+    pub best: Option<usize>,
+}
+
+/// Checks the coordinate names and returns the offsets of every grid point.
+pub fn grid_offsets(vary: &[String], step: f64, range: f64) -> Result<Vec<Vec<f64>>> {
+    if vary.is_empty() {
+        return Err(Error::Usage("--vary needs at least one coordinate".into()));
+    }
+    for (i, v) in vary.iter().enumerate() {
+        if !POSE_COORDINATES.contains(&v.as_str()) {
+            return Err(Error::Usage(format!(
+                "--vary: `{v}` is not a pose coordinate; expected some of {}",
+                POSE_COORDINATES.join(", ")
+            )));
+        }
+        if vary[..i].contains(v) {
+            return Err(Error::Usage(format!("--vary: `{v}` is given twice")));
+        }
+    }
+    if !(step.is_finite() && step > 0.0) {
+        return Err(Error::Usage(format!("--step must be a positive number, found {step}")));
+    }
+    if !(range.is_finite() && range >= 0.0) {
+        return Err(Error::Usage(format!("--range must be a non-negative number, found {range}")));
+    }
+    let n = (range / step + 1e-9).floor() as i64;
+    let per_axis = (2 * n + 1) as f64;
+    if per_axis.powi(vary.len() as i32) > MAX_GRID_POINTS as f64 {
+        return Err(Error::Usage(format!(
+            "the grid has {per_axis}^{} points, more than {MAX_GRID_POINTS}: use a larger --step or a smaller --range",
+            vary.len()
+        )));
+    }
+    let mut offsets = vec![Vec::new()];
+    for _ in vary {
+        offsets = offsets
+            .into_iter()
+            .flat_map(|prefix: Vec<f64>| {
+                (-n..=n).map(move |k| {
+                    let mut p = prefix.clone();
+                    p.push(k as f64 * step);
+                    p
+                })
+            })
+            .collect();
+    }
+    Ok(offsets)
+}
+
+/// Evaluates `grasp` at every offset (in parallel; each worker owns its locator state).
+pub fn run_grid(
+    grasp: &GraspFile,
+    vary: &[String],
+    offsets: &[Vec<f64>],
+    search: ContactSearch,
+) -> Grid {
+    let problem = GraspProblem {
+        grasp,
+        variables: vary.to_vec(),
+        objective: grasp.optimise.objective,
+        search,
+    };
+    let full = QualityOptions::default();
+    let points: Vec<GridPoint> = offsets
+        .par_iter()
+        .map_init(LocatorState::default, |state, x| {
+            let config = problem.configuration(x);
+            let e = evaluate(grasp, &config, search, &full, state);
+            let feasible = e.located.infeasible.is_none();
+            GridPoint {
+                offset: x.clone(),
+                feasible,
+                force_closure: feasible && e.quality.force_closure,
+                epsilon: if feasible { e.quality.epsilon } else { 0.0 },
+                volume: if feasible { e.quality.volume } else { 0.0 },
+                contacts: e.analysis.contacts.len(),
+            }
+        })
+        .collect();
+    let best = points
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.feasible)
+        .fold(None::<usize>, |best, (i, p)| match best {
+            Some(b) if (points[b].epsilon, points[b].volume) >= (p.epsilon, p.volume) => Some(b),
+            _ => Some(i),
+        });
+    Grid { vary: vary.to_vec(), points, best }
+}
+
+/// The configuration of grid point `point` of `grid`.
+pub fn point_configuration(grasp: &GraspFile, grid: &Grid, point: &GridPoint) -> Configuration {
+    GraspProblem {
+        grasp,
+        variables: grid.vary.clone(),
+        objective: grasp.optimise.objective,
+        search: ContactSearch::Cold,
+    }
+    .configuration(&point.offset)
+}
+
+/// The CSV form: a header, then one row per grid point.
+pub fn to_csv(grid: &Grid) -> String {
+    let mut out = grid.vary.join(",");
+    out.push_str(",feasible,force_closure,epsilon,volume,contacts\n");
+    for p in &grid.points {
+        for v in &p.offset {
+            out.push_str(&format!("{v:.6},"));
+        }
+        out.push_str(&format!(
+            "{},{},{:.6},{:.6},{}\n",
+            p.feasible, p.force_closure, p.epsilon, p.volume, p.contacts
+        ));
+    }
+    out
+}
+
+/// A coordinate value for people: mm for translations, degrees for rotations.
+fn shown(name: &str, v: f64) -> f64 {
+    if name.starts_with('r') {
+        v.to_degrees()
+    } else {
+        v * 1e3
+    }
+}
+
+fn unit(name: &str) -> &'static str {
+    if name.starts_with('r') {
+        "deg"
+    } else {
+        "mm"
+    }
+}
+
+/// Runs `grasp-opt grid`.
+pub fn run(args: &GridArgs) -> Result<()> {
+    let range = args.range.unwrap_or(6.0 * args.step);
+    let offsets = grid_offsets(&args.vary, args.step, range)?;
+    let grasp = GraspFile::load(&args.start)?;
+    let start = Instant::now();
+    let grid = run_grid(&grasp, &args.vary, &offsets, args.contact_search);
+    let elapsed = start.elapsed().as_secs_f64();
+    if let Some(csv) = &args.csv {
+        std::fs::write(csv, to_csv(&grid)).map_err(|e| Error::write(csv, e))?;
+    }
+    let best_config = grid.best.map(|b| point_configuration(&grasp, &grid, &grid.points[b]));
+    if let (Some(out), Some(config)) = (&args.out, &best_config) {
+        crate::cli::start::write_grasp(&grasp, config, out)?;
+    } else if let Some(out) = &args.out {
+        return Err(Error::Usage(format!(
+            "no grid point is feasible: nothing to write to {}",
+            out.display()
+        )));
+    }
+    let feasible = grid.points.iter().filter(|p| p.feasible).count();
+    let closure = grid.points.iter().filter(|p| p.force_closure).count();
+    if args.json {
+        let best = grid.best.map(|b| {
+            let p = &grid.points[b];
+            let mut v = serde_json::to_value(p).unwrap_or_default();
+            if let Some(c) = &best_config {
+                let t = c.wrist.translation.vector;
+                let r = c.wrist.rotation.scaled_axis();
+                v["pose"] = serde_json::json!({
+                    "translation": [t.x, t.y, t.z],
+                    "rotation_vector": [r.x, r.y, r.z],
+                });
+            }
+            v
+        });
+        let json = serde_json::json!({
+            "start": args.start,
+            "vary": grid.vary,
+            "step": args.step,
+            "range": range,
+            "points": grid.points,
+            "grid_points": grid.points.len(),
+            "feasible": feasible,
+            "force_closure": closure,
+            "best": best,
+            "elapsed_s": elapsed,
+        });
+        println!("{}", serde_json::to_string_pretty(&json).unwrap_or_default());
+    } else {
+        print!("{}", to_text(&grasp, &grid, &args.start, elapsed));
+    }
+    Ok(())
+}
+
+fn to_text(grasp: &GraspFile, grid: &Grid, path: &Path, elapsed: f64) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let _ = writeln!(out, "grid around {} ({} on {})", path.display(), grasp.hand.name, grasp.object.name);
+    for v in &grid.vary {
+        let _ = write!(out, "{:>9}", format!("{v} {}", unit(v)));
+    }
+    let _ = writeln!(out, "  feasible  closure  epsilon   volume  contacts");
+    for p in &grid.points {
+        for (name, v) in grid.vary.iter().zip(&p.offset) {
+            let _ = write!(out, "{:>9.2}", shown(name, *v));
+        }
+        if p.feasible {
+            let _ = writeln!(
+                out,
+                "  {:<8}  {:<7}  {:.4}   {:.4}  {}",
+                "yes",
+                if p.force_closure { "yes" } else { "no" },
+                p.epsilon,
+                p.volume,
+                p.contacts
+            );
+        } else {
+            let _ = writeln!(out, "  {:<8}  (skipped: a link starts inside the object)", "no");
+        }
+    }
+    let feasible = grid.points.iter().filter(|p| p.feasible).count();
+    let closure = grid.points.iter().filter(|p| p.force_closure).count();
+    let _ = writeln!(
+        out,
+        "{} grid points: {} feasible (valid), {} skipped, {} force closure; {:.2} s",
+        grid.points.len(),
+        feasible,
+        grid.points.len() - feasible,
+        closure,
+        elapsed
+    );
+    match grid.best {
+        Some(b) => {
+            let p = &grid.points[b];
+            let at: Vec<String> = grid
+                .vary
+                .iter()
+                .zip(&p.offset)
+                .map(|(n, v)| format!("{n} = {:+.2} {}", shown(n, *v), unit(n)))
+                .collect();
+            let _ = writeln!(
+                out,
+                "best: {} from the seed: epsilon {:.4}, volume {:.4}, {} contacts",
+                at.join(", "),
+                p.epsilon,
+                p.volume,
+                p.contacts
+            );
+        }
+        None => {
+            let _ = writeln!(out, "best: none (no feasible grid point)");
+        }
+    }
+    out
+}
