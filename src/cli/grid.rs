@@ -152,14 +152,13 @@ pub fn run_grid(
             }
         })
         .collect();
-    let best = points
-        .iter()
-        .enumerate()
-        .filter(|(_, p)| p.feasible)
-        .fold(None::<usize>, |best, (i, p)| match best {
+    let best = points.iter().enumerate().filter(|(_, p)| p.feasible).fold(
+        None::<usize>,
+        |best, (i, p)| match best {
             Some(b) if (points[b].epsilon, points[b].volume) >= (p.epsilon, p.volume) => Some(b),
             _ => Some(i),
-        });
+        },
+    );
     Grid { vary: vary.to_vec(), points, best }
 }
 
@@ -265,7 +264,13 @@ pub fn run(args: &GridArgs) -> Result<()> {
 fn to_text(grasp: &GraspFile, grid: &Grid, path: &Path, elapsed: f64) -> String {
     use std::fmt::Write;
     let mut out = String::new();
-    let _ = writeln!(out, "grid around {} ({} on {})", path.display(), grasp.hand.name, grasp.object.name);
+    let _ = writeln!(
+        out,
+        "grid around {} ({} on {})",
+        path.display(),
+        grasp.hand.name,
+        grasp.object.name
+    );
     for v in &grid.vary {
         let _ = write!(out, "{:>9}", format!("{v} {}", unit(v)));
     }

@@ -64,8 +64,8 @@
 pub mod cmaes;
 pub mod nelder_mead;
 pub mod objective;
-pub mod seed;
 mod runner;
+pub mod seed;
 
 use std::fmt;
 use std::str::FromStr;

@@ -55,7 +55,12 @@ fn random_rotation(rng: &mut impl Rng) -> UnitQuaternion<f64> {
 
 /// The palm pose that approaches `object` along `-direction` (the palm stands on the side
 /// `direction` points to), rolled by `roll` (rad) about the approach.
-pub fn approach_pose(object: &Object, direction: &Vector3<f64>, roll: f64, standoff: f64) -> Isometry3<f64> {
+pub fn approach_pose(
+    object: &Object,
+    direction: &Vector3<f64>,
+    roll: f64,
+    standoff: f64,
+) -> Isometry3<f64> {
     let c = object.center_of_mass;
     let d = direction.normalize();
     let far = 2.0 * object.max_radius + standoff + 0.01;

@@ -1,0 +1,55 @@
+//! `grasp-opt compare --json`: one row per hand with the table's fields.
+
+use std::process::Command;
+
+#[test]
+fn compare_json_has_the_table_fields() {
+    let out = Command::new(env!("CARGO_BIN_EXE_grasp-opt"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "compare",
+            "--object",
+            "objects/box.toml",
+            "--hands",
+            "hands/gripper.toml",
+            "hands/barrett.toml",
+            "--starts",
+            "2",
+            "--max-evaluations",
+            "30",
+            "--json",
+        ])
+        .output()
+        .expect("runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let hands = j["hands"].as_array().expect("hands");
+    assert_eq!(hands.len(), 2);
+    for h in hands {
+        for f in ["best_epsilon", "median_epsilon", "best_volume", "closure_fraction", "time_s"] {
+            assert!(h[f].as_f64().is_some(), "{f} missing in {h}");
+        }
+        assert!(h["hand"].as_str().is_some());
+        assert!(h["evaluations"].as_u64().expect("evaluations") >= 2);
+        assert_eq!(h["runs"].as_array().expect("runs").len(), 2);
+        assert!(h["best_epsilon"].as_f64() >= h["median_epsilon"].as_f64());
+    }
+}
+
+#[test]
+fn compare_rejects_zero_starts() {
+    let out = Command::new(env!("CARGO_BIN_EXE_grasp-opt"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "compare",
+            "--object",
+            "objects/box.toml",
+            "--hands",
+            "hands/gripper.toml",
+            "--starts",
+            "0",
+        ])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(2));
+}

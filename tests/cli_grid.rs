@@ -1,0 +1,69 @@
+//! `grasp-opt grid`: skips infeasible points, its best is at least every grid point, CSV rows.
+
+use std::process::Command;
+
+fn grasp_opt(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_grasp-opt"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .expect("runs")
+}
+
+#[test]
+fn grid_skips_infeasible_points_and_its_best_is_the_largest() {
+    let csv = tempfile::NamedTempFile::new().expect("temp file");
+    let csv_path = csv.path().to_str().expect("utf-8").to_string();
+    let out = grasp_opt(&[
+        "grid",
+        "--start",
+        "starts/paper-barrett-1.toml",
+        "--vary",
+        "x,y",
+        "--step",
+        "0.03",
+        "--range",
+        "0.06",
+        "--csv",
+        &csv_path,
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let points = j["points"].as_array().expect("points");
+    assert_eq!(points.len(), 25);
+    let infeasible: Vec<_> = points.iter().filter(|p| p["feasible"] == false).collect();
+    assert!(!infeasible.is_empty(), "the grid should reach into the phone");
+    for p in &infeasible {
+        assert_eq!(p["epsilon"], 0.0);
+        assert_eq!(p["force_closure"], false);
+    }
+    let best = j["best"]["epsilon"].as_f64().expect("best ε");
+    assert_eq!(j["best"]["feasible"], true);
+    for p in points {
+        assert!(best >= p["epsilon"].as_f64().expect("ε"), "{p}");
+    }
+    // The seed (offset 0, 0) is a grid point, so the best is at least the seed.
+    let seed = points.iter().find(|p| p["offset"] == serde_json::json!([0.0, 0.0])).expect("seed");
+    assert!(best >= seed["epsilon"].as_f64().expect("ε") && best > 0.0);
+    let text = std::fs::read_to_string(csv.path()).expect("csv");
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("x,y,feasible,force_closure,epsilon,volume,contacts"));
+    assert_eq!(lines.count(), 25);
+}
+
+#[test]
+fn grid_rejects_bad_coordinates_with_status_2() {
+    let out = grasp_opt(&["grid", "--start", "starts/paper-barrett-1.toml", "--vary", "q"]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = grasp_opt(&[
+        "grid",
+        "--start",
+        "starts/paper-barrett-1.toml",
+        "--vary",
+        "x",
+        "--step",
+        "-1",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+}

@@ -1,0 +1,86 @@
+//! The grasp optimiser from shipped start files: never worse than the seed, reaches force closure
+//! from a non-closure seed with both methods, and is reproducible.
+
+use grasp_opt::contact::locate::ContactSearch;
+use grasp_opt::model::grasp::GraspFile;
+use grasp_opt::optimise::objective::{GraspOptimum, GraspProblem};
+use grasp_opt::optimise::{Method, Settings};
+use std::path::Path;
+
+fn run(file: &str, method: Method, budget: usize, seed: u64) -> GraspOptimum {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+    let grasp = GraspFile::load(&path).expect("shipped start file loads");
+    let problem = GraspProblem {
+        grasp: &grasp,
+        variables: grasp.optimise.variables.clone(),
+        objective: grasp.optimise.objective,
+        search: ContactSearch::Warm,
+    };
+    let settings = Settings {
+        method,
+        max_evaluations: budget,
+        tolerance: grasp.optimise.tolerance,
+        initial_step: problem.steps(),
+        seed,
+    };
+    problem.optimise(&settings, |_| {})
+}
+
+#[test]
+fn the_optimum_is_never_worse_than_the_seed() {
+    for file in ["starts/paper-barrett-1.toml", "starts/gripper-box.toml", "starts/dlr-box.toml"] {
+        for method in [Method::NelderMead, Method::CmaEs] {
+            let r = run(file, method, 80, 3);
+            assert!(
+                r.outcome.best_cost <= r.outcome.initial_cost,
+                "{file} {method}: {} > {}",
+                r.outcome.best_cost,
+                r.outcome.initial_cost
+            );
+            assert!(r.optimum.located.infeasible.is_none(), "{file} {method}");
+            assert!(
+                r.optimum.quality.epsilon >= r.initial.quality.epsilon - 1e-9,
+                "{file} {method}: ε {} < seed's {}",
+                r.optimum.quality.epsilon,
+                r.initial.quality.epsilon
+            );
+        }
+    }
+}
+
+#[test]
+fn both_methods_reach_force_closure_from_the_nonclosure_seed() {
+    for method in [Method::NelderMead, Method::CmaEs] {
+        let r = run("starts/barrett-phone-nonclosure.toml", method, 300, 1);
+        assert!(!r.initial.quality.force_closure, "the seed must not be force closure");
+        assert!(r.initial.located.infeasible.is_none());
+        assert!(r.optimum.quality.force_closure, "{method} did not reach force closure");
+        assert!(r.optimum.quality.epsilon > 0.0);
+    }
+}
+
+#[test]
+fn a_fixed_seed_gives_the_same_optimum() {
+    for method in [Method::NelderMead, Method::CmaEs] {
+        let a = run("starts/barrett-box.toml", method, 60, 11);
+        let b = run("starts/barrett-box.toml", method, 60, 11);
+        assert_eq!(a.outcome.best_x, b.outcome.best_x, "{method}");
+        assert_eq!(a.outcome.evaluations, b.outcome.evaluations);
+        assert_eq!(a.optimum.quality.epsilon, b.optimum.quality.epsilon);
+    }
+}
+
+#[test]
+fn every_shipped_start_is_a_feasible_seed_that_touches() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts");
+    for entry in std::fs::read_dir(dir).expect("starts/") {
+        let path = entry.expect("entry").path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default().to_string();
+        let r = run(&format!("starts/{name}"), Method::NelderMead, 1, 1);
+        assert!(r.initial.located.infeasible.is_none(), "{name} is infeasible");
+        assert!(!r.initial.analysis.contacts.is_empty(), "{name} touches nothing");
+    }
+}
