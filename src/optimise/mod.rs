@@ -65,6 +65,7 @@ pub mod cmaes;
 pub mod nelder_mead;
 pub mod objective;
 mod runner;
+pub mod seed;
 
 use std::fmt;
 use std::str::FromStr;
