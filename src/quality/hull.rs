@@ -90,6 +90,9 @@ pub struct HullOptions {
     pub joggle: f64,
     /// Allow joggled retries at all. Default true.
     pub allow_joggle: bool,
+    /// Skip the plain attempt and start with the joggled ones (for testing the fallback).
+    /// Default false.
+    pub always_joggle: bool,
 }
 
 impl Default for HullOptions {
@@ -101,6 +104,7 @@ impl Default for HullOptions {
             valid_tol: 1e-9,
             joggle: 1e-10,
             allow_joggle: true,
+            always_joggle: false,
         }
     }
 }
@@ -409,7 +413,8 @@ impl<const D: usize> Hull<D> {
         let mut joggle = 0.0;
         let mut last = String::new();
         let attempts = if opt.allow_joggle { 5 } else { 1 };
-        for attempt in 0..attempts {
+        let start = usize::from(opt.always_joggle && opt.allow_joggle);
+        for attempt in start..attempts {
             let work: Vec<SVector<f64, D>> = if attempt == 0 {
                 pts.clone()
             } else {
@@ -726,6 +731,49 @@ fn assign<const D: usize>(
     false
 }
 
+/// After a joggle, a facet's normal is off the true facet's by about the joggle. The true facet
+/// is the hyperplane through the original points that (nearly) attain the support in direction
+/// `n`: fit it (least squares) and keep it if those points span D−1 dimensions, lie on it within
+/// `tol` and it is close to `n`.
+fn refine_normal<const D: usize>(
+    input: &[SVector<f64, D>],
+    n: &SVector<f64, D>,
+    band: f64,
+    tol: f64,
+) -> Option<SVector<f64, D>> {
+    let h = input.iter().map(|x| n.dot(x)).fold(f64::NEG_INFINITY, f64::max);
+    let near: Vec<&SVector<f64, D>> = input.iter().filter(|x| n.dot(x) >= h - band).collect();
+    if near.len() < D {
+        return None;
+    }
+    let c = near.iter().fold(SVector::<f64, D>::zeros(), |a, x| a + *x) / near.len() as f64;
+    let mut cov = nalgebra::DMatrix::<f64>::zeros(D, D);
+    for x in &near {
+        let d = nalgebra::DVector::from_column_slice((*x - c).as_slice());
+        cov += &d * d.transpose();
+    }
+    let eig = nalgebra::SymmetricEigen::new(cov);
+    let mut order: Vec<usize> = (0..D).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    let (l0, l1) = (eig.eigenvalues[order[0]], eig.eigenvalues[order[1]]);
+    if !(l1 > 1e6 * l0.max(0.0)) || !(l1 > 0.0) {
+        return None;
+    }
+    let mut m = SVector::<f64, D>::from_fn(|i, _| eig.eigenvectors[(i, order[0])]);
+    m /= m.norm();
+    if m.dot(n) < 0.0 {
+        m = -m;
+    }
+    if m.dot(n) < 1.0 - 1e-6 {
+        return None;
+    }
+    let (lo, hi) = near.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+        (lo.min(m.dot(x)), hi.max(m.dot(x)))
+    });
+    let top = input.iter().map(|x| m.dot(x)).fold(f64::NEG_INFINITY, f64::max);
+    (hi - lo <= tol && top - hi <= tol).then_some(m)
+}
+
 /// Validates a construction and turns it into a [`Hull`] measured on the original points.
 #[allow(clippy::too_many_arguments)]
 fn finish<const D: usize>(
@@ -794,8 +842,14 @@ fn finish<const D: usize>(
         if hi - f.offset > tol {
             return Err(Failure(format!("a point lies {:.3e} outside a facet", hi - f.offset)));
         }
-        let offset = input.iter().map(|x| f.normal.dot(x)).fold(f64::NEG_INFINITY, f64::max);
-        out_facets.push(Facet { normal: f.normal, offset });
+        let mut normal = f.normal;
+        if joggle > 0.0 {
+            if let Some(m) = refine_normal(input, &f.normal, 100.0 * joggle * scale, tol) {
+                normal = m;
+            }
+        }
+        let offset = input.iter().map(|x| normal.dot(x)).fold(f64::NEG_INFINITY, f64::max);
+        out_facets.push(Facet { normal, offset });
     }
     // Volume from an interior point; closure of the surface.
     let interior_w =
