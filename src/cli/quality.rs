@@ -1,12 +1,76 @@
 //! `grasp-opt quality`.
 
+use crate::contact_set::ContactSet;
+use crate::quality::{evaluate, Quality, QualityOptions};
 use crate::Result;
+use std::path::PathBuf;
 
-/// Arguments of `grasp-opt quality`.
+/// Arguments of `grasp-opt quality`: measure a contact set (force closure, ε, v, worst wrench).
+///
+/// The contact set is JSON: {"cone_edges": 8, "torque_origin": [0, 0, 0], "torque_radius": 0.11,
+/// "contacts": [{"position": [x, y, z], "normal": [nx, ny, nz], "mu": 0.5, "tangent": [tx, ty,
+/// tz]}]}. Normals point into the object. Optional: cone_edges (default 8), torque_origin
+/// (default the origin), torque_radius (default the largest distance from the torque origin to a
+/// contact), tangent (default normalize(n × x̂)).
 #[derive(Debug, clap::Args)]
-pub struct QualityArgs {}
+#[command(
+    after_help = "Contact-set JSON: {\"cone_edges\": 8, \"torque_origin\": [0, 0, 0], \"torque_radius\": 0.11, \"contacts\": [{\"position\": [x, y, z], \"normal\": [nx, ny, nz], \"mu\": 0.5, \"tangent\": [tx, ty, tz]}]}\n\
+Normals point into the object (they are normalised on load). Optional fields and defaults: cone_edges 8; torque_origin the origin; torque_radius the largest distance from the torque origin to a contact; tangent normalize(n × x) (n × z near ±x).\n\
+Errors (malformed JSON, zero normal, mu < 0, no contacts, ...) name the file and field and exit with status 2."
+)]
+pub struct QualityArgs {
+    /// The contact-set JSON file (the format `grasp-opt eval --json` writes).
+    #[arg(long, value_name = "FILE")]
+    pub contacts: PathBuf,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Friction pyramid edges per contact, overriding the file's `cone_edges`
+    /// [file default: 8; at least 3].
+    #[arg(long, value_name = "M", value_parser = clap::value_parser!(u32).range(3..=4096))]
+    pub cone_edges: Option<u32>,
+    /// Skip the hull volume (reported as 0).
+    #[arg(long)]
+    pub no_volume: bool,
+}
 
 /// Runs `grasp-opt quality`.
-pub fn run(_args: &QualityArgs) -> Result<()> {
-    Err(crate::Error::Usage("`quality` is not implemented yet".into()))
+pub fn run(args: &QualityArgs) -> Result<()> {
+    let mut set = ContactSet::load(&args.contacts)?;
+    if let Some(m) = args.cone_edges {
+        set.cone_edges = m as usize;
+    }
+    let q = evaluate(&set, &QualityOptions { compute_volume: !args.no_volume });
+    if args.json {
+        let text = serde_json::to_string_pretty(&q)
+            .map_err(|e| crate::Error::Usage(format!("cannot format the result as JSON: {e}")))?;
+        println!("{text}");
+    } else {
+        print!("{}", table(&args.contacts, &set, &q));
+    }
+    Ok(())
+}
+
+fn table(path: &std::path::Path, set: &ContactSet, q: &Quality) -> String {
+    let w = q.worst_wrench;
+    let edges = set.cone_edges;
+    let mut s = String::new();
+    s += &format!("contact set      {}\n", path.display());
+    s += &format!("contacts         {}\n", set.contacts.len());
+    s += &format!("cone edges       {edges}\n");
+    s += &format!("torque radius    {}\n", set.torque_radius);
+    s += &format!("wrenches         {}\n", q.wrenches);
+    s += &format!("force closure    {}\n", if q.force_closure { "yes" } else { "no" });
+    s += &format!("epsilon          {:.6}\n", q.epsilon);
+    s += &format!("volume           {:.6}\n", q.volume);
+    s += &format!("signed distance  {:.6}\n", q.signed_distance);
+    s += &format!(
+        "worst wrench     ({:.4}, {:.4}, {:.4} | {:.4}, {:.4}, {:.4})  (force | torque/ρ; resisting −u is hardest)\n",
+        w[0], w[1], w[2], w[3], w[4], w[5]
+    );
+    s += &format!("facets           {}\n", q.facets);
+    if let Some(r) = &q.reason {
+        s += &format!("reason           {r}\n");
+    }
+    s
 }

@@ -1,0 +1,132 @@
+//! `grasp-opt quality`: JSON and table output, --cone-edges, and the user errors (status 2).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out =
+        Command::new(env!("CARGO_BIN_EXE_grasp-opt")).args(args).output().expect("run grasp-opt");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn example() -> String {
+    format!("{}/examples/contacts-equator.json", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn json_output() {
+    let (code, out, err) = run(&["quality", "--contacts", &example(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("one JSON object");
+    assert_eq!(v["force_closure"], true);
+    assert!((v["epsilon"].as_f64().unwrap() - 0.275925).abs() < 1e-6);
+    assert!((v["volume"].as_f64().unwrap() - 0.078880).abs() < 1e-6);
+    assert!((v["signed_distance"].as_f64().unwrap() - 0.275925).abs() < 1e-6);
+    assert_eq!(v["worst_wrench"].as_array().unwrap().len(), 6);
+    assert!(v["facets"].as_u64().unwrap() > 0);
+    assert_eq!(v["wrenches"], 24);
+}
+
+#[test]
+fn table_output() {
+    let (code, out, err) = run(&["quality", "--contacts", &example()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("force closure    yes"), "{out}");
+    assert!(out.contains("epsilon          0.275925"), "{out}");
+    assert!(out.contains("volume           0.078880"), "{out}");
+}
+
+#[test]
+fn cone_edges_override() {
+    let (code, out, _) =
+        run(&["quality", "--contacts", &example(), "--json", "--cone-edges", "16"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["wrenches"], 48);
+    assert!(v["epsilon"].as_f64().unwrap() >= 0.275925 - 1e-9);
+    let (code, _, err) = run(&["quality", "--contacts", &example(), "--cone-edges", "2"]);
+    assert_eq!(code, 2, "{err}");
+}
+
+#[test]
+fn not_force_closure() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "two.json",
+        r#"{"contacts": [{"position": [1,0,0], "normal": [-1,0,0], "mu": 0.5},
+                         {"position": [-1,0,0], "normal": [1,0,0], "mu": 0.5}]}"#,
+    );
+    let (code, out, _) = run(&["quality", "--contacts", p.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["force_closure"], false);
+    assert_eq!(v["epsilon"], 0.0);
+    assert_eq!(v["volume"], 0.0);
+    assert!(v["reason"].as_str().unwrap().contains("5 dimensions"));
+}
+
+fn expect_error(name: &str, text: &str, needles: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), name, text);
+    let (code, out, err) = run(&["quality", "--contacts", p.to_str().unwrap()]);
+    assert_eq!(code, 2, "stdout {out} stderr {err}");
+    assert!(err.contains(name), "no file name in {err}");
+    for n in needles {
+        assert!(err.contains(n), "{n:?} missing from {err}");
+    }
+}
+
+#[test]
+fn errors_exit_2_naming_file_and_field() {
+    expect_error("bad.json", "{\"contacts\": [\n  {\"position\": [0,0,0],, }\n]}", &["line 2"]);
+    expect_error(
+        "zero.json",
+        r#"{"contacts": [{"position": [1,0,0], "normal": [-1,0,0], "mu": 0.5}, {"position": [0,1,0], "normal": [0,0,0], "mu": 0.5}]}"#,
+        &["contacts[1].normal", "zero length"],
+    );
+    expect_error(
+        "mu.json",
+        r#"{"contacts": [{"position": [1,0,0], "normal": [-1,0,0], "mu": -0.1}]}"#,
+        &["contacts[0].mu"],
+    );
+    expect_error("none.json", r#"{"contacts": []}"#, &["contacts", "no contacts"]);
+    expect_error("missing.json", r#"{"torque_radius": 1}"#, &["contacts"]);
+    expect_error(
+        "edges.json",
+        r#"{"cone_edges": 2, "contacts": [{"position": [1,0,0], "normal": [-1,0,0], "mu": 0.5}]}"#,
+        &["cone_edges"],
+    );
+    expect_error(
+        "rho.json",
+        r#"{"torque_radius": 0, "contacts": [{"position": [1,0,0], "normal": [-1,0,0], "mu": 0.5}]}"#,
+        &["torque_radius"],
+    );
+    expect_error(
+        "typo.json",
+        r#"{"contacts": [{"position": [1,0,0], "normal": [-1,0,0], "mu": 0.5, "tangnet": [0,1,0]}]}"#,
+        &["contacts[0].tangnet", "unknown field"],
+    );
+    let (code, _, err) = run(&["quality", "--contacts", "/nonexistent/contacts.json"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("/nonexistent/contacts.json"));
+}
+
+#[test]
+fn help_explains_options() {
+    let (code, out, _) = run(&["quality", "--help"]);
+    assert_eq!(code, 0);
+    for s in ["--contacts", "--json", "--cone-edges", "default", "torque_radius"] {
+        assert!(out.contains(s), "{s} missing from help");
+    }
+}
