@@ -162,9 +162,9 @@ fn rank_tol(w: &[Vector6<f64>]) -> f64 {
 ///
 /// Solved with clarabel as a second-order-cone program over the convex weights
 /// (min t s.t. |Wλ| ≤ t, λ ≥ 0, Σλ = 1; equivalent to min |Wλ|² but accurate in the distance
-/// itself), then polished: the exact minimum-norm point of the affine hull of the active
-/// wrenches replaces it when its weights are non-negative and it is no farther. `None` for an
-/// empty set or when the solver fails.
+/// itself), then polished by Wolfe's exact minimum-norm-point algorithm, whose answer replaces
+/// the interior-point one when it carries the optimality certificate (p·w_i ≥ |p|² for all i)
+/// and is no farther. `None` for an empty set or when the solver fails.
 pub fn nearest_point(wrenches: &[Vector6<f64>]) -> Option<Vector6<f64>> {
     use clarabel::algebra::CscMatrix;
     use clarabel::solver::{
@@ -240,42 +240,87 @@ pub fn nearest_point(wrenches: &[Vector6<f64>]) -> Option<Vector6<f64>> {
     lambda.iter_mut().for_each(|v| *v /= s);
     let mut best: Vector6<f64> =
         wrenches.iter().zip(&lambda).fold(Vector6::zeros(), |acc, (w, &l)| acc + w * l);
-    if let Some(polished) = polish(wrenches, &lambda) {
-        if polished.norm() <= best.norm() + 1e-12 {
+    if let Some(polished) = wolfe(wrenches) {
+        if polished.norm() <= best.norm() + 1e-9 {
             best = polished;
         }
     }
     Some(best)
 }
 
-/// Exact minimum-norm point of the affine hull of the wrenches with noticeable weight, if its
-/// affine weights are all non-negative (then it is the nearest hull point up to rounding).
-fn polish(wrenches: &[Vector6<f64>], lambda: &[f64]) -> Option<Vector6<f64>> {
-    let lmax = lambda.iter().copied().fold(0.0, f64::max);
-    let active: Vec<usize> = (0..lambda.len()).filter(|&i| lambda[i] > 1e-6 * lmax).collect();
-    let k = active.len();
-    if k == 0 || k > 7 {
-        return None;
+/// Wolfe's minimum-norm-point algorithm (1976): exact up to rounding, finite. Used to polish
+/// the interior-point solution; returns the point only with its optimality certificate
+/// (p·w_i ≥ |p|² − tol for every wrench).
+fn wolfe(w: &[Vector6<f64>]) -> Option<Vector6<f64>> {
+    let scale = w.iter().map(|x| x.norm_squared()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    let tol = 1e-12 * scale;
+    let start =
+        (0..w.len()).min_by(|&a, &b| w[a].norm_squared().total_cmp(&w[b].norm_squared()))?;
+    let mut set: Vec<usize> = vec![start];
+    let mut lam: Vec<f64> = vec![1.0];
+    let mut x = w[start];
+    for _major in 0..(50 + 10 * w.len()) {
+        let xn = x.norm_squared();
+        let (j, best) =
+            w.iter().enumerate().map(|(i, y)| (i, x.dot(y))).min_by(|a, b| a.1.total_cmp(&b.1))?;
+        if best >= xn - tol || set.contains(&j) {
+            break;
+        }
+        set.push(j);
+        lam.push(0.0);
+        let mut done = false;
+        for _minor in 0..20 {
+            let alpha = affine_min_norm(w, &set)?;
+            if alpha.iter().all(|&a| a > 1e-14) {
+                lam = alpha;
+                done = true;
+                break;
+            }
+            let mut theta = 1.0f64;
+            for (l, a) in lam.iter().zip(&alpha) {
+                if *a <= 1e-14 && l - a > 0.0 {
+                    theta = theta.min(l / (l - a));
+                }
+            }
+            for (l, a) in lam.iter_mut().zip(&alpha) {
+                *l = (1.0 - theta) * *l + theta * a;
+            }
+            let keep: Vec<bool> = lam.iter().map(|&l| l > 1e-14).collect();
+            let mut k = 0;
+            set.retain(|_| {
+                k += 1;
+                keep[k - 1]
+            });
+            lam.retain(|&l| l > 1e-14);
+            if set.is_empty() {
+                return None;
+            }
+        }
+        if !done && lam.is_empty() {
+            return None;
+        }
+        let s: f64 = lam.iter().sum();
+        lam.iter_mut().for_each(|l| *l /= s);
+        x = set.iter().zip(&lam).fold(Vector6::zeros(), |a, (&i, &l)| a + w[i] * l);
     }
-    // min |s0 + E μ|², E columns s_j − s0; then weights (1 − Σμ, μ).
-    let s0 = wrenches[active[0]];
-    if k == 1 {
-        return Some(s0);
+    let xn = x.norm_squared();
+    w.iter().all(|y| x.dot(y) >= xn - 1e-10 * scale).then_some(x)
+}
+
+/// Affine weights of the minimum-norm point of the affine hull of `w[set]`.
+fn affine_min_norm(w: &[Vector6<f64>], set: &[usize]) -> Option<Vec<f64>> {
+    let k = set.len();
+    let mut m = DMatrix::<f64>::zeros(k + 1, k + 1);
+    for a in 0..k {
+        for b in 0..k {
+            m[(a, b)] = w[set[a]].dot(&w[set[b]]);
+        }
+        m[(a, k)] = 1.0;
+        m[(k, a)] = 1.0;
     }
-    let e = DMatrix::from_fn(6, k - 1, |r, c| wrenches[active[c + 1]][r] - s0[r]);
-    let rhs = -DVector::from_column_slice(s0.as_slice());
-    let svd = e.clone().svd(true, true);
-    let mu = svd.solve(&rhs, 1e-12).ok()?;
-    let w0 = 1.0 - mu.sum();
-    if w0 < -1e-12 || mu.iter().any(|&v| v < -1e-12) {
-        return None;
-    }
-    let p = e * &mu + DVector::from_column_slice(s0.as_slice());
-    let p = Vector6::from_column_slice(p.as_slice());
-    // Optimality certificate: p·w_i ≥ |p|² for every wrench (within rounding).
-    let pn2 = p.norm_squared();
-    if wrenches.iter().any(|w| p.dot(w) < pn2 - 1e-10) {
-        return None;
-    }
-    Some(p)
+    let mut rhs = DVector::<f64>::zeros(k + 1);
+    rhs[k] = 1.0;
+    let sol = m.lu().solve(&rhs)?;
+    let alpha: Vec<f64> = sol.iter().take(k).copied().collect();
+    alpha.iter().all(|a| a.is_finite()).then_some(alpha)
 }
