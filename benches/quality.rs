@@ -1,0 +1,93 @@
+//! ε + v for 3, 5, 10 and 20 contacts × 8 pyramid edges on random seeded contact sets (contacts
+//! on the unit sphere, inward normals tilted up to ~20°, μ = 0.5): the native hull, the full
+//! `evaluate` (adds the signed distance when the origin is outside), and with `--features qhull`
+//! the same wrench sets through Qhull (`Qt`).
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use grasp_opt::contact_set::{ContactSet, PointContact};
+use grasp_opt::quality::{evaluate, primitive_wrenches, Hull, QualityOptions};
+use nalgebra::{Point3, Vector3, Vector6};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::hint::black_box;
+use std::time::Duration;
+
+fn unit(rng: &mut ChaCha8Rng) -> Vector3<f64> {
+    loop {
+        let v = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+        if v.norm() > 0.1 && v.norm() < 1.0 {
+            return v.normalize();
+        }
+    }
+}
+
+fn sets(contacts: usize, count: usize) -> Vec<ContactSet> {
+    let mut rng = ChaCha8Rng::seed_from_u64(1999 + contacts as u64);
+    (0..count)
+        .map(|_| ContactSet {
+            cone_edges: 8,
+            torque_origin: Point3::origin(),
+            torque_radius: 1.0,
+            contacts: (0..contacts)
+                .map(|_| {
+                    let p = unit(&mut rng);
+                    PointContact {
+                        position: Point3::from(p),
+                        normal: (-p + 0.35 * unit(&mut rng)).normalize(),
+                        mu: 0.5,
+                        tangent: None,
+                    }
+                })
+                .collect(),
+        })
+        .collect()
+}
+
+fn native_eps_v(w: &[Vector6<f64>]) -> (f64, f64) {
+    match Hull::<6>::new(w) {
+        Ok(h) => (h.nearest_facet(&Vector6::zeros()).map_or(0.0, |f| f.1.max(0.0)), h.volume()),
+        Err(_) => (0.0, 0.0),
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("quality");
+    g.sample_size(20)
+        .measurement_time(Duration::from_secs(3))
+        .warm_up_time(Duration::from_millis(500));
+    for n in [3usize, 5, 10, 20] {
+        let s = sets(n, 8);
+        let ws: Vec<Vec<Vector6<f64>>> = s.iter().map(primitive_wrenches).collect();
+        let mut k = 0;
+        g.bench_with_input(BenchmarkId::new("native_hull_eps_v", n), &ws, |b, ws| {
+            b.iter(|| {
+                k = (k + 1) % ws.len();
+                black_box(native_eps_v(&ws[k]))
+            })
+        });
+        let mut k = 0;
+        g.bench_with_input(BenchmarkId::new("native_evaluate", n), &s, |b, s| {
+            b.iter(|| {
+                k = (k + 1) % s.len();
+                black_box(evaluate(&s[k], &QualityOptions::default()))
+            })
+        });
+        #[cfg(feature = "qhull")]
+        {
+            let mut k = 0;
+            g.bench_with_input(BenchmarkId::new("qhull_eps_v", n), &ws, |b, ws| {
+                b.iter(|| {
+                    k = (k + 1) % ws.len();
+                    black_box(
+                        grasp_opt::quality::qhull_backend::hull6(&ws[k])
+                            .map(|h| (h.min_facet_distance, h.volume)),
+                    )
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
