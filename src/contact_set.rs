@@ -3,6 +3,8 @@
 //! Positions and normals are in the object (world) frame; the normal is the unit direction along
 //! which the finger pushes the object (into the object). Its JSON form is what
 //! `grasp-opt quality --contacts` reads and `grasp-opt eval --json` writes.
+// `!(x > t)` is deliberate: it is also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use nalgebra::{Point3, Vector3};
 

@@ -39,6 +39,9 @@
 //! input point x satisfies `normal·x <= offset` up to rounding.
 //!
 //! Every loop is bounded: at most one insertion per input point, and the facet count is capped.
+// `!(x > t)` is deliberate: it is also true for NaN.
+// Index loops are the clearest form of the small dense linear algebra here.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
 use nalgebra::SVector;
 use rand::{Rng, SeedableRng};
@@ -647,7 +650,7 @@ fn construct<const D: usize>(
             });
         }
         // Link the new facets with each other across their sub-ridges (each exactly twice).
-        links.sort_unstable_by(|a, b| a.0.cmp(&b.0));
+        links.sort_unstable_by_key(|a| a.0);
         if links.len() % 2 != 0 {
             return Err(Failure("open horizon".into()));
         }

@@ -1,4 +1,6 @@
 //! Force closure, ε, v, signed distance and the worst-case wrench of a wrench set.
+// `!(x > t)` is deliberate: it is also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::hull::{complement_normal, Hull, HullError, HullOptions};
 use super::wrench::primitive_wrenches;
