@@ -245,35 +245,40 @@ fn hyperplane<const D: usize>(
         let e = v - base;
         let en = e.norm();
         let mut r = e;
-        for _ in 0..2 {
+        for q in basis.iter().take(nb) {
+            r -= q * q.dot(&r);
+        }
+        let mut rn = r.norm();
+        // "Twice is enough": re-orthogonalise when the first pass cancelled a lot.
+        if rn < 0.7 * en {
             for q in basis.iter().take(nb) {
                 r -= q * q.dot(&r);
             }
+            rn = r.norm();
         }
-        let rn = r.norm();
         if !(rn > 1e-14 * en) || !(rn > 0.0) {
             return None;
         }
         basis[nb] = r / rn;
         nb += 1;
     }
-    // The normal: the coordinate axis least represented in the basis, orthogonalised.
-    let mut best = SVector::<f64, D>::zeros();
-    let mut best_n = -1.0;
+    // The normal: the coordinate axis least represented in the basis (largest 1 − Σ q_k²),
+    // orthogonalised twice.
+    let mut k_best = 0;
+    let mut w_best = f64::INFINITY;
     for k in 0..D {
-        let mut r = SVector::<f64, D>::zeros();
-        r[k] = 1.0;
-        for q in basis.iter().take(nb) {
-            r -= q * q.dot(&r);
-        }
-        let n = r.norm_squared();
-        if n > best_n {
-            best_n = n;
-            best = r;
+        let w: f64 = basis.iter().take(nb).map(|q| q[k] * q[k]).sum();
+        if w < w_best {
+            w_best = w;
+            k_best = k;
         }
     }
-    for q in basis.iter().take(nb) {
-        best -= q * q.dot(&best);
+    let mut best = SVector::<f64, D>::zeros();
+    best[k_best] = 1.0;
+    for _ in 0..2 {
+        for q in basis.iter().take(nb) {
+            best -= q * q.dot(&best);
+        }
     }
     let n = best.norm();
     if !(n > 1e-3) {
@@ -428,7 +433,9 @@ impl<const D: usize> Hull<D> {
             };
             match construct(&work, &simplex, opt.coplanar_tol * scale) {
                 Ok(built) => {
-                    match finish(points, &index, &work, &pts, &simplex, built, opt, scale, joggle) {
+                    match finish(
+                        points, &centroid, &index, &work, &pts, &simplex, built, opt, scale, joggle,
+                    ) {
                         Ok(h) => return Ok(h),
                         Err(Failure(m)) => last = m,
                     }
@@ -548,7 +555,9 @@ fn construct<const D: usize>(
         (0..=D as u32).filter(|&f| !facets[f as usize].outside.is_empty()).collect();
     let mut visible: Vec<u32> = Vec::new();
     let mut horizon: Vec<(u32, usize, u32)> = Vec::new();
-    let mut links: Vec<([u32; 8], u32, usize)> = Vec::new();
+    let mut links: Vec<(u128, [u32; 8], u32, usize)> = Vec::new();
+    // Sub-ridge keys pack into one u128 (16 bits an index) when the indices are small.
+    let packed = pts.len() < 0xffff && D <= 10;
     let mut moved: Vec<u32> = Vec::new();
     let mut mark = 0u32;
     let mut iterations = 0usize;
@@ -635,7 +644,12 @@ fn construct<const D: usize>(
                         n += 1;
                     }
                 }
-                links.push((key, id, j));
+                let pk = if packed {
+                    key.iter().fold(0u128, |a, &x| (a << 16) | (x & 0xffff) as u128)
+                } else {
+                    0
+                };
+                links.push((pk, key, id, j));
             }
             facets.push(WorkFacet {
                 verts,
@@ -650,20 +664,24 @@ fn construct<const D: usize>(
             });
         }
         // Link the new facets with each other across their sub-ridges (each exactly twice).
-        links.sort_unstable_by_key(|a| a.0);
+        if packed {
+            links.sort_unstable_by_key(|a| a.0);
+        } else {
+            links.sort_unstable_by_key(|a| a.1);
+        }
         if links.len() % 2 != 0 {
             return Err(Failure("open horizon".into()));
         }
         for pair in links.chunks_exact(2) {
             let (a, b) = (&pair[0], &pair[1]);
-            if a.0 != b.0 {
+            if a.1 != b.1 {
                 return Err(Failure("horizon is not a closed manifold".into()));
             }
-            facets[a.1 as usize].nbr[a.2] = b.1;
-            facets[b.1 as usize].nbr[b.2] = a.1;
+            facets[a.2 as usize].nbr[a.3] = b.2;
+            facets[b.2 as usize].nbr[b.3] = a.2;
         }
         for w in links.windows(3) {
-            if w[0].0 == w[2].0 {
+            if w[0].1 == w[2].1 {
                 return Err(Failure("ridge shared by more than two facets".into()));
             }
         }
@@ -781,6 +799,7 @@ fn refine_normal<const D: usize>(
 #[allow(clippy::too_many_arguments)]
 fn finish<const D: usize>(
     input: &[SVector<f64, D>],
+    centroid: &SVector<f64, D>,
     index: &[usize],
     work: &[SVector<f64, D>],
     pts: &[SVector<f64, D>],
@@ -838,20 +857,20 @@ fn finish<const D: usize>(
     // Every point inside every facet; support offsets in original coordinates.
     let mut out_facets = Vec::with_capacity(live.len());
     for f in &live {
-        let mut hi = f64::NEG_INFINITY;
-        for p in work {
-            hi = hi.max(f.normal.dot(p));
+        // One pass over the input: the support value, checked against the construction offset
+        // (shifted back from centred coordinates).
+        let hi = input.iter().map(|x| f.normal.dot(x)).fold(f64::NEG_INFINITY, f64::max);
+        let built_offset = f.offset + f.normal.dot(centroid);
+        if hi - built_offset > tol {
+            return Err(Failure(format!("a point lies {:.3e} outside a facet", hi - built_offset)));
         }
-        if hi - f.offset > tol {
-            return Err(Failure(format!("a point lies {:.3e} outside a facet", hi - f.offset)));
-        }
-        let mut normal = f.normal;
+        let (mut normal, mut offset) = (f.normal, hi);
         if joggle > 0.0 {
             if let Some(m) = refine_normal(input, &f.normal, 100.0 * joggle * scale, tol) {
                 normal = m;
+                offset = input.iter().map(|x| normal.dot(x)).fold(f64::NEG_INFINITY, f64::max);
             }
         }
-        let offset = input.iter().map(|x| normal.dot(x)).fold(f64::NEG_INFINITY, f64::max);
         out_facets.push(Facet { normal, offset });
     }
     // Volume from an interior point; closure of the surface.
