@@ -35,11 +35,10 @@
 //! The certified part is free of contact in the new pose, so the result is the cold search's
 //! result: the first crossing of the threshold.
 
+use super::clearance::Clearance;
 use crate::kinematics::{self, ChainPoses};
 use crate::model::{Chain, Hand, JointKind, Link, Object};
 use nalgebra::Isometry3;
-use parry3d_f64::query;
-use parry3d_f64::shape::Shape;
 use std::sync::Arc;
 
 /// The default contact threshold: a link touches when its separation is at most this (m).
@@ -172,43 +171,6 @@ pub(crate) struct StageTrace {
     stop: Option<(f64, f64)>,
 }
 
-/// Counts and performs clearance queries.
-struct Clearance<'a> {
-    object: &'a Object,
-    queries: usize,
-}
-
-impl Clearance<'_> {
-    /// The separation between `link` at world pose `pose` and the object (0 when they overlap).
-    fn of_link(&mut self, link: &Link, pose: &Isometry3<f64>) -> f64 {
-        let mut best = f64::INFINITY;
-        for piece in &link.pieces {
-            self.queries += 1;
-            let piece_pose = pose * piece.local;
-            let d = query::distance(
-                &piece_pose,
-                &piece.shape as &dyn Shape,
-                &Isometry3::identity(),
-                &self.object.mesh as &dyn Shape,
-            )
-            .unwrap_or(0.0);
-            best = best.min(d);
-        }
-        best
-    }
-
-    /// Whether `link` at `pose` lies (partly) inside the closed object without touching its surface.
-    fn link_inside(&self, link: &Link, pose: &Isometry3<f64>) -> bool {
-        if !self.object.closed {
-            return false;
-        }
-        link.pieces.iter().any(|piece| {
-            let p = pose * piece.local * piece.shape.points()[0];
-            parry3d_f64::query::PointQuery::contains_local_point(&self.object.mesh, &p)
-        })
-    }
-}
-
 /// Precomputed motion bounds of one chain.
 struct ChainReach {
     /// `reach[j][k]`: an upper bound on the distance from joint j's frame origin to any point of
@@ -303,7 +265,7 @@ pub fn locate(
     options: &LocateOptions,
     state: &mut LocatorState,
 ) -> Located {
-    let mut clearance = Clearance { object, queries: 0 };
+    let mut clearance = Clearance::new(object);
     let reaches: Vec<ChainReach> = hand.chains.iter().map(ChainReach::new).collect();
     let previous = match options.search {
         ContactSearch::Warm => state.previous.take(),

@@ -2,6 +2,7 @@
 //! patches into point contacts with normals and friction ([`analyse`]).
 
 pub mod analyse;
+pub mod clearance;
 pub mod locate;
 
 pub use locate::{locate, Configuration, ContactSearch, LocateOptions, Located, LocatorState};
