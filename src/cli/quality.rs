@@ -41,14 +41,23 @@ pub fn run(args: &QualityArgs) -> Result<()> {
         set.cone_edges = m as usize;
     }
     let q = evaluate(&set, &QualityOptions { compute_volume: !args.no_volume });
-    if args.json {
-        let text = serde_json::to_string_pretty(&q)
+    let text = if args.json {
+        let mut t = serde_json::to_string_pretty(&q)
             .map_err(|e| crate::Error::Usage(format!("cannot format the result as JSON: {e}")))?;
-        println!("{text}");
+        t.push('\n');
+        t
     } else {
-        print!("{}", table(&args.contacts, &set, &q));
+        table(&args.contacts, &set, &q)
+    };
+    // A closed pipe (`| head`) is not an error worth a panic.
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(crate::Error::Usage(format!("cannot write to standard output: {e}")))
+        }
+        _ => Ok(()),
     }
-    Ok(())
 }
 
 fn table(path: &std::path::Path, set: &ContactSet, q: &Quality) -> String {

@@ -920,3 +920,41 @@ fn finish<const D: usize>(
         dropped: built.dropped,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn determinant_and_rank() {
+        let m = [[2.0, 0.0, 1.0], [1.0, 3.0, 0.0], [0.0, 1.0, 4.0]];
+        assert!((det(m) - 25.0).abs() < 1e-12);
+        let pts: Vec<SVector<f64, 3>> = vec![
+            SVector::from([0.0, 0.0, 0.0]),
+            SVector::from([1.0, 1.0, 1.0]),
+            SVector::from([2.0, 2.0, 2.0]),
+        ];
+        assert_eq!(rank(&pts, 1e-12), 1);
+        assert_eq!(rank::<3>(&[], 1e-12), 0);
+        let n = complement_normal(&pts[..2], 1e-12).unwrap();
+        assert!(n.dot(&SVector::from([1.0, 1.0, 1.0])).abs() < 1e-12);
+    }
+
+    #[test]
+    fn hyperplane_orientation() {
+        let verts = [
+            SVector::from([1.0, 0.0, 0.0]),
+            SVector::from([0.0, 1.0, 0.0]),
+            SVector::from([0.0, 0.0, 1.0]),
+        ];
+        let (n, off) = hyperplane(&verts, &SVector::zeros()).unwrap();
+        assert!((n - SVector::from([1.0, 1.0, 1.0]) / 3f64.sqrt()).norm() < 1e-12);
+        assert!((off - 1.0 / 3f64.sqrt()).abs() < 1e-12);
+        let flat = [
+            SVector::from([0.0, 0.0, 0.0]),
+            SVector::from([1.0, 0.0, 0.0]),
+            SVector::from([2.0, 0.0, 0.0]),
+        ];
+        assert!(hyperplane(&flat, &SVector::from([0.0, 1.0, 0.0])).is_none());
+    }
+}
