@@ -3,10 +3,9 @@
 //! Paper: grasp 1 ε 0.258 v 0.849, grasp 2 ε 0.197 v 0.113, grasp 4 (DLR) ε 0.0966 v 0.0783; both
 //! measures rank 1 > 2 > 4; the fig. 3 grasp is not force closure.
 //!
-//! Grasp 1 has the paper's palm plane contact. Its distal links make *point* contacts here, not
-//! the paper's line contacts: our handset's top face slopes 9.9 mm and its bottom edges 12 mm over
-//! 135 mm, so with the palm flat on the top face a distal link face meets a bottom edge about 0.4 mm
-//! out of line over its 25 mm width (threshold 0.1 mm). No assertion claims the line contacts.
+//! Grasp 1 has the paper's palm plane contact and line contacts on the distal links (the
+//! handset's middle section is a sheared prism, so a link lying along its sloping faces touches
+//! them along an edge).
 
 use grasp_opt::contact::analyse::ContactKind;
 use grasp_opt::contact::locate::{ContactSearch, LocatorState};
@@ -61,17 +60,25 @@ fn fig3_grasp_is_not_force_closure() {
 }
 
 #[test]
-fn grasp1_has_a_palm_plane_contact() {
+fn grasp1_has_a_palm_plane_contact_and_distal_line_contacts() {
     let g = eval("paper-barrett-1.toml");
     let palm: Vec<_> = g.analysis.contacts.iter().filter(|c| c.chain.is_none()).collect();
     assert_eq!(palm.len(), 1, "one palm patch");
     assert_eq!(palm[0].kind, ContactKind::Plane);
     assert!(palm[0].points.len() >= 3);
-    // Every finger touches the handset.
+    // Every finger touches the handset, its distal link along a line.
     for chain in 0..3 {
+        let distal: Vec<_> = g
+            .analysis
+            .contacts
+            .iter()
+            .filter(|c| c.chain == Some(chain) && c.link.contains("distal"))
+            .collect();
+        assert!(!distal.is_empty(), "finger {chain}'s distal link does not touch");
         assert!(
-            g.analysis.contacts.iter().any(|c| c.chain == Some(chain)),
-            "finger {chain} has no contact"
+            distal.iter().all(|c| c.kind == ContactKind::Line),
+            "finger {chain}: {:?}",
+            distal.iter().map(|c| c.kind).collect::<Vec<_>>()
         );
     }
 }
