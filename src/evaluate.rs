@@ -8,6 +8,11 @@ use crate::model::grasp::GraspFile;
 use crate::quality::{self, Quality, QualityOptions};
 use std::time::{Duration, Instant};
 
+/// Contact points up to this fraction beyond the contact threshold belong to a patch (1 µm at the
+/// default 0.1 mm), so a patch's far corners do not flicker in and out with the last 1e-8 m of
+/// the locator's stop (warm and cold stops differ by up to twice its tolerance).
+pub const PREDICTION_SLACK: f64 = 0.01;
+
 /// Everything one evaluation produces.
 #[derive(Debug, Clone)]
 pub struct Evaluation {
@@ -54,7 +59,7 @@ pub fn evaluate(
                 &located.joints,
                 &grasp.materials,
                 &AnalyseOptions {
-                    prediction: grasp.threshold + options.tolerance,
+                    prediction: grasp.threshold * (1.0 + PREDICTION_SLACK) + options.tolerance,
                     merge_distance: grasp.merge_distance,
                 },
             );

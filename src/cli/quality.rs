@@ -40,7 +40,12 @@ pub fn run(args: &QualityArgs) -> Result<()> {
     if let Some(m) = args.cone_edges {
         set.cone_edges = m as usize;
     }
-    let q = evaluate(&set, &QualityOptions { compute_volume: !args.no_volume });
+    // Without the volume, the fast boundary search answers and the hull is not built.
+    let q = if args.no_volume {
+        crate::quality::fast::evaluate(&set)
+    } else {
+        evaluate(&set, &QualityOptions::default())
+    };
     let text = if args.json {
         let mut t = serde_json::to_string_pretty(&q)
             .map_err(|e| crate::Error::Usage(format!("cannot format the result as JSON: {e}")))?;

@@ -127,11 +127,16 @@ pub struct Located {
     pub queries: usize,
 }
 
-/// The locator's own state between calls: the warm-start samples and a query counter.
+/// How many previous calls' samples a warm search draws on (an optimiser's next point is often
+/// nearer an older point than the last one: Nelder–Mead alternates around its simplex).
+pub const HISTORY: usize = 8;
+
+/// The locator's own state between calls: the warm-start samples of the last [`HISTORY`]
+/// feasible calls and a query counter.
 /// The hand and object stay immutable; parallel searches each own a state.
 #[derive(Debug, Clone, Default)]
 pub struct LocatorState {
-    pub(crate) previous: Option<Previous>,
+    pub(crate) history: std::collections::VecDeque<Previous>,
     /// Clearance queries made over all calls with this state.
     pub total_queries: usize,
 }
@@ -167,8 +172,9 @@ pub(crate) struct Sample {
 pub(crate) struct StageTrace {
     /// Samples in increasing `u`.
     pub(crate) samples: Vec<Sample>,
-    /// The stop and the margin's slope d(min margin)/du there, for the next call's first guess.
-    stop: Option<(f64, f64)>,
+    /// The stop, the margin's slope d(min margin)/du there, and where they were measured, for a
+    /// later call's first guess.
+    stop: Option<(f64, f64, Arc<Origin>)>,
 }
 
 /// Precomputed motion bounds of one chain.
@@ -267,9 +273,9 @@ pub fn locate(
 ) -> Located {
     let mut clearance = Clearance::new(object);
     let reaches: Vec<ChainReach> = hand.chains.iter().map(ChainReach::new).collect();
-    let previous = match options.search {
-        ContactSearch::Warm => state.previous.take(),
-        ContactSearch::Cold => None,
+    let previous: Vec<&Previous> = match options.search {
+        ContactSearch::Warm => state.history.iter().collect(),
+        ContactSearch::Cold => Vec::new(),
     };
     let motion = Motion { hand, reaches: &reaches, radius: hand_radius(hand, &reaches), config };
 
@@ -296,7 +302,7 @@ pub fn locate(
         )
         .enumerate()
     {
-        let certified = previous.as_ref().and_then(|p| {
+        let certified = previous.iter().find_map(|p| {
             let (margin, origin) = p.static_margins.get(index)?;
             (margin - motion.since(origin, &[], &[]) > 0.0).then(|| (*margin, origin.clone()))
         });
@@ -320,7 +326,8 @@ pub fn locate(
     let mut traces = Vec::new();
     for (c, chain) in hand.chains.iter().enumerate() {
         let Some(closing) = &chain.closing else { continue };
-        let old_traces = previous.as_ref().and_then(|p| p.fingers.get(traces.len()));
+        let old_traces: Vec<&Vec<StageTrace>> =
+            previous.iter().filter_map(|p| p.fingers.get(traces.len())).collect();
         let context = FingerContext {
             hand,
             chain,
@@ -331,7 +338,7 @@ pub fn locate(
             direction: if closing.direction >= 0.0 { 1.0 } else { -1.0 },
         };
         let (outcome, chain_traces) =
-            context.close(c, &mut joints[c], old_traces, &mut clearance, infeasible.is_none());
+            context.close(c, &mut joints[c], &old_traces, &mut clearance, infeasible.is_none());
         if let Some(reason) = &outcome.1 {
             infeasible.get_or_insert_with(|| reason.clone());
         }
@@ -341,7 +348,12 @@ pub fn locate(
     }
 
     state.total_queries += clearance.queries;
-    state.previous = infeasible.is_none().then_some(Previous { static_margins, fingers: traces });
+    if infeasible.is_none() {
+        if state.history.len() == HISTORY {
+            state.history.pop_back();
+        }
+        state.history.push_front(Previous { static_margins, fingers: traces });
+    }
     Located { dofs, joints, infeasible, fingers, queries: clearance.queries }
 }
 
@@ -455,7 +467,7 @@ impl FingerContext<'_> {
         &self,
         c: usize,
         joints: &mut [f64],
-        warm: Option<&Vec<StageTrace>>,
+        warm: &[&Vec<StageTrace>],
         clearance: &mut Clearance,
         check_open: bool,
     ) -> (FingerResult, Vec<StageTrace>) {
@@ -477,7 +489,8 @@ impl FingerContext<'_> {
         let mut frozen_speeds = Vec::new();
         let mut u = 0.0;
         for stage in 0.. {
-            let old = warm.and_then(|traces| traces.get(stage));
+            let old: Vec<&StageTrace> =
+                warm.iter().filter_map(|traces| traces.get(stage)).collect();
             let result = self.stage(
                 joints,
                 &moving,
@@ -485,7 +498,7 @@ impl FingerContext<'_> {
                 &starts,
                 &frozen_speeds,
                 span,
-                old,
+                &old,
                 clearance,
                 check_open && stage == 0,
             );
@@ -564,7 +577,7 @@ impl FingerContext<'_> {
         starts: &[f64],
         frozen_speeds: &[f64],
         span: f64,
-        old: Option<&StageTrace>,
+        old: &[&StageTrace],
         clearance: &mut Clearance,
         check_open: bool,
     ) -> StageResult {
@@ -615,7 +628,8 @@ impl FingerContext<'_> {
                       mut samples: Vec<Sample>,
                       stop_slope: Option<f64>| {
             samples.sort_by(|a, b| a.u.total_cmp(&b.u));
-            let stop = stop_slope.filter(|s| s.is_finite() && *s < 0.0).map(|s| (stop_u, s));
+            let stop =
+                stop_slope.filter(|s| s.is_finite() && *s < 0.0).map(|s| (stop_u, s, here.clone()));
             StageResult {
                 stop_u,
                 stopped_by,
@@ -633,35 +647,49 @@ impl FingerContext<'_> {
         let mut u = start_u;
         let mut first_slope = None;
         // Certify the start of the sweep with the old samples, lowered by the possible motion.
-        if let Some(trace) = old {
-            let mut covered = start_u;
+        if !old.is_empty() {
             let mut moved_since: Vec<(Arc<Origin>, f64)> = Vec::new();
-            for sample in &trace.samples {
-                if sample.margins.len() != links.len() {
-                    break;
+            let mut moved = |origin: &Arc<Origin>| match moved_since
+                .iter()
+                .find(|(o, _)| Arc::ptr_eq(o, origin))
+            {
+                Some((_, m)) => *m,
+                None => {
+                    let m = self.motion.since(origin, starts, frozen_speeds);
+                    moved_since.push((origin.clone(), m));
+                    m
                 }
-                let moved = match moved_since.iter().find(|(o, _)| Arc::ptr_eq(o, &sample.origin)) {
-                    Some((_, m)) => *m,
-                    None => {
-                        let m = self.motion.since(&sample.origin, starts, frozen_speeds);
-                        moved_since.push((sample.origin.clone(), m));
-                        m
-                    }
-                };
-                let lowered: Vec<f64> = sample.margins.iter().map(|m| m - moved).collect();
+            };
+            let mut candidates: Vec<&Sample> = old
+                .iter()
+                .flat_map(|t| &t.samples)
+                .filter(|s| s.margins.len() == links.len())
+                .collect();
+            candidates.sort_by(|a, b| a.u.total_cmp(&b.u));
+            let mut covered = start_u;
+            for sample in candidates {
+                let lowered: Vec<f64> =
+                    sample.margins.iter().map(|m| m - moved(&sample.origin)).collect();
                 let radius = radius_of(&lowered);
-                if radius <= 0.0 || sample.u - radius > covered {
-                    break;
+                // Keep only samples that extend the certified part: the chain stays short.
+                let reach = (sample.u + radius).min(span);
+                if radius <= 0.0 || sample.u - radius > covered || reach <= covered {
+                    continue;
                 }
-                covered = covered.max(sample.u + radius).min(span);
+                covered = reach;
                 lo = Some((sample.u, min_of(&lowered)));
                 samples.push(sample.clone());
             }
             if lo.is_some() {
-                // Probe first where the old search stopped, if that is not far past the
-                // certified part, with the old slope for the secant step that follows.
+                // Probe first where the nearest old search stopped, if that is not far past the
+                // certified part, with its slope for the secant step that follows.
                 u = covered;
-                if let Some((stop_u, slope)) = trace.stop {
+                let nearest = old
+                    .iter()
+                    .filter_map(|t| t.stop.as_ref())
+                    .map(|(stop_u, slope, origin)| (moved(origin), *stop_u, *slope))
+                    .min_by(|a, b| a.0.total_cmp(&b.0));
+                if let Some((_, stop_u, slope)) = nearest {
                     u = stop_u
                         .clamp(covered, (covered + MAX_UNCERTIFIED_MOTION / max_speed).min(span));
                     first_slope = Some(slope);

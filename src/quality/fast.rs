@@ -838,16 +838,27 @@ fn finish(h: f64, n: V6, queries: usize, reason: Option<String>) -> BoundaryDist
     result(signed, n, queries, reason)
 }
 
-/// Measures a contact set by this method alone: force closure, ε, signed distance and the worst
-/// wrench, without building the hull (so `volume` and `facets` are reported as 0).
+/// Whether EPA gave up on numerical trouble (its answer is then only an upper bound on ε).
+pub fn is_epa_failure(b: &BoundaryDistance) -> bool {
+    b.reason.as_deref().is_some_and(|r| r.starts_with("EPA"))
+}
+
+/// Measures a contact set by this method: force closure, ε, signed distance and the worst wrench,
+/// without building the hull (so `volume` and `facets` are reported as 0). When EPA gives up on
+/// numerical trouble (rare: near-coplanar facets whose horizon does not close), the full hull
+/// answers instead, so the result is always the hull's value.
 pub fn evaluate(set: &crate::contact_set::ContactSet) -> super::Quality {
-    let wrenches =
-        if set.contacts.is_empty() { Vec::new() } else { super::primitive_wrenches(set) };
+    if set.contacts.is_empty() {
+        return super::evaluate(set, &super::QualityOptions { compute_volume: false });
+    }
+    let wrenches = super::primitive_wrenches(set);
     let b = boundary_distance(&wrenches);
-    let reason = match (set.contacts.is_empty(), b.reason) {
-        (true, _) => Some("no contacts".to_string()),
-        (false, r) => r,
-    };
+    if is_epa_failure(&b) {
+        return super::evaluate_wrenches(
+            &wrenches,
+            &super::QualityOptions { compute_volume: false },
+        );
+    }
     super::Quality {
         force_closure: b.force_closure,
         epsilon: if b.force_closure { b.signed_distance } else { 0.0 },
@@ -856,7 +867,7 @@ pub fn evaluate(set: &crate::contact_set::ContactSet) -> super::Quality {
         worst_wrench: b.worst_wrench.into(),
         facets: 0,
         wrenches: wrenches.len(),
-        reason,
+        reason: b.reason,
     }
 }
 
