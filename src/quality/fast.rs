@@ -153,11 +153,16 @@ pub fn boundary_distance_with(wrenches: &[V6], ws: &mut FastWorkspace) -> Bounda
         // distance, −h(u) ≤ dist ≤ |x|), so that h(worst_wrench) = signed_distance.
         let worst = nearest_direction(&sup.w_at(&gjk.idx[..gjk.k]), &gjk.x);
         let (_, h) = sup.query(&worst);
-        let mut reason = format!("origin outside the hull (distance {dist:.6e})");
-        if gjk.stalled {
-            reason.push_str("; GJK reached its iteration limit");
+        // Only a separating direction (h(u) < 0) proves the origin outside. On thin sets GJK can
+        // stop on rounding with a full 7-point corral whose computed combination x is not quite
+        // the origin although the origin is inside; then h(u) ≥ 0 and EPA decides below.
+        if h < 0.0 {
+            let mut reason = format!("origin outside the hull (distance {dist:.6e})");
+            if gjk.stalled {
+                reason.push_str("; GJK reached its iteration limit");
+            }
+            return result(h, worst, sup.queries, Some(reason));
         }
-        return result(h.min(0.0), worst, sup.queries, Some(reason));
     }
 
     // Rank of the affine span.
