@@ -54,6 +54,9 @@ struct Errors {
     dir: f64,
     /// Sets where the direction was accepted as a tied minimiser instead.
     tied: bool,
+    /// |s_fast − s_hull| / scale where the hull's nearest point failed its certificate (the
+    /// hull's error: the fast answer is certified by the facets there).
+    hull_err: f64,
 }
 
 #[derive(Default)]
@@ -65,6 +68,7 @@ struct Stats {
     tied: usize,
     total: usize,
     hull_point_wrong: Vec<String>,
+    worst_hull_err: (f64, String),
     failures: Vec<String>,
 }
 
@@ -84,6 +88,9 @@ impl Stats {
                     self.worst_dir = (e.dir, label.clone());
                 }
                 self.tied += e.tied as usize;
+                if e.hull_err > self.worst_hull_err.0 {
+                    self.worst_hull_err = (e.hull_err, label.clone());
+                }
                 if tag.contains("hull point wrong") {
                     self.hull_point_wrong.push(label);
                 }
@@ -108,9 +115,11 @@ impl Stats {
         );
         if !self.hull_point_wrong.is_empty() {
             eprintln!(
-                "{name}: {} sets where the hull's nearest point fails its certificate and the \
-                 fast answer is certified by the hull's facets: {}",
+                "{name}: {} sets where the hull's nearest point fails its certificate (its error \
+                 up to {:.3e}·scale, {}) and the fast answer is certified by the hull's facets: {}",
                 self.hull_point_wrong.len(),
+                self.worst_hull_err.0,
+                self.worst_hull_err.1,
                 self.hull_point_wrong.join(", ")
             );
         }
@@ -166,13 +175,17 @@ fn compare(w: &[V6], volume: bool) -> Result<(&'static str, Errors), String> {
     if REL * s_h.abs() >= ABS * sc {
         e.rel = diff / s_h.abs();
     }
-    if !(diff <= tol) && !hull.force_closure && !((h(w, &u_h) - s_h).abs() <= tol) {
+    if !hull.force_closure && s_h <= 0.0 && !((h(w, &u_h) - s_h).abs() <= tol) {
         // The hull's outside answer fails its own optimality certificate: for the nearest point
         // p the direction u = −p/|p| has h(u) = −|p|. (metrics::nearest_point is inaccurate on
         // 1e-6-thin sets, and it reports distances ≤ FORCE_CLOSURE_TOLERANCE as 0.) Certify the
         // fast answer by the full hull's facets instead: q = s_f·u_f is the claimed nearest
-        // point, h(u_f) = s_f says no hull point is nearer, and q must satisfy every facet.
-        return certify_by_facets(w, &fast, tol, diff).map(|()| ("outside (hull point wrong)", e));
+        // point, h(u_f) = s_f says no hull point is nearer, and q must satisfy every facet;
+        // where the origin's projection onto the most violated facet lies in the hull, that
+        // facet's offset is the exact signed distance and s_f must equal it.
+        let err = certify_by_facets(w, &fast, tol, diff)?;
+        let e = Errors { abs: err / sc, hull_err: diff / sc, ..Errors::default() };
+        return Ok(("outside (hull point wrong)", e));
     }
     if !(diff <= tol) {
         return Err(format!(
@@ -212,13 +225,15 @@ fn compare(w: &[V6], volume: bool) -> Result<(&'static str, Errors), String> {
     Ok((tag, e))
 }
 
-/// The fast outside answer against the hull's facet description (see `compare`).
+/// The fast outside answer against the hull's facet description (see `compare`); returns the
+/// fast method's certified error: the largest facet violation of its nearest point, or its
+/// distance from the exact facet value where that exists (≤ `tol`).
 fn certify_by_facets(
     w: &[V6],
     fast: &grasp_opt::quality::fast::BoundaryDistance,
     tol: f64,
     diff: f64,
-) -> Result<(), String> {
+) -> Result<f64, String> {
     let (s_f, u_f) = (fast.signed_distance, fast.worst_wrench);
     if fast.force_closure || !(s_f < 0.0) || !((h(w, &u_f) - s_f).abs() <= tol) {
         return Err(format!("hull uncertified (diff {diff:.3e}) and fast not outside: {fast:?}"));
@@ -232,7 +247,21 @@ fn certify_by_facets(
              {worst:.3e}: {fast:?}"
         ));
     }
-    Ok(())
+    let mut err = worst.max(0.0);
+    let f = hull.facets().iter().min_by(|a, b| a.offset.total_cmp(&b.offset)).expect("facets");
+    let p0 = f.normal * f.offset;
+    let p0_out = hull.facets().iter().map(|g| g.normal.dot(&p0) - g.offset).fold(f64::MIN, f64::max);
+    if f.offset < 0.0 && p0_out <= 1e-15 * scale(w) {
+        let d = (s_f - f.offset).abs();
+        if !(d <= tol) {
+            return Err(format!(
+                "fast {s_f:.15e} but the exact facet value is {:.15e} (diff {d:.3e})",
+                f.offset
+            ));
+        }
+        err = err.max(d);
+    }
+    Ok(err)
 }
 
 /// Every kind of tests/common (random points, symmetric, shifted, small sphere and box grasps,

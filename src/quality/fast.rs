@@ -115,11 +115,11 @@ pub struct FastWorkspace {
     subridges: Vec<([u32; 4], u32, u8)>,
 }
 
-/// The most support queries one call makes for `n` wrenches: GJK's major-iteration cap, one
-/// more for the outside answer, or one per EPA step (each adds a wrench not yet in the
-/// polytope) plus one.
+/// The most support queries one call makes for `n` wrenches: at most two per GJK major iteration
+/// (the second along the corral's recomputed normal), two for the outside answer, and one per
+/// EPA step (each adds a wrench not yet in the polytope) plus one.
 pub fn max_support_queries(n: usize) -> usize {
-    (64 + 8 * n) + (n + 2)
+    2 * (64 + 8 * n) + 2 + (n + 2)
 }
 
 /// Computes the signed boundary distance (see the module doc). Never panics, never loops
@@ -151,8 +151,15 @@ pub fn boundary_distance_with(wrenches: &[V6], ws: &mut FastWorkspace) -> Bounda
     if !gjk.inside {
         // Report the support value along the worst direction (a certified lower bound of the
         // distance, −h(u) ≤ dist ≤ |x|), so that h(worst_wrench) = signed_distance.
-        let worst = nearest_direction(&sup.w_at(&gjk.idx[..gjk.k]), &gjk.x);
-        let (_, h) = sup.query(&worst);
+        // Of the corral's recomputed normal direction and −x/|x|, the one with the smaller
+        // support value (both are valid bounds; the recomputed one is nearly always better).
+        let mut worst = nearest_direction(&sup.w_at(&gjk.idx[..gjk.k]), &gjk.x);
+        let (_, mut h) = sup.query(&worst);
+        let plain = -gjk.x / dist;
+        let (_, h_plain) = sup.query(&plain);
+        if h_plain < h {
+            (worst, h) = (plain, h_plain);
+        }
         // Only a separating direction (h(u) < 0) proves the origin outside. On thin sets GJK can
         // stop on rounding with a full 7-point corral whose computed combination x is not quite
         // the origin although the origin is inside; then h(u) ≥ 0 and EPA decides below.
@@ -335,11 +342,23 @@ fn gjk(sup: &mut Support<'_>, scale: f64) -> GjkResult {
             converged = true;
             break;
         }
-        let (ip, _) = sup.query(&-x);
-        let p = w[ip];
-        let gap = xx - x.dot(&p);
+        let (mut ip, _) = sup.query(&-x);
+        let mut p = w[ip];
+        let mut gap = xx - x.dot(&p);
         let xn = xx.sqrt();
-        if gap <= xn * (GJK_RELATIVE_GAP * xn).max(GJK_ABSOLUTE_GAP * scale) {
+        let gap_tol = xn * (GJK_RELATIVE_GAP * xn).max(GJK_ABSOLUTE_GAP * scale);
+        if gap > gap_tol && k < 7 && idx[..k].contains(&ip) {
+            // x = Σ λ_j s_j carries a rounding error of ~1e-16·scale in every direction, which
+            // for a small |x| on a thin set can make the support along −x a point of the corral
+            // although the gap is not closed. Query again along the corral's accurately
+            // computed normal direction (see `nearest_direction`).
+            let u = nearest_direction(&(pts, k), &x);
+            let (ip2, h2) = sup.query(&u);
+            ip = ip2;
+            p = w[ip2];
+            gap = xn * (xn + h2);
+        }
+        if gap <= gap_tol {
             converged = true;
             break;
         }
