@@ -2,10 +2,15 @@
 //! on the unit sphere, inward normals tilted up to ~20°, μ = 0.5): the native hull, the full
 //! `evaluate` (adds the signed distance when the origin is outside), and with `--features qhull`
 //! the same wrench sets through Qhull (`Qt`).
+//!
+//! Group `fast_vs_hull` (issue #6) times, on the same primitive wrenches, the fast boundary
+//! search (`fast::boundary_distance`: GJK / EPA on the support function, no hull) against the
+//! full hull path `evaluate_wrenches` with ε only (`compute_volume: false`) and with ε + v.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use grasp_opt::contact_set::{ContactSet, PointContact};
-use grasp_opt::quality::{evaluate, primitive_wrenches, Hull, QualityOptions};
+use grasp_opt::quality::fast::{boundary_distance_with, FastWorkspace};
+use grasp_opt::quality::{evaluate, evaluate_wrenches, primitive_wrenches, Hull, QualityOptions};
 use nalgebra::{Point3, Vector3, Vector6};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -89,5 +94,40 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+fn bench_fast_vs_hull(c: &mut Criterion) {
+    let mut g = c.benchmark_group("fast_vs_hull");
+    g.sample_size(10)
+        .measurement_time(Duration::from_secs(2))
+        .warm_up_time(Duration::from_millis(300));
+    for n in [3usize, 5, 10, 20] {
+        let ws: Vec<Vec<Vector6<f64>>> = sets(n, 8).iter().map(primitive_wrenches).collect();
+        let mut k = 0;
+        let mut fws = FastWorkspace::default();
+        g.bench_with_input(BenchmarkId::new("fast_eps", n), &ws, |b, ws| {
+            b.iter(|| {
+                k = (k + 1) % ws.len();
+                black_box(boundary_distance_with(&ws[k], &mut fws).signed_distance)
+            })
+        });
+        let eps_only = QualityOptions { compute_volume: false };
+        let mut k = 0;
+        g.bench_with_input(BenchmarkId::new("hull_eps", n), &ws, |b, ws| {
+            b.iter(|| {
+                k = (k + 1) % ws.len();
+                black_box(evaluate_wrenches(&ws[k], &eps_only).signed_distance)
+            })
+        });
+        let mut k = 0;
+        g.bench_with_input(BenchmarkId::new("hull_eps_v", n), &ws, |b, ws| {
+            b.iter(|| {
+                k = (k + 1) % ws.len();
+                let q = evaluate_wrenches(&ws[k], &QualityOptions::default());
+                black_box((q.signed_distance, q.volume))
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_fast_vs_hull);
 criterion_main!(benches);

@@ -250,7 +250,8 @@ fn certify_by_facets(
     let mut err = worst.max(0.0);
     let f = hull.facets().iter().min_by(|a, b| a.offset.total_cmp(&b.offset)).expect("facets");
     let p0 = f.normal * f.offset;
-    let p0_out = hull.facets().iter().map(|g| g.normal.dot(&p0) - g.offset).fold(f64::MIN, f64::max);
+    let p0_out =
+        hull.facets().iter().map(|g| g.normal.dot(&p0) - g.offset).fold(f64::MIN, f64::max);
     if f.offset < 0.0 && p0_out <= 1e-15 * scale(w) {
         let d = (s_f - f.offset).abs();
         if !(d <= tol) {

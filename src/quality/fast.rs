@@ -16,11 +16,18 @@
 //!    twice) and, if that projection leaves the simplex, walks back to the simplex boundary and
 //!    drops the vertices whose weight reached zero. It stops on the duality gap
 //!    `|x|² − x·s(−x) ≤ |x|·max(1e-12·|x|, 1e-14·scale)`, which bounds the distance error by the
-//!    right-hand side over `|x|` (a support point already in the corral also ends it: no progress
-//!    is possible in floating point). If `|x| > 1e-13·scale` the origin is outside: the worst
-//!    direction is `u = −x/|x|` and the signed distance is reported as `h(u)`, which is
-//!    certified: `−h(u) ≤ dist ≤ |x|`. The two agree to the gap tolerance except for tiny
-//!    distances, where the direction of `x` is known only to about `1e-16·scale/|x|`.
+//!    right-hand side over `|x|`. When the support point along `−x` is already in the corral
+//!    but the gap is open, `x` (whose rounding error is ~1e-16·scale in every direction, large
+//!    against a small `|x|`) is distrusted and the query is repeated along the corral's
+//!    recomputed normal (below); only if that too returns a corral point does GJK stop (no
+//!    progress is possible in floating point). On 1e-6-thin sets with the origin ~1e-7 away
+//!    the plain rule used to stop on the wrong face, up to 30 % off (found by
+//!    tests/fast_vs_hull.rs). If `|x| > 1e-13·scale` the origin may be outside: the worst
+//!    direction `u` is the better (smaller support value) of `−x/|x|` and the corral's normal
+//!    direction recomputed in the orthogonal complement of its edges, and the signed distance
+//!    is reported as `h(u)`, which is certified: `−h(u) ≤ dist ≤ |x|`. Only `h(u) < 0` (a
+//!    separating direction) proves the origin outside; otherwise GJK's small `x` was rounding
+//!    of a corral that holds the origin, and steps 3–4 decide.
 //! 3. **Rank.** Otherwise the origin is in the hull (or within 1e-13·scale of it). A pivoted
 //!    Gram–Schmidt of the wrenches about their farthest-from-the-mean point gives the dimension
 //!    of their affine span: a new direction counts when its residual exceeds
