@@ -20,6 +20,9 @@
 //!
 //! Run with `--nocapture` to see the per-category counts and the worst relative errors.
 
+// `!(x <= tol)` is deliberate: it also fails on NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 mod common;
 
 use common::brute_hull::brute;
