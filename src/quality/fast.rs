@@ -16,11 +16,18 @@
 //!    twice) and, if that projection leaves the simplex, walks back to the simplex boundary and
 //!    drops the vertices whose weight reached zero. It stops on the duality gap
 //!    `|x|² − x·s(−x) ≤ |x|·max(1e-12·|x|, 1e-14·scale)`, which bounds the distance error by the
-//!    right-hand side over `|x|` (a support point already in the corral also ends it: no progress
-//!    is possible in floating point). If `|x| > 1e-13·scale` the origin is outside: the worst
-//!    direction is `u = −x/|x|` and the signed distance is reported as `h(u)`, which is
-//!    certified: `−h(u) ≤ dist ≤ |x|`. The two agree to the gap tolerance except for tiny
-//!    distances, where the direction of `x` is known only to about `1e-16·scale/|x|`.
+//!    right-hand side over `|x|`. When the support point along `−x` is already in the corral
+//!    but the gap is open, `x` (whose rounding error is ~1e-16·scale in every direction, large
+//!    against a small `|x|`) is distrusted and the query is repeated along the corral's
+//!    recomputed normal (below); only if that too returns a corral point does GJK stop (no
+//!    progress is possible in floating point). On 1e-6-thin sets with the origin ~1e-7 away
+//!    the plain rule used to stop on the wrong face, up to 30 % off (found by
+//!    tests/fast_vs_hull.rs). If `|x| > 1e-13·scale` the origin may be outside: the worst
+//!    direction `u` is the better (smaller support value) of `−x/|x|` and the corral's normal
+//!    direction recomputed in the orthogonal complement of its edges, and the signed distance
+//!    is reported as `h(u)`, which is certified: `−h(u) ≤ dist ≤ |x|`. Only `h(u) < 0` (a
+//!    separating direction) proves the origin outside; otherwise GJK's small `x` was rounding
+//!    of a corral that holds the origin, and steps 3–4 decide.
 //! 3. **Rank.** Otherwise the origin is in the hull (or within 1e-13·scale of it). A pivoted
 //!    Gram–Schmidt of the wrenches about their farthest-from-the-mean point gives the dimension
 //!    of their affine span: a new direction counts when its residual exceeds
@@ -115,11 +122,11 @@ pub struct FastWorkspace {
     subridges: Vec<([u32; 4], u32, u8)>,
 }
 
-/// The most support queries one call makes for `n` wrenches: GJK's major-iteration cap, one
-/// more for the outside answer, or one per EPA step (each adds a wrench not yet in the
-/// polytope) plus one.
+/// The most support queries one call makes for `n` wrenches: at most two per GJK major iteration
+/// (the second along the corral's recomputed normal), two for the outside answer, and one per
+/// EPA step (each adds a wrench not yet in the polytope) plus one.
 pub fn max_support_queries(n: usize) -> usize {
-    (64 + 8 * n) + (n + 2)
+    2 * (64 + 8 * n) + 2 + (n + 2)
 }
 
 /// Computes the signed boundary distance (see the module doc). Never panics, never loops
@@ -151,13 +158,25 @@ pub fn boundary_distance_with(wrenches: &[V6], ws: &mut FastWorkspace) -> Bounda
     if !gjk.inside {
         // Report the support value along the worst direction (a certified lower bound of the
         // distance, −h(u) ≤ dist ≤ |x|), so that h(worst_wrench) = signed_distance.
-        let worst = nearest_direction(&sup.w_at(&gjk.idx[..gjk.k]), &gjk.x);
-        let (_, h) = sup.query(&worst);
-        let mut reason = format!("origin outside the hull (distance {dist:.6e})");
-        if gjk.stalled {
-            reason.push_str("; GJK reached its iteration limit");
+        // Of the corral's recomputed normal direction and −x/|x|, the one with the smaller
+        // support value (both are valid bounds; the recomputed one is nearly always better).
+        let mut worst = nearest_direction(&sup.w_at(&gjk.idx[..gjk.k]), &gjk.x);
+        let (_, mut h) = sup.query(&worst);
+        let plain = -gjk.x / dist;
+        let (_, h_plain) = sup.query(&plain);
+        if h_plain < h {
+            (worst, h) = (plain, h_plain);
         }
-        return result(h.min(0.0), worst, sup.queries, Some(reason));
+        // Only a separating direction (h(u) < 0) proves the origin outside. On thin sets GJK can
+        // stop on rounding with a full 7-point corral whose computed combination x is not quite
+        // the origin although the origin is inside; then h(u) ≥ 0 and EPA decides below.
+        if h < 0.0 {
+            let mut reason = format!("origin outside the hull (distance {dist:.6e})");
+            if gjk.stalled {
+                reason.push_str("; GJK reached its iteration limit");
+            }
+            return result(h, worst, sup.queries, Some(reason));
+        }
     }
 
     // Rank of the affine span.
@@ -330,11 +349,23 @@ fn gjk(sup: &mut Support<'_>, scale: f64) -> GjkResult {
             converged = true;
             break;
         }
-        let (ip, _) = sup.query(&-x);
-        let p = w[ip];
-        let gap = xx - x.dot(&p);
+        let (mut ip, _) = sup.query(&-x);
+        let mut p = w[ip];
+        let mut gap = xx - x.dot(&p);
         let xn = xx.sqrt();
-        if gap <= xn * (GJK_RELATIVE_GAP * xn).max(GJK_ABSOLUTE_GAP * scale) {
+        let gap_tol = xn * (GJK_RELATIVE_GAP * xn).max(GJK_ABSOLUTE_GAP * scale);
+        if gap > gap_tol && k < 7 && idx[..k].contains(&ip) {
+            // x = Σ λ_j s_j carries a rounding error of ~1e-16·scale in every direction, which
+            // for a small |x| on a thin set can make the support along −x a point of the corral
+            // although the gap is not closed. Query again along the corral's accurately
+            // computed normal direction (see `nearest_direction`).
+            let u = nearest_direction(&(pts, k), &x);
+            let (ip2, h2) = sup.query(&u);
+            ip = ip2;
+            p = w[ip2];
+            gap = xn * (xn + h2);
+        }
+        if gap <= gap_tol {
             converged = true;
             break;
         }
