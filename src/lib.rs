@@ -14,5 +14,6 @@ pub mod kinematics;
 pub mod model;
 pub mod optimise;
 pub mod quality;
+pub mod render;
 
 pub use error::{Error, Result};

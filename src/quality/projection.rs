@@ -1,0 +1,506 @@
+//! The paper's four 3-D projections (slices) of the 6-D grasp wrench space.
+//!
+//! A slice fixes three of the six wrench coordinates and keeps the set of the other three that
+//! lie in the hull: with the hull's halfspaces `n·w ≤ b` split as `n = (n_f, n_τ)`, fixing the
+//! torque at `τ₀` leaves the 3-D halfspaces `n_f·f ≤ b − n_τ·τ₀`, and fixing the force at `f₀`
+//! leaves `n_τ·τ ≤ b − n_f·f₀`. The four slices (Miller & Allen 1999, section 3):
+//!
+//! - [`SliceKind::TorqueZero`]: τ = 0 (the forces the grasp resists without torque);
+//! - [`SliceKind::ForceZero`]: f = 0 (the pure torques);
+//! - [`SliceKind::TorqueAtWorst`]: τ = the torque part of `w_min`;
+//! - [`SliceKind::ForceAtWorst`]: f = the force part of `w_min`;
+//!
+//! where `w_min` is the closest boundary point: with force closure, the origin projected onto
+//! the nearest facet (ε·n); without, the hull point nearest to the origin.
+//!
+//! The 3-D halfspaces are intersected by duality ([`intersect_halfspaces`]) around an interior
+//! point: the origin when it is strictly inside, otherwise a Chebyshev centre found with
+//! clarabel. An empty or flat slice is a result with a reason ([`Slice::reason`]), not an error.
+
+use super::hull::{Hull, HullError};
+use super::metrics::nearest_point;
+use super::FORCE_CLOSURE_TOLERANCE;
+use nalgebra::{Vector3, Vector6};
+use std::fmt::Write;
+
+/// Which three coordinates a slice fixes, and at what.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SliceKind {
+    /// τ = 0: the slice lives in force space (fx, fy, fz).
+    TorqueZero,
+    /// f = 0: the slice lives in torque space (τx, τy, τz).
+    ForceZero,
+    /// τ = the torque part of `w_min`: force space.
+    TorqueAtWorst,
+    /// f = the force part of `w_min`: torque space.
+    ForceAtWorst,
+}
+
+impl SliceKind {
+    /// The four slices in the paper's order.
+    pub const ALL: [SliceKind; 4] = [
+        SliceKind::TorqueZero,
+        SliceKind::ForceZero,
+        SliceKind::TorqueAtWorst,
+        SliceKind::ForceAtWorst,
+    ];
+
+    /// Whether the slice's free coordinates are the force (fx, fy, fz); else the torque.
+    pub fn free_is_force(self) -> bool {
+        matches!(self, SliceKind::TorqueZero | SliceKind::TorqueAtWorst)
+    }
+
+    /// A short file-name-friendly name (`tau0`, `f0`, `tau-wmin`, `f-wmin`).
+    pub fn file_stem(self) -> &'static str {
+        match self {
+            SliceKind::TorqueZero => "tau0",
+            SliceKind::ForceZero => "f0",
+            SliceKind::TorqueAtWorst => "tau-wmin",
+            SliceKind::ForceAtWorst => "f-wmin",
+        }
+    }
+
+    /// A readable title (`τ = 0`, …).
+    pub fn title(self) -> &'static str {
+        match self {
+            SliceKind::TorqueZero => "τ = 0",
+            SliceKind::ForceZero => "f = 0",
+            SliceKind::TorqueAtWorst => "τ = τ(w_min)",
+            SliceKind::ForceAtWorst => "f = f(w_min)",
+        }
+    }
+
+    /// Axis labels of the free coordinates.
+    pub fn axis_labels(self) -> [&'static str; 3] {
+        if self.free_is_force() {
+            ["fx", "fy", "fz"]
+        } else {
+            ["τx", "τy", "τz"]
+        }
+    }
+}
+
+/// A bounded 3-D convex polytope: vertices and faces (vertex index polygons, counter-clockwise
+/// seen from outside).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Polytope3 {
+    /// The vertices.
+    pub vertices: Vec<Vector3<f64>>,
+    /// The faces, each a convex polygon of vertex indices, outward counter-clockwise.
+    pub faces: Vec<Vec<usize>>,
+}
+
+impl Polytope3 {
+    /// The polytope as Wavefront OBJ text (1-based indices, one `f` line per face).
+    pub fn to_obj(&self, name: &str) -> String {
+        let mut out = String::new();
+        let _ = writeln!(out, "# grasp-opt hull slice\no {name}");
+        for v in &self.vertices {
+            let _ = writeln!(out, "v {:.9} {:.9} {:.9}", v.x, v.y, v.z);
+        }
+        for f in &self.faces {
+            let idx: Vec<String> = f.iter().map(|i| (i + 1).to_string()).collect();
+            let _ = writeln!(out, "f {}", idx.join(" "));
+        }
+        out
+    }
+
+    /// Whether `x` is inside every face plane within `tol`.
+    pub fn contains(&self, x: &Vector3<f64>, tol: f64) -> bool {
+        self.faces.iter().all(|f| match self.face_plane(f) {
+            Some((n, b)) => n.dot(x) <= b + tol,
+            None => true,
+        })
+    }
+
+    /// The unit outward normal and offset of a face (`None` for a degenerate face).
+    pub fn face_plane(&self, face: &[usize]) -> Option<(Vector3<f64>, f64)> {
+        if face.len() < 3 {
+            return None;
+        }
+        let p0 = self.vertices[face[0]];
+        let mut n = Vector3::zeros();
+        for k in 1..face.len() - 1 {
+            n += (self.vertices[face[k]] - p0).cross(&(self.vertices[face[k + 1]] - p0));
+        }
+        let len = n.norm();
+        (len > 0.0).then(|| {
+            let n = n / len;
+            (n, n.dot(&p0))
+        })
+    }
+
+    /// The largest distance of a vertex from the origin (0 for an empty polytope).
+    pub fn radius(&self) -> f64 {
+        self.vertices.iter().map(|v| v.norm()).fold(0.0, f64::max)
+    }
+}
+
+/// One slice of the wrench space.
+#[derive(Debug, Clone)]
+pub struct Slice {
+    /// Which slice.
+    pub kind: SliceKind,
+    /// The fixed coordinates' values (the torque for τ slices, the force for f slices).
+    pub fixed: Vector3<f64>,
+    /// The slice polytope, in the free coordinates; `None` when the slice is empty or flat.
+    pub polytope: Option<Polytope3>,
+    /// Radius of the slice of the 6-D ε ball (centred at the 3-D origin): ε for τ = 0 and
+    /// f = 0, `sqrt(ε² − |fixed|²)` for the offset slices, 0 without force closure.
+    pub ball_radius: f64,
+    /// The interior point the intersection was built around.
+    pub interior: Vector3<f64>,
+    /// Why `polytope` is `None`.
+    pub reason: Option<String>,
+}
+
+/// The four slices of one wrench set.
+#[derive(Debug, Clone)]
+pub struct Projections {
+    /// ε (0 without force closure).
+    pub epsilon: f64,
+    /// Whether the origin is strictly inside the hull.
+    pub force_closure: bool,
+    /// The closest boundary point (see the module documentation); zero when unknown.
+    pub w_min: Vector6<f64>,
+    /// The four slices, in [`SliceKind::ALL`] order.
+    pub slices: Vec<Slice>,
+    /// Why no slice could be built at all (the 6-D hull failed), if so.
+    pub reason: Option<String>,
+}
+
+/// Computes the four slices of the hull of `wrenches` (torques already divided by ρ).
+pub fn projections(wrenches: &[Vector6<f64>]) -> Projections {
+    let empty = |reason: String| Projections {
+        epsilon: 0.0,
+        force_closure: false,
+        w_min: Vector6::zeros(),
+        slices: SliceKind::ALL
+            .iter()
+            .map(|&kind| Slice {
+                kind,
+                fixed: Vector3::zeros(),
+                polytope: None,
+                ball_radius: 0.0,
+                interior: Vector3::zeros(),
+                reason: Some(reason.clone()),
+            })
+            .collect(),
+        reason: Some(reason),
+    };
+    let hull = match Hull::<6>::new(wrenches) {
+        Ok(h) => h,
+        Err(e @ (HullError::RankDeficient { .. } | HullError::TooFewPoints { .. })) => {
+            return empty(format!("the wrench space is not 6-D: {e}"))
+        }
+        Err(e) => return empty(format!("hull failed: {e}")),
+    };
+    projections_of_hull(&hull, wrenches)
+}
+
+/// The closest boundary point `w_min` of a hull and ε: with force closure ε·n of the nearest
+/// facet; else the hull point nearest to the origin (ε = 0).
+pub fn closest_boundary_point(
+    hull: &Hull<6>,
+    wrenches: &[Vector6<f64>],
+) -> (Vector6<f64>, f64, bool) {
+    match hull.nearest_facet(&Vector6::zeros()) {
+        Some((i, d)) if d > FORCE_CLOSURE_TOLERANCE => (hull.facets()[i].normal * d, d, true),
+        Some((_, d)) if d >= 0.0 => (Vector6::zeros(), 0.0, false),
+        _ => (nearest_point(wrenches).unwrap_or_else(Vector6::zeros), 0.0, false),
+    }
+}
+
+/// The four slices of a built hull (`wrenches` are its input points, for `w_min`).
+pub fn projections_of_hull(hull: &Hull<6>, wrenches: &[Vector6<f64>]) -> Projections {
+    let (w_min, epsilon, force_closure) = closest_boundary_point(hull, wrenches);
+    let f_min = Vector3::new(w_min[0], w_min[1], w_min[2]);
+    let t_min = Vector3::new(w_min[3], w_min[4], w_min[5]);
+    let slices = SliceKind::ALL
+        .iter()
+        .map(|&kind| {
+            let fixed = match kind {
+                SliceKind::TorqueZero | SliceKind::ForceZero => Vector3::zeros(),
+                SliceKind::TorqueAtWorst => t_min,
+                SliceKind::ForceAtWorst => f_min,
+            };
+            slice(hull, kind, fixed, epsilon)
+        })
+        .collect();
+    Projections { epsilon, force_closure, w_min, slices, reason: None }
+}
+
+/// One slice of `hull`: the free coordinates of `kind` with the others fixed at `fixed`;
+/// `epsilon` sizes the ball.
+pub fn slice(hull: &Hull<6>, kind: SliceKind, fixed: Vector3<f64>, epsilon: f64) -> Slice {
+    let (free, fix) = if kind.free_is_force() { (0, 3) } else { (3, 0) };
+    let mut normals = Vec::with_capacity(hull.facets().len());
+    let mut offsets = Vec::with_capacity(hull.facets().len());
+    for f in hull.facets() {
+        let n = Vector3::new(f.normal[free], f.normal[free + 1], f.normal[free + 2]);
+        let m = Vector3::new(f.normal[fix], f.normal[fix + 1], f.normal[fix + 2]);
+        normals.push(n);
+        offsets.push(f.offset - m.dot(&fixed));
+    }
+    let r2 = epsilon * epsilon - fixed.norm_squared();
+    let ball_radius = if epsilon > 0.0 && r2 > 0.0 { r2.sqrt() } else { 0.0 };
+    match intersect_halfspaces(&normals, &offsets) {
+        Ok((polytope, interior)) => {
+            Slice { kind, fixed, polytope: Some(polytope), ball_radius, interior, reason: None }
+        }
+        Err(reason) => Slice {
+            kind,
+            fixed,
+            polytope: None,
+            ball_radius,
+            interior: Vector3::zeros(),
+            reason: Some(reason),
+        },
+    }
+}
+
+/// Intersects the halfspaces `normals[i]·x ≤ offsets[i]` (a bounded intersection expected).
+///
+/// Around an interior point x0 (the origin if strictly inside, else the Chebyshev centre) each
+/// halfspace `h·y ≤ c` (y = x − x0, c > 0) has the dual point `h / c`; the dual points' convex
+/// hull has one facet per primal vertex (facet `m·d ≤ o` ↦ vertex `x0 + m/o`) and one vertex per
+/// primal face. Returns the polytope and x0, or why the intersection is empty, flat or
+/// unbounded.
+pub fn intersect_halfspaces(
+    normals: &[Vector3<f64>],
+    offsets: &[f64],
+) -> Result<(Polytope3, Vector3<f64>), String> {
+    if normals.len() != offsets.len() {
+        return Err("normals and offsets differ in length".into());
+    }
+    if normals.iter().any(|n| !n.iter().all(|c| c.is_finite()))
+        || offsets.iter().any(|b| !b.is_finite())
+    {
+        return Err("a halfspace is not finite".into());
+    }
+    let scale = normals.iter().map(|n| n.norm()).fold(0.0, f64::max);
+    if !(scale > 0.0) {
+        return Err("no halfspaces".into());
+    }
+    // Constraints with a (numerically) zero normal are either always true or make the set empty.
+    let zero = 1e-12 * scale;
+    let mut hs: Vec<(Vector3<f64>, f64)> = Vec::with_capacity(normals.len());
+    for (n, &b) in normals.iter().zip(offsets) {
+        let len = n.norm();
+        if len <= zero {
+            if b < -1e-12 {
+                return Err("the slice is empty (a constraint 0 ≤ b fails)".into());
+            }
+            continue;
+        }
+        hs.push((n / len, b / len));
+    }
+    if hs.len() < 4 {
+        return Err("fewer than 4 constraints: the slice is unbounded".into());
+    }
+    let extent = hs.iter().map(|(_, b)| b.abs()).fold(0.0, f64::max).max(1e-300);
+    let origin_margin = hs.iter().map(|(_, b)| *b).fold(f64::INFINITY, f64::min);
+    let x0 = if origin_margin > 1e-9 * extent {
+        Vector3::zeros()
+    } else {
+        let (c, r) = chebyshev_centre(&hs).ok_or("the Chebyshev-centre solver failed")?;
+        if !(r > 1e-9 * extent.max(c.norm())) {
+            return Err(if r > -1e-9 {
+                format!("the slice is flat or a single point (inscribed radius {r:.2e})")
+            } else {
+                "the slice is empty".to_string()
+            });
+        }
+        c
+    };
+    let mut dual = Vec::with_capacity(hs.len());
+    for (n, b) in &hs {
+        let c = b - n.dot(&x0);
+        if !(c > 0.0) {
+            return Err("the interior point is not strictly inside".into());
+        }
+        dual.push(n / c);
+    }
+    let dual_hull =
+        Hull::<3>::new(&dual).map_err(|e| format!("the slice is unbounded or degenerate: {e}"))?;
+    // Primal vertices, one per dual facet, merged when coplanar dual facets give one vertex.
+    let size = dual.iter().map(|d| d.norm()).fold(0.0, f64::max);
+    let mut vertices: Vec<Vector3<f64>> = Vec::new();
+    let mut facet_vertex = Vec::with_capacity(dual_hull.facets().len());
+    for f in dual_hull.facets() {
+        if !(f.offset > 1e-12 * size) {
+            return Err(
+                "the slice is unbounded (the dual hull does not surround the origin)".into()
+            );
+        }
+        let y = f.normal / f.offset;
+        let tol = 1e-9 * (1.0 + y.norm());
+        let id = match vertices.iter().position(|v| (v - y).norm() <= tol) {
+            Some(i) => i,
+            None => {
+                vertices.push(y);
+                vertices.len() - 1
+            }
+        };
+        facet_vertex.push(id);
+    }
+    // Primal faces, one per dual vertex: the primal vertices of the dual facets around it.
+    let mut faces = Vec::new();
+    for &dv in dual_hull.vertices() {
+        let mut ids: Vec<usize> = dual_hull
+            .simplices()
+            .iter()
+            .zip(&facet_vertex)
+            .filter(|(s, _)| s.contains(&dv))
+            .map(|(_, &v)| v)
+            .collect();
+        ids.sort_unstable();
+        ids.dedup();
+        if ids.len() < 3 {
+            continue;
+        }
+        let n = hs[dv].0;
+        let centre = ids.iter().fold(Vector3::zeros(), |a, &i| a + vertices[i]) / ids.len() as f64;
+        let u = any_perpendicular(&n);
+        let v = n.cross(&u);
+        ids.sort_by(|&a, &b| {
+            let pa = vertices[a] - centre;
+            let pb = vertices[b] - centre;
+            pa.dot(&v).atan2(pa.dot(&u)).total_cmp(&pb.dot(&v).atan2(pb.dot(&u)))
+        });
+        faces.push(ids);
+    }
+    for v in &mut vertices {
+        *v += x0;
+    }
+    if faces.len() < 4 {
+        return Err("the slice is flat".into());
+    }
+    Ok((Polytope3 { vertices, faces }, x0))
+}
+
+/// A unit vector perpendicular to the unit vector `n`.
+fn any_perpendicular(n: &Vector3<f64>) -> Vector3<f64> {
+    let a = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    n.cross(&a).normalize()
+}
+
+/// The Chebyshev centre of `h·x ≤ b` (unit h): max r s.t. h·x + r ≤ b, by clarabel.
+/// Returns the centre and the radius (negative when the set is empty).
+fn chebyshev_centre(hs: &[(Vector3<f64>, f64)]) -> Option<(Vector3<f64>, f64)> {
+    use clarabel::algebra::CscMatrix;
+    use clarabel::solver::{
+        DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+    };
+    let m = hs.len();
+    // Variables (x, y, z, r); rows: h·x + r ≤ b for each halfspace; r ≤ R (keeps it bounded).
+    let bound = hs.iter().map(|(_, b)| b.abs()).fold(0.0, f64::max) * 10.0 + 1.0;
+    let mut colptr = vec![0];
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    for k in 0..3 {
+        for (i, (h, _)) in hs.iter().enumerate() {
+            if h[k] != 0.0 {
+                rowval.push(i);
+                nzval.push(h[k]);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    for i in 0..=m {
+        rowval.push(i);
+        nzval.push(1.0);
+    }
+    colptr.push(rowval.len());
+    let a = CscMatrix::new(m + 1, 4, colptr, rowval, nzval);
+    let p = CscMatrix::zeros((4, 4));
+    let q = vec![0.0, 0.0, 0.0, -1.0];
+    let mut b: Vec<f64> = hs.iter().map(|(_, b)| *b).collect();
+    b.push(bound);
+    let cones = [NonnegativeConeT(m + 1)];
+    let settings = DefaultSettings { verbose: false, max_iter: 200, ..DefaultSettings::default() };
+    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).ok()?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            let x = &solver.solution.x;
+            let c = Vector3::new(x[0], x[1], x[2]);
+            // Re-measure the radius exactly at the centre found.
+            let r = hs.iter().map(|(h, b)| b - h.dot(&c)).fold(f64::INFINITY, f64::min);
+            Some((c, r))
+        }
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            Some((Vector3::zeros(), -1.0))
+        }
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cube_halfspaces(shift: Vector3<f64>) -> (Vec<Vector3<f64>>, Vec<f64>) {
+        let mut n = Vec::new();
+        let mut b = Vec::new();
+        for k in 0..3 {
+            for s in [-1.0, 1.0] {
+                let mut e = Vector3::zeros();
+                e[k] = s;
+                n.push(e);
+                b.push(1.0 + e.dot(&shift));
+            }
+        }
+        (n, b)
+    }
+
+    #[test]
+    fn cube_around_the_origin() {
+        let (n, b) = cube_halfspaces(Vector3::zeros());
+        let (p, x0) = intersect_halfspaces(&n, &b).expect("cube");
+        assert_eq!(x0, Vector3::zeros());
+        assert_eq!(p.vertices.len(), 8);
+        assert_eq!(p.faces.len(), 6);
+        assert!(p.faces.iter().all(|f| f.len() == 4));
+        for v in &p.vertices {
+            assert!(v.iter().all(|c| (c.abs() - 1.0).abs() < 1e-9), "{v}");
+        }
+    }
+
+    #[test]
+    fn shifted_cube_needs_the_chebyshev_centre() {
+        let shift = Vector3::new(3.0, -2.0, 5.0);
+        let (n, b) = cube_halfspaces(shift);
+        let (p, x0) = intersect_halfspaces(&n, &b).expect("cube");
+        assert!((x0 - shift).norm() < 1e-5, "{x0}");
+        assert_eq!(p.vertices.len(), 8);
+        for v in &p.vertices {
+            assert!((v - shift).iter().all(|c| (c.abs() - 1.0).abs() < 1e-7), "{v}");
+        }
+        // Faces are outward.
+        for f in &p.faces {
+            let (nrm, off) = p.face_plane(f).expect("face");
+            assert!(nrm.dot(&shift) < off);
+        }
+    }
+
+    #[test]
+    fn empty_and_unbounded_are_reasons() {
+        let n = vec![Vector3::x(), -Vector3::x(), Vector3::y(), -Vector3::y(), Vector3::z()];
+        let b = vec![1.0, -2.0, 1.0, 1.0, 1.0];
+        assert!(intersect_halfspaces(&n, &b).is_err());
+        let b = vec![1.0, 1.0, 1.0, 1.0, 1.0];
+        assert!(intersect_halfspaces(&n, &b).is_err());
+        assert!(intersect_halfspaces(&[], &[]).is_err());
+    }
+
+    #[test]
+    fn obj_text_counts() {
+        let (n, b) = cube_halfspaces(Vector3::zeros());
+        let (p, _) = intersect_halfspaces(&n, &b).expect("cube");
+        let obj = p.to_obj("cube");
+        assert_eq!(obj.lines().filter(|l| l.starts_with("v ")).count(), 8);
+        assert_eq!(obj.lines().filter(|l| l.starts_with("f ")).count(), 6);
+    }
+}

@@ -1,0 +1,1 @@
+//! Pictures and 3-D exports of grasps, hull slices and quality surfaces.

@@ -1,0 +1,110 @@
+//! Hull slices: known polytopes (cross-polytope, hypercube) and a real grasp's τ = 0 slice
+//! inside the shadow of its force parts.
+
+use grasp_opt::contact::locate::{ContactSearch, LocatorState};
+use grasp_opt::evaluate::evaluate;
+use grasp_opt::model::grasp::GraspFile;
+use grasp_opt::quality::projection::{projections, SliceKind};
+use grasp_opt::quality::{primitive_wrenches, Hull, QualityOptions};
+use nalgebra::{Vector3, Vector6};
+use std::path::Path;
+
+fn cross_polytope() -> Vec<Vector6<f64>> {
+    let mut w = Vec::new();
+    for i in 0..6 {
+        for s in [-1.0, 1.0] {
+            let mut e = Vector6::zeros();
+            e[i] = s;
+            w.push(e);
+        }
+    }
+    w
+}
+
+fn hypercube() -> Vec<Vector6<f64>> {
+    (0..64u32).map(|m| Vector6::from_fn(|i, _| if m >> i & 1 == 1 { 1.0 } else { -1.0 })).collect()
+}
+
+#[test]
+fn cross_polytope_slices_are_octahedra() {
+    let p = projections(&cross_polytope());
+    assert!(p.force_closure);
+    assert!((p.epsilon - 1.0 / 6f64.sqrt()).abs() < 1e-9);
+    for kind in [SliceKind::TorqueZero, SliceKind::ForceZero] {
+        let s = p.slices.iter().find(|s| s.kind == kind).expect("slice");
+        let poly = s.polytope.as_ref().expect("octahedron");
+        assert_eq!(poly.vertices.len(), 6, "{kind:?}");
+        assert_eq!(poly.faces.len(), 8, "{kind:?}");
+        for v in &poly.vertices {
+            assert!((v.abs().sum() - 1.0).abs() < 1e-9 && (v.amax() - 1.0).abs() < 1e-9, "{v}");
+        }
+        assert!((s.ball_radius - p.epsilon).abs() < 1e-12);
+    }
+    // The offset slices pass through w_min and keep a ball of radius |other part|.
+    for s in &p.slices {
+        let poly = s.polytope.as_ref().expect("polytope");
+        assert!(poly.vertices.iter().all(|v| v.abs().sum() <= 1.0 + 1e-7));
+        assert!(s.ball_radius <= p.epsilon + 1e-12);
+    }
+}
+
+#[test]
+fn hypercube_slices_are_cubes() {
+    let p = projections(&hypercube());
+    assert!((p.epsilon - 1.0).abs() < 1e-9);
+    let s = &p.slices[0];
+    assert_eq!(s.kind, SliceKind::TorqueZero);
+    let poly = s.polytope.as_ref().expect("cube");
+    assert_eq!(poly.vertices.len(), 8);
+    assert_eq!(poly.faces.len(), 6);
+    for v in &poly.vertices {
+        assert!(v.iter().all(|c| (c.abs() - 1.0).abs() < 1e-9), "{v}");
+    }
+    let obj = poly.to_obj("cube");
+    assert_eq!(obj.lines().filter(|l| l.starts_with("v ")).count(), 8);
+    assert_eq!(obj.lines().filter(|l| l.starts_with("f ")).count(), 6);
+}
+
+#[test]
+fn flat_wrench_sets_give_reasons_not_panics() {
+    let w: Vec<Vector6<f64>> = cross_polytope().into_iter().filter(|w| w[5] == 0.0).collect();
+    let p = projections(&w);
+    assert!(p.reason.is_some());
+    assert!(p.slices.iter().all(|s| s.polytope.is_none() && s.reason.is_some()));
+    assert!(projections(&[]).reason.is_some());
+}
+
+#[test]
+fn grasp_tau0_slice_lies_inside_the_force_shadow() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let grasp = GraspFile::load(&root.join("starts/paper-barrett-1.toml")).expect("grasp");
+    let e = evaluate(
+        &grasp,
+        &grasp.config,
+        ContactSearch::Warm,
+        &QualityOptions::default(),
+        &mut LocatorState::default(),
+    );
+    assert!(e.quality.force_closure);
+    let w = primitive_wrenches(&e.contact_set);
+    let p = projections(&w);
+    assert!((p.epsilon - e.quality.epsilon).abs() < 1e-6, "{} vs {}", p.epsilon, e.quality.epsilon);
+    let forces: Vec<Vector3<f64>> = w.iter().map(|w| Vector3::new(w[0], w[1], w[2])).collect();
+    let shadow = Hull::<3>::new(&forces).expect("force hull");
+    for s in &p.slices {
+        assert!(s.polytope.is_some(), "{:?}: {:?}", s.kind, s.reason);
+    }
+    let tau0 = p.slices[0].polytope.as_ref().expect("τ = 0 slice");
+    assert!(tau0.vertices.len() >= 4);
+    for v in &tau0.vertices {
+        assert!(shadow.contains(v, 1e-9), "{v} outside the shadow");
+    }
+    // The ε ball fits inside every slice that goes through the origin.
+    for s in &p.slices[..2] {
+        let poly = s.polytope.as_ref().expect("slice");
+        for f in &poly.faces {
+            let (_, b) = poly.face_plane(f).expect("face");
+            assert!(b >= s.ball_radius - 1e-7);
+        }
+    }
+}
