@@ -5,6 +5,7 @@ mod eval;
 mod grid;
 mod info;
 mod quality;
+mod render;
 mod start;
 
 use clap::{Parser, Subcommand};
@@ -34,6 +35,8 @@ pub enum Command {
     Grid(grid::GridArgs),
     /// Compare hands on one object: optimise each from reproducible seeds around it.
     Compare(compare::CompareArgs),
+    /// Draw a grasp (views, hull slices), a grid's quality surface; export the scene (.glb, .obj).
+    Render(render::RenderArgs),
 }
 
 /// Parses the command line, runs it, and returns the process exit status
@@ -46,6 +49,7 @@ pub fn main() -> i32 {
         Some(Command::Quality(args)) => quality::run(&args),
         Some(Command::Grid(args)) => grid::run(&args),
         Some(Command::Compare(args)) => compare::run(&args),
+        Some(Command::Render(args)) => render::run(&args),
         None => match &cli.start.start {
             Some(path) => start::run(&cli.start, path),
             None => Err(crate::Error::Usage(

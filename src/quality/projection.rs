@@ -296,6 +296,12 @@ pub fn intersect_halfspaces(
         }
         hs.push((n / len, b / len));
     }
+    // Simplicial facets of one flat 6-D facet give the same 3-D halfspace: keep one of each.
+    let mut seen = std::collections::HashSet::new();
+    hs.retain(|(n, b)| {
+        let q = |x: f64| (x * 1e8).round() as i64;
+        seen.insert([q(n.x), q(n.y), q(n.z), q(*b)])
+    });
     if hs.len() < 4 {
         return Err("fewer than 4 constraints: the slice is unbounded".into());
     }

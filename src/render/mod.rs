@@ -1,1 +1,116 @@
 //! Pictures and 3-D exports of grasps, hull slices and quality surfaces.
+//!
+//! Everything is drawn with plotters' bitmap backend into an in-memory RGB buffer and saved as
+//! PNG through the `image` crate; text uses the DejaVu Sans Mono font embedded in the binary
+//! (`assets/fonts/`), so no system font library is needed at build or run time.
+//!
+//! - [`scene`]: a small 3-D scene (faces, segments, labels) drawn orthographically with the
+//!   painter's algorithm and Lambert shading;
+//! - [`grasp`]: the grasp scene (object, hand links, contacts with friction cones, worst
+//!   wrench, axes) and its fixed views;
+//! - [`slices`]: the four hull slices with their ε balls;
+//! - [`surface`]: the quality surface from `grasp-opt grid --csv` output;
+//! - [`export`]: the scene as binary glTF (.glb) and Wavefront OBJ.
+
+pub mod export;
+pub mod grasp;
+pub mod scene;
+pub mod slices;
+pub mod surface;
+
+use crate::{Error, Result};
+use std::path::Path;
+use std::sync::Once;
+
+/// The embedded font (DejaVu Sans Mono; licence in `assets/fonts/DejaVu-LICENSE.txt`).
+pub const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSansMono.ttf");
+
+/// The font family name the pictures use.
+pub const FONT_FAMILY: &str = "sans-serif";
+
+/// The largest picture side accepted (pixels).
+pub const MAX_SIDE: u32 = 8192;
+
+/// The smallest picture side accepted (pixels).
+pub const MIN_SIDE: u32 = 64;
+
+static FONT_ONCE: Once = Once::new();
+
+/// Registers the embedded font with plotters (once per process).
+pub fn register_font() {
+    FONT_ONCE.call_once(|| {
+        // The font is embedded and known to parse; a failure would only lose the text.
+        let _ =
+            plotters::style::register_font(FONT_FAMILY, plotters::style::FontStyle::Normal, FONT);
+    });
+}
+
+/// An RGB picture: `width × height` pixels, 3 bytes each, row-major.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Picture {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// The RGB bytes.
+    pub rgb: Vec<u8>,
+}
+
+impl Picture {
+    /// A white picture.
+    pub fn new(width: u32, height: u32) -> Picture {
+        Picture { width, height, rgb: vec![255; width as usize * height as usize * 3] }
+    }
+
+    /// Saves the picture as PNG.
+    pub fn save_png(&self, path: &Path) -> Result<()> {
+        image::save_buffer_with_format(
+            path,
+            &self.rgb,
+            self.width,
+            self.height,
+            image::ColorType::Rgb8,
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| match e {
+            image::ImageError::IoError(io) => Error::write(path, io),
+            other => Error::write(path, std::io::Error::other(other.to_string())),
+        })
+    }
+}
+
+/// Parses a `WxH` size (`800x600`), each side within [`MIN_SIDE`]..=[`MAX_SIDE`].
+pub fn parse_size(text: &str) -> Result<(u32, u32)> {
+    let bad =
+        || Error::Usage(format!("--size: expected WIDTHxHEIGHT such as 800x600, found `{text}`"));
+    let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    for side in [w, h] {
+        if !(MIN_SIDE..=MAX_SIDE).contains(&side) {
+            return Err(Error::Usage(format!(
+                "--size: each side must be {MIN_SIDE} to {MAX_SIDE} pixels, found {w}x{h}"
+            )));
+        }
+    }
+    Ok((w, h))
+}
+
+/// A drawing failure inside plotters, as a message (it only happens on a backend bug).
+pub(crate) fn draw_error<E: std::fmt::Display>(e: E) -> String {
+    format!("drawing failed: {e}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse_and_reject() {
+        assert_eq!(parse_size("800x600").ok(), Some((800, 600)));
+        assert_eq!(parse_size("640X480").ok(), Some((640, 480)));
+        for bad in ["800", "x600", "0x10", "99999x10", "axb", ""] {
+            assert!(parse_size(bad).is_err(), "{bad}");
+        }
+    }
+}

@@ -1,0 +1,141 @@
+//! `grasp-opt render`: pictures of a grasp, its hull slices and a grid's quality surface, and
+//! the scene as .glb / .obj.
+
+use crate::contact::locate::{ContactSearch, LocatorState};
+use crate::evaluate::evaluate;
+use crate::model::grasp::GraspFile;
+use crate::quality::projection::projections;
+use crate::quality::{primitive_wrenches, QualityOptions};
+use crate::render::scene::View;
+use crate::render::surface::{render_surface, GridTable};
+use crate::render::{export, grasp as grasp_pic, parse_size, slices, Picture};
+use crate::{Error, Result};
+use std::path::{Path, PathBuf};
+
+/// Arguments of `grasp-opt render`.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Writes into DIR (each name after --prefix, if given):\n  \
+grasp-front.png grasp-side.png grasp-top.png grasp-oblique.png grasp-views.png (2x2)\n  \
+slice-tau0.png slice-f0.png slice-tau-wmin.png slice-f-wmin.png slices.png (2x2)\n  \
+slice-*.obj (the slice polytopes), scene.glb, scene.obj + scene.mtl\n  \
+surface.png (with --grid-csv: ε over the grid of `grasp-opt grid --csv`)\n\
+--composites writes only grasp-views.png, slices.png and surface.png.")]
+pub struct RenderArgs {
+    /// A grasp or start file (TOML). Optional when only --grid-csv is drawn.
+    pub grasp: Option<PathBuf>,
+    /// The output directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Picture size in pixels, WIDTHxHEIGHT.
+    #[arg(long, default_value = "800x600")]
+    pub size: String,
+    /// Also draw the quality surface from this grid CSV (`grasp-opt grid --csv FILE`).
+    #[arg(long, value_name = "FILE")]
+    pub grid_csv: Option<PathBuf>,
+    /// Write only the composite pictures (2x2 views, 2x2 slices, surface): no single views,
+    /// no exports.
+    #[arg(long)]
+    pub composites: bool,
+    /// Prefix of every file name written (`PREFIX-grasp-views.png`).
+    #[arg(long)]
+    pub prefix: Option<String>,
+}
+
+fn drawn(path: &Path) -> impl Fn(String) -> Error + '_ {
+    move |m| Error::write(path, std::io::Error::other(m))
+}
+
+/// Runs `grasp-opt render`; returns the files written.
+pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
+    let size = parse_size(&args.size)?;
+    if args.grasp.is_none() && args.grid_csv.is_none() {
+        return Err(Error::Usage("render: give a grasp file, --grid-csv FILE, or both".into()));
+    }
+    // Read every input before writing anything.
+    let table = match &args.grid_csv {
+        Some(p) => Some((GridTable::load(p)?, p)),
+        None => None,
+    };
+    let grasp = match &args.grasp {
+        Some(p) => Some(GraspFile::load(p)?),
+        None => None,
+    };
+    std::fs::create_dir_all(&args.out).map_err(|e| Error::write(&args.out, e))?;
+    let name = |n: &str| match &args.prefix {
+        Some(p) => args.out.join(format!("{p}-{n}")),
+        None => args.out.join(n),
+    };
+    let mut written = Vec::new();
+    let save = |pic: Picture, path: PathBuf, written: &mut Vec<PathBuf>| -> Result<()> {
+        pic.save_png(&path)?;
+        written.push(path);
+        Ok(())
+    };
+    if let Some(grasp) = &grasp {
+        let e = evaluate(
+            grasp,
+            &grasp.config,
+            ContactSearch::Warm,
+            &QualityOptions::default(),
+            &mut LocatorState::default(),
+        );
+        let scene = grasp_pic::grasp_scene(grasp, &grasp.config.wrist, &e);
+        let caption = grasp_pic::grasp_caption(grasp, &e);
+        let path = name("grasp-views.png");
+        let pic = grasp_pic::render_views(&scene, &caption, size).map_err(drawn(&path))?;
+        save(pic, path, &mut written)?;
+        if !args.composites {
+            for view in View::standard() {
+                let path = name(&format!("grasp-{}.png", view.name));
+                let pic =
+                    grasp_pic::render_view(&scene, view, &caption, size).map_err(drawn(&path))?;
+                save(pic, path, &mut written)?;
+            }
+        }
+        let proj = projections(&primitive_wrenches(&e.contact_set));
+        let path = name("slices.png");
+        let pic = slices::render_slices(&proj, size).map_err(drawn(&path))?;
+        save(pic, path, &mut written)?;
+        if !args.composites {
+            for s in &proj.slices {
+                let stem = format!("slice-{}", s.kind.file_stem());
+                let path = name(&format!("{stem}.png"));
+                let pic = slices::render_slice(s, size).map_err(drawn(&path))?;
+                save(pic, path, &mut written)?;
+                if let Some(p) = &s.polytope {
+                    let path = name(&format!("{stem}.obj"));
+                    std::fs::write(&path, p.to_obj(&stem)).map_err(|e| Error::write(&path, e))?;
+                    written.push(path);
+                }
+            }
+            let path = name("scene.glb");
+            std::fs::write(&path, export::to_glb(&scene)).map_err(|e| Error::write(&path, e))?;
+            written.push(path);
+            let mtl = name("scene.mtl");
+            let mtl_name = mtl.file_name().and_then(|n| n.to_str()).unwrap_or("scene.mtl");
+            let path = name("scene.obj");
+            std::fs::write(&path, export::to_obj(&scene, Some(mtl_name)))
+                .map_err(|e| Error::write(&path, e))?;
+            written.push(path);
+            std::fs::write(&mtl, export::to_mtl(&scene)).map_err(|e| Error::write(&mtl, e))?;
+            written.push(mtl);
+        }
+    }
+    if let Some((table, csv)) = &table {
+        let title = format!(
+            "ε over the grid ({})",
+            csv.file_name().and_then(|n| n.to_str()).unwrap_or("grid")
+        );
+        let pic = render_surface(table, &title, size)?;
+        save(pic, name("surface.png"), &mut written)?;
+    }
+    Ok(written)
+}
+
+/// Runs `grasp-opt render` and prints the files written.
+pub fn run(args: &RenderArgs) -> Result<()> {
+    for p in render(args)? {
+        println!("{}", p.display());
+    }
+    Ok(())
+}

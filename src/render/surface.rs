@@ -1,0 +1,327 @@
+//! The quality surface (the paper's fig. 5): ε over a grid of pose coordinates, read from the
+//! CSV that `grasp-opt grid --csv` writes, drawn as a colour map (two coordinates) or a curve
+//! (one), with the best grid point marked and infeasible points shown grey.
+
+use super::{draw_error, register_font, Picture, FONT_FAMILY};
+use crate::{Error, Result};
+use plotters::prelude::*;
+use std::path::Path;
+
+/// A grid read from CSV.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridTable {
+    /// The varied coordinates' names (`x`, `y`, …, `rz`).
+    pub coordinates: Vec<String>,
+    /// One row per grid point.
+    pub rows: Vec<GridRow>,
+}
+
+/// One grid point of a [`GridTable`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridRow {
+    /// Offsets of the varied coordinates (m / rad).
+    pub offset: Vec<f64>,
+    /// Whether the pose was feasible.
+    pub feasible: bool,
+    /// Force closure.
+    pub force_closure: bool,
+    /// ε.
+    pub epsilon: f64,
+    /// v.
+    pub volume: f64,
+}
+
+const TAIL: [&str; 5] = ["feasible", "force_closure", "epsilon", "volume", "contacts"];
+
+impl GridTable {
+    /// Parses the CSV text of `grasp-opt grid --csv`; `path` names the file in errors.
+    pub fn parse(text: &str, path: &Path) -> Result<GridTable> {
+        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+        let (_, header) =
+            lines.next().ok_or_else(|| Error::syntax(path, "empty file: expected a grid CSV"))?;
+        let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+        if cols.len() < TAIL.len() + 1 || cols[cols.len() - TAIL.len()..] != TAIL {
+            return Err(Error::syntax(
+                path,
+                format!(
+                    "line 1: expected a header `COORDS…,{}` as `grasp-opt grid --csv` writes",
+                    TAIL.join(",")
+                ),
+            ));
+        }
+        let nc = cols.len() - TAIL.len();
+        let coordinates: Vec<String> = cols[..nc].iter().map(|s| s.to_string()).collect();
+        let mut rows = Vec::new();
+        for (i, line) in lines {
+            let at = |what: &str| Error::syntax(path, format!("line {}: {what}", i + 1));
+            let f: Vec<&str> = line.split(',').map(str::trim).collect();
+            if f.len() != cols.len() {
+                return Err(at(&format!("expected {} fields, found {}", cols.len(), f.len())));
+            }
+            let num = |s: &str| -> Result<f64> {
+                s.parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| at(&format!("`{s}` is not a number")))
+            };
+            let flag = |s: &str| -> Result<bool> {
+                match s {
+                    "true" | "1" => Ok(true),
+                    "false" | "0" => Ok(false),
+                    _ => Err(at(&format!("`{s}` is not true or false"))),
+                }
+            };
+            let offset = f[..nc].iter().map(|s| num(s)).collect::<Result<Vec<f64>>>()?;
+            rows.push(GridRow {
+                offset,
+                feasible: flag(f[nc])?,
+                force_closure: flag(f[nc + 1])?,
+                epsilon: num(f[nc + 2])?,
+                volume: num(f[nc + 3])?,
+            });
+        }
+        if rows.is_empty() {
+            return Err(Error::syntax(path, "no grid points after the header"));
+        }
+        Ok(GridTable { coordinates, rows })
+    }
+
+    /// Reads and parses a grid CSV file.
+    pub fn load(path: &Path) -> Result<GridTable> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
+        GridTable::parse(&text, path)
+    }
+
+    /// The best feasible row (largest ε, then largest v).
+    pub fn best(&self) -> Option<usize> {
+        self.rows
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.feasible)
+            .max_by(|(_, a), (_, b)| {
+                a.epsilon.total_cmp(&b.epsilon).then(a.volume.total_cmp(&b.volume))
+            })
+            .map(|(i, _)| i)
+    }
+}
+
+/// A coordinate value for people: mm for translations, degrees for rotations.
+fn shown(name: &str, v: f64) -> f64 {
+    if name.starts_with('r') {
+        v.to_degrees()
+    } else {
+        v * 1e3
+    }
+}
+
+fn unit(name: &str) -> &'static str {
+    if name.starts_with('r') {
+        "deg"
+    } else {
+        "mm"
+    }
+}
+
+/// A viridis-like colour map, t in [0, 1].
+pub fn colour_map(t: f64) -> RGBColor {
+    const STOPS: [[f64; 3]; 5] = [
+        [68.0, 1.0, 84.0],
+        [59.0, 82.0, 139.0],
+        [33.0, 145.0, 140.0],
+        [94.0, 201.0, 98.0],
+        [253.0, 231.0, 37.0],
+    ];
+    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 } * (STOPS.len() - 1) as f64;
+    let i = (t.floor() as usize).min(STOPS.len() - 2);
+    let s = t - i as f64;
+    let c = |k: usize| (STOPS[i][k] + s * (STOPS[i + 1][k] - STOPS[i][k])).round() as u8;
+    RGBColor(c(0), c(1), c(2))
+}
+
+/// Draws the quality surface of `table` (one or two varied coordinates).
+pub fn render_surface(table: &GridTable, title: &str, size: (u32, u32)) -> Result<Picture> {
+    match table.coordinates.len() {
+        1 | 2 => {}
+        n => {
+            return Err(Error::Usage(format!(
+                "the grid varies {n} coordinates; the surface needs 1 or 2"
+            )))
+        }
+    }
+    draw_surface(table, title, size).map_err(Error::Usage)
+}
+
+fn draw_surface(
+    table: &GridTable,
+    title: &str,
+    size: (u32, u32),
+) -> std::result::Result<Picture, String> {
+    register_font();
+    let mut pic = Picture::new(size.0, size.1);
+    let names = &table.coordinates;
+    let best = table.best();
+    let e_max = table.rows.iter().map(|r| r.epsilon).fold(0.0, f64::max);
+    {
+        let root = BitMapBackend::with_buffer(&mut pic.rgb, size).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_error)?;
+        let (main, bar) = root.split_horizontally(size.0.saturating_sub(90));
+        let range = |k: usize| {
+            let v: Vec<f64> = table.rows.iter().map(|r| shown(&names[k], r.offset[k])).collect();
+            let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let mut uniq = v.clone();
+            uniq.sort_by(f64::total_cmp);
+            uniq.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+            let step = if uniq.len() > 1 { (hi - lo) / (uniq.len() - 1) as f64 } else { 1.0 };
+            (lo, hi, step)
+        };
+        let best_text = best.map(|b| {
+            let r = &table.rows[b];
+            let at: Vec<String> = names
+                .iter()
+                .zip(&r.offset)
+                .map(|(n, v)| format!("{n} = {:+.1} {}", shown(n, *v), unit(n)))
+                .collect();
+            format!("best ε = {:.4} (v = {:.4}) at {}", r.epsilon, r.volume, at.join(", "))
+        });
+        let caption = best_text.clone().unwrap_or_else(|| "no feasible grid point".into());
+        let cap_style = TextStyle::from((FONT_FAMILY, 13).into_font()).color(&BLACK);
+        if names.len() == 2 {
+            let (x0, x1, dx) = range(0);
+            let (y0, y1, dy) = range(1);
+            let mut chart = ChartBuilder::on(&main)
+                .caption(title, (FONT_FAMILY, 18))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(56)
+                .build_cartesian_2d(x0 - dx / 2.0..x1 + dx / 2.0, y0 - dy / 2.0..y1 + dy / 2.0)
+                .map_err(draw_error)?;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_desc(format!("{} offset ({})", names[0], unit(&names[0])))
+                .y_desc(format!("{} offset ({})", names[1], unit(&names[1])))
+                .label_style((FONT_FAMILY, 12))
+                .draw()
+                .map_err(draw_error)?;
+            chart
+                .draw_series(table.rows.iter().map(|r| {
+                    let x = shown(&names[0], r.offset[0]);
+                    let y = shown(&names[1], r.offset[1]);
+                    let colour = if !r.feasible {
+                        RGBColor(200, 200, 200)
+                    } else if e_max > 0.0 {
+                        colour_map(r.epsilon / e_max)
+                    } else {
+                        colour_map(0.0)
+                    };
+                    Rectangle::new(
+                        [(x - dx / 2.0, y - dy / 2.0), (x + dx / 2.0, y + dy / 2.0)],
+                        colour.filled(),
+                    )
+                }))
+                .map_err(draw_error)?;
+            if let Some(b) = best {
+                let r = &table.rows[b];
+                let p = (shown(&names[0], r.offset[0]), shown(&names[1], r.offset[1]));
+                chart
+                    .draw_series([
+                        Circle::new(p, 9, RED.stroke_width(3)),
+                        Circle::new(p, 3, RED.filled()),
+                    ])
+                    .map_err(draw_error)?;
+            }
+        } else {
+            let (x0, x1, dx) = range(0);
+            let mut chart = ChartBuilder::on(&main)
+                .caption(title, (FONT_FAMILY, 18))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(56)
+                .build_cartesian_2d(x0 - dx / 2.0..x1 + dx / 2.0, 0.0..(e_max * 1.1).max(1e-3))
+                .map_err(draw_error)?;
+            chart
+                .configure_mesh()
+                .x_desc(format!("{} offset ({})", names[0], unit(&names[0])))
+                .y_desc("ε")
+                .label_style((FONT_FAMILY, 12))
+                .draw()
+                .map_err(draw_error)?;
+            let mut pts: Vec<(f64, f64)> =
+                table.rows.iter().map(|r| (shown(&names[0], r.offset[0]), r.epsilon)).collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            chart
+                .draw_series(std::iter::once(PathElement::new(pts.clone(), BLUE.stroke_width(2))))
+                .map_err(draw_error)?;
+            chart
+                .draw_series(table.rows.iter().map(|r| {
+                    let c = if r.feasible { BLUE } else { RGBColor(160, 160, 160) };
+                    Circle::new((shown(&names[0], r.offset[0]), r.epsilon), 3, c.filled())
+                }))
+                .map_err(draw_error)?;
+            if let Some(b) = best {
+                let r = &table.rows[b];
+                chart
+                    .draw_series([Circle::new(
+                        (shown(&names[0], r.offset[0]), r.epsilon),
+                        9,
+                        RED.stroke_width(3),
+                    )])
+                    .map_err(draw_error)?;
+            }
+        }
+        main.draw(&Text::new(caption, (70, size.1 as i32 - 16), cap_style.clone()))
+            .map_err(draw_error)?;
+        // Colour bar.
+        let (_, bh) = bar.dim_in_pixel();
+        let top = 50i32;
+        let bottom = bh as i32 - 60;
+        let steps = 64;
+        for k in 0..steps {
+            let t0 = k as f64 / steps as f64;
+            let ya = bottom - ((bottom - top) as f64 * t0) as i32;
+            let yb = bottom - ((bottom - top) as f64 * (t0 + 1.0 / steps as f64)) as i32;
+            bar.draw(&Rectangle::new(
+                [(10, yb), (30, ya)],
+                colour_map(t0 + 0.5 / steps as f64).filled(),
+            ))
+            .map_err(draw_error)?;
+        }
+        let small = TextStyle::from((FONT_FAMILY, 12).into_font()).color(&BLACK);
+        bar.draw(&Text::new(format!("ε {e_max:.3}"), (4, top - 18), small.clone()))
+            .map_err(draw_error)?;
+        bar.draw(&Text::new("0".to_string(), (34, bottom - 6), small.clone()))
+            .map_err(draw_error)?;
+        bar.draw(&Rectangle::new(
+            [(10, bottom + 14), (30, bottom + 28)],
+            RGBColor(200, 200, 200).filled(),
+        ))
+        .map_err(draw_error)?;
+        bar.draw(&Text::new("infeasible".to_string(), (4, bottom + 32), small))
+            .map_err(draw_error)?;
+        root.present().map_err(draw_error)?;
+    }
+    Ok(pic)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_grid_csv_and_rejects_bad_rows() {
+        let p = Path::new("g.csv");
+        let text = "x,y,feasible,force_closure,epsilon,volume,contacts\n\
+                    0.0,0.0,true,true,0.2,0.5,4\n0.015,0.0,false,false,0,0,0\n";
+        let t = GridTable::parse(text, p).expect("parses");
+        assert_eq!(t.coordinates, ["x", "y"]);
+        assert_eq!(t.rows.len(), 2);
+        assert_eq!(t.best(), Some(0));
+        assert!(GridTable::parse("", p).is_err());
+        assert!(GridTable::parse("a,b\n1,2\n", p).is_err());
+        let bad = "x,feasible,force_closure,epsilon,volume,contacts\n0,maybe,true,0.1,0.1,1\n";
+        assert!(GridTable::parse(bad, p).is_err());
+        let nan = "x,feasible,force_closure,epsilon,volume,contacts\nNaN,true,true,0.1,0.1,1\n";
+        assert!(GridTable::parse(nan, p).is_err());
+    }
+}
