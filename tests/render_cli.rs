@@ -1,0 +1,183 @@
+//! `grasp-opt render`: pictures of the declared size, not blank, different for different
+//! grasps; the glb and OBJ exports parse; the quality surface from a grid CSV; bad input exits 2.
+
+use std::path::Path;
+use std::process::Command;
+
+fn grasp_opt(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_grasp-opt"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .expect("runs")
+}
+
+fn render(grasp: &str, dir: &Path, extra: &[&str]) {
+    let mut args = vec!["render", grasp, "--out", dir.to_str().expect("utf-8")];
+    args.extend_from_slice(extra);
+    let out = grasp_opt(&args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+fn picture(path: &Path) -> image::RgbImage {
+    image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgb8()
+}
+
+/// Distinct colours in a picture (a blank one has 1).
+fn colours(img: &image::RgbImage) -> usize {
+    let mut set: Vec<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+    set.sort_unstable();
+    set.dedup();
+    set.len()
+}
+
+const PICTURES: [&str; 10] = [
+    "grasp-views.png",
+    "grasp-front.png",
+    "grasp-side.png",
+    "grasp-top.png",
+    "grasp-oblique.png",
+    "slices.png",
+    "slice-tau0.png",
+    "slice-f0.png",
+    "slice-tau-wmin.png",
+    "slice-f-wmin.png",
+];
+
+#[test]
+fn pictures_have_the_size_are_not_blank_and_differ_between_grasps() {
+    let a = tempfile::tempdir().expect("dir");
+    let b = tempfile::tempdir().expect("dir");
+    render("starts/paper-barrett-1.toml", a.path(), &["--size", "400x300"]);
+    render("starts/paper-barrett-2.toml", b.path(), &["--size", "400x300"]);
+    for name in PICTURES {
+        let pa = picture(&a.path().join(name));
+        let pb = picture(&b.path().join(name));
+        assert_eq!(pa.dimensions(), (400, 300), "{name}");
+        assert!(colours(&pa) > 20, "{name} looks blank");
+        // Not only white: at least 5 % of the pixels are drawn.
+        let drawn = pa.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+        assert!(drawn > 400 * 300 / 20, "{name}: {drawn} pixels drawn");
+        let differ = pa.pixels().zip(pb.pixels()).filter(|(x, y)| x != y).count();
+        assert!(differ > 500, "{name}: grasps 1 and 2 differ in only {differ} pixels");
+    }
+}
+
+fn u32_at(b: &[u8], i: usize) -> usize {
+    u32::from_le_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]) as usize
+}
+
+#[test]
+fn glb_and_obj_exports_parse() {
+    let dir = tempfile::tempdir().expect("dir");
+    render("starts/paper-barrett-1.toml", dir.path(), &["--size", "200x150"]);
+    let glb = std::fs::read(dir.path().join("scene.glb")).expect("glb");
+    assert_eq!(&glb[0..4], b"glTF");
+    assert_eq!(u32_at(&glb, 4), 2);
+    assert_eq!(u32_at(&glb, 8), glb.len());
+    let json_len = u32_at(&glb, 12);
+    assert_eq!(&glb[16..20], b"JSON");
+    assert_eq!(json_len % 4, 0);
+    let doc: serde_json::Value = serde_json::from_slice(&glb[20..20 + json_len]).expect("json");
+    assert_eq!(doc["asset"]["version"], "2.0");
+    let bin_at = 20 + json_len;
+    let bin_len = u32_at(&glb, bin_at);
+    assert_eq!(&glb[bin_at + 4..bin_at + 8], b"BIN\0");
+    assert_eq!(bin_at + 8 + bin_len, glb.len());
+    assert_eq!(doc["buffers"][0]["byteLength"].as_u64(), Some(bin_len as u64));
+    let meshes = doc["meshes"].as_array().expect("meshes");
+    assert!(meshes.len() >= 5, "object, palm, links, cones");
+    for view in doc["bufferViews"].as_array().expect("views") {
+        let end = view["byteOffset"].as_u64().expect("offset")
+            + view["byteLength"].as_u64().expect("len");
+        assert!(end as usize <= bin_len);
+    }
+    for acc in doc["accessors"].as_array().expect("accessors") {
+        let view = &doc["bufferViews"][acc["bufferView"].as_u64().expect("view") as usize];
+        assert_eq!(
+            acc["count"].as_u64().expect("count") * 12,
+            view["byteLength"].as_u64().expect("len")
+        );
+    }
+    // OBJ: every face refers to existing vertices; the face count is the scene's.
+    let obj = std::fs::read_to_string(dir.path().join("scene.obj")).expect("obj");
+    let nv = obj.lines().filter(|l| l.starts_with("v ")).count();
+    let faces: Vec<Vec<usize>> = obj
+        .lines()
+        .filter_map(|l| l.strip_prefix("f "))
+        .map(|l| l.split_whitespace().map(|i| i.parse().expect("index")).collect())
+        .collect();
+    assert!(faces.len() > 44, "at least the phone's 44 triangles");
+    assert_eq!(faces.iter().map(Vec::len).sum::<usize>(), nv);
+    assert!(faces.iter().flatten().all(|&i| i >= 1 && i <= nv));
+    // The phone is the first object, 44 triangles.
+    let first: Vec<&str> = obj
+        .lines()
+        .skip_while(|l| !l.starts_with("o "))
+        .skip(1)
+        .take_while(|l| !l.starts_with("o "))
+        .collect();
+    assert_eq!(first.iter().filter(|l| l.starts_with("f ")).count(), 44);
+    // The slice OBJs.
+    let slice = std::fs::read_to_string(dir.path().join("slice-tau0.obj")).expect("slice obj");
+    let sv = slice.lines().filter(|l| l.starts_with("v ")).count();
+    assert!(sv >= 4);
+    for l in slice.lines().filter_map(|l| l.strip_prefix("f ")) {
+        assert!(l
+            .split_whitespace()
+            .all(|i| (1..=sv).contains(&i.parse::<usize>().expect("index"))));
+    }
+}
+
+#[test]
+fn surface_from_a_grid_csv() {
+    let dir = tempfile::tempdir().expect("dir");
+    let csv = dir.path().join("grid.csv");
+    let csv_s = csv.to_str().expect("utf-8");
+    let out = grasp_opt(&[
+        "grid",
+        "--start",
+        "starts/paper-barrett-1.toml",
+        "--vary",
+        "x,y",
+        "--step",
+        "0.03",
+        "--range",
+        "0.06",
+        "--csv",
+        csv_s,
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out_dir = dir.path().join("pics");
+    let out = grasp_opt(&[
+        "render",
+        "--grid-csv",
+        csv_s,
+        "--out",
+        out_dir.to_str().expect("utf-8"),
+        "--size",
+        "500x400",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let img = picture(&out_dir.join("surface.png"));
+    assert_eq!(img.dimensions(), (500, 400));
+    assert!(colours(&img) > 20);
+}
+
+#[test]
+fn bad_input_exits_2() {
+    let dir = tempfile::tempdir().expect("dir");
+    let d = dir.path().to_str().expect("utf-8");
+    let bad_csv = dir.path().join("bad.csv");
+    std::fs::write(&bad_csv, "not,a,grid\n1,2,3\n").expect("write");
+    for args in [
+        vec!["render", "starts/paper-barrett-1.toml", "--out", d, "--size", "10x"],
+        vec!["render", "starts/does-not-exist.toml", "--out", d],
+        vec!["render", "--out", d],
+        vec!["render", "--grid-csv", bad_csv.to_str().expect("utf-8"), "--out", d],
+    ] {
+        let out = grasp_opt(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(String::from_utf8_lossy(&out.stderr).starts_with("error:"), "{args:?}");
+    }
+}
