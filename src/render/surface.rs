@@ -164,7 +164,8 @@ fn draw_surface(
     {
         let root = BitMapBackend::with_buffer(&mut pic.rgb, size).into_drawing_area();
         root.fill(&WHITE).map_err(draw_error)?;
-        let (main, bar) = root.split_horizontally(size.0.saturating_sub(90));
+        let (upper, footer) = root.split_vertically(size.1.saturating_sub(24));
+        let (main, bar) = upper.split_horizontally(size.0.saturating_sub(90));
         let range = |k: usize| {
             let v: Vec<f64> = table.rows.iter().map(|r| shown(&names[k], r.offset[k])).collect();
             let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
@@ -270,8 +271,7 @@ fn draw_surface(
                     .map_err(draw_error)?;
             }
         }
-        main.draw(&Text::new(caption, (70, size.1 as i32 - 16), cap_style.clone()))
-            .map_err(draw_error)?;
+        footer.draw(&Text::new(caption, (12, 4), cap_style.clone())).map_err(draw_error)?;
         // Colour bar.
         let (_, bh) = bar.dim_in_pixel();
         let top = 50i32;
