@@ -16,6 +16,8 @@
 //! The 3-D halfspaces are intersected by duality ([`intersect_halfspaces`]) around an interior
 //! point: the origin when it is strictly inside, otherwise a Chebyshev centre found with
 //! clarabel. An empty or flat slice is a result with a reason ([`Slice::reason`]), not an error.
+// `!(x > t)` is deliberate: it is also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::hull::{Hull, HullError};
 use super::metrics::nearest_point;
