@@ -159,9 +159,11 @@ fn surface_from_a_grid_csv() {
         "500x400",
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let img = picture(&out_dir.join("surface.png"));
-    assert_eq!(img.dimensions(), (500, 400));
-    assert!(colours(&img) > 20);
+    for name in ["surface.png", "surface-3d.png"] {
+        let img = picture(&out_dir.join(name));
+        assert_eq!(img.dimensions(), (500, 400), "{name}");
+        assert!(colours(&img) > 20, "{name}");
+    }
 }
 
 #[test]

@@ -7,7 +7,7 @@ use crate::model::grasp::GraspFile;
 use crate::quality::projection::projections;
 use crate::quality::{primitive_wrenches, QualityOptions};
 use crate::render::scene::View;
-use crate::render::surface::{render_surface, GridTable};
+use crate::render::surface::{render_surface, render_surface_3d, GridTable};
 use crate::render::{export, grasp as grasp_pic, parse_size, slices, Picture};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 grasp-front.png grasp-side.png grasp-top.png grasp-oblique.png grasp-views.png (2x2)\n  \
 slice-tau0.png slice-f0.png slice-tau-wmin.png slice-f-wmin.png slices.png (2x2)\n  \
 slice-*.obj (the slice polytopes), scene.glb, scene.obj + scene.mtl\n  \
-surface.png (with --grid-csv: ε over the grid of `grasp-opt grid --csv`)\n\
+surface.png, surface-3d.png (with --grid-csv: ε over the grid of `grasp-opt grid --csv`)\n\
 --composites writes only grasp-views.png, slices.png and surface.png.")]
 pub struct RenderArgs {
     /// A grasp or start file (TOML). Optional when only --grid-csv is drawn.
@@ -128,6 +128,11 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
         );
         let pic = render_surface(table, &title, size)?;
         save(pic, name("surface.png"), &mut written)?;
+        if table.coordinates.len() == 2 {
+            if let Ok(pic) = render_surface_3d(table, &title, size) {
+                save(pic, name("surface-3d.png"), &mut written)?;
+            }
+        }
     }
     Ok(written)
 }

@@ -174,7 +174,8 @@ impl Scene {
             (x0, x1, y0, y1) = (-1.0, 1.0, -1.0, 1.0);
         }
         let margin = 24.0;
-        let avail_w = (w as f64 - 2.0 * margin).max(1.0);
+        // Wider at the sides: labels extend to the right of their anchors.
+        let avail_w = (w as f64 - 4.0 * margin).max(1.0);
         let avail_h = (h as f64 - 2.0 * margin - title_h - caption_h).max(1.0);
         let span_x = (x1 - x0).max(1e-12);
         let span_y = (y1 - y0).max(1e-12);

@@ -2,8 +2,10 @@
 //! CSV that `grasp-opt grid --csv` writes, drawn as a colour map (two coordinates) or a curve
 //! (one), with the best grid point marked and infeasible points shown grey.
 
+use super::scene::{render_panels, Label, Part, Scene, Segment, View};
 use super::{draw_error, register_font, Picture, FONT_FAMILY};
 use crate::{Error, Result};
+use nalgebra::{Point3, Vector3};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -302,6 +304,121 @@ fn draw_surface(
         root.present().map_err(draw_error)?;
     }
     Ok(pic)
+}
+
+/// The quality surface as a 3-D scene (two varied coordinates): ε as height over the grid
+/// (coordinates in mm / deg, ε scaled so its maximum is half the grid's larger span), each cell
+/// coloured by the mean ε of its corners (grey when a corner is infeasible), the best point
+/// marked. `None` unless the grid varies exactly two coordinates with at least 2 × 2 points.
+pub fn surface_scene(table: &GridTable) -> Option<Scene> {
+    if table.coordinates.len() != 2 {
+        return None;
+    }
+    let names = &table.coordinates;
+    let axis = |k: usize| {
+        let mut v: Vec<f64> = table.rows.iter().map(|r| shown(&names[k], r.offset[k])).collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        v
+    };
+    let (xs, ys) = (axis(0), axis(1));
+    if xs.len() < 2 || ys.len() < 2 {
+        return None;
+    }
+    let find = |v: &[f64], x: f64| v.iter().position(|a| (a - x).abs() < 1e-9);
+    let mut cell: Vec<Option<(f64, bool)>> = vec![None; xs.len() * ys.len()];
+    for r in &table.rows {
+        let (x, y) = (shown(&names[0], r.offset[0]), shown(&names[1], r.offset[1]));
+        if let (Some(i), Some(j)) = (find(&xs, x), find(&ys, y)) {
+            cell[i * ys.len() + j] = Some((r.epsilon, r.feasible));
+        }
+    }
+    let e_max = table.rows.iter().map(|r| r.epsilon).fold(0.0, f64::max);
+    let span = (xs[xs.len() - 1] - xs[0]).max(ys[ys.len() - 1] - ys[0]);
+    let zscale = if e_max > 0.0 { 0.5 * span / e_max } else { 1.0 };
+    let mut scene = Scene::default();
+    let at = |i: usize, j: usize, e: f64| Point3::new(xs[i], ys[j], e * zscale);
+    for i in 0..xs.len() - 1 {
+        for j in 0..ys.len() - 1 {
+            let corners = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
+            let vals: Option<Vec<(f64, bool)>> =
+                corners.iter().map(|&(a, b)| cell[a * ys.len() + b]).collect();
+            let Some(vals) = vals else { continue };
+            let feasible = vals.iter().all(|v| v.1);
+            let mean = vals.iter().map(|v| v.0).sum::<f64>() / 4.0;
+            let c = if !feasible {
+                RGBColor(200, 200, 200)
+            } else {
+                colour_map(if e_max > 0.0 { mean / e_max } else { 0.0 })
+            };
+            let rgba = [c.0 as f64 / 255.0, c.1 as f64 / 255.0, c.2 as f64 / 255.0, 1.0];
+            let face: Vec<Point3<f64>> =
+                corners.iter().zip(&vals).map(|(&(a, b), v)| at(a, b, v.0)).collect();
+            scene.parts.push(Part {
+                name: format!("cell {i} {j}"),
+                color: rgba,
+                outline: Some([0.2, 0.2, 0.2, 0.4]),
+                faces: vec![face],
+            });
+        }
+    }
+    let (x0, y0) = (xs[0], ys[0]);
+    let ends = [
+        (Point3::new(xs[xs.len() - 1], y0, 0.0), format!("{} ({})", names[0], unit(&names[0]))),
+        (Point3::new(x0, ys[ys.len() - 1], 0.0), format!("{} ({})", names[1], unit(&names[1]))),
+        (Point3::new(x0, y0, 0.6 * span), format!("ε (max {e_max:.3})")),
+    ];
+    for (b, text) in ends {
+        let colour = [0.1, 0.1, 0.1, 1.0];
+        scene.segments.push(Segment {
+            a: Point3::new(x0, y0, 0.0),
+            b,
+            color: colour,
+            width: 1,
+            arrow: true,
+        });
+        scene.labels.push(Label { at: b, text, color: colour });
+    }
+    for (x, y) in [(xs[0], ys[0]), (xs[xs.len() - 1], ys[ys.len() - 1])] {
+        let p = Point3::new(x, y, 0.0);
+        scene.labels.push(Label {
+            at: p,
+            text: format!("({x:.0}, {y:.0})"),
+            color: [0.3, 0.3, 0.3, 1.0],
+        });
+    }
+    if let Some(b) = table.best() {
+        let r = &table.rows[b];
+        let p = Point3::new(
+            shown(&names[0], r.offset[0]),
+            shown(&names[1], r.offset[1]),
+            r.epsilon * zscale,
+        );
+        scene.segments.push(Segment {
+            a: p + Vector3::new(0.0, 0.0, 0.25 * span),
+            b: p,
+            color: [0.9, 0.0, 0.0, 1.0],
+            width: 3,
+            arrow: true,
+        });
+        scene.labels.push(Label {
+            at: p + Vector3::new(0.0, 0.0, 0.25 * span),
+            text: format!("best ε {:.4}", r.epsilon),
+            color: [0.9, 0.0, 0.0, 1.0],
+        });
+    }
+    Some(scene)
+}
+
+/// Draws [`surface_scene`] in an oblique view (the paper's fig. 5).
+pub fn render_surface_3d(table: &GridTable, title: &str, size: (u32, u32)) -> Result<Picture> {
+    let scene = surface_scene(table).ok_or_else(|| {
+        Error::Usage("the 3-D surface needs a grid of two coordinates, at least 2 × 2".into())
+    })?;
+    let view =
+        View { name: "surface", eye: Vector3::new(-0.9, -1.4, 1.1).normalize(), up: Vector3::z() };
+    render_panels(size.0, size.1, 1, &[(&scene, view, title.to_string(), Vec::new())])
+        .map_err(Error::Usage)
 }
 
 #[cfg(test)]
