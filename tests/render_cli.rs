@@ -183,3 +183,25 @@ fn bad_input_exits_2() {
         assert!(String::from_utf8_lossy(&out.stderr).starts_with("error:"), "{args:?}");
     }
 }
+
+#[test]
+fn an_infeasible_grasp_still_renders_with_its_reason() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("starts/paper-barrett-1.toml")).expect("start");
+    let text: String = text
+        .replace("../hands", root.join("hands").to_str().expect("utf-8"))
+        .replace("../objects", root.join("objects").to_str().expect("utf-8"))
+        .lines()
+        .map(|l| if l.starts_with("translation") { "translation = [0.0, 0.0, 0.0]" } else { l })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let dir = tempfile::tempdir().expect("dir");
+    let start = dir.path().join("inside.toml");
+    std::fs::write(&start, text).expect("write");
+    let out_dir = dir.path().join("pics");
+    render(start.to_str().expect("utf-8"), &out_dir, &["--size", "320x240", "--composites"]);
+    for name in ["grasp-views.png", "slices.png"] {
+        assert_eq!(picture(&out_dir.join(name)).dimensions(), (320, 240), "{name}");
+    }
+    assert!(!out_dir.join("scene.glb").exists(), "--composites writes no exports");
+}

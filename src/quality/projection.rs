@@ -191,6 +191,9 @@ pub fn projections(wrenches: &[Vector6<f64>]) -> Projections {
             .collect(),
         reason: Some(reason),
     };
+    if wrenches.is_empty() {
+        return empty("no wrenches (no contacts)".into());
+    }
     let hull = match Hull::<6>::new(wrenches) {
         Ok(h) => h,
         Err(e @ (HullError::RankDeficient { .. } | HullError::TooFewPoints { .. })) => {

@@ -136,7 +136,7 @@ pub fn grasp_scene(grasp: &GraspFile, wrist: &nalgebra::Isometry3<f64>, e: &Eval
 /// Caption lines of a grasp picture: hand, object, ε, v, contacts.
 pub fn grasp_caption(grasp: &GraspFile, e: &Evaluation) -> Vec<String> {
     let q = &e.quality;
-    vec![
+    let mut lines = vec![
         format!("{} on {}", grasp.hand.name, grasp.object.name),
         format!(
             "ε = {:.4}  v = {:.4}  force closure: {}  contacts: {} ({} points)",
@@ -146,7 +146,11 @@ pub fn grasp_caption(grasp: &GraspFile, e: &Evaluation) -> Vec<String> {
             e.analysis.contacts.len(),
             e.contact_set.contacts.len()
         ),
-    ]
+    ];
+    if let Some(r) = &q.reason {
+        lines.push(r.clone());
+    }
+    lines
 }
 
 /// Draws one view of the grasp scene.

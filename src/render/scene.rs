@@ -157,6 +157,9 @@ impl Scene {
         let (w, h) = area.dim_in_pixel();
         let (r, u, e) = view.basis();
         let title_h = if title.is_empty() { 0.0 } else { 26.0 };
+        let max_chars = ((w as usize).saturating_sub(20) / 8).max(10);
+        let caption: Vec<String> = caption.iter().flat_map(|l| wrap(l, max_chars)).collect();
+        let caption = caption.as_slice();
         let caption_h = 16.0 * caption.len() as f64;
         // Fit the projected bounds into the area, keeping the aspect ratio.
         let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
@@ -267,6 +270,23 @@ impl Scene {
     }
 }
 
+/// Splits `line` at spaces into pieces of at most `max` characters (longer words stay whole).
+pub fn wrap(line: &str, max: usize) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    for word in line.split(' ') {
+        if !cur.is_empty() && cur.chars().count() + 1 + word.chars().count() > max {
+            out.push(std::mem::take(&mut cur));
+        }
+        if !cur.is_empty() {
+            cur.push(' ');
+        }
+        cur.push_str(word);
+    }
+    out.push(cur);
+    out
+}
+
 /// Draws `panels` (scene, view, title, caption) into one picture: one panel fills it, more
 /// are laid out on a grid of `cols` columns.
 pub fn render_panels(
@@ -318,4 +338,16 @@ pub fn sphere_faces(
         }
     }
     faces
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_keeps_words_and_limits_lines() {
+        assert_eq!(wrap("a bb ccc dddd", 6), ["a bb", "ccc", "dddd"]);
+        assert_eq!(wrap("", 5), [""]);
+        assert_eq!(wrap("longword x", 3), ["longword", "x"]);
+    }
 }
