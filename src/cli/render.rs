@@ -19,7 +19,7 @@ grasp-front.png grasp-side.png grasp-top.png grasp-oblique.png grasp-views.png (
 slice-tau0.png slice-f0.png slice-tau-wmin.png slice-f-wmin.png slices.png (2x2)\n  \
 slice-*.obj (the slice polytopes), scene.glb, scene.obj + scene.mtl\n  \
 surface.png, surface-3d.png (with --grid-csv: ε over the grid of `grasp-opt grid --csv`)\n\
---composites writes only grasp-views.png, slices.png and surface.png.")]
+--composites writes only grasp-views.png, slices.png and the surface pictures.")]
 pub struct RenderArgs {
     /// A grasp or start file (TOML). Optional when only --grid-csv is drawn.
     pub grasp: Option<PathBuf>,
