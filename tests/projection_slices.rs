@@ -97,7 +97,14 @@ fn grasp_tau0_slice_lies_inside_the_force_shadow() {
     let tau0 = p.slices[0].polytope.as_ref().expect("τ = 0 slice");
     assert!(tau0.vertices.len() >= 4);
     for v in &tau0.vertices {
-        assert!(shadow.contains(v, 1e-9), "{v} outside the shadow");
+        let worst =
+            shadow.facets().iter().map(|f| f.normal.dot(v) - f.offset).fold(f64::MIN, f64::max);
+        // 1e-8: the slice of a 16-contact grasp has ~1000 vertices, each from a 3x3 solve.
+        assert!(
+            shadow.contains(v, 1e-8),
+            "{v} outside the shadow by {worst:e} ({} vertices)",
+            tau0.vertices.len()
+        );
     }
     // The ε ball fits inside every slice that goes through the origin.
     for s in &p.slices[..2] {

@@ -220,6 +220,7 @@ pub fn closest_boundary_point(
 /// The four slices of a built hull (`wrenches` are its input points, for `w_min`).
 pub fn projections_of_hull(hull: &Hull<6>, wrenches: &[Vector6<f64>]) -> Projections {
     let (w_min, epsilon, force_closure) = closest_boundary_point(hull, wrenches);
+    let radius = wrenches.iter().map(|w| w.norm()).fold(0.0, f64::max);
     let f_min = Vector3::new(w_min[0], w_min[1], w_min[2]);
     let t_min = Vector3::new(w_min[3], w_min[4], w_min[5]);
     let slices = SliceKind::ALL
@@ -230,23 +231,36 @@ pub fn projections_of_hull(hull: &Hull<6>, wrenches: &[Vector6<f64>]) -> Project
                 SliceKind::TorqueAtWorst => t_min,
                 SliceKind::ForceAtWorst => f_min,
             };
-            slice(hull, kind, fixed, epsilon)
+            slice(hull, kind, fixed, epsilon, radius)
         })
         .collect();
     Projections { epsilon, force_closure, w_min, slices, reason: None }
 }
 
 /// One slice of `hull`: the free coordinates of `kind` with the others fixed at `fixed`;
-/// `epsilon` sizes the ball.
-pub fn slice(hull: &Hull<6>, kind: SliceKind, fixed: Vector3<f64>, epsilon: f64) -> Slice {
+/// `epsilon` sizes the ball. `radius` bounds the norm of every hull point: the slice lies in that
+/// ball, so a halfspace farther than `radius` from the origin cannot bind and is dropped (a facet
+/// whose normal barely has free components would otherwise give a huge offset that swamps the
+/// relative tolerances of the intersection).
+pub fn slice(
+    hull: &Hull<6>,
+    kind: SliceKind,
+    fixed: Vector3<f64>,
+    epsilon: f64,
+    radius: f64,
+) -> Slice {
     let (free, fix) = if kind.free_is_force() { (0, 3) } else { (3, 0) };
     let mut normals = Vec::with_capacity(hull.facets().len());
     let mut offsets = Vec::with_capacity(hull.facets().len());
     for f in hull.facets() {
         let n = Vector3::new(f.normal[free], f.normal[free + 1], f.normal[free + 2]);
         let m = Vector3::new(f.normal[fix], f.normal[fix + 1], f.normal[fix + 2]);
+        let b = f.offset - m.dot(&fixed);
+        if b > radius * n.norm() {
+            continue;
+        }
         normals.push(n);
-        offsets.push(f.offset - m.dot(&fixed));
+        offsets.push(b);
     }
     let r2 = epsilon * epsilon - fixed.norm_squared();
     let ball_radius = if epsilon > 0.0 && r2 > 0.0 { r2.sqrt() } else { 0.0 };
