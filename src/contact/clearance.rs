@@ -1,36 +1,131 @@
 //! Clearance queries: the separation between a link and the object, counted.
+//!
+//! Three ways to answer the same query (the exact Euclidean distance between a convex piece and
+//! the object's surface, 0 when they overlap), picked per object by [`Method::auto`]:
+//! - [`Method::Mesh`]: parry's `query::distance` against the triangle mesh. Its BVH traversal
+//!   bounds each node by the distance to the piece's axis-aligned box in the mesh frame, loose
+//!   for a rotated link;
+//! - [`Method::Convex`]: the object is convex ([`Object::convex`]): convex–convex GJK against
+//!   its hull, plus the depth below the hull's faces for a piece wholly inside (the distance to
+//!   the surface, as the mesh gives);
+//! - [`Method::Bvh`]: the mesh's BVH traversed closest-first with a tight lower bound per node
+//!   (the larger of the separations along the world axes, along the piece's own axes, and from
+//!   the piece's bounding sphere), then a cheap per-triangle bound before each triangle–piece
+//!   GJK: the large-mesh path ([`mesh_distance`]).
+
+use std::sync::atomic::{AtomicU8, Ordering};
 
 use crate::model::{Link, Object};
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Point3, Vector3};
+use parry3d_f64::partitioning::BvhNode;
 use parry3d_f64::query;
-use parry3d_f64::shape::Shape;
+use parry3d_f64::shape::{ConvexPolyhedron, Shape, TriMesh};
+
+/// Meshes with more triangles than this use [`Method::Bvh`] (unless convex and small enough for
+/// [`Method::Convex`]).
+pub const LARGE_MESH: usize = 2000;
+
+/// Convex objects whose hull has at most this many vertices use [`Method::Convex`] (GJK's
+/// support function scans every vertex).
+pub const MAX_CONVEX_VERTICES: usize = 1000;
+
+/// How a [`Clearance`] answers its queries (all give the same distances).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// parry's `query::distance` against the triangle mesh.
+    Mesh,
+    /// Convex–convex GJK against the object's hull ([`Object::convex`]).
+    Convex,
+    /// Closest-first BVH traversal with tight node bounds ([`mesh_distance`]).
+    Bvh,
+}
+
+/// 0: no override; otherwise 1 + the index of the forced method.
+static FORCED: AtomicU8 = AtomicU8::new(0);
+
+impl Method {
+    /// The fastest method for `object`: [`Method::Convex`] for a convex object with a small
+    /// hull, [`Method::Bvh`] for a mesh of more than [`LARGE_MESH`] triangles, else
+    /// [`Method::Mesh`]. A method forced with [`Method::force`] wins where the object allows it.
+    pub fn auto(object: &Object) -> Method {
+        let forced = match FORCED.load(Ordering::Relaxed) {
+            1 => Some(Method::Mesh),
+            2 => Some(Method::Convex),
+            3 => Some(Method::Bvh),
+            _ => None,
+        };
+        match forced {
+            Some(Method::Convex) if object.convex.is_none() => Method::Mesh,
+            Some(m) => m,
+            None => match &object.convex {
+                Some(c) if c.points().len() <= MAX_CONVEX_VERTICES => Method::Convex,
+                _ if object.triangles() > LARGE_MESH => Method::Bvh,
+                _ => Method::Mesh,
+            },
+        }
+    }
+
+    /// Forces every [`Clearance`] created from now on (process-wide) to use `method` where the
+    /// object allows it, or restores the automatic choice with `None`. For benchmarks that
+    /// compare the methods through the contact locator.
+    pub fn force(method: Option<Method>) {
+        let code = match method {
+            None => 0,
+            Some(Method::Mesh) => 1,
+            Some(Method::Convex) => 2,
+            Some(Method::Bvh) => 3,
+        };
+        FORCED.store(code, Ordering::Relaxed);
+    }
+}
 
 /// Counts and performs clearance queries.
 pub struct Clearance<'a> {
     object: &'a Object,
-    /// Distance queries made so far.
+    method: Method,
+    /// Distance queries made so far (one per convex piece queried).
     pub queries: usize,
 }
 
 impl<'a> Clearance<'a> {
-    /// A counter at zero for `object`.
+    /// A counter at zero for `object`, with the method [`Method::auto`] picks.
     pub fn new(object: &'a Object) -> Self {
-        Clearance { object, queries: 0 }
+        Clearance::with_method(object, Method::auto(object))
     }
 
-    /// The separation between `link` at world pose `pose` and the object (0 when they overlap).
+    /// A counter at zero for `object` using `method` ([`Method::Convex`] falls back to
+    /// [`Method::Mesh`] for an object that is not convex).
+    pub fn with_method(object: &'a Object, method: Method) -> Self {
+        let method =
+            if method == Method::Convex && object.convex.is_none() { Method::Mesh } else { method };
+        Clearance { object, method, queries: 0 }
+    }
+
+    /// The method in use.
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// The separation between `link` at world pose `pose` and the object's surface (0 when they
+    /// overlap): the smallest over the link's convex pieces.
     pub fn of_link(&mut self, link: &Link, pose: &Isometry3<f64>) -> f64 {
         let mut best = f64::INFINITY;
         for piece in &link.pieces {
             self.queries += 1;
             let piece_pose = pose * piece.local;
-            let d = query::distance(
-                &piece_pose,
-                &piece.shape as &dyn Shape,
-                &Isometry3::identity(),
-                &self.object.mesh as &dyn Shape,
-            )
-            .unwrap_or(0.0);
+            let d = match (self.method, &self.object.convex) {
+                (Method::Convex, Some(hull)) => convex_distance(hull, &piece_pose, &piece.shape),
+                (Method::Bvh, _) => {
+                    mesh_distance(&self.object.mesh, &piece_pose, &piece.shape, best)
+                }
+                _ => query::distance(
+                    &piece_pose,
+                    &piece.shape as &dyn Shape,
+                    &Isometry3::identity(),
+                    &self.object.mesh as &dyn Shape,
+                )
+                .unwrap_or(0.0),
+            };
             best = best.min(d);
         }
         best
@@ -43,7 +138,307 @@ impl<'a> Clearance<'a> {
         }
         link.pieces.iter().any(|piece| {
             let p = pose * piece.local * piece.shape.points()[0];
-            parry3d_f64::query::PointQuery::contains_local_point(&self.object.mesh, &p)
+            match &self.object.convex {
+                Some(hull) if self.method == Method::Convex => inside_depth(hull, &p) > 0.0,
+                _ => parry3d_f64::query::PointQuery::contains_local_point(&self.object.mesh, &p),
+            }
         })
+    }
+}
+
+/// The smallest depth of `p` below the faces of `hull` (negative outside).
+fn inside_depth(hull: &ConvexPolyhedron, p: &Point3<f64>) -> f64 {
+    let corners = hull.vertices_adj_to_face();
+    hull.faces()
+        .iter()
+        .map(|f| {
+            let on = hull.points()[corners[f.first_vertex_or_edge as usize] as usize];
+            f.normal.dot(&(on - p))
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The distance between the convex `piece` at `pose` and the surface of the convex `hull`
+/// (0 when the piece crosses the surface; the depth below the surface when the piece lies
+/// wholly inside, as the distance to the triangle mesh gives).
+pub fn convex_distance(
+    hull: &ConvexPolyhedron,
+    pose: &Isometry3<f64>,
+    piece: &ConvexPolyhedron,
+) -> f64 {
+    let d = query::distance(pose, piece, &Isometry3::identity(), hull).unwrap_or(0.0);
+    if d > 0.0 {
+        return d;
+    }
+    // Overlapping the solid: inside by min over faces f of (b_f − max over the piece of n_f·x).
+    let corners = hull.vertices_adj_to_face();
+    let depth = hull
+        .faces()
+        .iter()
+        .map(|f| {
+            let n = f.normal.into_inner();
+            let on = hull.points()[corners[f.first_vertex_or_edge as usize] as usize];
+            let reach =
+                piece.points().iter().map(|p| n.dot(&(pose * p).coords)).fold(f64::MIN, f64::max);
+            n.dot(&on.coords) - reach
+        })
+        .fold(f64::INFINITY, f64::min);
+    depth.max(0.0)
+}
+
+/// The piece in the mesh frame, for cheap lower bounds on its distance to boxes and triangles.
+struct Bounds {
+    /// The piece's own axes (orthonormal) in the mesh frame.
+    axes: [Vector3<f64>; 3],
+    /// The piece's extent along each of its axes.
+    lo: [f64; 3],
+    hi: [f64; 3],
+    /// Its axis-aligned box in the mesh frame.
+    mins: Vector3<f64>,
+    maxs: Vector3<f64>,
+    /// Its bounding sphere (centre of the box above, radius).
+    centre: Vector3<f64>,
+    radius: f64,
+}
+
+impl Bounds {
+    fn new(pose: &Isometry3<f64>, piece: &ConvexPolyhedron) -> Bounds {
+        let r = pose.rotation.to_rotation_matrix();
+        let axes: [Vector3<f64>; 3] =
+            [r.matrix().column(0).into(), r.matrix().column(1).into(), r.matrix().column(2).into()];
+        let t = pose.translation.vector;
+        let (mut llo, mut lhi) =
+            (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY));
+        let (mut mins, mut maxs) = (llo, lhi);
+        let world: Vec<Vector3<f64>> = piece
+            .points()
+            .iter()
+            .map(|p| {
+                llo = llo.inf(&p.coords);
+                lhi = lhi.sup(&p.coords);
+                let w = pose * p;
+                mins = mins.inf(&w.coords);
+                maxs = maxs.sup(&w.coords);
+                w.coords
+            })
+            .collect();
+        let centre = (mins + maxs) / 2.0;
+        let radius = world.iter().map(|w| (w - centre).norm()).fold(0.0, f64::max);
+        let mut lo = [0.0; 3];
+        let mut hi = [0.0; 3];
+        for k in 0..3 {
+            let shift = axes[k].dot(&t);
+            lo[k] = llo[k] + shift;
+            hi[k] = lhi[k] + shift;
+        }
+        Bounds { axes, lo, hi, mins, maxs, centre, radius }
+    }
+
+    /// A lower bound on the distance from the piece to the box [`mins`, `maxs`]: the largest of
+    /// the box–box distance, the separation along the piece's axes (orthonormal, so their gaps
+    /// combine in quadrature) and the bounding sphere's distance.
+    fn to_box(&self, mins: &Vector3<f64>, maxs: &Vector3<f64>) -> f64 {
+        let gap = (mins - self.maxs).sup(&(self.mins - maxs)).sup(&Vector3::zeros());
+        let world = gap.norm_squared();
+        let centre = (mins + maxs) / 2.0;
+        let half = (maxs - mins) / 2.0;
+        let mut own = 0.0;
+        for k in 0..3 {
+            let a = &self.axes[k];
+            let c = a.dot(&centre);
+            let h = a.x.abs() * half.x + a.y.abs() * half.y + a.z.abs() * half.z;
+            let g = (c - h - self.hi[k]).max(self.lo[k] - c - h).max(0.0);
+            own += g * g;
+        }
+        let sphere =
+            ((centre - self.centre).abs() - half).sup(&Vector3::zeros()).norm() - self.radius;
+        world.max(own).sqrt().max(sphere)
+    }
+
+    /// A lower bound on the distance from the piece to the triangle `t`: its separation along
+    /// the piece's axes (the triangle's own extent, tighter than its box).
+    fn to_triangle(&self, t: &[Point3<f64>; 3]) -> f64 {
+        let mut own = 0.0;
+        for k in 0..3 {
+            let a = &self.axes[k];
+            let (p, q, r) = (a.dot(&t[0].coords), a.dot(&t[1].coords), a.dot(&t[2].coords));
+            let g = (p.min(q).min(r) - self.hi[k]).max(self.lo[k] - p.max(q).max(r)).max(0.0);
+            own += g * g;
+        }
+        own.sqrt()
+    }
+}
+
+/// The distance between the convex `piece` at `pose` (in the mesh frame) and the surface of
+/// `mesh`, or `max` if that is smaller: the result is `min(distance, max)`, exact.
+///
+/// The mesh's BVH is traversed closer child first; a node is skipped when a lower bound on its
+/// distance (see `Bounds::to_box`: tight for a rotated link, unlike the link's axis-aligned
+/// box) is not below the best distance found, and a triangle when its own cheap bound is not;
+/// the remaining triangles get a triangle–piece GJK.
+pub fn mesh_distance(
+    mesh: &TriMesh,
+    pose: &Isometry3<f64>,
+    piece: &ConvexPolyhedron,
+    max: f64,
+) -> f64 {
+    let bounds = Bounds::new(pose, piece);
+    let vertices = mesh.vertices();
+    let indices = mesh.indices();
+    let found = mesh.bvh().find_best(
+        max,
+        |node: &BvhNode, _| bounds.to_box(&node.mins().coords, &node.maxs().coords),
+        |leaf, best| {
+            let t = indices[leaf as usize];
+            let pts = [vertices[t[0] as usize], vertices[t[1] as usize], vertices[t[2] as usize]];
+            if bounds.to_triangle(&pts) >= best {
+                return None;
+            }
+            let tri = parry3d_f64::shape::Triangle::new(pts[0], pts[1], pts[2]);
+            query::distance(&Isometry3::identity(), &tri, pose, piece).ok()
+        },
+    );
+    found.map_or(max, |(_, d)| d.min(max))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::fixtures::cuboid;
+    use crate::model::ConvexPiece;
+    use nalgebra::Vector3;
+    use parry3d_f64::shape::TriMeshFlags;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use std::path::Path;
+
+    fn load(name: &str) -> Object {
+        Object::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("objects").join(name))
+            .expect("object")
+    }
+
+    /// A Barrett-sized proximal link (70 × 20 × 25 mm), off its frame's origin.
+    fn link() -> Link {
+        let piece = ConvexPiece {
+            local: Isometry3::translation(0.035, 0.0, 0.0),
+            shape: cuboid([-0.035, -0.01, -0.0125], [0.035, 0.01, 0.0125]),
+        };
+        Link { name: "l".into(), joint: None, pieces: vec![piece], material: "rubber".into() }
+    }
+
+    /// Random poses around `mesh` (its box grown by 60 mm), random orientations.
+    fn poses(mesh: &TriMesh, n: usize, seed: u64) -> Vec<Isometry3<f64>> {
+        let aabb = mesh.local_aabb();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        (0..n)
+            .map(|_| {
+                let mut r = |lo: f64, hi: f64| rng.random_range(lo..hi);
+                let t = Vector3::new(
+                    r(aabb.mins.x - 0.06, aabb.maxs.x + 0.06),
+                    r(aabb.mins.y - 0.06, aabb.maxs.y + 0.06),
+                    r(aabb.mins.z - 0.06, aabb.maxs.z + 0.06),
+                );
+                let w = Vector3::new(r(-1.0, 1.0), r(-1.0, 1.0), r(-1.0, 1.0)) * 3.0;
+                Isometry3::new(t, w)
+            })
+            .collect()
+    }
+
+    /// A UV sphere of `radius` about `centre`, outward triangles: 2·lon·(lat − 1) of them.
+    pub(super) fn uv_sphere(centre: Point3<f64>, radius: f64, lat: usize, lon: usize) -> TriMesh {
+        let mut v = vec![centre + Vector3::z() * radius];
+        for i in 1..lat {
+            let th = std::f64::consts::PI * i as f64 / lat as f64;
+            for j in 0..lon {
+                let ph = 2.0 * std::f64::consts::PI * j as f64 / lon as f64;
+                v.push(
+                    centre
+                        + radius * Vector3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()),
+                );
+            }
+        }
+        v.push(centre - Vector3::z() * radius);
+        let ring = |i: usize, j: usize| (1 + (i - 1) * lon + j % lon) as u32;
+        let bottom = (v.len() - 1) as u32;
+        let mut t = Vec::new();
+        for j in 0..lon {
+            t.push([0, ring(1, j), ring(1, j + 1)]);
+            t.push([bottom, ring(lat - 1, j + 1), ring(lat - 1, j)]);
+        }
+        for i in 1..lat - 1 {
+            for j in 0..lon {
+                t.push([ring(i, j), ring(i + 1, j), ring(i + 1, j + 1)]);
+                t.push([ring(i, j), ring(i + 1, j + 1), ring(i, j + 1)]);
+            }
+        }
+        TriMesh::with_flags(v, t, TriMeshFlags::ORIENTED).expect("sphere mesh")
+    }
+
+    fn compare(object: &Object, a: Method, b: Method, n: usize) {
+        let l = link();
+        let (mut zero, mut inside) = (0, 0);
+        for (i, pose) in poses(&object.mesh, n, 11).iter().enumerate() {
+            let mut ca = Clearance::with_method(object, a);
+            let mut cb = Clearance::with_method(object, b);
+            assert_eq!((ca.method(), cb.method()), (a, b));
+            let (da, db) = (ca.of_link(&l, pose), cb.of_link(&l, pose));
+            assert!((da - db).abs() <= 1e-9, "pose {i}: {a:?} {da} vs {b:?} {db}");
+            assert_eq!(ca.link_inside(&l, pose), cb.link_inside(&l, pose), "pose {i}");
+            assert_eq!((ca.queries, cb.queries), (1, 1));
+            zero += (da == 0.0) as usize;
+            inside += (da > 0.0 && ca.link_inside(&l, pose)) as usize;
+        }
+        assert!(zero > 0 && zero < n, "{zero} of {n} overlapping");
+        let _ = inside;
+    }
+
+    #[test]
+    fn phone_and_box_are_convex() {
+        for name in ["phone.toml", "box.toml"] {
+            let o = load(name);
+            assert!(o.convex.is_some(), "{name}");
+            assert_eq!(Method::auto(&o), Method::Convex, "{name}");
+        }
+        assert!(load("bracket.toml").convex.is_none());
+        assert!(crate::contact::fixtures::box_object([0.0; 3], [0.1, 0.05, 0.02]).convex.is_some());
+    }
+
+    #[test]
+    fn convex_path_matches_the_mesh() {
+        for name in ["phone.toml", "box.toml"] {
+            compare(&load(name), Method::Mesh, Method::Convex, 2000);
+        }
+    }
+
+    #[test]
+    fn a_piece_wholly_inside_gets_its_depth() {
+        let o = crate::contact::fixtures::box_object([-0.1; 3], [0.1; 3]);
+        let l = link();
+        let pose = Isometry3::new(Vector3::new(-0.02, 0.03, 0.01), Vector3::new(0.3, 0.2, 0.1));
+        let mut mesh = Clearance::with_method(&o, Method::Mesh);
+        let mut convex = Clearance::with_method(&o, Method::Convex);
+        let (a, b) = (mesh.of_link(&l, &pose), convex.of_link(&l, &pose));
+        assert!(a > 0.01 && (a - b).abs() <= 1e-9, "{a} {b}");
+        assert!(mesh.link_inside(&l, &pose) && convex.link_inside(&l, &pose));
+    }
+
+    #[test]
+    fn bvh_path_matches_parry_on_spheres() {
+        for (lat, lon) in [(16, 32), (50, 100), (158, 316)] {
+            let mesh = uv_sphere(Point3::new(0.01, -0.02, 0.03), 0.05, lat, lon);
+            let l = link();
+            let mut zero = 0;
+            for (i, pose) in poses(&mesh, 60, lat as u64).iter().enumerate() {
+                let piece = &l.pieces[0];
+                let p = pose * piece.local;
+                let ours = mesh_distance(&mesh, &p, &piece.shape, f64::INFINITY);
+                let theirs = query::distance(&p, &piece.shape, &Isometry3::identity(), &mesh)
+                    .expect("distance");
+                assert!((ours - theirs).abs() <= 1e-9, "{lat}: pose {i}: {ours} vs {theirs}");
+                assert_eq!(mesh_distance(&mesh, &p, &piece.shape, theirs / 2.0), theirs / 2.0);
+                zero += (ours == 0.0) as usize;
+            }
+            assert!(zero > 0 && zero < 60, "{zero}");
+        }
     }
 }

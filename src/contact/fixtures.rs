@@ -25,12 +25,14 @@ pub fn box_object(min: [f64; 3], max: [f64; 3]) -> Object {
         TriMesh::with_flags(vertices, indices, TriMeshFlags::ORIENTED).expect("valid box mesh");
     let center = Point3::from((nalgebra::Vector3::from(min) + nalgebra::Vector3::from(max)) / 2.0);
     let radius = (nalgebra::Vector3::from(max) - nalgebra::Vector3::from(min)).norm() / 2.0;
+    let volume = (0..3).map(|i| max[i] - min[i]).product();
     Object {
         name: "box".into(),
         path: "box.toml".into(),
+        convex: crate::model::object::convex_polyhedron(&mesh, volume),
         mesh,
         material: "plastic".into(),
-        volume: (0..3).map(|i| max[i] - min[i]).product(),
+        volume,
         mass: 0.1,
         center_of_mass: center,
         max_radius: radius,

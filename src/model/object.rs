@@ -13,7 +13,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Point3, Vector3};
-use parry3d_f64::shape::{TriMesh, TriMeshFlags};
+use parry3d_f64::shape::{ConvexPolyhedron, TriMesh, TriMeshFlags};
 
 use super::fields::{self, Tab};
 use super::material::MaterialTable;
@@ -42,6 +42,9 @@ pub struct Object {
     pub max_radius: f64,
     /// Whether the mesh is a closed, consistently oriented 2-manifold.
     pub closed: bool,
+    /// The mesh as a convex polyhedron, when it is convex (see [`convex_polyhedron`]): clearance
+    /// queries then use convex–convex GJK instead of the triangle mesh.
+    pub convex: Option<ConvexPolyhedron>,
     /// Things the user should know (open mesh and the fallback used, re-orientation, …).
     pub warnings: Vec<String>,
 }
@@ -107,6 +110,7 @@ impl Object {
             Some(n) => n.to_string(),
             None => path.file_stem().and_then(|s| s.to_str()).unwrap_or("object").to_string(),
         };
+        let convex = if a.closed { convex_polyhedron(&mesh, a.volume) } else { None };
         Ok(Object {
             name,
             path: path.to_path_buf(),
@@ -117,6 +121,7 @@ impl Object {
             center_of_mass: a.center_of_mass,
             max_radius: a.max_radius,
             closed: a.closed,
+            convex,
             warnings: a.warnings,
         })
     }
@@ -125,6 +130,55 @@ impl Object {
     pub fn triangles(&self) -> usize {
         self.mesh.indices().len()
     }
+}
+
+/// The closed, outward-oriented `mesh` (enclosing `volume`) as a [`ConvexPolyhedron`], if it
+/// is convex: its vertices' convex hull has the same volume within 1e-9 relative and no edge
+/// is reflex by more than 1e-9 of the mesh's size (so every vertex lies on the hull's boundary).
+/// `None` for a non-convex or open mesh, or when the hull cannot be built.
+pub fn convex_polyhedron(mesh: &TriMesh, volume: f64) -> Option<ConvexPolyhedron> {
+    const TOL: f64 = 1e-9;
+    let mut used: Vec<u32> = mesh.indices().iter().flatten().copied().collect();
+    used.sort_unstable();
+    used.dedup();
+    let points: Vec<Point3<f64>> = used.iter().map(|&i| mesh.vertices()[i as usize]).collect();
+    if points.len() < 4 || volume <= 0.0 {
+        return None;
+    }
+    let (hull_points, hull_tris) = parry3d_f64::transformation::try_convex_hull(&points).ok()?;
+    let aabb = mesh.local_aabb();
+    let size = (aabb.maxs - aabb.mins).norm();
+    let reference = aabb.center();
+    let hull_volume = signed_volume(&hull_points, &hull_tris, &reference).0.abs();
+    if (hull_volume - volume).abs() > TOL * hull_volume {
+        return None;
+    }
+    // No reflex edge: across every edge, the neighbouring triangle's far vertex lies on or
+    // below the triangle's plane (within 1e-9 of the mesh's size). With the volume test this
+    // puts every vertex on the hull's boundary.
+    let v = mesh.vertices();
+    let mut opposite: HashMap<(u32, u32), u32> = HashMap::with_capacity(3 * mesh.indices().len());
+    for t in mesh.indices() {
+        for k in 0..3 {
+            opposite.insert((t[k], t[(k + 1) % 3]), t[(k + 2) % 3]);
+        }
+    }
+    for t in mesh.indices() {
+        let [a, b, c] = tri_pts(v, t);
+        let n = (b - a).cross(&(c - a));
+        let len = n.norm();
+        if len <= 1e-12 * size * size {
+            continue;
+        }
+        let n = n / len;
+        for k in 0..3 {
+            let far = opposite.get(&(t[(k + 1) % 3], t[k]))?;
+            if n.dot(&(v[*far as usize] - a)) > TOL * size {
+                return None;
+            }
+        }
+    }
+    ConvexPolyhedron::from_convex_mesh(hull_points, &hull_tris)
 }
 
 /// The result of [`analyse_mesh`].
