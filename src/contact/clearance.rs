@@ -5,9 +5,14 @@
 //! - [`Method::Mesh`]: parry's `query::distance` against the triangle mesh. Its BVH traversal
 //!   bounds each node by the distance to the piece's axis-aligned box in the mesh frame, loose
 //!   for a rotated link;
-//! - [`Method::Convex`]: the object is convex ([`Object::convex`]): convex–convex GJK against
+//! - [`Method::Convex`]: the object is convex ([`Hull::convex`]): convex–convex GJK against
 //!   its hull, plus the depth below the hull's faces for a piece wholly inside (the distance to
 //!   the surface, as the mesh gives);
+//! - [`Method::Hull`]: a non-convex closed object with a small hull ([`Object::hull`]): the
+//!   GJK closest point on the hull; when it lies on a hull face that the mesh covers
+//!   ([`Hull::on_surface`]) the hull distance is the mesh distance (the mesh's solid lies in the
+//!   hull and touches it there); otherwise (overlap, or the closest point on a face bridging a
+//!   concavity) parry's mesh query as in [`Method::Mesh`];
 //! - [`Method::Bvh`]: the mesh's BVH traversed closest-first with a tight lower bound per node
 //!   (the larger of the separations along the world axes, along the piece's own axes, and from
 //!   the piece's bounding sphere), then a cheap per-triangle bound before each triangle–piece
@@ -15,10 +20,11 @@
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
+use crate::model::object::Hull;
 use crate::model::{Link, Object};
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::partitioning::BvhNode;
-use parry3d_f64::query;
+use parry3d_f64::query::{self, ClosestPoints};
 use parry3d_f64::shape::{ConvexPolyhedron, Shape, TriMesh};
 
 /// Meshes with more triangles than this use [`Method::Bvh`] (unless convex and small enough for
@@ -34,8 +40,11 @@ pub const MAX_CONVEX_VERTICES: usize = 1000;
 pub enum Method {
     /// parry's `query::distance` against the triangle mesh.
     Mesh,
-    /// Convex–convex GJK against the object's hull ([`Object::convex`]).
+    /// Convex–convex GJK against the hull of a convex object ([`Hull::convex`]).
     Convex,
+    /// GJK against the hull of a non-convex object where it certifies the mesh distance, else
+    /// [`Method::Mesh`].
+    Hull,
     /// Closest-first BVH traversal with tight node bounds ([`mesh_distance`]).
     Bvh,
 }
@@ -52,16 +61,30 @@ impl Method {
             1 => Some(Method::Mesh),
             2 => Some(Method::Convex),
             3 => Some(Method::Bvh),
+            4 => Some(Method::Hull),
             _ => None,
         };
+        let hull = object.hull.as_ref().filter(|h| h.shape.points().len() <= MAX_CONVEX_VERTICES);
+        let automatic = match hull {
+            Some(h) if h.convex => Method::Convex,
+            Some(_) => Method::Hull,
+            None if object.triangles() > LARGE_MESH => Method::Bvh,
+            None => Method::Mesh,
+        };
         match forced {
-            Some(Method::Convex) if object.convex.is_none() => Method::Mesh,
-            Some(m) => m,
-            None => match &object.convex {
-                Some(c) if c.points().len() <= MAX_CONVEX_VERTICES => Method::Convex,
-                _ if object.triangles() > LARGE_MESH => Method::Bvh,
-                _ => Method::Mesh,
-            },
+            Some(m) => Method::allowed(m, object),
+            None => automatic,
+        }
+    }
+
+    /// `method`, or [`Method::Mesh`] where the object does not allow it (no hull, or a hull
+    /// that is not convex for [`Method::Convex`]).
+    fn allowed(method: Method, object: &Object) -> Method {
+        match (method, &object.hull) {
+            (Method::Convex, Some(h)) if h.convex => Method::Convex,
+            (Method::Hull, Some(_)) => Method::Hull,
+            (Method::Convex | Method::Hull, _) => Method::Mesh,
+            (m, _) => m,
         }
     }
 
@@ -74,6 +97,7 @@ impl Method {
             Some(Method::Mesh) => 1,
             Some(Method::Convex) => 2,
             Some(Method::Bvh) => 3,
+            Some(Method::Hull) => 4,
         };
         FORCED.store(code, Ordering::Relaxed);
     }
@@ -93,12 +117,10 @@ impl<'a> Clearance<'a> {
         Clearance::with_method(object, Method::auto(object))
     }
 
-    /// A counter at zero for `object` using `method` ([`Method::Convex`] falls back to
-    /// [`Method::Mesh`] for an object that is not convex).
+    /// A counter at zero for `object` using `method` ([`Method::Convex`] and [`Method::Hull`]
+    /// fall back to [`Method::Mesh`] for an object that does not allow them).
     pub fn with_method(object: &'a Object, method: Method) -> Self {
-        let method =
-            if method == Method::Convex && object.convex.is_none() { Method::Mesh } else { method };
-        Clearance { object, method, queries: 0 }
+        Clearance { object, method: Method::allowed(method, object), queries: 0 }
     }
 
     /// The method in use.
@@ -113,18 +135,17 @@ impl<'a> Clearance<'a> {
         for piece in &link.pieces {
             self.queries += 1;
             let piece_pose = pose * piece.local;
-            let d = match (self.method, &self.object.convex) {
-                (Method::Convex, Some(hull)) => convex_distance(hull, &piece_pose, &piece.shape),
+            let hull = self.object.hull.as_ref();
+            let d = match (self.method, hull) {
+                (Method::Convex, Some(h)) => convex_distance(&h.shape, &piece_pose, &piece.shape),
                 (Method::Bvh, _) => {
                     mesh_distance(&self.object.mesh, &piece_pose, &piece.shape, best)
                 }
-                _ => query::distance(
-                    &piece_pose,
-                    &piece.shape as &dyn Shape,
-                    &Isometry3::identity(),
-                    &self.object.mesh as &dyn Shape,
-                )
-                .unwrap_or(0.0),
+                (Method::Hull, Some(h)) => match hull_distance(h, &piece_pose, &piece.shape) {
+                    Some(d) => d,
+                    None => parry_distance(&self.object.mesh, &piece_pose, &piece.shape),
+                },
+                _ => parry_distance(&self.object.mesh, &piece_pose, &piece.shape),
             };
             best = best.min(d);
         }
@@ -138,12 +159,45 @@ impl<'a> Clearance<'a> {
         }
         link.pieces.iter().any(|piece| {
             let p = pose * piece.local * piece.shape.points()[0];
-            match &self.object.convex {
-                Some(hull) if self.method == Method::Convex => inside_depth(hull, &p) > 0.0,
+            match &self.object.hull {
+                Some(h) if self.method == Method::Convex => inside_depth(&h.shape, &p) > 0.0,
                 _ => parry3d_f64::query::PointQuery::contains_local_point(&self.object.mesh, &p),
             }
         })
     }
+}
+
+/// parry's distance between `piece` at `pose` and `mesh` (0 on failure).
+fn parry_distance(mesh: &TriMesh, pose: &Isometry3<f64>, piece: &ConvexPolyhedron) -> f64 {
+    query::distance(pose, piece as &dyn Shape, &Isometry3::identity(), mesh as &dyn Shape)
+        .unwrap_or(0.0)
+}
+
+/// The distance between `piece` at `pose` and the mesh whose hull is `hull`, when the hull
+/// certifies it: the piece is clear of the hull and the closest point of the hull lies on a
+/// face that the mesh covers. `None` otherwise.
+pub fn hull_distance(hull: &Hull, pose: &Isometry3<f64>, piece: &ConvexPolyhedron) -> Option<f64> {
+    let ClosestPoints::WithinMargin(on_hull, on_piece) =
+        query::closest_points(&Isometry3::identity(), &hull.shape, pose, piece, f64::INFINITY)
+            .ok()?
+    else {
+        return None;
+    };
+    let d = (on_piece - on_hull).norm();
+    if d <= 0.0 {
+        return None;
+    }
+    let shape = &hull.shape;
+    let corners = shape.vertices_adj_to_face();
+    let aabb = shape.local_aabb();
+    let tol = 1e-9 * (aabb.maxs - aabb.mins).norm();
+    let certified = shape.faces().iter().zip(&hull.on_surface).any(|(f, &on)| {
+        on && {
+            let corner = shape.points()[corners[f.first_vertex_or_edge as usize] as usize];
+            f.normal.dot(&(on_hull - corner)).abs() <= tol
+        }
+    });
+    certified.then_some(d)
 }
 
 /// The smallest depth of `p` below the faces of `hull` (negative outside).
@@ -392,22 +446,55 @@ mod tests {
         let _ = inside;
     }
 
+    /// The phone's convex hull as an object.
+    fn phone_hull() -> Object {
+        let phone = load("phone.toml");
+        let shape = phone.hull.expect("hull").shape;
+        let (v, t) = shape.to_trimesh();
+        let volume = shape.mass_properties(1.0).mass();
+        let mesh = TriMesh::with_flags(v, t, TriMeshFlags::ORIENTED).expect("hull mesh");
+        let hull = crate::model::object::hull_of(&mesh, volume);
+        Object { name: "phone hull".into(), mesh, hull, volume, ..load("phone.toml") }
+    }
+
     #[test]
-    fn phone_and_box_are_convex() {
-        for name in ["phone.toml", "box.toml"] {
-            let o = load(name);
-            assert!(o.convex.is_some(), "{name}");
-            assert_eq!(Method::auto(&o), Method::Convex, "{name}");
-        }
-        assert!(load("bracket.toml").convex.is_none());
-        assert!(crate::contact::fixtures::box_object([0.0; 3], [0.1, 0.05, 0.02]).convex.is_some());
+    fn methods_by_object() {
+        let phone = load("phone.toml");
+        let hull = phone.hull.as_ref().expect("phone hull");
+        assert!(!hull.convex, "the phone has a reflex edge along its bottom");
+        assert!(hull.on_surface.iter().any(|&o| o) && !hull.on_surface.iter().all(|&o| o));
+        assert_eq!(Method::auto(&phone), Method::Hull);
+        assert_eq!(Method::auto(&load("box.toml")), Method::Convex);
+        assert_eq!(Method::auto(&phone_hull()), Method::Convex);
+        assert_eq!(Clearance::with_method(&phone, Method::Convex).method(), Method::Mesh);
+        let fixture = crate::contact::fixtures::box_object([0.0; 3], [0.1, 0.05, 0.02]);
+        assert!(fixture.hull.expect("hull").convex);
     }
 
     #[test]
     fn convex_path_matches_the_mesh() {
-        for name in ["phone.toml", "box.toml"] {
-            compare(&load(name), Method::Mesh, Method::Convex, 2000);
+        for object in [load("box.toml"), phone_hull()] {
+            compare(&object, Method::Mesh, Method::Convex, 2000);
         }
+    }
+
+    #[test]
+    fn hull_path_matches_the_mesh() {
+        let phone = load("phone.toml");
+        compare(&phone, Method::Mesh, Method::Hull, 3000);
+        let l = link();
+        let certified = poses(&phone.mesh, 3000, 11)
+            .iter()
+            .filter(|p| {
+                hull_distance(
+                    phone.hull.as_ref().unwrap(),
+                    &(*p * l.pieces[0].local),
+                    &l.pieces[0].shape,
+                )
+                .is_some()
+            })
+            .count();
+        assert!(certified > 1000, "{certified} of 3000 certified by the hull");
     }
 
     #[test]

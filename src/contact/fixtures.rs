@@ -29,7 +29,7 @@ pub fn box_object(min: [f64; 3], max: [f64; 3]) -> Object {
     Object {
         name: "box".into(),
         path: "box.toml".into(),
-        convex: crate::model::object::convex_polyhedron(&mesh, volume),
+        hull: crate::model::object::hull_of(&mesh, volume),
         mesh,
         material: "plastic".into(),
         volume,

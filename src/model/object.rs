@@ -42,9 +42,10 @@ pub struct Object {
     pub max_radius: f64,
     /// Whether the mesh is a closed, consistently oriented 2-manifold.
     pub closed: bool,
-    /// The mesh as a convex polyhedron, when it is convex (see [`convex_polyhedron`]): clearance
-    /// queries then use convex–convex GJK instead of the triangle mesh.
-    pub convex: Option<ConvexPolyhedron>,
+    /// The convex hull of a closed mesh of at most [`HULL_MAX_TRIANGLES`] triangles (see
+    /// [`hull_of`]): clearance queries use convex–convex GJK against it where that gives the
+    /// distance to the mesh.
+    pub hull: Option<Hull>,
     /// Things the user should know (open mesh and the fallback used, re-orientation, …).
     pub warnings: Vec<String>,
 }
@@ -110,7 +111,7 @@ impl Object {
             Some(n) => n.to_string(),
             None => path.file_stem().and_then(|s| s.to_str()).unwrap_or("object").to_string(),
         };
-        let convex = if a.closed { convex_polyhedron(&mesh, a.volume) } else { None };
+        let hull = if a.closed { hull_of(&mesh, a.volume) } else { None };
         Ok(Object {
             name,
             path: path.to_path_buf(),
@@ -121,7 +122,7 @@ impl Object {
             center_of_mass: a.center_of_mass,
             max_radius: a.max_radius,
             closed: a.closed,
-            convex,
+            hull,
             warnings: a.warnings,
         })
     }
@@ -130,6 +131,77 @@ impl Object {
     pub fn triangles(&self) -> usize {
         self.mesh.indices().len()
     }
+}
+
+/// Meshes with more triangles than this get no [`Hull`] (large hulls make slow GJK).
+pub const HULL_MAX_TRIANGLES: usize = 5000;
+
+/// The convex hull of an object's mesh.
+#[derive(Debug, Clone)]
+pub struct Hull {
+    /// The hull.
+    pub shape: ConvexPolyhedron,
+    /// Per face of `shape`: whether the mesh's triangles cover it, so that it lies on the mesh's
+    /// surface (a face that bridges a concavity does not).
+    pub on_surface: Vec<bool>,
+    /// Whether the mesh is convex (it is its hull): see [`convex_polyhedron`].
+    pub convex: bool,
+}
+
+/// The convex hull of the closed, outward-oriented `mesh` (enclosing `volume`), with the faces
+/// that lie on the mesh's surface; `None` for a mesh of more than [`HULL_MAX_TRIANGLES`]
+/// triangles or when the hull cannot be built.
+pub fn hull_of(mesh: &TriMesh, volume: f64) -> Option<Hull> {
+    if mesh.indices().len() > HULL_MAX_TRIANGLES {
+        return None;
+    }
+    let convex = convex_polyhedron(mesh, volume);
+    let is_convex = convex.is_some();
+    let shape = match convex {
+        Some(c) => c,
+        None => {
+            let mut used: Vec<u32> = mesh.indices().iter().flatten().copied().collect();
+            used.sort_unstable();
+            used.dedup();
+            let points: Vec<Point3<f64>> =
+                used.iter().map(|&i| mesh.vertices()[i as usize]).collect();
+            ConvexPolyhedron::from_convex_hull(&points)?
+        }
+    };
+    const TOL: f64 = 1e-9;
+    let aabb = mesh.local_aabb();
+    let size = (aabb.maxs - aabb.mins).norm();
+    let v = mesh.vertices();
+    let corners = shape.vertices_adj_to_face();
+    let on_surface = shape
+        .faces()
+        .iter()
+        .map(|f| {
+            if is_convex {
+                return true;
+            }
+            let n = f.normal.into_inner();
+            let first = f.first_vertex_or_edge as usize;
+            let poly: Vec<Point3<f64>> = corners[first..first + f.num_vertices_or_edges as usize]
+                .iter()
+                .map(|&i| shape.points()[i as usize])
+                .collect();
+            let b = n.dot(&poly[0].coords);
+            let face_area: f64 = (1..poly.len().saturating_sub(1))
+                .map(|i| n.dot(&(poly[i] - poly[0]).cross(&(poly[i + 1] - poly[0]))) / 2.0)
+                .sum();
+            let covered: f64 = mesh
+                .indices()
+                .iter()
+                .map(|t| tri_pts(v, t))
+                .filter(|p| p.iter().all(|q| (n.dot(&q.coords) - b).abs() <= TOL * size))
+                .map(|[p, q, r]| n.dot(&(q - p).cross(&(r - p))) / 2.0)
+                .filter(|a| *a > 0.0)
+                .sum();
+            face_area > 0.0 && (covered - face_area).abs() <= TOL * face_area
+        })
+        .collect();
+    Some(Hull { shape, on_surface, convex: is_convex })
 }
 
 /// The closed, outward-oriented `mesh` (enclosing `volume`) as a [`ConvexPolyhedron`], if it
