@@ -5,19 +5,36 @@
 //! The sequence is walked forward and back (ping-pong), so every call, wrap-around included, is
 //! one small step from the previous one.
 //!
+//! Further groups (figures in docs/readme-bench-clearance.md):
+//! - `clearance_query_phone`: one clearance query (a Barrett link near the phone), parry's mesh
+//!   query against the hull-certified GJK the phone gets by default;
+//! - `locate_barrett_phone_methods`: the locator, cold and warm, with each clearance method;
+//! - `scan_baseline`: the classic fixed-step scan (0.01 rad steps, then bisection) closing the
+//!   Barrett's fingers, against the locator;
+//! - `eval_barrett_phone`: a full evaluation (contacts, analysis, quality) of grasp 1;
+//! - `sphere_scaling`: the same hand closing on UV spheres of ≈1k, 10k and 100k triangles
+//!   (50 mm radius, in front of the palm): time per clearance query and per located grasp,
+//!   parry's mesh query against the tight-bound BVH traversal.
+//!
 //! `cargo bench --bench contacts`
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use grasp_opt::contact::clearance::{Clearance, Method};
 use grasp_opt::contact::locate::{
     locate, Configuration, ContactSearch, LocateOptions, LocatorState,
 };
+use grasp_opt::evaluate::evaluate;
+use grasp_opt::kinematics;
 use grasp_opt::model::grasp::GraspFile;
-use nalgebra::{Isometry3, Vector3};
+use grasp_opt::model::{Hand, Link, Object};
+use grasp_opt::quality::QualityOptions;
+use nalgebra::{Isometry3, Point3, Vector3};
+use parry3d_f64::shape::{TriMesh, TriMeshFlags};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 use std::path::Path;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 const STEPS: usize = 50;
 
@@ -93,5 +110,368 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+/// The classic closing: the finger's closing DOF steps 0.01 rad from its open limit until a
+/// moving link collides (clearance 0), then bisects between the last free and the colliding
+/// angle until the clearance lies in (0, threshold]. Returns the DOF value reached and the
+/// clearance queries made.
+fn scan_finger(
+    hand: &Hand,
+    object: &Object,
+    config: &Configuration,
+    chain: usize,
+    threshold: f64,
+) -> (f64, usize) {
+    const STEP: f64 = 0.01;
+    let c = &hand.chains[chain];
+    let closing = c.closing.expect("a closing finger");
+    let dof = &hand.dofs[closing.dof];
+    let (open, shut) =
+        if closing.direction > 0.0 { (dof.min, dof.max) } else { (dof.max, dof.min) };
+    let first = c.closing_joints()[0];
+    let moving: Vec<&Link> =
+        c.links.iter().filter(|l| l.joint.is_some_and(|j| j >= first)).collect();
+    let base = config.wrist * c.base;
+    let mut dofs = config.dofs.clone();
+    let mut clearance = Clearance::new(object);
+    let mut at = |v: f64, clearance: &mut Clearance| -> f64 {
+        dofs[closing.dof] = v;
+        let joints = &kinematics::joint_values(hand, &dofs)[chain];
+        let poses = kinematics::forward_chain(c, &base, joints);
+        moving
+            .iter()
+            .map(|l| {
+                let k = c.links.iter().position(|m| std::ptr::eq(m, *l)).unwrap_or(0);
+                clearance.of_link(l, &poses.links[k])
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let span = (shut - open).abs();
+    let mut free = 0.0;
+    loop {
+        let u = (free + STEP).min(span);
+        let d = at(open + closing.direction * u, &mut clearance);
+        if d > 0.0 && d <= threshold {
+            return (open + closing.direction * u, clearance.queries);
+        }
+        if d <= 0.0 {
+            let (mut lo, mut hi) = (free, u);
+            for _ in 0..60 {
+                let mid = (lo + hi) / 2.0;
+                let d = at(open + closing.direction * mid, &mut clearance);
+                if d > 0.0 && d <= threshold {
+                    return (open + closing.direction * mid, clearance.queries);
+                }
+                if d > threshold {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            return (open + closing.direction * lo, clearance.queries);
+        }
+        if u >= span {
+            return (shut, clearance.queries);
+        }
+        free = u;
+    }
+}
+
+/// Every link of the hand (palm first) at the located configuration of `config`.
+fn located_links<'h>(
+    hand: &'h Hand,
+    object: &Object,
+    config: &Configuration,
+    threshold: f64,
+) -> Vec<(&'h Link, Isometry3<f64>)> {
+    let o = LocateOptions { threshold, search: ContactSearch::Cold, ..LocateOptions::default() };
+    let l = locate(hand, object, config, &o, &mut LocatorState::default());
+    let poses = kinematics::forward(hand, &config.wrist, &l.joints);
+    let mut out = vec![(&hand.palm, poses.palm)];
+    for (c, chain) in hand.chains.iter().enumerate() {
+        for (k, link) in chain.links.iter().enumerate() {
+            out.push((link, poses.chains[c].links[k]));
+        }
+    }
+    out
+}
+
+/// Mean time of one clearance query over `links` with `method` (ns), best of a few rounds.
+fn query_ns(object: &Object, links: &[(&Link, Isometry3<f64>)], method: Method) -> f64 {
+    let rounds = 5;
+    let mut best = f64::INFINITY;
+    for _ in 0..rounds {
+        let mut c = Clearance::with_method(object, method);
+        let start = Instant::now();
+        let mut reps = 0;
+        while start.elapsed() < Duration::from_millis(200) || reps == 0 {
+            for (l, p) in links {
+                black_box(c.of_link(l, p));
+            }
+            reps += 1;
+        }
+        best = best.min(start.elapsed().as_secs_f64() * 1e9 / c.queries as f64);
+    }
+    best
+}
+
+fn group<'a>(
+    c: &'a mut Criterion,
+    name: &str,
+) -> criterion::BenchmarkGroup<'a, criterion::measurement::WallTime> {
+    let mut g = c.benchmark_group(name);
+    g.sample_size(10).measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
+    g
+}
+
+fn bench_methods(c: &mut Criterion) {
+    let grasp = load();
+    let seq = poses(&grasp);
+    let mut links = Vec::new();
+    for config in seq.iter().step_by(5) {
+        links.extend(located_links(&grasp.hand, &grasp.object, config, grasp.threshold));
+    }
+    let hull = grasp.object.hull.as_ref().expect("the phone's hull");
+    let certified = links
+        .iter()
+        .flat_map(|(l, p)| l.pieces.iter().map(move |pc| (p * pc.local, &pc.shape)))
+        .filter(|(p, s)| grasp_opt::contact::clearance::hull_distance(hull, p, s).is_some())
+        .count();
+    println!(
+        "phone: default clearance method {:?}; hull certifies {certified} of {} located link poses",
+        Method::auto(&grasp.object),
+        links.len()
+    );
+    let mesh_ns = query_ns(&grasp.object, &links, Method::Mesh);
+    let hull_ns = query_ns(&grasp.object, &links, Method::Hull);
+    let bvh_ns = query_ns(&grasp.object, &links, Method::Bvh);
+    println!(
+        "phone clearance query: mesh (parry) {mesh_ns:.0} ns, hull {hull_ns:.0} ns, bvh {bvh_ns:.0} ns; mesh/hull {:.2}",
+        mesh_ns / hull_ns
+    );
+    let mut g = group(c, "clearance_query_phone");
+    for (name, method) in [("mesh", Method::Mesh), ("hull", Method::Hull)] {
+        g.bench_function(name, |b| {
+            let mut cl = Clearance::with_method(&grasp.object, method);
+            let mut i = 0;
+            b.iter(|| {
+                let (l, p) = &links[i];
+                i = (i + 1) % links.len();
+                black_box(cl.of_link(l, p))
+            })
+        });
+    }
+    g.finish();
+
+    let mut g = group(c, "locate_barrett_phone_methods");
+    for (name, method) in [("mesh", Method::Mesh), ("hull", Method::Hull)] {
+        for search in [ContactSearch::Warm, ContactSearch::Cold] {
+            let o = options(&grasp, search);
+            g.bench_function(format!("{name}_{search:?}").to_lowercase(), |b| {
+                Method::force(Some(method));
+                let mut state = LocatorState::default();
+                let mut i = 0;
+                b.iter(|| {
+                    let l = locate(&grasp.hand, &grasp.object, &seq[i], &o, &mut state);
+                    i = (i + 1) % seq.len();
+                    black_box(l.queries)
+                });
+                Method::force(None);
+            });
+        }
+    }
+    g.finish();
+}
+
+fn bench_scan(c: &mut Criterion) {
+    let grasp = load();
+    let seq = poses(&grasp);
+    let closing: Vec<usize> =
+        (0..grasp.hand.chains.len()).filter(|&k| grasp.hand.chains[k].closing.is_some()).collect();
+    let (mut scan_q, mut worst) = (0, 0.0f64);
+    let cold = options(&grasp, ContactSearch::Cold);
+    for config in &seq {
+        let l = locate(&grasp.hand, &grasp.object, config, &cold, &mut LocatorState::default());
+        for &k in &closing {
+            let (v, q) = scan_finger(&grasp.hand, &grasp.object, config, k, grasp.threshold);
+            scan_q += q;
+            let dof = grasp.hand.chains[k].closing.expect("closing").dof;
+            let stopped = l.fingers.iter().any(|f| f.chain == k && f.stopped_by.len() == 1);
+            if stopped {
+                worst = worst.max((v - l.dofs[dof]).abs());
+            }
+        }
+    }
+    let per_finger = scan_q as f64 / (seq.len() * closing.len()) as f64;
+    let warm_q = queries_per_call(&grasp, &seq, ContactSearch::Warm);
+    let cold_q = queries_per_call(&grasp, &seq, ContactSearch::Cold);
+    println!(
+        "fixed-step scan: {per_finger:.1} clearance queries per finger, {:.1} per hand ({} fingers, palm not checked); locator per hand (palm and all fingers, breakaway): cold {cold_q:.1}, warm {warm_q:.1}; scan/cold {:.1}, scan/warm {:.1}; largest |scan − locator| on fingers stopped by one link: {worst:.2e} rad",
+        per_finger * closing.len() as f64,
+        closing.len(),
+        per_finger * closing.len() as f64 / cold_q,
+        per_finger * closing.len() as f64 / warm_q,
+    );
+    let mut g = group(c, "scan_baseline");
+    g.bench_function("scan_one_finger", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            let r = scan_finger(&grasp.hand, &grasp.object, &seq[i], closing[0], grasp.threshold);
+            i = (i + 1) % seq.len();
+            black_box(r)
+        })
+    });
+    g.bench_function("scan_all_fingers", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            for &k in &closing {
+                black_box(scan_finger(&grasp.hand, &grasp.object, &seq[i], k, grasp.threshold));
+            }
+            i = (i + 1) % seq.len();
+        })
+    });
+    g.finish();
+}
+
+fn bench_eval(c: &mut Criterion) {
+    let grasp = load();
+    let q = QualityOptions::default();
+    let e = evaluate(&grasp, &grasp.config, ContactSearch::Cold, &q, &mut LocatorState::default());
+    println!(
+        "eval grasp 1: {} contacts, force closure {}, ε {:.4}, v {:.4}; locate {:?}, quality {:?}",
+        e.contact_set.contacts.len(),
+        e.quality.force_closure,
+        e.quality.epsilon,
+        e.quality.volume,
+        e.locate_time,
+        e.quality_time
+    );
+    let mut g = group(c, "eval_barrett_phone");
+    g.bench_function("cold", |b| {
+        b.iter(|| {
+            let mut state = LocatorState::default();
+            black_box(evaluate(&grasp, &grasp.config, ContactSearch::Cold, &q, &mut state))
+        })
+    });
+    g.finish();
+}
+
+/// A UV sphere of `radius` about `centre`, outward triangles: 2·lon·(lat − 1) of them.
+fn uv_sphere(centre: Point3<f64>, radius: f64, lat: usize, lon: usize) -> TriMesh {
+    let mut v = vec![centre + Vector3::z() * radius];
+    for i in 1..lat {
+        let th = std::f64::consts::PI * i as f64 / lat as f64;
+        for j in 0..lon {
+            let ph = 2.0 * std::f64::consts::PI * j as f64 / lon as f64;
+            v.push(
+                centre + radius * Vector3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()),
+            );
+        }
+    }
+    v.push(centre - Vector3::z() * radius);
+    let ring = |i: usize, j: usize| (1 + (i - 1) * lon + j % lon) as u32;
+    let bottom = (v.len() - 1) as u32;
+    let mut t = Vec::new();
+    for j in 0..lon {
+        t.push([0, ring(1, j), ring(1, j + 1)]);
+        t.push([bottom, ring(lat - 1, j + 1), ring(lat - 1, j)]);
+    }
+    for i in 1..lat - 1 {
+        for j in 0..lon {
+            t.push([ring(i, j), ring(i + 1, j), ring(i + 1, j + 1)]);
+            t.push([ring(i, j), ring(i + 1, j + 1), ring(i, j + 1)]);
+        }
+    }
+    TriMesh::with_flags(v, t, TriMeshFlags::ORIENTED).expect("sphere mesh")
+}
+
+/// The sphere as an object in front of grasp 1's palm (its centre 53 mm along the approach
+/// direction), with no hull: the mesh paths are what is measured.
+fn sphere_object(grasp: &GraspFile, lat: usize, lon: usize) -> Object {
+    let radius = 0.05;
+    let centre = grasp.config.wrist * Point3::new(0.0, 0.0, radius + 0.003);
+    let mesh = uv_sphere(centre, radius, lat, lon);
+    Object {
+        name: format!("sphere-{}", mesh.indices().len()),
+        mesh,
+        hull: None,
+        volume: 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3),
+        center_of_mass: centre,
+        max_radius: radius,
+        ..grasp.object.clone()
+    }
+}
+
+fn bench_spheres(c: &mut Criterion) {
+    let grasp = load();
+    let cold = options(&grasp, ContactSearch::Cold);
+    let mut g = group(c, "sphere_scaling");
+    for (lat, lon) in [(16, 32), (50, 100), (158, 316)] {
+        let sphere = sphere_object(&grasp, lat, lon);
+        let n = sphere.triangles();
+        let links = located_links(&grasp.hand, &sphere, &grasp.config, grasp.threshold);
+        let mesh_ns = query_ns(&sphere, &links, Method::Mesh);
+        let bvh_ns = query_ns(&sphere, &links, Method::Bvh);
+        let mut per_grasp = Vec::new();
+        for method in [Method::Mesh, Method::Bvh] {
+            Method::force(Some(method));
+            let mut state = LocatorState::default();
+            let l = locate(&grasp.hand, &sphere, &grasp.config, &cold, &mut state);
+            let start = Instant::now();
+            let mut reps = 0;
+            while start.elapsed() < Duration::from_millis(500) || reps < 3 {
+                black_box(locate(
+                    &grasp.hand,
+                    &sphere,
+                    &grasp.config,
+                    &cold,
+                    &mut LocatorState::default(),
+                ));
+                reps += 1;
+            }
+            per_grasp.push((
+                start.elapsed().as_secs_f64() * 1e3 / reps as f64,
+                l.queries,
+                l.fingers.clone(),
+            ));
+        }
+        Method::force(None);
+        assert_eq!(per_grasp[0].2, per_grasp[1].2, "same outcome with either method");
+        println!(
+            "sphere {n} triangles ({:?} by default): clearance query mesh {:.1} µs, bvh {:.1} µs ({:.1}×); located grasp (cold, {} queries) mesh {:.2} ms, bvh {:.2} ms ({:.1}×)",
+            Method::auto(&sphere),
+            mesh_ns / 1e3,
+            bvh_ns / 1e3,
+            mesh_ns / bvh_ns,
+            per_grasp[1].1,
+            per_grasp[0].0,
+            per_grasp[1].0,
+            per_grasp[0].0 / per_grasp[1].0
+        );
+        for (name, method) in [("mesh", Method::Mesh), ("bvh", Method::Bvh)] {
+            g.bench_function(format!("query_{name}_{n}"), |b| {
+                let mut cl = Clearance::with_method(&sphere, method);
+                let mut i = 0;
+                b.iter(|| {
+                    let (l, p) = &links[i];
+                    i = (i + 1) % links.len();
+                    black_box(cl.of_link(l, p))
+                })
+            });
+        }
+        g.bench_function(format!("locate_cold_{n}"), |b| {
+            b.iter(|| {
+                black_box(locate(
+                    &grasp.hand,
+                    &sphere,
+                    &grasp.config,
+                    &cold,
+                    &mut LocatorState::default(),
+                ))
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_methods, bench_scan, bench_eval, bench_spheres);
 criterion_main!(benches);
