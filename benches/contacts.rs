@@ -214,6 +214,17 @@ fn query_ns(object: &Object, links: &[(&Link, Isometry3<f64>)], method: Method) 
     best
 }
 
+/// The phone's convex hull as a (convex) object.
+fn phone_hull(phone: &Object) -> Object {
+    let shape = phone.hull.as_ref().expect("the phone's hull").shape.clone();
+    let (v, t) = shape.to_trimesh();
+    let volume = parry3d_f64::shape::Shape::mass_properties(&shape, 1.0).mass();
+    let mesh = TriMesh::with_flags(v, t, TriMeshFlags::ORIENTED).expect("hull mesh");
+    let hull = grasp_opt::model::object::hull_of(&mesh, volume);
+    assert!(hull.as_ref().is_some_and(|h| h.convex));
+    Object { name: "phone hull".into(), mesh, hull, volume, ..phone.clone() }
+}
+
 fn group<'a>(
     c: &'a mut Criterion,
     name: &str,
@@ -241,6 +252,13 @@ fn bench_methods(c: &mut Criterion) {
         Method::auto(&grasp.object),
         links.len()
     );
+    let hull_object = phone_hull(&grasp.object);
+    let convex_mesh_ns = query_ns(&hull_object, &links, Method::Mesh);
+    let convex_ns = query_ns(&hull_object, &links, Method::Convex);
+    println!(
+        "phone's convex hull as the object: mesh (parry) {convex_mesh_ns:.0} ns, convex GJK {convex_ns:.0} ns per query; mesh/convex {:.2}",
+        convex_mesh_ns / convex_ns
+    );
     let mesh_ns = query_ns(&grasp.object, &links, Method::Mesh);
     let hull_ns = query_ns(&grasp.object, &links, Method::Hull);
     let bvh_ns = query_ns(&grasp.object, &links, Method::Bvh);
@@ -249,7 +267,7 @@ fn bench_methods(c: &mut Criterion) {
         mesh_ns / hull_ns
     );
     let mut g = group(c, "clearance_query_phone");
-    for (name, method) in [("mesh", Method::Mesh), ("hull", Method::Hull)] {
+    for (name, method) in [("mesh", Method::Mesh), ("hull", Method::Hull), ("bvh", Method::Bvh)] {
         g.bench_function(name, |b| {
             let mut cl = Clearance::with_method(&grasp.object, method);
             let mut i = 0;
@@ -263,7 +281,7 @@ fn bench_methods(c: &mut Criterion) {
     g.finish();
 
     let mut g = group(c, "locate_barrett_phone_methods");
-    for (name, method) in [("mesh", Method::Mesh), ("hull", Method::Hull)] {
+    for (name, method) in [("mesh", Method::Mesh), ("hull", Method::Hull), ("bvh", Method::Bvh)] {
         for search in [ContactSearch::Warm, ContactSearch::Cold] {
             let o = options(&grasp, search);
             g.bench_function(format!("{name}_{search:?}").to_lowercase(), |b| {
@@ -289,23 +307,32 @@ fn bench_scan(c: &mut Criterion) {
         (0..grasp.hand.chains.len()).filter(|&k| grasp.hand.chains[k].closing.is_some()).collect();
     let (mut scan_q, mut worst) = (0, 0.0f64);
     let cold = options(&grasp, ContactSearch::Cold);
-    for config in &seq {
+    for (i, config) in seq.iter().enumerate() {
         let l = locate(&grasp.hand, &grasp.object, config, &cold, &mut LocatorState::default());
         for &k in &closing {
             let (v, q) = scan_finger(&grasp.hand, &grasp.object, config, k, grasp.threshold);
-            scan_q += q;
-            let dof = grasp.hand.chains[k].closing.expect("closing").dof;
-            let stopped = l.fingers.iter().any(|f| f.chain == k && f.stopped_by.len() == 1);
-            if stopped {
-                worst = worst.max((v - l.dofs[dof]).abs());
+            if i == 0 {
+                let f = l.fingers.iter().find(|f| f.chain == k);
+                let dof = grasp.hand.chains[k].closing.expect("closing").dof;
+                println!(
+                    "finger {k}: scan stops at {v:.4} rad after {q} queries; locator {:.4} rad, joints {:?}, {f:?}",
+                    l.dofs[dof], l.joints[k]
+                );
             }
+            scan_q += q;
+            // The scan has no breakaway: compare with the locator's first stop (where the
+            // proximal joint stayed).
+            let chain = &grasp.hand.chains[k];
+            let j = &chain.joints[chain.closing_joints()[0]];
+            let first_stop = (l.joints[k][chain.closing_joints()[0]] - j.offset) / j.ratio;
+            worst = worst.max((v - first_stop).abs());
         }
     }
     let per_finger = scan_q as f64 / (seq.len() * closing.len()) as f64;
     let warm_q = queries_per_call(&grasp, &seq, ContactSearch::Warm);
     let cold_q = queries_per_call(&grasp, &seq, ContactSearch::Cold);
     println!(
-        "fixed-step scan: {per_finger:.1} clearance queries per finger, {:.1} per hand ({} fingers, palm not checked); locator per hand (palm and all fingers, breakaway): cold {cold_q:.1}, warm {warm_q:.1}; scan/cold {:.1}, scan/warm {:.1}; largest |scan − locator| on fingers stopped by one link: {worst:.2e} rad",
+        "fixed-step scan: {per_finger:.1} clearance queries per finger, {:.1} per hand ({} fingers, palm not checked); locator per hand (palm and all fingers, breakaway): cold {cold_q:.1}, warm {warm_q:.1}; scan/cold {:.1}, scan/warm {:.1}; largest |scan − locator's first stop| {worst:.2e} rad",
         per_finger * closing.len() as f64,
         closing.len(),
         per_finger * closing.len() as f64 / cold_q,

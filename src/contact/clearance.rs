@@ -12,7 +12,7 @@
 //!   GJK closest point on the hull; when it lies on a hull face that the mesh covers
 //!   ([`Hull::on_surface`]) the hull distance is the mesh distance (the mesh's solid lies in the
 //!   hull and touches it there); otherwise (overlap, or the closest point on a face bridging a
-//!   concavity) parry's mesh query as in [`Method::Mesh`];
+//!   concavity) the traversal of [`Method::Bvh`];
 //! - [`Method::Bvh`]: the mesh's BVH traversed closest-first with a tight lower bound per node
 //!   (the larger of the separations along the world axes, along the piece's own axes, and from
 //!   the piece's bounding sphere), then a cheap per-triangle bound before each triangle–piece
@@ -27,10 +27,6 @@ use parry3d_f64::partitioning::BvhNode;
 use parry3d_f64::query::{self, ClosestPoints};
 use parry3d_f64::shape::{ConvexPolyhedron, Shape, TriMesh};
 
-/// Meshes with more triangles than this use [`Method::Bvh`] (unless convex and small enough for
-/// [`Method::Convex`]).
-pub const LARGE_MESH: usize = 2000;
-
 /// Convex objects whose hull has at most this many vertices use [`Method::Convex`] (GJK's
 /// support function scans every vertex).
 pub const MAX_CONVEX_VERTICES: usize = 1000;
@@ -43,7 +39,7 @@ pub enum Method {
     /// Convex–convex GJK against the hull of a convex object ([`Hull::convex`]).
     Convex,
     /// GJK against the hull of a non-convex object where it certifies the mesh distance, else
-    /// [`Method::Mesh`].
+    /// [`Method::Bvh`].
     Hull,
     /// Closest-first BVH traversal with tight node bounds ([`mesh_distance`]).
     Bvh,
@@ -54,8 +50,9 @@ static FORCED: AtomicU8 = AtomicU8::new(0);
 
 impl Method {
     /// The fastest method for `object`: [`Method::Convex`] for a convex object with a small
-    /// hull, [`Method::Bvh`] for a mesh of more than [`LARGE_MESH`] triangles, else
-    /// [`Method::Mesh`]. A method forced with [`Method::force`] wins where the object allows it.
+    /// hull, [`Method::Hull`] for a non-convex one with a small hull, else [`Method::Bvh`]
+    /// (faster than [`Method::Mesh`] at every size measured, from the 44-triangle phone up;
+    /// docs/readme-bench-clearance.md). A method forced with [`Method::force`] wins where the object allows it.
     pub fn auto(object: &Object) -> Method {
         let forced = match FORCED.load(Ordering::Relaxed) {
             1 => Some(Method::Mesh),
@@ -68,8 +65,7 @@ impl Method {
         let automatic = match hull {
             Some(h) if h.convex => Method::Convex,
             Some(_) => Method::Hull,
-            None if object.triangles() > LARGE_MESH => Method::Bvh,
-            None => Method::Mesh,
+            None => Method::Bvh,
         };
         match forced {
             Some(m) => Method::allowed(m, object),
@@ -143,7 +139,7 @@ impl<'a> Clearance<'a> {
                 }
                 (Method::Hull, Some(h)) => match hull_distance(h, &piece_pose, &piece.shape) {
                     Some(d) => d,
-                    None => parry_distance(&self.object.mesh, &piece_pose, &piece.shape),
+                    None => mesh_distance(&self.object.mesh, &piece_pose, &piece.shape, best),
                 },
                 _ => parry_distance(&self.object.mesh, &piece_pose, &piece.shape),
             };
@@ -253,6 +249,8 @@ struct Bounds {
     /// Its bounding sphere (centre of the box above, radius).
     centre: Vector3<f64>,
     radius: f64,
+    /// Its vertices in the mesh frame.
+    world: Vec<Vector3<f64>>,
 }
 
 impl Bounds {
@@ -285,7 +283,7 @@ impl Bounds {
             lo[k] = llo[k] + shift;
             hi[k] = lhi[k] + shift;
         }
-        Bounds { axes, lo, hi, mins, maxs, centre, radius }
+        Bounds { axes, lo, hi, mins, maxs, centre, radius, world }
     }
 
     /// A lower bound on the distance from the piece to the box [`mins`, `maxs`]: the largest of
@@ -309,9 +307,27 @@ impl Bounds {
         world.max(own).sqrt().max(sphere)
     }
 
-    /// A lower bound on the distance from the piece to the triangle `t`: its separation along
-    /// the piece's axes (the triangle's own extent, tighter than its box).
+    /// A lower bound on the distance from the piece to the triangle `t`: the larger of its
+    /// separation along the piece's axes (the triangle's own extent, tighter than its box) and
+    /// along the triangle's normal.
     fn to_triangle(&self, t: &[Point3<f64>; 3]) -> f64 {
+        let own = self.along_own_axes(t);
+        let n = (t[1] - t[0]).cross(&(t[2] - t[0]));
+        let len = n.norm();
+        if len <= 0.0 {
+            return own;
+        }
+        let n = n / len;
+        let c = n.dot(&t[0].coords);
+        let (lo, hi) = self.world.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), w| {
+            let x = n.dot(w);
+            (lo.min(x), hi.max(x))
+        });
+        own.max(lo - c).max(c - hi)
+    }
+
+    /// The separation of the triangle `t` from the piece along the piece's axes.
+    fn along_own_axes(&self, t: &[Point3<f64>; 3]) -> f64 {
         let mut own = 0.0;
         for k in 0..3 {
             let a = &self.axes[k];
@@ -482,6 +498,8 @@ mod tests {
     fn hull_path_matches_the_mesh() {
         let phone = load("phone.toml");
         compare(&phone, Method::Mesh, Method::Hull, 3000);
+        compare(&phone, Method::Mesh, Method::Bvh, 3000);
+        compare(&load("bracket.toml"), Method::Mesh, Method::Bvh, 2000);
         let l = link();
         let certified = poses(&phone.mesh, 3000, 11)
             .iter()
