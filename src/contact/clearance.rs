@@ -105,7 +105,13 @@ pub struct Clearance<'a> {
     method: Method,
     /// Distance queries made so far (one per convex piece queried).
     pub queries: usize,
+    /// [`Method::Hull`]: per piece (by address), how many queries in a row the hull did not
+    /// certify; such a piece tries the hull again only every [`HULL_RETRY`]th query.
+    misses: Vec<(usize, u32)>,
 }
+
+/// A piece the hull failed to certify tries it again every this many queries.
+const HULL_RETRY: u32 = 4;
 
 impl<'a> Clearance<'a> {
     /// A counter at zero for `object`, with the method [`Method::auto`] picks.
@@ -116,7 +122,12 @@ impl<'a> Clearance<'a> {
     /// A counter at zero for `object` using `method` ([`Method::Convex`] and [`Method::Hull`]
     /// fall back to [`Method::Mesh`] for an object that does not allow them).
     pub fn with_method(object: &'a Object, method: Method) -> Self {
-        Clearance { object, method: Method::allowed(method, object), queries: 0 }
+        Clearance {
+            object,
+            method: Method::allowed(method, object),
+            queries: 0,
+            misses: Vec::new(),
+        }
     }
 
     /// The method in use.
@@ -137,10 +148,32 @@ impl<'a> Clearance<'a> {
                 (Method::Bvh, _) => {
                     mesh_distance(&self.object.mesh, &piece_pose, &piece.shape, best)
                 }
-                (Method::Hull, Some(h)) => match hull_distance(h, &piece_pose, &piece.shape) {
-                    Some(d) => d,
-                    None => mesh_distance(&self.object.mesh, &piece_pose, &piece.shape, best),
-                },
+                (Method::Hull, Some(h)) => {
+                    let key = &piece.shape as *const ConvexPolyhedron as usize;
+                    let slot = match self.misses.iter().position(|m| m.0 == key) {
+                        Some(i) => i,
+                        None => {
+                            self.misses.push((key, 0));
+                            self.misses.len() - 1
+                        }
+                    };
+                    let misses = &mut self.misses[slot].1;
+                    let certified = if *misses % HULL_RETRY == 0 {
+                        hull_distance(h, &piece_pose, &piece.shape)
+                    } else {
+                        None
+                    };
+                    match certified {
+                        Some(d) => {
+                            *misses = 0;
+                            d
+                        }
+                        None => {
+                            *misses += 1;
+                            mesh_distance(&self.object.mesh, &piece_pose, &piece.shape, best)
+                        }
+                    }
+                }
                 _ => parry_distance(&self.object.mesh, &piece_pose, &piece.shape),
             };
             best = best.min(d);
@@ -513,6 +546,27 @@ mod tests {
             })
             .count();
         assert!(certified > 1000, "{certified} of 3000 certified by the hull");
+    }
+
+    #[test]
+    fn a_reused_hull_counter_matches_the_mesh() {
+        // One counter over a slow walk, so the skipped hull tries (`misses`) are exercised.
+        let phone = load("phone.toml");
+        let l = link();
+        let mut hull = Clearance::new(&phone);
+        assert_eq!(hull.method(), Method::Hull);
+        let start = Isometry3::new(Vector3::new(0.0, -0.12, 0.0), Vector3::new(0.2, 0.1, 0.0));
+        for i in 0..3000 {
+            let s = i as f64 / 3000.0;
+            let pose = Isometry3::new(
+                Vector3::new(0.0, 0.24 * s, 0.05 * (9.0 * s).sin()),
+                Vector3::new(0.0, 0.0, 3.0 * s),
+            ) * start;
+            let d = hull.of_link(&l, &pose);
+            let e = Clearance::with_method(&phone, Method::Mesh).of_link(&l, &pose);
+            assert!((d - e).abs() <= 1e-9, "step {i}: {d} vs {e}");
+        }
+        assert_eq!(hull.queries, 3000);
     }
 
     #[test]
