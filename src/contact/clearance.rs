@@ -1,6 +1,6 @@
 //! Clearance queries: the separation between a link and the object, counted.
 //!
-//! Three ways to answer the same query (the exact Euclidean distance between a convex piece and
+//! Four ways to answer the same query (the exact Euclidean distance between a convex piece and
 //! the object's surface, 0 when they overlap), picked per object by [`Method::auto`]:
 //! - [`Method::Mesh`]: parry's `query::distance` against the triangle mesh. Its BVH traversal
 //!   bounds each node by the distance to the piece's axis-aligned box in the mesh frame, loose
@@ -13,10 +13,12 @@
 //!   ([`Hull::on_surface`]) the hull distance is the mesh distance (the mesh's solid lies in the
 //!   hull and touches it there); otherwise (overlap, or the closest point on a face bridging a
 //!   concavity) the traversal of [`Method::Bvh`];
-//! - [`Method::Bvh`]: the mesh's BVH traversed closest-first with a tight lower bound per node
-//!   (the larger of the separations along the world axes, along the piece's own axes, and from
-//!   the piece's bounding sphere), then a cheap per-triangle bound before each triangle–piece
-//!   GJK: the large-mesh path ([`mesh_distance`]).
+//! - [`Method::Bvh`]: the mesh's BVH traversed depth first, closer child first, with a tight
+//!   lower bound per node (the larger of the separations along the world axes, along the
+//!   piece's own axes, and from the piece's bounding sphere), then a cheap per-triangle bound
+//!   (the piece's axes, the triangle's normal) before each triangle–piece GJK
+//!   ([`mesh_distance`]): the default for meshes, faster than [`Method::Mesh`] from 44
+//!   triangles up and by 70× at 100k (docs/readme-bench-clearance.md).
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
@@ -204,7 +206,8 @@ fn parry_distance(mesh: &TriMesh, pose: &Isometry3<f64>, piece: &ConvexPolyhedro
 
 /// The distance between `piece` at `pose` and the mesh whose hull is `hull`, when the hull
 /// certifies it: the piece is clear of the hull and the closest point of the hull lies on a
-/// face that the mesh covers. `None` otherwise.
+/// face that the mesh covers (in its plane and inside its polygon, within 1e-9 of the hull's
+/// size). `None` otherwise.
 pub fn hull_distance(hull: &Hull, pose: &Isometry3<f64>, piece: &ConvexPolyhedron) -> Option<f64> {
     let ClosestPoints::WithinMargin(on_hull, on_piece) =
         query::closest_points(&Isometry3::identity(), &hull.shape, pose, piece, f64::INFINITY)
@@ -221,10 +224,15 @@ pub fn hull_distance(hull: &Hull, pose: &Isometry3<f64>, piece: &ConvexPolyhedro
     let aabb = shape.local_aabb();
     let tol = 1e-9 * (aabb.maxs - aabb.mins).norm();
     let certified = shape.faces().iter().zip(&hull.on_surface).any(|(f, &on)| {
-        on && {
-            let corner = shape.points()[corners[f.first_vertex_or_edge as usize] as usize];
-            f.normal.dot(&(on_hull - corner)).abs() <= tol
-        }
+        let first = f.first_vertex_or_edge as usize;
+        let ring = &corners[first..first + f.num_vertices_or_edges as usize];
+        let corner = |k: usize| shape.points()[ring[k % ring.len()] as usize];
+        on && f.normal.dot(&(on_hull - corner(0))).abs() <= tol
+            && (0..ring.len()).all(|k| {
+                let (a, b) = (corner(k), corner(k + 1));
+                let edge = b - a;
+                f.normal.dot(&edge.cross(&(on_hull - a))) >= -tol * edge.norm()
+            })
     });
     certified.then_some(d)
 }
