@@ -99,8 +99,8 @@ fn grasp_tau0_slice_lies_inside_the_force_shadow() {
     for v in &tau0.vertices {
         let worst =
             shadow.facets().iter().map(|f| f.normal.dot(v) - f.offset).fold(f64::MIN, f64::max);
-        // 1e-8: the slice of a 16-contact grasp has ~1000 vertices, each from a 3x3 solve.
         assert!(
+            // A slice vertex solves three near-parallel planes: 1e-8 of a wrench scale of 1.4.
             shadow.contains(v, 1e-8),
             "{v} outside the shadow by {worst:e} ({} vertices)",
             tau0.vertices.len()

@@ -315,7 +315,9 @@ pub fn intersect_halfspaces(
         }
         hs.push((n / len, b / len));
     }
-    // Simplicial facets of one flat 6-D facet give the same 3-D halfspace: keep one of each.
+    // Simplicial facets of one flat 6-D facet give the same 3-D halfspace: keep one of each, the
+    // tightest (sorting by offset first), so merging never loosens the slice.
+    hs.sort_by(|a, c| a.1.total_cmp(&c.1));
     let mut seen = std::collections::HashSet::new();
     hs.retain(|(n, b)| {
         let q = |x: f64| (x * 1e8).round() as i64;
