@@ -23,7 +23,7 @@ pub struct StartArgs {
     /// search follows the signed distance to the wrench-space boundary.
     #[arg(long, value_enum)]
     pub objective: Option<ObjectiveKind>,
-    /// Contact search: warm reuses the previous pose's clearance samples; cold starts afresh.
+    /// Contact search: warm reuses the clearance samples of the last poses; cold starts afresh.
     #[arg(long, value_enum, default_value_t = ContactSearch::Warm)]
     pub contact_search: ContactSearch,
     /// Evaluation budget [default: the start file's, else 400].

@@ -27,11 +27,14 @@
 //! joints alone until they touch (the Barrett distal link after its proximal link is blocked).
 //!
 //! # Warm start
-//! With [`ContactSearch::Warm`], each stage keeps its clearance samples. On the next call the
-//! samples' margins are lowered by how far any point of each link can have moved (from the change
-//! of wrist pose, of the fixed DOFs, and of the joints frozen by breakaway), and the samples whose
-//! lowered certificates still overlap certify the start of the sweep without a query. The search
-//! resumes where the certificates end, with the previous stop's slope as its first secant guess.
+//! With [`ContactSearch::Warm`], each stage keeps its clearance samples, each with the
+//! configuration it was measured in, for the last [`HISTORY`] calls. On the next call every
+//! sample's margin is lowered by how far any point of each link can have moved since it was
+//! measured (from the change of wrist pose, of the fixed DOFs, and of the joints frozen by
+//! breakaway), and the samples whose lowered certificates still overlap certify the start of the
+//! sweep without a query (only the samples that extend the certified part are kept). The search
+//! resumes where the certificates end, probing first where the nearest earlier search stopped,
+//! with its slope as the first secant guess.
 //! The certified part is free of contact in the new pose, so the result is the cold search's
 //! result: the first crossing of the threshold.
 
@@ -60,7 +63,7 @@ pub const MAX_STAGE_SAMPLES: usize = 200;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ContactSearch {
-    /// Reuse the previous call's clearance samples (same answer, fewer queries).
+    /// Reuse the clearance samples of the last calls (same answer, fewer queries).
     #[default]
     Warm,
     /// Search every finger from its open limit.

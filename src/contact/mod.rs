@@ -8,6 +8,6 @@ pub mod locate;
 pub use locate::{locate, Configuration, ContactSearch, LocateOptions, Located, LocatorState};
 
 #[cfg(test)]
-mod fixtures;
+mod test_fixtures;
 #[cfg(test)]
-mod locate_tests;
+mod test_locate;

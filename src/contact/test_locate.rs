@@ -1,6 +1,6 @@
 //! Tests of the contact locator on synthetic hands with known answers.
 
-use super::fixtures::*;
+use super::test_fixtures::*;
 use super::locate::*;
 use nalgebra::{Isometry3, Vector3};
 use rand::{Rng, SeedableRng};
