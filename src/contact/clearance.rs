@@ -415,7 +415,7 @@ pub fn mesh_distance(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::contact::fixtures::cuboid;
+    use crate::contact::test_fixtures::cuboid;
     use crate::model::ConvexPiece;
     use nalgebra::Vector3;
     use parry3d_f64::shape::TriMeshFlags;
@@ -524,7 +524,7 @@ mod tests {
         assert_eq!(Method::auto(&load("box.toml")), Method::Convex);
         assert_eq!(Method::auto(&phone_hull()), Method::Convex);
         assert_eq!(Clearance::with_method(&phone, Method::Convex).method(), Method::Mesh);
-        let fixture = crate::contact::fixtures::box_object([0.0; 3], [0.1, 0.05, 0.02]);
+        let fixture = crate::contact::test_fixtures::box_object([0.0; 3], [0.1, 0.05, 0.02]);
         assert!(fixture.hull.expect("hull").convex);
     }
 
@@ -579,7 +579,7 @@ mod tests {
 
     #[test]
     fn a_piece_wholly_inside_gets_its_depth() {
-        let o = crate::contact::fixtures::box_object([-0.1; 3], [0.1; 3]);
+        let o = crate::contact::test_fixtures::box_object([-0.1; 3], [0.1; 3]);
         let l = link();
         let pose = Isometry3::new(Vector3::new(-0.02, 0.03, 0.01), Vector3::new(0.3, 0.2, 0.1));
         let mut mesh = Clearance::with_method(&o, Method::Mesh);
