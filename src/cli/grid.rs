@@ -6,6 +6,7 @@ use crate::contact::locate::{Configuration, ContactSearch, LocatorState};
 use crate::evaluate::evaluate;
 use crate::model::grasp::GraspFile;
 use crate::optimise::objective::GraspProblem;
+use crate::optimise::objective::{shown_unit, shown_value};
 use crate::quality::QualityOptions;
 use crate::{Error, Result};
 use rayon::prelude::*;
@@ -189,23 +190,6 @@ pub fn to_csv(grid: &Grid) -> String {
     out
 }
 
-/// A coordinate value for people: mm for translations, degrees for rotations.
-fn shown(name: &str, v: f64) -> f64 {
-    if name.starts_with('r') {
-        v.to_degrees()
-    } else {
-        v * 1e3
-    }
-}
-
-fn unit(name: &str) -> &'static str {
-    if name.starts_with('r') {
-        "deg"
-    } else {
-        "mm"
-    }
-}
-
 /// Runs `grasp-opt grid`.
 pub fn run(args: &GridArgs) -> Result<()> {
     let range = args.range.unwrap_or(6.0 * args.step);
@@ -272,12 +256,12 @@ fn to_text(grasp: &GraspFile, grid: &Grid, path: &Path, elapsed: f64) -> String 
         grasp.object.name
     );
     for v in &grid.vary {
-        let _ = write!(out, "{:>9}", format!("{v} {}", unit(v)));
+        let _ = write!(out, "{:>9}", format!("{v} {}", shown_unit(v)));
     }
     let _ = writeln!(out, "  feasible  closure  epsilon   volume  contacts");
     for p in &grid.points {
         for (name, v) in grid.vary.iter().zip(&p.offset) {
-            let _ = write!(out, "{:>9.2}", shown(name, *v));
+            let _ = write!(out, "{:>9.2}", shown_value(name, *v));
         }
         if p.feasible {
             let _ = writeln!(
@@ -311,7 +295,7 @@ fn to_text(grasp: &GraspFile, grid: &Grid, path: &Path, elapsed: f64) -> String 
                 .vary
                 .iter()
                 .zip(&p.offset)
-                .map(|(n, v)| format!("{n} = {:+.2} {}", shown(n, *v), unit(n)))
+                .map(|(n, v)| format!("{n} = {:+.2} {}", shown_value(n, *v), shown_unit(n)))
                 .collect();
             let _ = writeln!(
                 out,

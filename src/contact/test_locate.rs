@@ -1,7 +1,7 @@
 //! Tests of the contact locator on synthetic hands with known answers.
 
-use super::test_fixtures::*;
 use super::locate::*;
+use super::test_fixtures::*;
 use nalgebra::{Isometry3, Vector3};
 use rand::{Rng, SeedableRng};
 

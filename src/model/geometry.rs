@@ -247,6 +247,42 @@ pub fn solid_hull(points: &[Point3<f64>]) -> Option<ConvexPolyhedron> {
     ConvexPolyhedron::from_convex_mesh(v, &t)
 }
 
+/// A UV sphere of `radius` about `centre` with `lat` latitude bands and `lon` longitudes:
+/// vertices and outward-oriented triangles, 2·lon·(lat − 1) of them (a test and benchmark mesh
+/// of any size).
+pub fn uv_sphere(
+    centre: Point3<f64>,
+    radius: f64,
+    lat: usize,
+    lon: usize,
+) -> (Vec<Point3<f64>>, Vec<[u32; 3]>) {
+    let mut v = vec![centre + Vector3::z() * radius];
+    for i in 1..lat {
+        let th = std::f64::consts::PI * i as f64 / lat as f64;
+        for j in 0..lon {
+            let ph = 2.0 * std::f64::consts::PI * j as f64 / lon as f64;
+            v.push(
+                centre + radius * Vector3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()),
+            );
+        }
+    }
+    v.push(centre - Vector3::z() * radius);
+    let ring = |i: usize, j: usize| (1 + (i - 1) * lon + j % lon) as u32;
+    let bottom = (v.len() - 1) as u32;
+    let mut t = Vec::new();
+    for j in 0..lon {
+        t.push([0, ring(1, j), ring(1, j + 1)]);
+        t.push([bottom, ring(lat - 1, j + 1), ring(lat - 1, j)]);
+    }
+    for i in 1..lat - 1 {
+        for j in 0..lon {
+            t.push([ring(i, j), ring(i + 1, j), ring(i + 1, j + 1)]);
+            t.push([ring(i, j), ring(i + 1, j + 1), ring(i, j + 1)]);
+        }
+    }
+    (v, t)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

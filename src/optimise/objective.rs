@@ -147,3 +147,22 @@ impl GraspProblem<'_> {
         }
     }
 }
+
+/// A variable's value for people: mm for translations (`x`, `y`, `z`), degrees for rotations
+/// (`rx`, `ry`, `rz`).
+pub fn shown_value(name: &str, v: f64) -> f64 {
+    if name.starts_with('r') {
+        v.to_degrees()
+    } else {
+        v * 1e3
+    }
+}
+
+/// The unit of [`shown_value`].
+pub fn shown_unit(name: &str) -> &'static str {
+    if name.starts_with('r') {
+        "deg"
+    } else {
+        "mm"
+    }
+}

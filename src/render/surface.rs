@@ -4,6 +4,7 @@
 
 use super::scene::{render_panels, Label, Part, Scene, Segment, View};
 use super::{draw_error, register_font, Picture, FONT_FAMILY};
+use crate::optimise::objective::{shown_unit, shown_value};
 use crate::{Error, Result};
 use nalgebra::{Point3, Vector3};
 use plotters::prelude::*;
@@ -107,23 +108,6 @@ impl GridTable {
     }
 }
 
-/// A coordinate value for people: mm for translations, degrees for rotations.
-fn shown(name: &str, v: f64) -> f64 {
-    if name.starts_with('r') {
-        v.to_degrees()
-    } else {
-        v * 1e3
-    }
-}
-
-fn unit(name: &str) -> &'static str {
-    if name.starts_with('r') {
-        "deg"
-    } else {
-        "mm"
-    }
-}
-
 /// A viridis-like colour map, t in [0, 1].
 pub fn colour_map(t: f64) -> RGBColor {
     const STOPS: [[f64; 3]; 5] = [
@@ -169,7 +153,8 @@ fn draw_surface(
         let (upper, footer) = root.split_vertically(size.1.saturating_sub(24));
         let (main, bar) = upper.split_horizontally(size.0.saturating_sub(90));
         let range = |k: usize| {
-            let v: Vec<f64> = table.rows.iter().map(|r| shown(&names[k], r.offset[k])).collect();
+            let v: Vec<f64> =
+                table.rows.iter().map(|r| shown_value(&names[k], r.offset[k])).collect();
             let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let mut uniq = v.clone();
@@ -183,7 +168,7 @@ fn draw_surface(
             let at: Vec<String> = names
                 .iter()
                 .zip(&r.offset)
-                .map(|(n, v)| format!("{n} = {:+.1} {}", shown(n, *v), unit(n)))
+                .map(|(n, v)| format!("{n} = {:+.1} {}", shown_value(n, *v), shown_unit(n)))
                 .collect();
             format!("best ε = {:.4} (v = {:.4}) at {}", r.epsilon, r.volume, at.join(", "))
         });
@@ -202,15 +187,15 @@ fn draw_surface(
             chart
                 .configure_mesh()
                 .disable_mesh()
-                .x_desc(format!("{} offset ({})", names[0], unit(&names[0])))
-                .y_desc(format!("{} offset ({})", names[1], unit(&names[1])))
+                .x_desc(format!("{} offset ({})", names[0], shown_unit(&names[0])))
+                .y_desc(format!("{} offset ({})", names[1], shown_unit(&names[1])))
                 .label_style((FONT_FAMILY, 12))
                 .draw()
                 .map_err(draw_error)?;
             chart
                 .draw_series(table.rows.iter().map(|r| {
-                    let x = shown(&names[0], r.offset[0]);
-                    let y = shown(&names[1], r.offset[1]);
+                    let x = shown_value(&names[0], r.offset[0]);
+                    let y = shown_value(&names[1], r.offset[1]);
                     let colour = if !r.feasible {
                         RGBColor(200, 200, 200)
                     } else if e_max > 0.0 {
@@ -226,7 +211,7 @@ fn draw_surface(
                 .map_err(draw_error)?;
             if let Some(b) = best {
                 let r = &table.rows[b];
-                let p = (shown(&names[0], r.offset[0]), shown(&names[1], r.offset[1]));
+                let p = (shown_value(&names[0], r.offset[0]), shown_value(&names[1], r.offset[1]));
                 chart
                     .draw_series([
                         Circle::new(p, 9, RED.stroke_width(3)),
@@ -245,13 +230,16 @@ fn draw_surface(
                 .map_err(draw_error)?;
             chart
                 .configure_mesh()
-                .x_desc(format!("{} offset ({})", names[0], unit(&names[0])))
+                .x_desc(format!("{} offset ({})", names[0], shown_unit(&names[0])))
                 .y_desc("ε")
                 .label_style((FONT_FAMILY, 12))
                 .draw()
                 .map_err(draw_error)?;
-            let mut pts: Vec<(f64, f64)> =
-                table.rows.iter().map(|r| (shown(&names[0], r.offset[0]), r.epsilon)).collect();
+            let mut pts: Vec<(f64, f64)> = table
+                .rows
+                .iter()
+                .map(|r| (shown_value(&names[0], r.offset[0]), r.epsilon))
+                .collect();
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
             chart
                 .draw_series(std::iter::once(PathElement::new(pts.clone(), BLUE.stroke_width(2))))
@@ -259,14 +247,14 @@ fn draw_surface(
             chart
                 .draw_series(table.rows.iter().map(|r| {
                     let c = if r.feasible { BLUE } else { RGBColor(160, 160, 160) };
-                    Circle::new((shown(&names[0], r.offset[0]), r.epsilon), 3, c.filled())
+                    Circle::new((shown_value(&names[0], r.offset[0]), r.epsilon), 3, c.filled())
                 }))
                 .map_err(draw_error)?;
             if let Some(b) = best {
                 let r = &table.rows[b];
                 chart
                     .draw_series([Circle::new(
-                        (shown(&names[0], r.offset[0]), r.epsilon),
+                        (shown_value(&names[0], r.offset[0]), r.epsilon),
                         9,
                         RED.stroke_width(3),
                     )])
@@ -316,7 +304,8 @@ pub fn surface_scene(table: &GridTable) -> Option<Scene> {
     }
     let names = &table.coordinates;
     let axis = |k: usize| {
-        let mut v: Vec<f64> = table.rows.iter().map(|r| shown(&names[k], r.offset[k])).collect();
+        let mut v: Vec<f64> =
+            table.rows.iter().map(|r| shown_value(&names[k], r.offset[k])).collect();
         v.sort_by(f64::total_cmp);
         v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
         v
@@ -328,7 +317,7 @@ pub fn surface_scene(table: &GridTable) -> Option<Scene> {
     let find = |v: &[f64], x: f64| v.iter().position(|a| (a - x).abs() < 1e-9);
     let mut cell: Vec<Option<(f64, bool)>> = vec![None; xs.len() * ys.len()];
     for r in &table.rows {
-        let (x, y) = (shown(&names[0], r.offset[0]), shown(&names[1], r.offset[1]));
+        let (x, y) = (shown_value(&names[0], r.offset[0]), shown_value(&names[1], r.offset[1]));
         if let (Some(i), Some(j)) = (find(&xs, x), find(&ys, y)) {
             cell[i * ys.len() + j] = Some((r.epsilon, r.feasible));
         }
@@ -364,8 +353,14 @@ pub fn surface_scene(table: &GridTable) -> Option<Scene> {
     }
     let (x0, y0) = (xs[0], ys[0]);
     let ends = [
-        (Point3::new(xs[xs.len() - 1], y0, 0.0), format!("{} ({})", names[0], unit(&names[0]))),
-        (Point3::new(x0, ys[ys.len() - 1], 0.0), format!("{} ({})", names[1], unit(&names[1]))),
+        (
+            Point3::new(xs[xs.len() - 1], y0, 0.0),
+            format!("{} ({})", names[0], shown_unit(&names[0])),
+        ),
+        (
+            Point3::new(x0, ys[ys.len() - 1], 0.0),
+            format!("{} ({})", names[1], shown_unit(&names[1])),
+        ),
         (Point3::new(x0, y0, 0.6 * span), format!("ε (max {e_max:.3})")),
     ];
     for (b, text) in ends {
@@ -390,8 +385,8 @@ pub fn surface_scene(table: &GridTable) -> Option<Scene> {
     if let Some(b) = table.best() {
         let r = &table.rows[b];
         let p = Point3::new(
-            shown(&names[0], r.offset[0]),
-            shown(&names[1], r.offset[1]),
+            shown_value(&names[0], r.offset[0]),
+            shown_value(&names[1], r.offset[1]),
             r.epsilon * zscale,
         );
         scene.segments.push(Segment {
