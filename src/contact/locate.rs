@@ -56,6 +56,13 @@ pub const NEAR_MARGIN: f64 = 5e-3;
 /// A secant step goes at most this far (m, for any point of a moving link) beyond what the last
 /// sample certifies. It bounds the thickness of an object part that a step could cross unseen.
 pub const MAX_UNCERTIFIED_MOTION: f64 = 5e-4;
+/// A converged stop is moved to a multiple of this (2⁻²⁰ ≈ 9.5e-7 rad or m of closing travel):
+/// the first grid point at which the separation reaches the threshold. Searches that converge
+/// within their tolerance of each other (warm and cold) then give identical joint values, so
+/// everything downstream (contacts, ε, an optimiser's path) is identical too.
+pub const STOP_GRID: f64 = 1.0 / 1_048_576.0;
+/// The most grid steps the snap to [`STOP_GRID`] may take (it normally takes one or two).
+const MAX_SNAP_STEPS: usize = 16;
 /// The most clearance evaluations one stage of one finger may take before it gives up.
 pub const MAX_STAGE_SAMPLES: usize = 200;
 
@@ -711,6 +718,63 @@ impl FingerContext<'_> {
                 (margins, poses)
             };
 
+        // Moves a converged stop `u` (min margin `g`) to the first point of the stop grid where
+        // the min margin is ≤ 0 while it is > 0 one grid step earlier; returns it and its
+        // margins, or `u` itself if the walk does not settle within MAX_SNAP_STEPS.
+        let snap = |u: f64,
+                    g: f64,
+                    margins: Vec<f64>,
+                    joints: &mut [f64],
+                    clearance: &mut Clearance,
+                    samples: &mut Vec<Sample>| {
+            let q = STOP_GRID;
+            let mut at = |k: f64, joints: &mut [f64], clearance: &mut Clearance| {
+                let v = (k * q).clamp(start_u, span);
+                if v == u {
+                    return (v, margins.clone());
+                }
+                // A point this call's samples already certify free needs no query: its lower
+                // bounds are positive, which is all the walk asks of a free point.
+                let certified =
+                    samples.iter().filter(|s| Arc::ptr_eq(&s.origin, &here)).find_map(|s| {
+                        let bounds: Vec<f64> = s
+                            .margins
+                            .iter()
+                            .zip(&speeds)
+                            .map(|(m, sp)| m - sp * (v - s.u).abs())
+                            .collect();
+                        (min_of(&bounds) > 0.0).then_some(bounds)
+                    });
+                if let Some(bounds) = certified {
+                    return (v, bounds);
+                }
+                let (m, _) = evaluate(v, joints, clearance);
+                samples.push(Sample { u: v, margins: m.clone(), origin: here.clone() });
+                (v, m)
+            };
+            let mut k = (u / q).ceil();
+            let (mut p, mut mp) = at(k, joints, clearance);
+            let _ = g;
+            let mut up = min_of(&mp) > 0.0;
+            for _ in 0..MAX_SNAP_STEPS {
+                if up {
+                    if min_of(&mp) <= 0.0 || p >= span {
+                        return (p, mp);
+                    }
+                    k += 1.0;
+                    (p, mp) = at(k, joints, clearance);
+                } else {
+                    let (b, mb) = at(k - 1.0, joints, clearance);
+                    if min_of(&mb) > 0.0 || b <= start_u {
+                        return (p, mp);
+                    }
+                    k -= 1.0;
+                    (p, mp) = (b, mb);
+                    up = false;
+                }
+            }
+            (u, margins)
+        };
         let mut previous: Option<(f64, f64)> = None;
         let mut evaluations = 0;
         loop {
@@ -731,8 +795,12 @@ impl FingerContext<'_> {
             }
             let slope = previous.map(|(pu, pg)| (g - pg) / (u - pu)).filter(|s| s.is_finite());
             samples.push(Sample { u, margins: margins.clone(), origin: here.clone() });
-            if g <= tolerance && (g >= -tolerance || lo.is_none()) {
-                // Touching (within tolerance), or already closer than the threshold at the start.
+            if g <= tolerance && lo.is_none() {
+                // Already touching where the stage starts.
+                return finish(u, argmin(&margins), false, None, samples, slope.or(first_slope));
+            }
+            if g.abs() <= tolerance {
+                let (u, margins) = snap(u, g, margins, joints, clearance, &mut samples);
                 return finish(u, argmin(&margins), false, None, samples, slope.or(first_slope));
             }
             if g > 0.0 {
@@ -775,6 +843,7 @@ impl FingerContext<'_> {
                 samples.push(Sample { u: m, margins: margins.clone(), origin: here.clone() });
                 if gm.abs() <= tolerance {
                     let slope = (gm - lg) / (m - lu);
+                    let (m, margins) = snap(m, gm, margins, joints, clearance, &mut samples);
                     return finish(m, argmin(&margins), false, None, samples, Some(slope));
                 }
                 if gm > 0.0 {
