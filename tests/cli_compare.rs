@@ -53,3 +53,41 @@ fn compare_rejects_zero_starts() {
         .expect("runs");
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// The hand-aware seeds: on the box, every shipped hand reaches force closure from at least one
+/// of six seeds, even with a small evaluation budget.
+#[test]
+fn every_hand_reaches_force_closure_on_the_box() {
+    let out = Command::new(env!("CARGO_BIN_EXE_grasp-opt"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "compare",
+            "--object",
+            "objects/box.toml",
+            "--hands",
+            "hands/barrett.toml",
+            "hands/dlr.toml",
+            "hands/gripper.toml",
+            "--starts",
+            "6",
+            "--max-evaluations",
+            "80",
+            "--json",
+        ])
+        .output()
+        .expect("runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let hands = j["hands"].as_array().expect("hands");
+    assert_eq!(hands.len(), 3);
+    for h in hands {
+        let runs = h["runs"].as_array().expect("runs");
+        assert!(
+            runs.iter().any(|r| r["force_closure"].as_bool() == Some(true)),
+            "{} never reaches force closure: {}",
+            h["hand"],
+            serde_json::to_string(runs).unwrap_or_default()
+        );
+        assert!(h["closure_fraction"].as_f64().expect("fraction") > 0.0);
+    }
+}

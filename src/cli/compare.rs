@@ -8,19 +8,22 @@ use crate::evaluate::evaluate;
 use crate::model::grasp::{GraspFile, ObjectiveKind, OptimiseSection};
 use crate::model::{Hand, MaterialTable, Object};
 use crate::optimise::objective::GraspProblem;
-use crate::optimise::seed::{seed_poses, SeedOptions};
+use crate::optimise::seed::{grasp_frame, hand_seed_poses, SeedOptions};
 use crate::optimise::{Method, Settings};
 use crate::quality::QualityOptions;
 use crate::{Error, Result};
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Translation3, Unit, Vector3};
 use rayon::prelude::*;
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// How far a seed backs off along its approach when the open hand starts inside the object (m).
+/// The step of a seed's search along its approach for where the open hand clears the object (m).
 pub const BACK_OFF: f64 = 0.01;
-/// How many times a seed backs off (or moves in, when nothing touches) before it is used as is.
+/// How many times a seed moves in (when nothing touches) before it is used as is. The search
+/// for where the open hand clears the object takes as many steps as crossing the object needs.
 pub const SETTLE_STEPS: usize = 10;
+/// How many halvings refine the last back-off step.
+pub const REFINE_STEPS: usize = 4;
 
 /// Arguments of `grasp-opt compare`.
 #[derive(Debug, clap::Args)]
@@ -46,7 +49,7 @@ pub struct CompareArgs {
     /// Random seed of the seed poses (and of CMA-ES).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// The palm's stand-off from the object's surface along the approach (mm).
+    /// Extra stand-off along the approach once the open hand is clear of the object (mm).
     #[arg(long, default_value_t = 10.0)]
     pub standoff_mm: f64,
     /// Print one JSON object instead of the table.
@@ -137,9 +140,16 @@ fn grasp_file(
     }
 }
 
-/// Moves a seed along its approach until the open hand is clear of the object and, if possible,
-/// touches it. Returns the settled wrist and the evaluations spent.
-fn settle(grasp: &GraspFile) -> (Isometry3<f64>, usize) {
+/// Moves a seed along `approach` (in the palm frame) to where the open hand just clears the
+/// object (backing off while it penetrates, moving in while it is clear), backs it off
+/// `standoff` further, and then moves it in while nothing touches. `max_travel` bounds the
+/// search either way (m). Returns the settled wrist and the evaluations spent.
+fn settle(
+    grasp: &GraspFile,
+    approach: &Unit<Vector3<f64>>,
+    max_travel: f64,
+    standoff: f64,
+) -> (Isometry3<f64>, usize) {
     let mut state = LocatorState::default();
     let fast = QualityOptions { compute_volume: false };
     let mut wrist = grasp.config.wrist;
@@ -148,14 +158,49 @@ fn settle(grasp: &GraspFile) -> (Isometry3<f64>, usize) {
         let config = Configuration { wrist: w, dofs: grasp.config.dofs.clone() };
         evaluate(grasp, &config, ContactSearch::Cold, &fast, state)
     };
-    let along = |w: Isometry3<f64>, d: f64| w * Isometry3::translation(0.0, 0.0, d);
+    let along = |w: Isometry3<f64>, d: f64| w * Translation3::from(approach.into_inner() * d);
     let mut e = at(wrist, &mut state);
     evaluations += 1;
-    for _ in 0..SETTLE_STEPS {
-        if e.located.infeasible.is_none() {
+    // Find where along the approach the open hand starts to penetrate: back off while it does,
+    // or (when it starts clear) move in until it does, at most `max_travel` either way.
+    let steps = (max_travel / BACK_OFF).ceil().max(1.0) as usize;
+    let clear_at_start = e.located.infeasible.is_none();
+    let step = if clear_at_start { BACK_OFF } else { -BACK_OFF };
+    let mut boundary = false;
+    for _ in 0..steps {
+        let next = along(wrist, step);
+        let n = at(next, &mut state);
+        evaluations += 1;
+        if n.located.infeasible.is_none() != clear_at_start {
+            boundary = true;
+            if !clear_at_start {
+                (wrist, e) = (next, n);
+            }
             break;
         }
-        wrist = along(wrist, -BACK_OFF);
+        (wrist, e) = (next, n);
+    }
+    if !boundary && clear_at_start {
+        // Never touched the object on the way in: go back to the start.
+        wrist = grasp.config.wrist;
+        e = at(wrist, &mut state);
+        evaluations += 1;
+    }
+    // Refine: `wrist` is clear and `BACK_OFF` further in penetrates; halve toward it.
+    if boundary {
+        let mut step = BACK_OFF;
+        for _ in 0..REFINE_STEPS {
+            step /= 2.0;
+            let next = along(wrist, step);
+            let n = at(next, &mut state);
+            evaluations += 1;
+            if n.located.infeasible.is_none() {
+                (wrist, e) = (next, n);
+            }
+        }
+    }
+    if standoff > 0.0 && e.located.infeasible.is_none() {
+        wrist = along(wrist, -standoff);
         e = at(wrist, &mut state);
         evaluations += 1;
     }
@@ -191,13 +236,12 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
     let object = Object::load_with(&args.object, &materials)?;
     let hands: Vec<Hand> =
         args.hands.iter().map(|p| Hand::load_with(p, &materials)).collect::<Result<_>>()?;
-    let poses = seed_poses(
-        &object,
-        args.starts,
-        &SeedOptions { standoff: args.standoff_mm * 1e-3, seed: args.seed },
-    );
+    let options = SeedOptions { standoff: args.standoff_mm * 1e-3, seed: args.seed };
+    let poses: Vec<Vec<Isometry3<f64>>> =
+        hands.iter().map(|hand| hand_seed_poses(&object, hand, args.starts, &options)).collect();
+    let frames: Vec<_> = hands.iter().map(grasp_frame).collect();
     let tasks: Vec<(usize, usize)> =
-        (0..hands.len()).flat_map(|h| (0..poses.len()).map(move |s| (h, s))).collect();
+        (0..hands.len()).flat_map(|h| (0..args.starts).map(move |s| (h, s))).collect();
     let settings_probe = Settings {
         method: args.method,
         max_evaluations: args.max_evaluations,
@@ -210,8 +254,12 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
         .par_iter()
         .map(|&(h, s)| {
             let start = Instant::now();
-            let seed = grasp_file(&args.hands[h], &hands[h], &object, poses[s], args);
-            let (wrist, settle_evaluations) = settle(&seed);
+            let seed = grasp_file(&args.hands[h], &hands[h], &object, poses[h][s], args);
+            // From the grasp centre at the object's centre, far enough back to clear its
+            // bounding sphere with the whole hand.
+            let max_travel = frames[h].centre.coords.norm() + 2.0 * object.max_radius + BACK_OFF;
+            let (wrist, settle_evaluations) =
+                settle(&seed, &frames[h].approach, max_travel, options.standoff);
             let grasp = grasp_file(&args.hands[h], &hands[h], &object, wrist, args);
             let problem = GraspProblem {
                 grasp: &grasp,
