@@ -3,10 +3,6 @@
 //! Approach directions come from a Fibonacci sphere turned by a seeded random rotation; each
 //! seed also gets a seeded random roll about its approach.
 //!
-//! [`seed_poses`] is hand-agnostic: the palm's +z points at the object's centre of mass, and the
-//! palm sits [`standoff`](SeedOptions::standoff) outside the object's surface along that ray
-//! (outside its bounding sphere when the ray misses).
-//!
 //! [`hand_seed_poses`] is hand-aware: each hand gets a [`GraspFrame`] — a grasp centre and an
 //! approach in the palm frame, computed from the hand's own kinematics — and each seed puts the
 //! hand's grasp centre at the object's centre of mass with the hand's approach along the seed's
@@ -16,7 +12,6 @@
 use crate::kinematics;
 use crate::model::{Hand, Object};
 use nalgebra::{Isometry3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
-use parry3d_f64::query::{Ray, RayCast};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -59,28 +54,6 @@ fn random_rotation(rng: &mut impl Rng) -> UnitQuaternion<f64> {
         a * (tau * u2).cos(),
         b * (tau * u3).sin(),
     ))
-}
-
-/// The palm pose that approaches `object` along `-direction` (the palm stands on the side
-/// `direction` points to), rolled by `roll` (rad) about the approach.
-pub fn approach_pose(
-    object: &Object,
-    direction: &Vector3<f64>,
-    roll: f64,
-    standoff: f64,
-) -> Isometry3<f64> {
-    let c = object.center_of_mass;
-    let d = direction.normalize();
-    let far = 2.0 * object.max_radius + standoff + 0.01;
-    let ray = Ray::new(c + d * far, -d);
-    let surface = object
-        .mesh
-        .cast_local_ray(&ray, far, true)
-        .map(|toi| far - toi)
-        .unwrap_or(object.max_radius);
-    let position: Point3<f64> = c + d * (surface.max(0.0) + standoff);
-    // Palm +z = approach = -d; any x ⟂ z, then the roll about z.
-    Isometry3::from_parts(Translation3::from(position.coords), approach_rotation(&d, roll))
 }
 
 /// Where a hand grasps, in its palm frame.
@@ -247,7 +220,7 @@ fn directions(n: usize, seed: u64) -> Vec<(Vector3<f64>, f64)> {
 }
 
 /// `n` reproducible hand-aware seed palm poses around `object`: the same approach directions
-/// and rolls as [`seed_poses`], with `hand`'s grasp centre at the object's centre of mass.
+/// and rolls as the Fibonacci directions above, with `hand`'s grasp centre at the object's centre of mass.
 pub fn hand_seed_poses(
     object: &Object,
     hand: &Hand,
@@ -284,14 +257,6 @@ fn pinch_axis(axes: &[Unit<Vector3<f64>>], d: &Vector3<f64>) -> Option<Unit<Vect
         .filter(|a| a.dot(d).abs() < 0.999)
         .min_by(|a, b| a.dot(d).abs().total_cmp(&b.dot(d).abs()))
         .copied()
-}
-
-/// `n` reproducible seed palm poses around `object`.
-pub fn seed_poses(object: &Object, n: usize, options: &SeedOptions) -> Vec<Isometry3<f64>> {
-    directions(n, options.seed)
-        .into_iter()
-        .map(|(d, roll)| approach_pose(object, &d, roll, options.standoff))
-        .collect()
 }
 
 #[cfg(test)]
