@@ -100,8 +100,10 @@ fn grasp_tau0_slice_lies_inside_the_force_shadow() {
         let worst =
             shadow.facets().iter().map(|f| f.normal.dot(v) - f.offset).fold(f64::MIN, f64::max);
         assert!(
-            // A slice vertex solves three near-parallel planes: 1e-8 of a wrench scale of 1.4.
-            shadow.contains(v, 1e-8),
+            // A slice vertex comes from a facet of the dual hull, x0 + m/o, and a dual facet with
+            // a small offset o amplifies rounding: 1e-7 of a wrench scale of 1.4 (a real error
+            // of the slice would be of the order of the wrenches' spacing, 1e-2).
+            shadow.contains(v, 1e-7),
             "{v} outside the shadow by {worst:e} ({} vertices)",
             tau0.vertices.len()
         );
