@@ -1,0 +1,107 @@
+//! `grasp-opt eval` and the main job from the command line: their JSON, the contact set that
+//! `quality` reads back, and clear errors (exit status 2) for bad grasp files.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn grasp_opt(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_grasp-opt"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("run grasp-opt")
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("one JSON object")
+}
+
+#[test]
+fn eval_json_contact_set_is_what_quality_reads() {
+    let e = json(&grasp_opt(&["eval", "starts/paper-barrett-1.toml", "--json"]));
+    assert_eq!(e["force_closure"], true);
+    let contacts = e["contacts"].as_array().expect("contacts");
+    assert!(contacts.iter().all(|c| c["link"].is_string() && c["kind"].is_string()));
+    let dir = tempfile::tempdir().expect("temp dir");
+    let set: PathBuf = dir.path().join("set.json");
+    std::fs::write(&set, e["contact_set"].to_string()).expect("write");
+    let q = json(&grasp_opt(&["quality", "--contacts", set.to_str().expect("path"), "--json"]));
+    let (a, b) = (e["epsilon"].as_f64().expect("ε"), q["epsilon"].as_f64().expect("ε"));
+    assert!((a - b).abs() <= 1e-12 * a.max(1.0), "eval ε {a}, quality ε {b}");
+    let (a, b) = (e["volume"].as_f64().expect("v"), q["volume"].as_f64().expect("v"));
+    assert!((a - b).abs() <= 1e-9 * a.max(1.0), "eval v {a}, quality v {b}");
+}
+
+#[test]
+fn start_json_has_the_report_fields() {
+    let s = json(&grasp_opt(&[
+        "--start",
+        "starts/paper-barrett-2.toml",
+        "--max-evaluations",
+        "15",
+        "--json",
+    ]));
+    for key in ["evaluations", "clearance_queries", "elapsed_s"] {
+        assert!(s[key].is_number(), "{key}");
+    }
+    assert!(s["evaluations"].as_u64().expect("n") <= 15);
+    for part in ["initial", "optimum"] {
+        assert!(s[part]["epsilon"].is_number() && s[part]["volume"].is_number(), "{part}");
+    }
+    assert_eq!(s["optimum"]["pose"]["translation"].as_array().map(|a| a.len()), Some(3));
+    assert!(s["optimum"]["contact_set"]["contacts"].is_array());
+    assert!(s["optimum"]["epsilon"].as_f64() >= s["initial"]["epsilon"].as_f64());
+}
+
+/// Writes a grasp file next to the shipped hands and objects and evaluates it.
+fn eval_text(body: &str) -> Output {
+    let dir = tempfile::tempdir_in(root().join("starts")).expect("temp dir");
+    let file = dir.path().join("bad.toml");
+    std::fs::write(&file, body).expect("write");
+    let out = grasp_opt(&["eval", file.to_str().expect("path")]);
+    drop(dir);
+    out
+}
+
+fn assert_error(out: &Output, needles: &[&str]) {
+    assert_eq!(out.status.code(), Some(2), "stdout {}", String::from_utf8_lossy(&out.stdout));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.toml") || needles.iter().any(|n| n.ends_with(".toml")), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "`{n}` not in: {err}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+const HEAD: &str = "hand = \"../../hands/barrett.toml\"\nobject = \"../../objects/phone.toml\"\nlength_unit = \"mm\"\n";
+
+#[test]
+fn bad_grasp_files_are_clear_errors() {
+    assert_error(
+        &eval_text(&format!("{HEAD}[dofs]\nthumb_deg = 3\n")),
+        &["dofs.thumb_deg", "no DOF `thumb`"],
+    );
+    assert_error(
+        &eval_text(&format!("{HEAD}[dofs]\nspread_deg = 400\n")),
+        &["dofs.spread_deg", "outside"],
+    );
+    assert_error(&eval_text(&format!("{HEAD}wrist_pose = 1\n")), &["wrist_pose", "unknown key"]);
+    assert_error(
+        &eval_text(&format!("{HEAD}[optimise]\nvariables = [\"x\", \"f1\"]\n")),
+        &["optimise.variables[1]"],
+    );
+    assert_error(
+        &eval_text(&format!("{HEAD}[contact]\nthreshold_mm = -1\n")),
+        &["contact.threshold_mm", "positive"],
+    );
+    assert_error(
+        &eval_text("hand = \"../../hands/none.toml\"\nobject = \"../../objects/phone.toml\"\n"),
+        &["none.toml"],
+    );
+    assert_error(&eval_text(&format!("{HEAD}[wrist\n")), &["bad.toml"]);
+}
