@@ -699,9 +699,16 @@ impl FingerContext<'_> {
                     .filter_map(|t| t.stop.as_ref())
                     .map(|(stop_u, slope, origin)| (moved(origin), *stop_u, *slope))
                     .min_by(|a, b| a.0.total_cmp(&b.0));
-                if let Some((_, stop_u, slope)) = nearest {
-                    u = stop_u
-                        .clamp(covered, (covered + MAX_UNCERTIFIED_MOTION / max_speed).min(span));
+                if let Some((moved, stop_u, slope)) = nearest {
+                    // Beyond the certified part, a step may go MAX_UNCERTIFIED_MOTION further; or
+                    // straight to the earlier stop when no hand point has moved more than that
+                    // since: the sweep up to it was certified free in that pose.
+                    let reach = if moved <= MAX_UNCERTIFIED_MOTION {
+                        span
+                    } else {
+                        (covered + MAX_UNCERTIFIED_MOTION / max_speed).min(span)
+                    };
+                    u = stop_u.clamp(covered, reach);
                     first_slope = Some(slope);
                 }
             }
