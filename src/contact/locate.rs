@@ -34,7 +34,9 @@
 //! breakaway), and the samples whose lowered certificates still overlap certify the start of the
 //! sweep without a query (only the samples that extend the certified part are kept). The search
 //! resumes where the certificates end, probing first where the nearest earlier search stopped,
-//! with its slope as the first secant guess.
+//! with its slope as the first secant guess: at most [`MAX_UNCERTIFIED_MOTION`] beyond the
+//! certified part, or straight there when no hand point has moved more than that since (the
+//! sweep up to that stop was certified free in its own pose).
 //! The certified part is free of contact in the new pose, so the result is the cold search's
 //! result: the first crossing of the threshold.
 
