@@ -351,6 +351,23 @@ struct WorkFacet<const D: usize> {
     mark: u32,
 }
 
+impl<const D: usize> WorkFacet<D> {
+    /// A live facet with no outside points yet.
+    fn new(verts: [u32; D], nbr: [u32; D], normal: SVector<f64, D>, offset: f64) -> Self {
+        WorkFacet {
+            verts,
+            nbr,
+            normal,
+            offset,
+            outside: Vec::new(),
+            furthest: NONE,
+            furthest_dist: 0.0,
+            alive: true,
+            mark: 0,
+        }
+    }
+}
+
 /// A failed construction attempt (the reason is reported if every retry fails).
 struct Failure(String);
 
@@ -526,17 +543,7 @@ fn construct<const D: usize>(
         let vs: [SVector<f64, D>; D] = std::array::from_fn(|i| pts[verts[i] as usize]);
         let (normal, offset) = hyperplane(&vs, &interior)
             .ok_or_else(|| Failure("degenerate initial simplex".into()))?;
-        facets.push(WorkFacet {
-            verts,
-            nbr,
-            normal,
-            offset,
-            outside: Vec::new(),
-            furthest: NONE,
-            furthest_dist: 0.0,
-            alive: true,
-            mark: 0,
-        });
+        facets.push(WorkFacet::new(verts, nbr, normal, offset));
     }
     let mut is_simplex = vec![false; pts.len()];
     for &i in simplex {
@@ -651,17 +658,7 @@ fn construct<const D: usize>(
                 };
                 links.push((pk, key, id, j));
             }
-            facets.push(WorkFacet {
-                verts,
-                nbr,
-                normal,
-                offset,
-                outside: Vec::new(),
-                furthest: NONE,
-                furthest_dist: 0.0,
-                alive: true,
-                mark: 0,
-            });
+            facets.push(WorkFacet::new(verts, nbr, normal, offset));
         }
         // Link the new facets with each other across their sub-ridges (each exactly twice).
         if packed {
