@@ -41,7 +41,7 @@
 //! result: the first crossing of the threshold.
 
 use super::clearance::Clearance;
-use crate::kinematics::{self, ChainPoses};
+use crate::kinematics;
 use crate::model::{Chain, Hand, JointKind, Link, Object};
 use nalgebra::Isometry3;
 use std::sync::Arc;
@@ -177,6 +177,9 @@ struct Origin {
 pub(crate) struct Sample {
     pub(crate) u: f64,
     pub(crate) margins: Vec<f64>,
+    /// Per moving link, the largest distance of its points from the palm origin: how far a
+    /// wrist rotation can move them.
+    radii: Vec<f64>,
     origin: Arc<Origin>,
 }
 
@@ -242,9 +245,15 @@ impl ChainReach {
 
 /// The largest distance of a point of `link` from its frame origin.
 fn link_radius(link: &Link) -> f64 {
+    link_radius_about(link, &Isometry3::identity())
+}
+
+/// The largest distance of a point of `link`, placed at `pose` in some frame, from that frame's
+/// origin.
+fn link_radius_about(link: &Link, pose: &Isometry3<f64>) -> f64 {
     link.pieces
         .iter()
-        .flat_map(|p| p.shape.points().iter().map(move |v| (p.local * v).coords.norm()))
+        .flat_map(|p| p.shape.points().iter().map(move |v| (pose * p.local * v).coords.norm()))
         .fold(0.0, f64::max)
 }
 
@@ -262,14 +271,6 @@ fn hand_radius(hand: &Hand, reaches: &[ChainReach]) -> f64 {
             base + links
         })
         .fold(palm, f64::max)
-}
-
-/// How far a point within `radius` of the palm origin can move when the wrist goes from `old`
-/// to `new` (m).
-fn wrist_displacement(old: &Isometry3<f64>, new: &Isometry3<f64>, radius: f64) -> f64 {
-    let translation = (new.translation.vector - old.translation.vector).norm();
-    let angle = (new.rotation * old.rotation.inverse()).angle();
-    translation + 2.0 * (angle / 2.0).sin() * radius
 }
 
 /// Closes every finger of `hand` around `object` from `config` and returns the final joint values.
@@ -316,7 +317,8 @@ pub fn locate(
     {
         let certified = previous.iter().find_map(|p| {
             let (margin, origin) = p.static_margins.get(index)?;
-            (margin - motion.since(origin, &[], &[]) > 0.0).then(|| (*margin, origin.clone()))
+            (margin - motion.since(origin, &[], &[]).at(motion.radius) > 0.0)
+                .then(|| (*margin, origin.clone()))
         });
         let sample = match certified {
             Some(s) => s,
@@ -379,10 +381,12 @@ struct Motion<'a> {
 }
 
 impl Motion<'_> {
-    /// How far any hand point can have moved since `origin`, given this call's stage starts and
-    /// the speed bound of the joints each stage froze.
-    fn since(&self, origin: &Origin, starts: &[f64], frozen_speeds: &[f64]) -> f64 {
-        let wrist = wrist_displacement(&origin.wrist, &self.config.wrist, self.radius);
+    /// How far hand points can have moved since `origin`, given this call's stage starts and
+    /// the speed bound of the joints each stage froze: the wrist's rotation moves a point in
+    /// proportion to its distance from the palm origin, everything else by at most a constant.
+    fn since(&self, origin: &Origin, starts: &[f64], frozen_speeds: &[f64]) -> MotionBound {
+        let shift = (self.config.wrist.translation.vector - origin.wrist.translation.vector).norm();
+        let angle = (self.config.wrist.rotation * origin.wrist.rotation.inverse()).angle();
         let dofs = fixed_dof_displacement(self.hand, self.reaches, &origin.dofs, &self.config.dofs);
         let frozen: f64 = frozen_speeds
             .iter()
@@ -393,7 +397,21 @@ impl Motion<'_> {
                 _ => f64::INFINITY,
             })
             .sum();
-        wrist + dofs + frozen
+        MotionBound { shift: shift + dofs + frozen, turn: 2.0 * (angle / 2.0).sin() }
+    }
+}
+
+/// How far a hand point at distance r from the palm origin can have moved: `shift + turn · r`.
+#[derive(Debug, Clone, Copy)]
+struct MotionBound {
+    shift: f64,
+    turn: f64,
+}
+
+impl MotionBound {
+    /// The bound for a point at distance `r` from the palm origin.
+    fn at(&self, r: f64) -> f64 {
+        self.shift + self.turn * r
     }
 }
 
@@ -660,7 +678,7 @@ impl FingerContext<'_> {
         let mut first_slope = None;
         // Certify the start of the sweep with the old samples, lowered by the possible motion.
         if !old.is_empty() {
-            let mut moved_since: Vec<(Arc<Origin>, f64)> = Vec::new();
+            let mut moved_since: Vec<(Arc<Origin>, MotionBound)> = Vec::new();
             let mut moved = |origin: &Arc<Origin>| match moved_since
                 .iter()
                 .find(|(o, _)| Arc::ptr_eq(o, origin))
@@ -680,8 +698,13 @@ impl FingerContext<'_> {
             candidates.sort_by(|a, b| a.u.total_cmp(&b.u));
             let mut covered = start_u;
             for sample in candidates {
-                let lowered: Vec<f64> =
-                    sample.margins.iter().map(|m| m - moved(&sample.origin)).collect();
+                let bound = moved(&sample.origin);
+                let lowered: Vec<f64> = sample
+                    .margins
+                    .iter()
+                    .zip(&sample.radii)
+                    .map(|(m, r)| m - bound.at(*r))
+                    .collect();
                 let radius = radius_of(&lowered);
                 // Keep only samples that extend the certified part: the chain stays short.
                 let reach = (sample.u + radius).min(span);
@@ -699,7 +722,9 @@ impl FingerContext<'_> {
                 let nearest = old
                     .iter()
                     .filter_map(|t| t.stop.as_ref())
-                    .map(|(stop_u, slope, origin)| (moved(origin), *stop_u, *slope))
+                    .map(|(stop_u, slope, origin)| {
+                        (moved(origin).at(self.motion.radius), *stop_u, *slope)
+                    })
                     .min_by(|a, b| a.0.total_cmp(&b.0));
                 if let Some((moved, stop_u, slope)) = nearest {
                     // Beyond the certified part, a step may go MAX_UNCERTIFIED_MOTION further; or
@@ -716,16 +741,20 @@ impl FingerContext<'_> {
             }
         }
 
-        let evaluate =
-            |u: f64, joints: &mut [f64], clearance: &mut Clearance| -> (Vec<f64>, ChainPoses) {
-                self.set_moving(joints, moving, u);
-                let poses = kinematics::forward_chain(self.chain, base, joints);
-                let margins = links
-                    .iter()
-                    .map(|&k| clearance.of_link(&self.chain.links[k], &poses.links[k]) - threshold)
-                    .collect();
-                (margins, poses)
-            };
+        let to_palm = self.motion.config.wrist.inverse();
+        let evaluate = |u: f64, joints: &mut [f64], clearance: &mut Clearance| {
+            self.set_moving(joints, moving, u);
+            let poses = kinematics::forward_chain(self.chain, base, joints);
+            let margins: Vec<f64> = links
+                .iter()
+                .map(|&k| clearance.of_link(&self.chain.links[k], &poses.links[k]) - threshold)
+                .collect();
+            let radii: Vec<f64> = links
+                .iter()
+                .map(|&k| link_radius_about(&self.chain.links[k], &(to_palm * poses.links[k])))
+                .collect();
+            (margins, radii, poses)
+        };
 
         // Moves a converged stop `u` (min margin `g`) to the first point of the stop grid where
         // the min margin is ≤ 0 while it is > 0 one grid step earlier; returns it and its
@@ -757,8 +786,8 @@ impl FingerContext<'_> {
                 if let Some(bounds) = certified {
                     return (v, bounds);
                 }
-                let (m, _) = evaluate(v, joints, clearance);
-                samples.push(Sample { u: v, margins: m.clone(), origin: here.clone() });
+                let (m, radii, _) = evaluate(v, joints, clearance);
+                samples.push(Sample { u: v, margins: m.clone(), radii, origin: here.clone() });
                 (v, m)
             };
             let mut k = (u / q).ceil();
@@ -791,7 +820,7 @@ impl FingerContext<'_> {
                 return finish(lo.map_or(u, |l| l.0), None, true, None, samples, None);
             }
             evaluations += 1;
-            let (margins, poses) = evaluate(u, joints, clearance);
+            let (margins, radii, poses) = evaluate(u, joints, clearance);
             let g = min_of(&margins);
             if check_open && lo.is_none() && samples.is_empty() {
                 let penetrating = links.iter().zip(&margins).find(|(&k, m)| {
@@ -803,7 +832,7 @@ impl FingerContext<'_> {
                 }
             }
             let slope = previous.map(|(pu, pg)| (g - pg) / (u - pu)).filter(|s| s.is_finite());
-            samples.push(Sample { u, margins: margins.clone(), origin: here.clone() });
+            samples.push(Sample { u, margins: margins.clone(), radii, origin: here.clone() });
             if g <= tolerance && lo.is_none() {
                 // Already touching where the stage starts.
                 return finish(u, argmin(&margins), false, None, samples, slope.or(first_slope));
@@ -838,7 +867,7 @@ impl FingerContext<'_> {
             let mut side = 0i8;
             loop {
                 if evaluations >= MAX_STAGE_SAMPLES || hu - lu <= f64::EPSILON * hu.abs().max(1.0) {
-                    let (margins, _) = evaluate(lu, joints, clearance);
+                    let (margins, _, _) = evaluate(lu, joints, clearance);
                     return finish(lu, argmin(&margins), true, None, samples, None);
                 }
                 evaluations += 1;
@@ -847,9 +876,14 @@ impl FingerContext<'_> {
                 if !(m > lu && m < hu) {
                     m = 0.5 * (lu + hu);
                 }
-                let (margins, _) = evaluate(m, joints, clearance);
+                let (margins, radii, _) = evaluate(m, joints, clearance);
                 let gm = min_of(&margins);
-                samples.push(Sample { u: m, margins: margins.clone(), origin: here.clone() });
+                samples.push(Sample {
+                    u: m,
+                    margins: margins.clone(),
+                    radii,
+                    origin: here.clone(),
+                });
                 if gm.abs() <= tolerance {
                     let slope = (gm - lg) / (m - lu);
                     let (m, margins) = snap(m, gm, margins, joints, clearance, &mut samples);
