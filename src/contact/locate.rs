@@ -30,8 +30,9 @@
 //! With [`ContactSearch::Warm`], each stage keeps its clearance samples, each with the
 //! configuration it was measured in, for the last [`HISTORY`] calls. On the next call every
 //! sample's margin is lowered by how far any point of each link can have moved since it was
-//! measured (from the change of wrist pose, of the fixed DOFs, and of the joints frozen by
-//! breakaway), and the samples whose lowered certificates still overlap certify the start of the
+//! measured: the wrist's translation plus its rotation angle times the link's own distance from
+//! the palm origin at the sample, plus what the fixed DOFs and the joints frozen by breakaway can
+//! have moved it. The samples whose lowered certificates still overlap certify the start of the
 //! sweep without a query (only the samples that extend the certified part are kept). The search
 //! resumes where the certificates end, probing first where the nearest earlier search stopped,
 //! with its slope as the first secant guess: at most [`MAX_UNCERTIFIED_MOTION`] beyond the
