@@ -3,7 +3,7 @@
 mod common;
 
 use common::brute_hull::brute;
-use common::wrench_sets::{random_kind_set, wrench_set, SetKind, V6};
+use common::wrench_sets::{cross_polytope, random_kind_set, wrench_set, SetKind, V6};
 use grasp_opt::quality::fast::boundary_distance;
 
 fn h(w: &[V6], u: &V6) -> f64 {
@@ -104,13 +104,7 @@ fn fast_matches_oracle_on_sixteen_point_sets() {
 #[test]
 fn fast_oracle_self_check_cross_polytope() {
     // The oracle itself must get a known value right (so a broken oracle cannot hide bugs).
-    let mut w = Vec::new();
-    for i in 0..6 {
-        let mut e = V6::zeros();
-        e[i] = 1.0;
-        w.push(e);
-        w.push(-e);
-    }
+    let w = cross_polytope();
     let b = brute(&w, 1e-12);
     assert_eq!(b.rank, 6);
     assert_eq!(b.facets.len(), 64);

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::wrench_sets::{pyramid_wrenches, Contact, V6};
+use common::wrench_sets::{cross_polytope, hypercube, pyramid_wrenches, Contact, V6};
 use grasp_opt::quality::fast::boundary_distance;
 use nalgebra::Vector3;
 
@@ -12,13 +12,7 @@ fn h(w: &[V6], u: &V6) -> f64 {
 
 #[test]
 fn fast_cross_polytope_epsilon() {
-    let mut w = Vec::new();
-    for i in 0..6 {
-        let mut e = V6::zeros();
-        e[i] = 1.0;
-        w.push(e);
-        w.push(-e);
-    }
+    let w = cross_polytope();
     let r = boundary_distance(&w);
     assert!((r.signed_distance - 1.0 / 6f64.sqrt()).abs() < 1e-12, "{r:?}");
     assert!(r.force_closure && r.reason.is_none());
@@ -29,8 +23,7 @@ fn fast_cross_polytope_epsilon() {
 
 #[test]
 fn fast_hypercube_epsilon() {
-    let w: Vec<V6> =
-        (0..64u32).map(|b| V6::from_fn(|r, _| if b >> r & 1 == 1 { 1.0 } else { -1.0 })).collect();
+    let w = hypercube();
     let r = boundary_distance(&w);
     assert!((r.signed_distance - 1.0).abs() < 1e-12, "{r:?}");
     assert!(r.force_closure);

@@ -1,6 +1,9 @@
 //! Hull slices: known polytopes (cross-polytope, hypercube) and a real grasp's τ = 0 slice
 //! inside the shadow of its force parts.
 
+mod common;
+
+use common::wrench_sets::{cross_polytope, hypercube};
 use grasp_opt::contact::locate::{ContactSearch, LocatorState};
 use grasp_opt::evaluate::evaluate;
 use grasp_opt::model::grasp::GraspFile;
@@ -8,22 +11,6 @@ use grasp_opt::quality::projection::{projections, SliceKind};
 use grasp_opt::quality::{primitive_wrenches, Hull, QualityOptions};
 use nalgebra::{Vector3, Vector6};
 use std::path::Path;
-
-fn cross_polytope() -> Vec<Vector6<f64>> {
-    let mut w = Vec::new();
-    for i in 0..6 {
-        for s in [-1.0, 1.0] {
-            let mut e = Vector6::zeros();
-            e[i] = s;
-            w.push(e);
-        }
-    }
-    w
-}
-
-fn hypercube() -> Vec<Vector6<f64>> {
-    (0..64u32).map(|m| Vector6::from_fn(|i, _| if m >> i & 1 == 1 { 1.0 } else { -1.0 })).collect()
-}
 
 #[test]
 fn cross_polytope_slices_are_octahedra() {

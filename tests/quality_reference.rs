@@ -1,8 +1,10 @@
 //! REFERENCE.md "Values for tests", to 1e-6.
 
+mod common;
+
 use grasp_opt::contact_set::{ContactSet, PointContact};
 use grasp_opt::quality::{evaluate, evaluate_wrenches, QualityOptions};
-use nalgebra::{Point3, Vector3, Vector6};
+use nalgebra::{Point3, Vector3};
 
 fn contact(p: [f64; 3], n: [f64; 3], mu: f64) -> PointContact {
     PointContact {
@@ -19,14 +21,7 @@ fn set(contacts: Vec<PointContact>, rho: f64) -> ContactSet {
 
 #[test]
 fn cross_polytope() {
-    let mut w = Vec::new();
-    for i in 0..6 {
-        for s in [-1.0, 1.0] {
-            let mut v = Vector6::zeros();
-            v[i] = s;
-            w.push(v);
-        }
-    }
+    let w = common::wrench_sets::cross_polytope();
     let q = evaluate_wrenches(&w, &QualityOptions::default());
     assert!(q.force_closure, "{q:?}");
     assert!((q.epsilon - 1.0 / 6f64.sqrt()).abs() < 1e-9, "{q:?}");
@@ -36,10 +31,7 @@ fn cross_polytope() {
 
 #[test]
 fn hypercube() {
-    let mut w = Vec::new();
-    for m in 0..64u32 {
-        w.push(Vector6::from_fn(|i, _| if m >> i & 1 == 1 { 1.0 } else { -1.0 }));
-    }
+    let w = common::wrench_sets::hypercube();
     let q = evaluate_wrenches(&w, &QualityOptions::default());
     assert!(q.force_closure, "{q:?}");
     assert!((q.epsilon - 1.0).abs() < 1e-9, "{q:?}");

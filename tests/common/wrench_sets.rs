@@ -253,3 +253,27 @@ pub fn random_kind_set(seed: u64, min_size: usize, max_size: usize) -> (SetKind,
     let size = rng.random_range(min_size..=max_size);
     (kind, wrench_set(kind, size, seed))
 }
+
+/// The 6-D cross-polytope: the 12 wrenches ±e_i (ε = 1/√6, v = 2⁶/720).
+pub fn cross_polytope() -> Vec<V6> {
+    (0..12)
+        .map(|k| {
+            V6::from_fn(|i, _| {
+                if i == k / 2 {
+                    if k % 2 == 0 {
+                        1.0
+                    } else {
+                        -1.0
+                    }
+                } else {
+                    0.0
+                }
+            })
+        })
+        .collect()
+}
+
+/// The 6-D hypercube: the 64 wrenches {±1}⁶ (ε = 1, v = 64).
+pub fn hypercube() -> Vec<V6> {
+    (0..64u32).map(|m| V6::from_fn(|i, _| if m >> i & 1 == 1 { 1.0 } else { -1.0 })).collect()
+}
