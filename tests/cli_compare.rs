@@ -1,26 +1,31 @@
 //! `grasp-opt compare --json`: one row per hand with the table's fields.
 
-use std::process::Command;
+use std::process::{Command, Output};
+
+/// Runs `grasp-opt compare` with `args` from the crate root.
+fn compare(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_grasp-opt"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .arg("compare")
+        .args(args)
+        .output()
+        .expect("runs")
+}
 
 #[test]
 fn compare_json_has_the_table_fields() {
-    let out = Command::new(env!("CARGO_BIN_EXE_grasp-opt"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args([
-            "compare",
-            "--object",
-            "objects/box.toml",
-            "--hands",
-            "hands/gripper.toml",
-            "hands/barrett.toml",
-            "--starts",
-            "2",
-            "--max-evaluations",
-            "30",
-            "--json",
-        ])
-        .output()
-        .expect("runs");
+    let out = compare(&[
+        "--object",
+        "objects/box.toml",
+        "--hands",
+        "hands/gripper.toml",
+        "hands/barrett.toml",
+        "--starts",
+        "2",
+        "--max-evaluations",
+        "30",
+        "--json",
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
     let hands = j["hands"].as_array().expect("hands");
@@ -38,19 +43,14 @@ fn compare_json_has_the_table_fields() {
 
 #[test]
 fn compare_rejects_zero_starts() {
-    let out = Command::new(env!("CARGO_BIN_EXE_grasp-opt"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args([
-            "compare",
-            "--object",
-            "objects/box.toml",
-            "--hands",
-            "hands/gripper.toml",
-            "--starts",
-            "0",
-        ])
-        .output()
-        .expect("runs");
+    let out = compare(&[
+        "--object",
+        "objects/box.toml",
+        "--hands",
+        "hands/gripper.toml",
+        "--starts",
+        "0",
+    ]);
     assert_eq!(out.status.code(), Some(2));
 }
 
@@ -58,24 +58,19 @@ fn compare_rejects_zero_starts() {
 /// of six seeds, even with a small evaluation budget.
 #[test]
 fn every_hand_reaches_force_closure_on_the_box() {
-    let out = Command::new(env!("CARGO_BIN_EXE_grasp-opt"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args([
-            "compare",
-            "--object",
-            "objects/box.toml",
-            "--hands",
-            "hands/barrett.toml",
-            "hands/dlr.toml",
-            "hands/gripper.toml",
-            "--starts",
-            "6",
-            "--max-evaluations",
-            "80",
-            "--json",
-        ])
-        .output()
-        .expect("runs");
+    let out = compare(&[
+        "--object",
+        "objects/box.toml",
+        "--hands",
+        "hands/barrett.toml",
+        "hands/dlr.toml",
+        "hands/gripper.toml",
+        "--starts",
+        "6",
+        "--max-evaluations",
+        "80",
+        "--json",
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
     let hands = j["hands"].as_array().expect("hands");

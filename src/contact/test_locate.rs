@@ -140,6 +140,17 @@ fn warm_search_matches_cold_with_fewer_queries() {
 
 use super::analyse::{analyse, AnalyseOptions, ContactKind};
 
+/// The contacts of `located` (from the identity wrist pose) with the built-in friction table.
+fn analyse_located(
+    hand: &crate::model::Hand,
+    object: &crate::model::Object,
+    located: &Located,
+) -> super::analyse::Analysis {
+    let wrist = Isometry3::identity();
+    let materials = crate::model::MaterialTable::builtin();
+    analyse(hand, object, &wrist, &located.joints, &materials, &analyse_options())
+}
+
 fn analyse_options() -> AnalyseOptions {
     AnalyseOptions { prediction: DEFAULT_THRESHOLD + 1e-6, merge_distance: 1e-3 }
 }
@@ -150,16 +161,8 @@ fn analyse_options() -> AnalyseOptions {
 fn an_edge_on_a_face_is_a_line_contact_with_the_face_normal() {
     let hand = one_link_hand();
     let object = box_object([-0.5, 0.05, -0.5], [0.5, 0.3, 0.5]);
-    let c = config(Isometry3::identity(), 1);
     let located = locate_once(&hand, &object);
-    let analysis = analyse(
-        &hand,
-        &object,
-        &c.wrist,
-        &located.joints,
-        &crate::model::MaterialTable::builtin(),
-        &analyse_options(),
-    );
+    let analysis = analyse_located(&hand, &object, &located);
     assert_eq!(analysis.contacts.len(), 1, "{analysis:?}");
     let contact = &analysis.contacts[0];
     assert_eq!(contact.kind, ContactKind::Line);
@@ -178,17 +181,9 @@ fn an_edge_on_a_face_is_a_line_contact_with_the_face_normal() {
 fn a_face_on_a_face_is_a_plane_contact() {
     let hand = one_link_hand();
     let object = box_object([-0.5, -0.5, -0.3], [0.5, 0.5, -0.01505]);
-    let c = config(Isometry3::identity(), 1);
     let located = locate_once(&hand, &object);
     assert!(located.infeasible.is_none());
-    let analysis = analyse(
-        &hand,
-        &object,
-        &c.wrist,
-        &located.joints,
-        &crate::model::MaterialTable::builtin(),
-        &analyse_options(),
-    );
+    let analysis = analyse_located(&hand, &object, &located);
     let palm: Vec<_> = analysis.contacts.iter().filter(|c| c.link == "palm").collect();
     assert_eq!(palm.len(), 1, "{analysis:?}");
     assert_eq!(palm[0].kind, ContactKind::Plane);
