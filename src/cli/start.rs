@@ -101,6 +101,8 @@ pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
             "termination": result.outcome.termination,
             "clearance_queries": result.clearance_queries,
             "elapsed_s": elapsed,
+            "locate_s": result.locate_time.as_secs_f64(),
+            "quality_s": result.quality_time.as_secs_f64(),
         });
         println!("{}", serde_json::to_string_pretty(&json).unwrap_or_default());
     } else {
@@ -153,6 +155,12 @@ fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed
         r.outcome.termination,
         r.clearance_queries,
         elapsed
+    );
+    let _ = writeln!(
+        out,
+        "time in evaluations: locating contacts {:.3} s, contact analysis and quality {:.3} s",
+        r.locate_time.as_secs_f64(),
+        r.quality_time.as_secs_f64()
     );
     let _ = writeln!(
         out,

@@ -8,6 +8,8 @@ use crate::evaluate::{evaluate, Evaluation};
 use crate::model::grasp::{GraspFile, ObjectiveKind};
 use crate::quality::QualityOptions;
 use nalgebra::{Isometry3, Vector3};
+use std::cell::Cell;
+use std::time::Duration;
 
 /// The cost of an infeasible pose (penetration in the open configuration, or a DOF outside its
 /// range), plus the distance from the seed in initial steps so the search has a way back. Any
@@ -40,6 +42,10 @@ pub struct GraspOptimum {
     pub outcome: Outcome,
     /// Clearance queries over the whole run.
     pub clearance_queries: usize,
+    /// Time spent closing the fingers, over every evaluation (seed and optimum included).
+    pub locate_time: Duration,
+    /// Time spent analysing contacts and measuring quality, over every evaluation.
+    pub quality_time: Duration,
 }
 
 impl GraspProblem<'_> {
@@ -123,20 +129,28 @@ impl GraspProblem<'_> {
         let mut state = LocatorState::default();
         let full = QualityOptions::default();
         let initial_config = self.grasp.config.clone();
-        let initial = evaluate(self.grasp, &initial_config, self.search, &full, &mut state);
+        let times = Cell::new((Duration::ZERO, Duration::ZERO));
+        let timed = |e: Evaluation| {
+            let (l, q) = times.get();
+            times.set((l + e.locate_time, q + e.quality_time));
+            e
+        };
+        let initial =
+            timed(evaluate(self.grasp, &initial_config, self.search, &full, &mut state));
         let search_quality = self.search_quality();
         let cost = |x: &[f64]| {
             let config = self.configuration(x);
             if !self.in_range(&config) {
                 return INFEASIBLE_COST + self.seed_distance(x);
             }
-            let e = evaluate(self.grasp, &config, self.search, &search_quality, &mut state);
+            let e = timed(evaluate(self.grasp, &config, self.search, &search_quality, &mut state));
             self.cost_of(&e, x)
         };
         let x0 = vec![0.0; self.variables.len()];
         let outcome = minimise_with_progress(cost, &x0, settings, progress);
         let optimum_config = self.configuration(&outcome.best_x);
-        let optimum = evaluate(self.grasp, &optimum_config, self.search, &full, &mut state);
+        let optimum = timed(evaluate(self.grasp, &optimum_config, self.search, &full, &mut state));
+        let (locate_time, quality_time) = times.get();
         GraspOptimum {
             initial,
             initial_config,
@@ -144,6 +158,8 @@ impl GraspProblem<'_> {
             optimum_config,
             outcome,
             clearance_queries: state.total_queries,
+            locate_time,
+            quality_time,
         }
     }
 }
