@@ -64,8 +64,10 @@ pub const MAX_UNCERTIFIED_MOTION: f64 = 5e-4;
 /// within their tolerance of each other (warm and cold) then give identical joint values, so
 /// everything downstream (contacts, ε, an optimiser's path) is identical too.
 pub const STOP_GRID: f64 = 1.0 / 1_048_576.0;
-/// The most grid steps the snap to [`STOP_GRID`] may take (it normally takes one or two).
-const MAX_SNAP_STEPS: usize = 16;
+/// The search moves to the grid once the secant step predicts the crossing within this many
+/// [`STOP_GRID`] steps: from there each probe is a grid point, and two adjacent ones (free,
+/// touching) end the stage.
+pub const GRID_WINDOW: f64 = 64.0;
 /// The most clearance evaluations one stage of one finger may take before it gives up.
 pub const MAX_STAGE_SAMPLES: usize = 200;
 
@@ -158,29 +160,36 @@ pub struct LocatorState {
 pub(crate) struct Previous {
     /// Clearance margins of the links that do not move while closing (palm first), each with the
     /// configuration it was measured in.
-    static_margins: Vec<(f64, Arc<Origin>)>,
+    static_margins: Vec<(f64, Arc<Pose>)>,
     /// Per chain with a closing DOF, the traces of its stages.
     pub(crate) fingers: Vec<Vec<StageTrace>>,
 }
 
-/// Where a clearance sample was measured: the wrist pose, the DOF values, and the `u` at which
-/// each stage of its finger started (where breakaway froze joints).
+/// The configuration of one `locate` call: the wrist pose and the DOF values.
 #[derive(Debug, Clone, PartialEq)]
-struct Origin {
+struct Pose {
     wrist: Isometry3<f64>,
     dofs: Vec<f64>,
+}
+
+/// Where a clearance sample was measured: the call's pose, and the `u` at which each stage of its
+/// finger started (where breakaway froze joints).
+#[derive(Debug, Clone, PartialEq)]
+struct Origin {
+    pose: Arc<Pose>,
     starts: Vec<f64>,
 }
 
-/// One clearance sample of a stage: the closing parameter, the margin (separation − threshold)
-/// of each moving link, and where it was measured.
+/// One clearance sample of a stage: the closing parameter, a lower bound on the margin
+/// (separation − threshold) of each moving link (exact for the links queried), and where it was
+/// measured.
 #[derive(Debug, Clone)]
 pub(crate) struct Sample {
     pub(crate) u: f64,
-    pub(crate) margins: Vec<f64>,
-    /// Per moving link, the largest distance of its points from the palm origin: how far a
+    pub(crate) margins: Arc<[f64]>,
+    /// Per moving link, a bound on the distance of its points from the palm origin: how far a
     /// wrist rotation can move them.
-    radii: Vec<f64>,
+    radii: Arc<[f64]>,
     origin: Arc<Origin>,
 }
 
@@ -291,7 +300,15 @@ pub fn locate(
         ContactSearch::Warm => state.history.iter().collect(),
         ContactSearch::Cold => Vec::new(),
     };
-    let motion = Motion { hand, reaches: &reaches, radius: hand_radius(hand, &reaches), config };
+    let here = Arc::new(Pose { wrist: config.wrist, dofs: config.dofs.clone() });
+    let motion = Motion {
+        hand,
+        reaches: &reaches,
+        radius: hand_radius(hand, &reaches),
+        config,
+        pose: here.clone(),
+        moved: std::cell::RefCell::new(Vec::new()),
+    };
 
     let mut dofs = config.dofs.clone();
     // Put every closing DOF at its open limit.
@@ -303,8 +320,6 @@ pub fn locate(
     }
     let mut joints = kinematics::joint_values(hand, &dofs);
     let open_poses = kinematics::forward(hand, &config.wrist, &joints);
-    let here =
-        Arc::new(Origin { wrist: config.wrist, dofs: config.dofs.clone(), starts: Vec::new() });
 
     // The palm and the links that the closing DOFs do not move: check them once.
     let statics = static_links(hand);
@@ -318,7 +333,7 @@ pub fn locate(
     {
         let certified = previous.iter().find_map(|p| {
             let (margin, origin) = p.static_margins.get(index)?;
-            (margin - motion.since(origin, &[], &[]).at(motion.radius) > 0.0)
+            (margin - motion.since_pose(origin).at(motion.radius) > 0.0)
                 .then(|| (*margin, origin.clone()))
         });
         let sample = match certified {
@@ -379,16 +394,33 @@ struct Motion<'a> {
     /// The largest distance of any hand point from the palm origin.
     radius: f64,
     config: &'a Configuration,
+    /// This call's pose.
+    pose: Arc<Pose>,
+    /// [`Motion::since_pose`] of the earlier poses asked about so far.
+    moved: std::cell::RefCell<Vec<(Arc<Pose>, MotionBound)>>,
 }
 
 impl Motion<'_> {
-    /// How far hand points can have moved since `origin`, given this call's stage starts and
-    /// the speed bound of the joints each stage froze: the wrist's rotation moves a point in
-    /// proportion to its distance from the palm origin, everything else by at most a constant.
+    /// How far hand points can have moved since the call of `pose` through the wrist and the
+    /// fixed DOFs: the wrist's rotation moves a point in proportion to its distance from the
+    /// palm origin, everything else by at most a constant. Computed once per earlier pose.
+    fn since_pose(&self, pose: &Arc<Pose>) -> MotionBound {
+        let mut moved = self.moved.borrow_mut();
+        if let Some((_, m)) = moved.iter().find(|(p, _)| Arc::ptr_eq(p, pose)) {
+            return *m;
+        }
+        let shift = (self.config.wrist.translation.vector - pose.wrist.translation.vector).norm();
+        let angle = (self.config.wrist.rotation * pose.wrist.rotation.inverse()).angle();
+        let dofs = fixed_dof_displacement(self.hand, self.reaches, &pose.dofs, &self.config.dofs);
+        let m = MotionBound { shift: shift + dofs, turn: 2.0 * (angle / 2.0).sin() };
+        moved.push((pose.clone(), m));
+        m
+    }
+
+    /// [`Motion::since_pose`] for a sample's origin, plus what the joints frozen by breakaway
+    /// can have moved, given this call's stage starts and each frozen set's speed bound.
     fn since(&self, origin: &Origin, starts: &[f64], frozen_speeds: &[f64]) -> MotionBound {
-        let shift = (self.config.wrist.translation.vector - origin.wrist.translation.vector).norm();
-        let angle = (self.config.wrist.rotation * origin.wrist.rotation.inverse()).angle();
-        let dofs = fixed_dof_displacement(self.hand, self.reaches, &origin.dofs, &self.config.dofs);
+        let base = self.since_pose(&origin.pose);
         let frozen: f64 = frozen_speeds
             .iter()
             .enumerate()
@@ -398,7 +430,7 @@ impl Motion<'_> {
                 _ => f64::INFINITY,
             })
             .sum();
-        MotionBound { shift: shift + dofs + frozen, turn: 2.0 * (angle / 2.0).sin() }
+        MotionBound { shift: base.shift + frozen, turn: base.turn }
     }
 }
 
@@ -596,9 +628,8 @@ impl FingerContext<'_> {
             .map(|(k, _)| k)
             .collect()
     }
-
-    /// One stage: the `moving` joints close together from `start_u` until a moving link touches
-    /// or `u` reaches `span`.
+    /// One stage: the `moving` joints close together from the stage's start until a moving link
+    /// touches or `u` reaches `span`.
     #[allow(clippy::too_many_arguments)]
     fn stage(
         &self,
@@ -612,12 +643,6 @@ impl FingerContext<'_> {
         clearance: &mut Clearance,
         check_open: bool,
     ) -> StageResult {
-        let start_u = starts.last().copied().unwrap_or(0.0);
-        let here = Arc::new(Origin {
-            wrist: self.motion.config.wrist,
-            dofs: self.motion.config.dofs.clone(),
-            starts: starts.to_vec(),
-        });
         let links = self.moving_links(moving);
         let rates: Vec<f64> = self
             .chain
@@ -628,282 +653,431 @@ impl FingerContext<'_> {
             .collect();
         let speeds: Vec<f64> =
             links.iter().map(|&k| self.reach.speed(self.chain, k, &rates)).collect();
-        let max_speed = speeds.iter().copied().fold(0.0, f64::max);
-        let threshold = self.options.threshold;
-        let tolerance = self.options.tolerance;
-        // How far `u` may move from a sample with these margins without any link touching.
-        let radius_of = |margins: &[f64]| -> f64 {
-            margins
-                .iter()
-                .zip(&speeds)
-                .map(|(m, s)| {
-                    if *m <= 0.0 {
-                        0.0
-                    } else if *s > 0.0 {
-                        m / s
-                    } else {
-                        f64::INFINITY
-                    }
-                })
-                .fold(f64::INFINITY, f64::min)
+        let own_radii = links.iter().map(|&k| link_radius(&self.chain.links[k])).collect();
+        let mut search = StageSearch {
+            finger: self,
+            moving,
+            base,
+            to_palm: self.motion.config.wrist.inverse(),
+            start_u: starts.last().copied().unwrap_or(0.0),
+            span,
+            max_speed: speeds.iter().copied().fold(0.0, f64::max),
+            links,
+            speeds,
+            own_radii,
+            here: Arc::new(Origin { pose: self.motion.pose.clone(), starts: starts.to_vec() }),
+            samples: Vec::new(),
+            evaluations: 0,
         };
-        let min_of = |margins: &[f64]| margins.iter().copied().fold(f64::INFINITY, f64::min);
-        let argmin = |margins: &[f64]| {
-            margins.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)).map(|(i, _)| links[i])
-        };
-        let mut samples: Vec<Sample> = Vec::new();
-        let finish = |stop_u: f64,
-                      stopped_by: Option<usize>,
-                      unconverged: bool,
-                      penetrating: Option<usize>,
-                      mut samples: Vec<Sample>,
-                      stop_slope: Option<f64>| {
-            samples.sort_by(|a, b| a.u.total_cmp(&b.u));
-            let stop =
-                stop_slope.filter(|s| s.is_finite() && *s < 0.0).map(|s| (stop_u, s, here.clone()));
-            StageResult {
-                stop_u,
-                stopped_by,
-                unconverged,
-                penetrating,
-                trace: StageTrace { samples, stop },
-            }
-        };
-        if links.is_empty() {
-            return finish(span, None, false, None, samples, None);
+        if search.links.is_empty() {
+            return search.finish(span, None, false, None, None);
         }
+        let (u, first_slope, free) = match old.is_empty() {
+            true => (search.start_u, None, None),
+            false => search.warm_start(old, starts, frozen_speeds),
+        };
+        search.run(u, first_slope, free, joints, clearance, check_open)
+    }
+}
 
-        // The free side of the bracket: (u, a lower bound on the min margin there, > 0).
-        let mut lo: Option<(f64, f64)> = None;
-        let mut u = start_u;
-        let mut first_slope = None;
-        // Certify the start of the sweep with the old samples, lowered by the possible motion.
-        if !old.is_empty() {
-            let mut moved_since: Vec<(Arc<Origin>, MotionBound)> = Vec::new();
-            let mut moved = |origin: &Arc<Origin>| match moved_since
-                .iter()
-                .find(|(o, _)| Arc::ptr_eq(o, origin))
-            {
+/// The state of one stage's search: its moving links, their speed bounds and its samples.
+struct StageSearch<'s, 'a> {
+    finger: &'s FingerContext<'a>,
+    moving: &'s [bool],
+    base: &'s Isometry3<f64>,
+    to_palm: Isometry3<f64>,
+    start_u: f64,
+    span: f64,
+    /// The moving links (chain indices), with per link the speed bound (how far any of its points
+    /// moves per unit of `u`) and its own radius (largest distance of a point from its frame).
+    links: Vec<usize>,
+    speeds: Vec<f64>,
+    own_radii: Vec<f64>,
+    max_speed: f64,
+    here: Arc<Origin>,
+    /// Samples in the order taken: the old ones that certify the start first, then this call's.
+    samples: Vec<Sample>,
+    evaluations: usize,
+}
+
+/// What the coarse phase of a stage ended with.
+enum Coarse {
+    /// The stage is over (touching at its start, the closed limit, out of samples, penetration).
+    Done(StageResult),
+    /// A grid search follows, around the estimated crossing `estimate`, with the free sample
+    /// `free` (u, min margin), the touching one `touching` when found, and the margin's slope.
+    Near { estimate: f64, free: (f64, f64), touching: Option<(f64, f64)>, slope: Option<f64> },
+}
+
+impl StageSearch<'_, '_> {
+    /// How far `u` may move from a sample with these margins without any link touching.
+    fn radius_of(&self, margins: &[f64]) -> f64 {
+        margins
+            .iter()
+            .zip(&self.speeds)
+            .map(|(m, s)| {
+                if *m <= 0.0 {
+                    0.0
+                } else if *s > 0.0 {
+                    m / s
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The moving link with the smallest margin.
+    fn argmin(&self, margins: &[f64]) -> Option<usize> {
+        margins.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)).map(|(i, _)| self.links[i])
+    }
+
+    /// Packs up the stage's result; a negative finite `stop_slope` is kept for the next call.
+    fn finish(
+        &mut self,
+        stop_u: f64,
+        stopped_by: Option<usize>,
+        unconverged: bool,
+        penetrating: Option<usize>,
+        stop_slope: Option<f64>,
+    ) -> StageResult {
+        let mut samples = std::mem::take(&mut self.samples);
+        samples.sort_by(|a, b| a.u.total_cmp(&b.u));
+        let stop = stop_slope
+            .filter(|s| s.is_finite() && *s < 0.0)
+            .map(|s| (stop_u, s, self.here.clone()));
+        StageResult {
+            stop_u,
+            stopped_by,
+            unconverged,
+            penetrating,
+            trace: StageTrace { samples, stop },
+        }
+    }
+
+    /// Certifies the start of the sweep with the old samples, lowered by how far the hand can
+    /// have moved since each was measured; returns where the search resumes, the slope of the
+    /// nearest old stop (the first secant guess) and the last certifying sample (u, its lowered
+    /// min margin), the free side of a first bracket.
+    fn warm_start(
+        &mut self,
+        old: &[&StageTrace],
+        starts: &[f64],
+        frozen_speeds: &[f64],
+    ) -> (f64, Option<f64>, Option<(f64, f64)>) {
+        let motion = self.finger.motion;
+        let mut moved_since: Vec<(Arc<Origin>, MotionBound)> = Vec::new();
+        let mut moved =
+            |origin: &Arc<Origin>| match moved_since.iter().find(|(o, _)| Arc::ptr_eq(o, origin)) {
                 Some((_, m)) => *m,
                 None => {
-                    let m = self.motion.since(origin, starts, frozen_speeds);
+                    let m = motion.since(origin, starts, frozen_speeds);
                     moved_since.push((origin.clone(), m));
                     m
                 }
             };
-            let mut candidates: Vec<&Sample> = old
-                .iter()
-                .flat_map(|t| &t.samples)
-                .filter(|s| s.margins.len() == links.len())
-                .collect();
-            candidates.sort_by(|a, b| a.u.total_cmp(&b.u));
-            let mut covered = start_u;
-            for sample in candidates {
-                let bound = moved(&sample.origin);
-                let lowered: Vec<f64> = sample
-                    .margins
-                    .iter()
-                    .zip(&sample.radii)
-                    .map(|(m, r)| m - bound.at(*r))
-                    .collect();
-                let radius = radius_of(&lowered);
-                // Keep only samples that extend the certified part: the chain stays short.
-                let reach = (sample.u + radius).min(span);
-                if radius <= 0.0 || sample.u - radius > covered || reach <= covered {
-                    continue;
-                }
-                covered = reach;
-                lo = Some((sample.u, min_of(&lowered)));
-                samples.push(sample.clone());
+        let n = self.links.len();
+        let mut candidates: Vec<&Sample> =
+            old.iter().flat_map(|t| &t.samples).filter(|s| s.margins.len() == n).collect();
+        candidates.sort_by(|a, b| a.u.total_cmp(&b.u));
+        // A sample carried over by several traces appears once.
+        candidates.dedup_by(|a, b| a.u == b.u && Arc::ptr_eq(&a.origin, &b.origin));
+        let mut covered = self.start_u;
+        let mut free = None;
+        let mut lowered = vec![0.0; n];
+        for sample in candidates {
+            let bound = moved(&sample.origin);
+            for ((l, m), r) in
+                lowered.iter_mut().zip(sample.margins.iter()).zip(sample.radii.iter())
+            {
+                *l = m - bound.at(*r);
             }
-            if lo.is_some() {
-                // Probe first where the nearest old search stopped, if that is not far past the
-                // certified part, with its slope for the secant step that follows.
-                u = covered;
-                let nearest = old
-                    .iter()
-                    .filter_map(|t| t.stop.as_ref())
-                    .map(|(stop_u, slope, origin)| {
-                        (moved(origin).at(self.motion.radius), *stop_u, *slope)
-                    })
-                    .min_by(|a, b| a.0.total_cmp(&b.0));
-                if let Some((moved, stop_u, slope)) = nearest {
-                    // Beyond the certified part, a step may go MAX_UNCERTIFIED_MOTION further; or
-                    // straight to the earlier stop when no hand point has moved more than that
-                    // since: the sweep up to it was certified free in that pose.
-                    let reach = if moved <= MAX_UNCERTIFIED_MOTION {
-                        span
-                    } else {
-                        (covered + MAX_UNCERTIFIED_MOTION / max_speed).min(span)
-                    };
-                    u = stop_u.clamp(covered, reach);
-                    first_slope = Some(slope);
-                }
-            }
-        }
-
-        let to_palm = self.motion.config.wrist.inverse();
-        let evaluate = |u: f64, joints: &mut [f64], clearance: &mut Clearance| {
-            self.set_moving(joints, moving, u);
-            let poses = kinematics::forward_chain(self.chain, base, joints);
-            let margins: Vec<f64> = links
-                .iter()
-                .map(|&k| clearance.of_link(&self.chain.links[k], &poses.links[k]) - threshold)
-                .collect();
-            let radii: Vec<f64> = links
-                .iter()
-                .map(|&k| link_radius_about(&self.chain.links[k], &(to_palm * poses.links[k])))
-                .collect();
-            (margins, radii, poses)
-        };
-
-        // Moves a converged stop `u` (min margin `g`) to the first point of the stop grid where
-        // the min margin is ≤ 0 while it is > 0 one grid step earlier; returns it and its
-        // margins, or `u` itself if the walk does not settle within MAX_SNAP_STEPS.
-        let snap = |u: f64,
-                    g: f64,
-                    margins: Vec<f64>,
-                    joints: &mut [f64],
-                    clearance: &mut Clearance,
-                    samples: &mut Vec<Sample>| {
-            let q = STOP_GRID;
-            let mut at = |k: f64, joints: &mut [f64], clearance: &mut Clearance| {
-                let v = (k * q).clamp(start_u, span);
-                if v == u {
-                    return (v, margins.clone());
-                }
-                // A point this call's samples already certify free needs no query: its lower
-                // bounds are positive, which is all the walk asks of a free point.
-                let certified =
-                    samples.iter().filter(|s| Arc::ptr_eq(&s.origin, &here)).find_map(|s| {
-                        let bounds: Vec<f64> = s
-                            .margins
-                            .iter()
-                            .zip(&speeds)
-                            .map(|(m, sp)| m - sp * (v - s.u).abs())
-                            .collect();
-                        (min_of(&bounds) > 0.0).then_some(bounds)
-                    });
-                if let Some(bounds) = certified {
-                    return (v, bounds);
-                }
-                let (m, radii, _) = evaluate(v, joints, clearance);
-                samples.push(Sample { u: v, margins: m.clone(), radii, origin: here.clone() });
-                (v, m)
-            };
-            let mut k = (u / q).ceil();
-            let (mut p, mut mp) = at(k, joints, clearance);
-            let _ = g;
-            let mut up = min_of(&mp) > 0.0;
-            for _ in 0..MAX_SNAP_STEPS {
-                if up {
-                    if min_of(&mp) <= 0.0 || p >= span {
-                        return (p, mp);
-                    }
-                    k += 1.0;
-                    (p, mp) = at(k, joints, clearance);
-                } else {
-                    let (b, mb) = at(k - 1.0, joints, clearance);
-                    if min_of(&mb) > 0.0 || b <= start_u {
-                        return (p, mp);
-                    }
-                    k -= 1.0;
-                    (p, mp) = (b, mb);
-                    up = false;
-                }
-            }
-            (u, margins)
-        };
-        let mut previous: Option<(f64, f64)> = None;
-        let mut evaluations = 0;
-        loop {
-            if evaluations >= MAX_STAGE_SAMPLES {
-                return finish(lo.map_or(u, |l| l.0), None, true, None, samples, None);
-            }
-            evaluations += 1;
-            let (margins, radii, poses) = evaluate(u, joints, clearance);
-            let g = min_of(&margins);
-            if check_open && lo.is_none() && samples.is_empty() {
-                let penetrating = links.iter().zip(&margins).find(|(&k, m)| {
-                    **m + threshold <= 0.0
-                        || clearance.link_inside(&self.chain.links[k], &poses.links[k])
-                });
-                if let Some((&k, _)) = penetrating {
-                    return finish(u, None, false, Some(k), samples, None);
-                }
-            }
-            let slope = previous.map(|(pu, pg)| (g - pg) / (u - pu)).filter(|s| s.is_finite());
-            samples.push(Sample { u, margins: margins.clone(), radii, origin: here.clone() });
-            if g <= tolerance && lo.is_none() {
-                // Already touching where the stage starts.
-                return finish(u, argmin(&margins), false, None, samples, slope.or(first_slope));
-            }
-            if g.abs() <= tolerance {
-                let (u, margins) = snap(u, g, margins, joints, clearance, &mut samples);
-                return finish(u, argmin(&margins), false, None, samples, slope.or(first_slope));
-            }
-            if g > 0.0 {
-                if u >= span {
-                    return finish(span, None, false, None, samples, None);
-                }
-                let radius = radius_of(&margins);
-                let guess = slope.or(first_slope.take()).filter(|s| *s < 0.0);
-                let step = match guess {
-                    Some(s) if g < NEAR_MARGIN => (-g / s).clamp(
-                        radius * ADVANCE_FRACTION,
-                        radius + MAX_UNCERTIFIED_MOTION / max_speed,
-                    ),
-                    _ => radius * ADVANCE_FRACTION,
-                };
-                previous = Some((u, g));
-                lo = Some((u, g));
-                u = (u + step).min(span);
+            let radius = self.radius_of(&lowered);
+            // Keep only samples that extend the certified part: the chain stays short.
+            let reach = (sample.u + radius).min(self.span);
+            if radius <= 0.0 || sample.u - radius > covered || reach <= covered {
                 continue;
             }
-            // Below the threshold by more than the tolerance: refine the bracket [lo, u].
-            let Some((mut lu, mut lg)) = lo else {
-                return finish(u, argmin(&margins), false, None, samples, None);
-            };
-            let (mut hu, mut hg) = (u, g);
-            let mut side = 0i8;
-            loop {
-                if evaluations >= MAX_STAGE_SAMPLES || hu - lu <= f64::EPSILON * hu.abs().max(1.0) {
-                    let (margins, _, _) = evaluate(lu, joints, clearance);
-                    return finish(lu, argmin(&margins), true, None, samples, None);
-                }
-                evaluations += 1;
-                // Illinois regula falsi; bisection when the interpolant is unusable.
-                let mut m = lu + lg * (hu - lu) / (lg - hg);
-                if !(m > lu && m < hu) {
-                    m = 0.5 * (lu + hu);
-                }
-                let (margins, radii, _) = evaluate(m, joints, clearance);
-                let gm = min_of(&margins);
-                samples.push(Sample {
-                    u: m,
-                    margins: margins.clone(),
-                    radii,
-                    origin: here.clone(),
-                });
-                if gm.abs() <= tolerance {
-                    let slope = (gm - lg) / (m - lu);
-                    let (m, margins) = snap(m, gm, margins, joints, clearance, &mut samples);
-                    return finish(m, argmin(&margins), false, None, samples, Some(slope));
-                }
-                if gm > 0.0 {
-                    (lu, lg) = (m, gm);
-                    if side == 1 {
-                        hg *= 0.5;
-                    }
-                    side = 1;
+            covered = reach;
+            free = Some((sample.u, min_of(&lowered)));
+            self.samples.push(sample.clone());
+        }
+        if free.is_none() {
+            return (self.start_u, None, None);
+        }
+        // Probe first where the nearest old search stopped, if that is not far past the
+        // certified part, with its slope for the secant step that follows.
+        let nearest = old
+            .iter()
+            .filter_map(|t| t.stop.as_ref())
+            .map(|(stop_u, slope, origin)| (moved(origin).at(motion.radius), *stop_u, *slope))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        match nearest {
+            Some((moved, stop_u, slope)) => {
+                // Beyond the certified part, a step may go MAX_UNCERTIFIED_MOTION further; or
+                // straight to the earlier stop when no hand point has moved more than that
+                // since: the sweep up to it was certified free in that pose.
+                let reach = if moved <= MAX_UNCERTIFIED_MOTION {
+                    self.span
                 } else {
-                    (hu, hg) = (m, gm);
-                    if side == -1 {
-                        lg *= 0.5;
-                    }
-                    side = -1;
-                }
+                    (covered + MAX_UNCERTIFIED_MOTION / self.max_speed).min(self.span)
+                };
+                (stop_u.clamp(covered, reach), Some(slope), free)
+            }
+            None => (covered, None, free),
+        }
+    }
+
+    /// The lower bound on each moving link's margin at `u` that this call's samples give
+    /// (−∞ where they give none).
+    fn bounds_at(&self, u: f64) -> Vec<f64> {
+        let mut bounds = vec![f64::NEG_INFINITY; self.links.len()];
+        for s in self.samples.iter().filter(|s| Arc::ptr_eq(&s.origin, &self.here)) {
+            for ((b, m), speed) in bounds.iter_mut().zip(s.margins.iter()).zip(&self.speeds) {
+                *b = b.max(m - speed * (u - s.u).abs());
+            }
+        }
+        bounds
+    }
+
+    /// Samples the moving links at `u`: a clearance query for each link that may have the
+    /// smallest margin, and for the others the lower bound this call's samples certify (they
+    /// cannot be the smallest, so the minimum is exact). Returns the margins (exact or lower
+    /// bounds, both valid certificates) and the link poses; records the sample.
+    fn sample(
+        &mut self,
+        u: f64,
+        joints: &mut [f64],
+        clearance: &mut Clearance,
+    ) -> (Vec<f64>, Vec<Isometry3<f64>>) {
+        self.evaluations += 1;
+        let finger = self.finger;
+        finger.set_moving(joints, self.moving, u);
+        let poses = kinematics::forward_chain(finger.chain, self.base, joints).links;
+        let mut margins = self.bounds_at(u);
+        let mut order: Vec<usize> = (0..self.links.len()).collect();
+        order.sort_by(|a, b| margins[*a].total_cmp(&margins[*b]));
+        let mut smallest = f64::INFINITY;
+        for i in order {
+            if margins[i] > smallest {
+                break;
+            }
+            let k = self.links[i];
+            margins[i] =
+                clearance.of_link(&finger.chain.links[k], &poses[k]) - finger.options.threshold;
+            smallest = smallest.min(margins[i]);
+        }
+        let radii = self
+            .links
+            .iter()
+            .zip(&self.own_radii)
+            .map(|(&k, own)| (self.to_palm * poses[k]).translation.vector.norm() + own)
+            .collect();
+        self.samples.push(Sample {
+            u,
+            margins: margins.clone().into(),
+            radii,
+            origin: self.here.clone(),
+        });
+        (margins, poses)
+    }
+
+    /// Runs the stage from `u`: the coarse phase, then the grid search.
+    fn run(
+        &mut self,
+        u: f64,
+        first_slope: Option<f64>,
+        free: Option<(f64, f64)>,
+        joints: &mut [f64],
+        clearance: &mut Clearance,
+        check_open: bool,
+    ) -> StageResult {
+        match self.coarse(u, first_slope, free, joints, clearance, check_open) {
+            Coarse::Done(result) => result,
+            Coarse::Near { estimate, free, touching, slope } => {
+                self.grid(estimate, free, touching, slope, joints, clearance)
             }
         }
     }
+
+    /// Conservative advancement, then secant steps near contact (module doc), until the crossing
+    /// is bracketed or predicted within [`GRID_WINDOW`] grid steps.
+    #[allow(clippy::too_many_arguments)]
+    fn coarse(
+        &mut self,
+        mut u: f64,
+        mut first_slope: Option<f64>,
+        // The last free sample (u, min margin): the free side of the bracket.
+        mut free: Option<(f64, f64)>,
+        joints: &mut [f64],
+        clearance: &mut Clearance,
+        check_open: bool,
+    ) -> Coarse {
+        let threshold = self.finger.options.threshold;
+        let tolerance = self.finger.options.tolerance;
+        let warm = !self.samples.is_empty();
+        loop {
+            if self.evaluations >= MAX_STAGE_SAMPLES {
+                let stop = free.map_or(u, |f| f.0);
+                return Coarse::Done(self.finish(stop, None, true, None, None));
+            }
+            let first = self.evaluations == 0 && !warm;
+            let (margins, poses) = self.sample(u, joints, clearance);
+            let g = min_of(&margins);
+            if check_open && first {
+                let chain = self.finger.chain;
+                let penetrating = self.links.iter().zip(&margins).find(|(&k, m)| {
+                    **m + threshold <= 0.0 || clearance.link_inside(&chain.links[k], &poses[k])
+                });
+                if let Some((&k, _)) = penetrating {
+                    return Coarse::Done(self.finish(u, None, false, Some(k), None));
+                }
+            }
+            let slope = free.map(|(fu, fg)| (g - fg) / (u - fu)).filter(|s| s.is_finite());
+            if g <= 0.0 {
+                return match free {
+                    Some(free) => {
+                        let estimate = free.0 + free.1 * (u - free.0) / (free.1 - g);
+                        Coarse::Near { estimate, free, touching: Some((u, g)), slope }
+                    }
+                    // Already touching where the stage starts (or where the warm start's
+                    // certificates end).
+                    None => {
+                        let by = self.argmin(&margins);
+                        Coarse::Done(self.finish(u, by, false, None, slope.or(first_slope)))
+                    }
+                };
+            }
+            if u >= self.span {
+                return Coarse::Done(self.finish(self.span, None, false, None, None));
+            }
+            let radius = self.radius_of(&margins);
+            let guess = slope.or(first_slope.take()).filter(|s| *s < 0.0);
+            let step = match guess {
+                Some(s) if g < NEAR_MARGIN => {
+                    let predicted = -g / s;
+                    if g <= tolerance || predicted <= GRID_WINDOW * STOP_GRID {
+                        let (estimate, slope) = (u + predicted, Some(s));
+                        return Coarse::Near { estimate, free: (u, g), touching: None, slope };
+                    }
+                    predicted.clamp(
+                        radius * ADVANCE_FRACTION,
+                        radius + MAX_UNCERTIFIED_MOTION / self.max_speed,
+                    )
+                }
+                _ => radius * ADVANCE_FRACTION,
+            };
+            free = Some((u, g));
+            u = (u + step).min(self.span);
+        }
+    }
+
+    /// Finds the stop on the [`STOP_GRID`]: the grid point `k·q` where the min margin is ≤ 0
+    /// while it is > 0 at `(k − 1)·q` (or at the stage's start, if that lies between). Every
+    /// probe is a grid point: the first at or after the crossing `estimate`, the later ones by
+    /// regula falsi on the tightest bracket, moved to a grid point not yet probed.
+    fn grid(
+        &mut self,
+        mut estimate: f64,
+        mut free: (f64, f64),
+        mut touching: Option<(f64, f64)>,
+        mut slope: Option<f64>,
+        joints: &mut [f64],
+        clearance: &mut Clearance,
+    ) -> StageResult {
+        let q = STOP_GRID;
+        let first_grid = (self.start_u / q).floor() as i64;
+        let last_grid = (self.span / q).ceil() as i64;
+        // Probed grid points: (index, min margin, margins).
+        let mut probed: Vec<(i64, f64, Vec<f64>)> = Vec::new();
+        let mut illinois = 0i8;
+        loop {
+            if self.evaluations >= MAX_STAGE_SAMPLES {
+                return self.finish(free.0, None, true, None, None);
+            }
+            // The first grid point at or after the estimate, kept strictly inside the bracket.
+            let mut k = (estimate / q).ceil() as i64;
+            k = k.max((free.0 / q).floor() as i64 + 1).max(first_grid + 1);
+            if let Some(t) = touching {
+                k = k.min((t.0 / q).ceil() as i64);
+            }
+            k = k.min(last_grid);
+            // Walk to a point still needed: below a probed touching point, above a probed free one.
+            loop {
+                match probed.iter().find(|p| p.0 == k).map(|p| p.1) {
+                    Some(g) if g <= 0.0 => k -= 1,
+                    Some(_) => k += 1,
+                    None => break,
+                }
+            }
+            let v = (k as f64 * q).clamp(self.start_u, self.span);
+            let (margins, g) = match self.certified_free(v) {
+                Some(bounds) => {
+                    let g = min_of(&bounds);
+                    (bounds, g)
+                }
+                None => {
+                    let (margins, _) = self.sample(v, joints, clearance);
+                    let g = min_of(&margins);
+                    (margins, g)
+                }
+            };
+            probed.push((k, g, margins));
+            if g > 0.0 {
+                if v >= self.span {
+                    return self.finish(self.span, None, false, None, None);
+                }
+                if v > free.0 {
+                    slope = Some((g - free.1) / (v - free.0)).filter(|s| s.is_finite());
+                    free = (v, g);
+                }
+                if illinois == 1 {
+                    if let Some(t) = touching.as_mut() {
+                        t.1 *= 0.5;
+                    }
+                }
+                illinois = 1;
+            } else {
+                if touching.is_none_or(|t| v < t.0) {
+                    touching = Some((v, g));
+                }
+                if illinois == -1 {
+                    free.1 *= 0.5;
+                }
+                illinois = -1;
+            }
+            // Done when a touching grid point has a free one (or the stage start) just below.
+            let stop = probed.iter().filter(|p| p.1 <= 0.0).find(|p| {
+                (p.0 - 1) as f64 * q <= self.start_u
+                    || probed.iter().any(|f| f.0 == p.0 - 1 && f.1 > 0.0)
+            });
+            if let Some((k, g, margins)) = stop {
+                let below = probed.iter().find(|f| f.0 == k - 1).map(|f| f.1);
+                let slope = below.map(|b| (g - b) / q);
+                let by = self.argmin(margins);
+                let u = (*k as f64 * q).clamp(self.start_u, self.span);
+                return self.finish(u, by, false, None, slope);
+            }
+            estimate = match touching {
+                Some((tu, tg)) => free.0 + free.1 * (tu - free.0) / (free.1 - tg),
+                None => {
+                    // Still free: a secant step, at most MAX_UNCERTIFIED_MOTION beyond what the
+                    // free side certifies.
+                    let reach = free.0 + (free.1 + MAX_UNCERTIFIED_MOTION) / self.max_speed;
+                    slope.filter(|s| *s < 0.0).map_or(reach, |s| (free.0 - free.1 / s).min(reach))
+                }
+            };
+        }
+    }
+
+    /// The margins' lower bounds at `v` if this call's samples certify it free (all positive).
+    fn certified_free(&self, v: f64) -> Option<Vec<f64>> {
+        let bounds = self.bounds_at(v);
+        (min_of(&bounds) > 0.0).then_some(bounds)
+    }
+}
+
+/// The smallest of some margins.
+fn min_of(margins: &[f64]) -> f64 {
+    margins.iter().copied().fold(f64::INFINITY, f64::min)
 }
