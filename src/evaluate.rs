@@ -9,8 +9,8 @@ use crate::quality::{self, Quality, QualityOptions};
 use std::time::{Duration, Instant};
 
 /// Contact points up to this fraction beyond the contact threshold belong to a patch (1 µm at the
-/// default 0.1 mm), so a patch's far corners do not flicker in and out with the last 1e-8 m of
-/// the locator's stop (warm and cold stops differ by up to twice its tolerance).
+/// default 0.1 mm), so a patch's far corners do not flicker in and out with the last grid step
+/// of the locator's stop (about 1e-7 m of separation).
 pub const PREDICTION_SLACK: f64 = 0.01;
 
 /// Everything one evaluation produces.

@@ -4,22 +4,37 @@
 //! A finger's closing DOF `t` moves from its open limit toward its closed limit; we write
 //! `t = t_open + direction · u` with `u ≥ 0`. For each moving link L the clearance d_L(u) (parry's
 //! distance between the link's convex pieces and the object mesh) is Lipschitz in `u` with constant
-//! B_L, a bound on how fast any point of L moves per unit of `u` (the sum over the moving joints
-//! before L of |ratio| times the largest distance of a point of L from that joint's origin). So a
-//! clearance sample with margin m_L = d_L − threshold certifies that nothing touches for
-//! |Δu| ≤ m_L / B_L, on both sides of the sample.
+//! B_L, a bound on how fast any point of L moves per unit of `u`: the sum over the moving joints
+//! before L of |ratio| times a bound on the distance of L's points from that joint's origin (the
+//! distances between the joint origins up to L's own joint, plus L's exact largest distance from
+//! its own joint's origin, which no value of a revolute joint changes). So a clearance sample with
+//! margin m_L = d_L − threshold certifies that nothing touches for |Δu| ≤ m_L / B_L, on both sides
+//! of the sample.
 //!
 //! 1. **Conservative advancement**: step by [`ADVANCE_FRACTION`] of the certified radius. This can
 //!    never step through any part of the object, however thin.
 //! 2. **Near contact** (the smallest margin below [`NEAR_MARGIN`]): a secant step on the margin,
 //!    going at most [`MAX_UNCERTIFIED_MOTION`] (0.5 mm of link motion) beyond the certified
-//!    radius, until a sample brackets the threshold; then regula falsi (Illinois) with bisection
-//!    as the fallback, until the separation lies within `tolerance` of the threshold. Only a part
-//!    of the object thinner than 0.5 mm across the sweep could be crossed unseen, and only in this
-//!    last approach (GraspIt!'s fixed 0.01 rad steps move a Barrett fingertip about 1.5 mm).
+//!    radius. Only a part of the object thinner than 0.5 mm across the sweep could be crossed
+//!    unseen, and only in this last approach (GraspIt!'s fixed 0.01 rad steps move a Barrett
+//!    fingertip about 1.5 mm).
+//! 3. **Grid**: once a sample brackets the threshold, or the secant step predicts the crossing
+//!    within [`GRID_WINDOW`] steps of the [`STOP_GRID`] (or the margin is within `tolerance`),
+//!    every further probe is a grid point: the first one at or after the regula falsi (Illinois)
+//!    or secant estimate, kept inside the bracket and moved off the points already probed. The
+//!    stage ends at the grid point `k·q` whose min margin is ≤ 0 while it is > 0 at `(k − 1)·q`
+//!    (or the stage starts between them), normally two probes after the switch.
 //!
-//! The stop is the first `u` where the separation reaches the threshold, to within `tolerance`
-//! metres of separation (about `tolerance / 0.07` rad for a Barrett finger).
+//! The stop is thus the first grid point at which the separation reaches the threshold (the
+//! separation there lies within one grid step's motion, about 1e-7 m for a Barrett finger, of the
+//! threshold). Warm and cold searches that bracket the same crossing give identical joint values,
+//! so everything downstream (contacts, ε, an optimiser's path) is identical too.
+//!
+//! **Lazy links.** A sample queries the moving links in order of their lower bounds (from this
+//! call's earlier samples, `m − B_L·|Δu|`, and from the warm start's lowered old samples) and
+//! stops as soon as the next link's bound exceeds the smallest margin found: that link cannot be
+//! the closest, so the minimum is exact, and its bound is stored as its margin (a valid
+//! certificate). A Barrett finger's distal link is seldom queried while its proximal link closes.
 //!
 //! # Breakaway
 //! When a link stops a finger whose closing DOF is marked breakaway and later joints are still
@@ -30,14 +45,15 @@
 //! With [`ContactSearch::Warm`], each stage keeps its clearance samples, each with the
 //! configuration it was measured in, for the last [`HISTORY`] calls. On the next call every
 //! sample's margin is lowered by how far any point of each link can have moved since it was
-//! measured: the wrist's translation plus its rotation angle times the link's own distance from
-//! the palm origin at the sample, plus what the fixed DOFs and the joints frozen by breakaway can
-//! have moved it. The samples whose lowered certificates still overlap certify the start of the
-//! sweep without a query (only the samples that extend the certified part are kept). The search
-//! resumes where the certificates end, probing first where the nearest earlier search stopped,
-//! with its slope as the first secant guess: at most [`MAX_UNCERTIFIED_MOTION`] beyond the
-//! certified part, or straight there when no hand point has moved more than that since (the
-//! sweep up to that stop was certified free in its own pose).
+//! measured: the wrist's translation plus its rotation angle times a bound on the link's distance
+//! from the palm origin at the sample, plus what the fixed DOFs and the joints frozen by breakaway
+//! can have moved it (computed once per earlier call). The samples whose lowered certificates
+//! still overlap certify the start of the sweep without a query (only the samples that extend the
+//! certified part are kept), and all lowered margins that stay positive serve as lazy-link
+//! bounds. The search resumes where the certificates end, probing first where the nearest earlier
+//! search stopped, with its slope as the first secant guess: at most [`MAX_UNCERTIFIED_MOTION`]
+//! beyond the certified part, or straight there when no hand point has moved more than that
+//! since (the sweep up to that stop was certified free in its own pose).
 //! The certified part is free of contact in the new pose, so the result is the cold search's
 //! result: the first crossing of the threshold.
 
@@ -49,7 +65,8 @@ use std::sync::Arc;
 
 /// The default contact threshold: a link touches when its separation is at most this (m).
 pub const DEFAULT_THRESHOLD: f64 = 1e-4;
-/// The default tolerance on the separation at the stop: it lies within this of the threshold (m).
+/// The default tolerance (m): a sample whose separation lies within this of the threshold moves
+/// the search to the [`STOP_GRID`] at once.
 pub const DEFAULT_TOLERANCE: f64 = 1e-8;
 /// Conservative advancement steps by this fraction of the certified radius, so that consecutive
 /// samples' certificates overlap and remain usable after a small pose change.
@@ -59,10 +76,9 @@ pub const NEAR_MARGIN: f64 = 5e-3;
 /// A secant step goes at most this far (m, for any point of a moving link) beyond what the last
 /// sample certifies. It bounds the thickness of an object part that a step could cross unseen.
 pub const MAX_UNCERTIFIED_MOTION: f64 = 5e-4;
-/// A converged stop is moved to a multiple of this (2⁻²⁰ ≈ 9.5e-7 rad or m of closing travel):
-/// the first grid point at which the separation reaches the threshold. Searches that converge
-/// within their tolerance of each other (warm and cold) then give identical joint values, so
-/// everything downstream (contacts, ε, an optimiser's path) is identical too.
+/// The stop is a multiple of this (2⁻²⁰ ≈ 9.5e-7 rad or m of closing travel): the first grid
+/// point at which the separation reaches the threshold. Searches that bracket the same crossing
+/// (warm and cold) then give identical joint values.
 pub const STOP_GRID: f64 = 1.0 / 1_048_576.0;
 /// The search moves to the grid once the secant step predicts the crossing within this many
 /// [`STOP_GRID`] steps: from there each probe is a grid point, and two adjacent ones (free,
@@ -87,7 +103,8 @@ pub enum ContactSearch {
 pub struct LocateOptions {
     /// A link touches when its separation is at most this (m).
     pub threshold: f64,
-    /// The separation at the stop lies within this of `threshold` (m).
+    /// A sample whose separation lies within this of `threshold` (m) ends the approach: the
+    /// search moves to the stop grid ([`STOP_GRID`]).
     pub tolerance: f64,
     /// Warm or cold search.
     pub search: ContactSearch,
@@ -144,7 +161,7 @@ pub struct Located {
 
 /// How many previous calls' samples a warm search draws on (an optimiser's next point is often
 /// nearer an older point than the last one: Nelder–Mead alternates around its simplex).
-pub const HISTORY: usize = 8;
+pub const HISTORY: usize = 4;
 
 /// The locator's own state between calls: the warm-start samples of the last [`HISTORY`]
 /// feasible calls and a query counter.
@@ -205,7 +222,9 @@ pub(crate) struct StageTrace {
 /// Precomputed motion bounds of one chain.
 struct ChainReach {
     /// `reach[j][k]`: an upper bound on the distance from joint j's frame origin to any point of
-    /// link k (for joints at or before the link's joint), else 0.
+    /// link k (for joints at or before the link's joint), else 0: the distances between the
+    /// joint origins from j to the link's own joint, plus the link's exact largest distance from
+    /// its own joint's origin.
     reach: Vec<Vec<f64>>,
 }
 
@@ -222,13 +241,33 @@ impl ChainReach {
                 (j.a * j.a + d * d).sqrt()
             })
             .collect();
+        // The largest distance of a point of each link from the origin of its own joint's frame
+        // (about whose z axis that joint turns): the same at every value of a revolute joint,
+        // largest at a limit of a prismatic one.
+        let own: Vec<f64> = chain
+            .links
+            .iter()
+            .map(|link| {
+                link.joint.map_or(0.0, |k| {
+                    let joint = &chain.joints[k];
+                    let ends = match joint.kind {
+                        JointKind::Revolute => [0.0, 0.0],
+                        JointKind::Prismatic => [joint.min, joint.max],
+                    };
+                    ends.iter()
+                        .map(|q| link_radius_about(link, &kinematics::dh_transform(joint, *q)))
+                        .fold(0.0, f64::max)
+                })
+            })
+            .collect();
         let reach = (0..chain.joints.len())
             .map(|j| {
                 chain
                     .links
                     .iter()
-                    .map(|link| match link.joint {
-                        Some(k) if k >= j => step[j..=k].iter().sum::<f64>() + link_radius(link),
+                    .zip(&own)
+                    .map(|(link, own)| match link.joint {
+                        Some(k) if k >= j => step[j..k].iter().sum::<f64>() + own,
                         _ => 0.0,
                     })
                     .collect()
@@ -666,6 +705,7 @@ impl FingerContext<'_> {
             speeds,
             own_radii,
             here: Arc::new(Origin { pose: self.motion.pose.clone(), starts: starts.to_vec() }),
+            lowered: Vec::new(),
             samples: Vec::new(),
             evaluations: 0,
         };
@@ -695,6 +735,10 @@ struct StageSearch<'s, 'a> {
     own_radii: Vec<f64>,
     max_speed: f64,
     here: Arc<Origin>,
+    /// Old samples where some margin stays positive when lowered by the motion since, as
+    /// `u` followed by the lowered margins (one per moving link): lower bounds in this call's
+    /// pose.
+    lowered: Vec<f64>,
     /// Samples in the order taken: the old ones that certify the start first, then this call's.
     samples: Vec<Sample>,
     evaluations: usize,
@@ -742,7 +786,7 @@ impl StageSearch<'_, '_> {
         stop_slope: Option<f64>,
     ) -> StageResult {
         let mut samples = std::mem::take(&mut self.samples);
-        samples.sort_by(|a, b| a.u.total_cmp(&b.u));
+        samples.sort_unstable_by(|a, b| a.u.total_cmp(&b.u));
         let stop = stop_slope
             .filter(|s| s.is_finite() && *s < 0.0)
             .map(|s| (stop_u, s, self.here.clone()));
@@ -779,7 +823,7 @@ impl StageSearch<'_, '_> {
         let n = self.links.len();
         let mut candidates: Vec<&Sample> =
             old.iter().flat_map(|t| &t.samples).filter(|s| s.margins.len() == n).collect();
-        candidates.sort_by(|a, b| a.u.total_cmp(&b.u));
+        candidates.sort_unstable_by(|a, b| a.u.total_cmp(&b.u));
         // A sample carried over by several traces appears once.
         candidates.dedup_by(|a, b| a.u == b.u && Arc::ptr_eq(&a.origin, &b.origin));
         let mut covered = self.start_u;
@@ -792,6 +836,10 @@ impl StageSearch<'_, '_> {
             {
                 *l = m - bound.at(*r);
             }
+            if lowered.iter().any(|l| *l > 0.0) {
+                self.lowered.push(sample.u);
+                self.lowered.extend_from_slice(&lowered);
+            }
             let radius = self.radius_of(&lowered);
             // Keep only samples that extend the certified part: the chain stays short.
             let reach = (sample.u + radius).min(self.span);
@@ -803,8 +851,22 @@ impl StageSearch<'_, '_> {
             self.samples.push(sample.clone());
         }
         if free.is_none() {
+            self.lowered.clear();
             return (self.start_u, None, None);
         }
+        // Keep the bounds that can still be positive where the search resumes.
+        let stride = n + 1;
+        let useful: Vec<f64> = self
+            .lowered
+            .chunks_exact(stride)
+            .filter(|c| {
+                let behind = (covered - c[0]).max(0.0);
+                c[1..].iter().zip(&self.speeds).any(|(m, speed)| m - speed * behind > 0.0)
+            })
+            .flatten()
+            .copied()
+            .collect();
+        self.lowered = useful;
         // Probe first where the nearest old search stopped, if that is not far past the
         // certified part, with its slope for the secant step that follows.
         let nearest = old
@@ -828,13 +890,15 @@ impl StageSearch<'_, '_> {
         }
     }
 
-    /// The lower bound on each moving link's margin at `u` that this call's samples give
-    /// (−∞ where they give none).
+    /// The lower bound on each moving link's margin at `u` that this call's samples and the
+    /// lowered old ones give (−∞ where they give none).
     fn bounds_at(&self, u: f64) -> Vec<f64> {
         let mut bounds = vec![f64::NEG_INFINITY; self.links.len()];
-        for s in self.samples.iter().filter(|s| Arc::ptr_eq(&s.origin, &self.here)) {
-            for ((b, m), speed) in bounds.iter_mut().zip(s.margins.iter()).zip(&self.speeds) {
-                *b = b.max(m - speed * (u - s.u).abs());
+        let here = self.samples.iter().filter(|s| Arc::ptr_eq(&s.origin, &self.here));
+        let lowered = self.lowered.chunks_exact(self.links.len() + 1).map(|c| (c[0], &c[1..]));
+        for (su, margins) in here.map(|s| (s.u, &s.margins[..])).chain(lowered) {
+            for ((b, m), speed) in bounds.iter_mut().zip(margins).zip(&self.speeds) {
+                *b = b.max(m - speed * (u - su).abs());
             }
         }
         bounds
@@ -1080,4 +1144,66 @@ impl StageSearch<'_, '_> {
 /// The smallest of some margins.
 fn min_of(margins: &[f64]) -> f64 {
     margins.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use std::path::Path;
+
+    /// The speed bound of every moving link holds: over random configurations of the shipped
+    /// hands and small changes of the closing DOF, no vertex of a link moves farther than its
+    /// bound times the change. Also checks the bound is tighter than the old one (the joint
+    /// distances summed through the link's own frame plus its radius about that frame).
+    #[test]
+    fn link_speed_bounds_hold_and_are_tighter() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for name in ["barrett", "dlr", "gripper"] {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("hands/{name}.toml"));
+            let hand = Hand::load(&path).expect("a shipped hand");
+            for chain in &hand.chains {
+                let Some(closing) = &chain.closing else { continue };
+                let reach = ChainReach::new(chain);
+                let rates: Vec<f64> = chain
+                    .joints
+                    .iter()
+                    .map(|j| if j.dof == closing.dof { j.ratio } else { 0.0 })
+                    .collect();
+                for _ in 0..200 {
+                    let q0: Vec<f64> =
+                        chain.joints.iter().map(|j| rng.random_range(j.min..=j.max)).collect();
+                    let du = rng.random_range(1e-4..2e-2);
+                    let q1: Vec<f64> = q0.iter().zip(&rates).map(|(q, r)| q + r * du).collect();
+                    let base = Isometry3::identity();
+                    let (a, b) = (
+                        kinematics::forward_chain(chain, &base, &q0).links,
+                        kinematics::forward_chain(chain, &base, &q1).links,
+                    );
+                    for (k, link) in chain.links.iter().enumerate() {
+                        let bound = reach.speed(chain, k, &rates) * du;
+                        for piece in &link.pieces {
+                            for v in piece.shape.points() {
+                                let moved =
+                                    (b[k] * piece.local * v - a[k] * piece.local * v).norm();
+                                assert!(
+                                    moved <= bound * (1.0 + 1e-9) + 1e-15,
+                                    "{name} link {}: moved {moved} > bound {bound}",
+                                    link.name
+                                );
+                            }
+                        }
+                    }
+                }
+                for (k, link) in chain.links.iter().enumerate() {
+                    let Some(lj) = link.joint else { continue };
+                    let j = &chain.joints[lj];
+                    let step = (j.a * j.a + j.d * j.d).sqrt();
+                    if j.kind == JointKind::Revolute {
+                        assert!(reach.reach[lj][k] <= step + link_radius(link) + 1e-12);
+                    }
+                }
+            }
+        }
+    }
 }
