@@ -45,9 +45,10 @@
 //! With [`ContactSearch::Warm`], each stage keeps its clearance samples, each with the
 //! configuration it was measured in, for the last [`HISTORY`] calls. On the next call every
 //! sample's margin is lowered by how far any point of each link can have moved since it was
-//! measured: the wrist's translation plus its rotation angle times a bound on the link's distance
-//! from the palm origin at the sample, plus what the fixed DOFs and the joints frozen by breakaway
-//! can have moved it (computed once per earlier call). The samples whose lowered certificates
+//! measured: how far the wrist's change moved the link's frame origin at the sample (held in the
+//! palm frame), plus the rotation's chord 2 sin(angle/2) times the link's own radius about that
+//! origin, plus what the fixed DOFs and the joints frozen by breakaway can have moved it (the
+//! wrist and DOF parts computed once per earlier call). The samples whose lowered certificates
 //! still overlap certify the start of the sweep without a query (only the samples that extend the
 //! certified part are kept), and all lowered margins that stay positive serve as lazy-link
 //! bounds. The search resumes where the certificates end, probing first where the nearest earlier
@@ -60,7 +61,7 @@
 use super::clearance::Clearance;
 use crate::kinematics;
 use crate::model::{Chain, Hand, JointKind, Link, Object};
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Point3};
 use std::sync::Arc;
 
 /// The default contact threshold: a link touches when its separation is at most this (m).
@@ -204,9 +205,9 @@ struct Origin {
 pub(crate) struct Sample {
     pub(crate) u: f64,
     pub(crate) margins: Arc<[f64]>,
-    /// Per moving link, a bound on the distance of its points from the palm origin: how far a
-    /// wrist rotation can move them.
-    radii: Arc<[f64]>,
+    /// Per moving link, the origin of its frame in the palm frame (its points lie within the
+    /// link's own radius of it): where a wrist motion moves them.
+    centres: Arc<[Point3<f64>]>,
     origin: Arc<Origin>,
 }
 
@@ -451,7 +452,13 @@ impl Motion<'_> {
         let shift = (self.config.wrist.translation.vector - pose.wrist.translation.vector).norm();
         let angle = (self.config.wrist.rotation * pose.wrist.rotation.inverse()).angle();
         let dofs = fixed_dof_displacement(self.hand, self.reaches, &pose.dofs, &self.config.dofs);
-        let m = MotionBound { shift: shift + dofs, turn: 2.0 * (angle / 2.0).sin() };
+        let m = MotionBound {
+            shift,
+            extra: dofs,
+            turn: 2.0 * (angle / 2.0).sin(),
+            then: pose.wrist,
+            now: self.config.wrist,
+        };
         moved.push((pose.clone(), m));
         m
     }
@@ -469,21 +476,32 @@ impl Motion<'_> {
                 _ => f64::INFINITY,
             })
             .sum();
-        MotionBound { shift: base.shift + frozen, turn: base.turn }
+        MotionBound { extra: base.extra + frozen, ..base }
     }
 }
 
-/// How far a hand point at distance r from the palm origin can have moved: `shift + turn · r`.
+/// How far a hand point can have moved between two calls: through the wrist (from pose `then`
+/// to `now`: translation `shift`, rotation chord `turn` = 2 sin(angle / 2)) and by at most
+/// `extra` through the DOFs.
 #[derive(Debug, Clone, Copy)]
 struct MotionBound {
     shift: f64,
+    extra: f64,
     turn: f64,
+    then: Isometry3<f64>,
+    now: Isometry3<f64>,
 }
 
 impl MotionBound {
-    /// The bound for a point at distance `r` from the palm origin.
+    /// The bound for any point at distance `r` from the palm origin.
     fn at(&self, r: f64) -> f64 {
-        self.shift + self.turn * r
+        self.shift + self.extra + self.turn * r
+    }
+
+    /// The bound for any point within `radius` of the palm-frame point `centre`: how far the
+    /// wrist moved `centre` itself, plus the turn times `radius`.
+    fn around(&self, centre: &Point3<f64>, radius: f64) -> f64 {
+        (self.now * centre - self.then * centre).norm() + self.extra + self.turn * radius
     }
 }
 
@@ -831,10 +849,9 @@ impl StageSearch<'_, '_> {
         let mut lowered = vec![0.0; n];
         for sample in candidates {
             let bound = moved(&sample.origin);
-            for ((l, m), r) in
-                lowered.iter_mut().zip(sample.margins.iter()).zip(sample.radii.iter())
-            {
-                *l = m - bound.at(*r);
+            let links = sample.margins.iter().zip(sample.centres.iter()).zip(&self.own_radii);
+            for (l, ((m, c), own)) in lowered.iter_mut().zip(links) {
+                *l = m - bound.around(c, *own);
             }
             if lowered.iter().any(|l| *l > 0.0) {
                 self.lowered.push(sample.u);
@@ -931,16 +948,12 @@ impl StageSearch<'_, '_> {
                 clearance.of_link(&finger.chain.links[k], &poses[k]) - finger.options.threshold;
             smallest = smallest.min(margins[i]);
         }
-        let radii = self
-            .links
-            .iter()
-            .zip(&self.own_radii)
-            .map(|(&k, own)| (self.to_palm * poses[k]).translation.vector.norm() + own)
-            .collect();
+        let centres =
+            self.links.iter().map(|&k| Point3::from((self.to_palm * poses[k]).translation.vector));
         self.samples.push(Sample {
             u,
             margins: margins.clone().into(),
-            radii,
+            centres: centres.collect(),
             origin: self.here.clone(),
         });
         (margins, poses)
