@@ -135,8 +135,7 @@ impl GraspProblem<'_> {
             times.set((l + e.locate_time, q + e.quality_time));
             e
         };
-        let initial =
-            timed(evaluate(self.grasp, &initial_config, self.search, &full, &mut state));
+        let initial = timed(evaluate(self.grasp, &initial_config, self.search, &full, &mut state));
         let search_quality = self.search_quality();
         let cost = |x: &[f64]| {
             let config = self.configuration(x);
