@@ -6,15 +6,23 @@
 //! Group `fast_vs_hull` (issue #6) times, on the same primitive wrenches, the fast boundary
 //! search (`fast::boundary_distance`: GJK / EPA on the support function, no hull) against the
 //! full hull path `evaluate_wrenches` with ε only (`compute_volume: false`) and with ε + v.
+//!
+//! Group `fast_barrett_phone` times `fast::evaluate` (primitive wrenches, then GJK / EPA) on the
+//! contact sets the optimiser really measures: the Barrett hand on the phone at the poses of
+//! starts/paper-barrett-1.toml (16 contacts, 128 wrenches) and paper-barrett-2.toml (12 contacts,
+//! 96 wrenches), located and analysed once by `grasp_opt::evaluate::evaluate`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use grasp_opt::contact::locate::{ContactSearch, LocatorState};
 use grasp_opt::contact_set::{ContactSet, PointContact};
-use grasp_opt::quality::fast::{boundary_distance_with, FastWorkspace};
+use grasp_opt::model::grasp::GraspFile;
+use grasp_opt::quality::fast::{self, boundary_distance_with, FastWorkspace};
 use grasp_opt::quality::{evaluate, evaluate_wrenches, primitive_wrenches, Hull, QualityOptions};
 use nalgebra::{Point3, Vector3, Vector6};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
+use std::path::Path;
 use std::time::Duration;
 
 fn unit(rng: &mut ChaCha8Rng) -> Vector3<f64> {
@@ -129,5 +137,35 @@ fn bench_fast_vs_hull(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, bench_fast_vs_hull);
+/// The contact set the optimiser measures at the start pose of `starts/{name}.toml`.
+fn barrett_phone_set(name: &str) -> ContactSet {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("starts/{name}.toml"));
+    let grasp = GraspFile::load(&path).expect("grasp file");
+    let eps_only = QualityOptions { compute_volume: false };
+    let mut state = LocatorState::default();
+    let e = grasp_opt::evaluate::evaluate(
+        &grasp,
+        &grasp.config,
+        ContactSearch::Cold,
+        &eps_only,
+        &mut state,
+    );
+    e.contact_set
+}
+
+fn bench_fast_barrett_phone(c: &mut Criterion) {
+    let mut g = c.benchmark_group("fast_barrett_phone");
+    g.sample_size(20)
+        .measurement_time(Duration::from_secs(3))
+        .warm_up_time(Duration::from_millis(500));
+    for name in ["paper-barrett-1", "paper-barrett-2"] {
+        let set = barrett_phone_set(name);
+        g.bench_with_input(BenchmarkId::new("fast_evaluate", name), &set, |b, set| {
+            b.iter(|| black_box(fast::evaluate(set).epsilon))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_fast_vs_hull, bench_fast_barrett_phone);
 criterion_main!(benches);
