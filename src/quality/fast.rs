@@ -44,6 +44,20 @@
 //!    visible and a hidden facet). Facets are 6-vertex simplices with neighbour links; normals
 //!    are oriented away from the starting simplex's centroid, which stays inside.
 //!
+//!    A new facet's plane is not rebuilt from its six vertices. The ridge it stands on is shared
+//!    by a visible facet f and a hidden facet g, and the planes through that ridge are exactly
+//!    the combinations of theirs, so the new normal is `b·n_g − a·n_f` normalised, with
+//!    `b = n_f·p − d_f > 0` and `a = n_g·p − d_g ≤ ~0` (a positive combination of two outward
+//!    normals: no cancellation), some 150 flops against some 800 for a plane computed from the
+//!    vertices. It is kept only when all six vertices lie within `1e-15·scale` of it (as close
+//!    as a plane computed from the vertices gets them) and it faces away from the centroid;
+//!    otherwise (under 0.1 % of the facets on the tests' sets) the plane is computed from the
+//!    vertices: a modified Gram–Schmidt of the five edges (done twice) completed by the
+//!    coordinate axis with the largest residual, picked from the rows of the edge basis
+//!    (`complement`). New facets are linked to each other across their shared 4-vertex
+//!    sub-ridges through a hash table; a sub-ridge met once or more than twice means the
+//!    horizon did not close.
+//!
 //! The result is certified: the inner polytope lies inside the hull and contains the origin, so
 //! its smallest facet offset `d` is a lower bound of ε, and `h = max_i n·w_i ≥ ε` is an upper
 //! bound; the stop rule makes them agree to the tolerance. The reported value is `h`, so
@@ -53,8 +67,10 @@
 //! returned with the reason.
 //!
 //! Everything lives on the stack or in one [`FastWorkspace`], which may be reused across calls
-//! ([`boundary_distance_with`]); the types are `Send`, so many calls run in parallel.
+//! ([`boundary_distance_with`]; [`boundary_distance`] keeps one per thread); the types are
+//! `Send`, so many calls run in parallel.
 
+use std::cell::RefCell;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -81,6 +97,12 @@ const ZERO_TOLERANCE: f64 = 1e-13;
 const GJK_RELATIVE_GAP: f64 = 1e-12;
 /// GJK duality-gap floor, relative to scale.
 const GJK_ABSOLUTE_GAP: f64 = 1e-14;
+/// A new facet's plane obtained by rotating a horizon ridge's plane about the ridge is kept when
+/// all six vertices lie within this × scale of it (else it is recomputed from the vertices).
+const PLANE_TOLERANCE: f64 = 1e-15;
+/// [`boundary_distance`]'s per-thread workspace is dropped after a call that needed more facets
+/// than this (about 8 MB), so one huge set does not pin its memory.
+pub const RETAINED_FACETS: usize = 1 << 16;
 /// Most facets the EPA polytope may create before it gives up (memory bound).
 const MAX_FACETS: usize = 2_000_000;
 
@@ -120,6 +142,7 @@ pub struct FastWorkspace {
     visible: Vec<u32>,
     horizon: Vec<(u32, u8, u32)>,
     subridges: Vec<([u32; 4], u32, u8)>,
+    subridge_table: Vec<u32>,
 }
 
 /// The most support queries one call makes for `n` wrenches: at most two per GJK major iteration
@@ -132,9 +155,23 @@ pub fn max_support_queries(n: usize) -> usize {
 /// Computes the signed boundary distance (see the module doc). Never panics, never loops
 /// forever and never returns NaN; an empty input gives "not force closure" with reason
 /// "no wrenches".
+///
+/// The buffers are a per-thread [`FastWorkspace`], kept between calls unless a call grew it past
+/// [`RETAINED_FACETS`] facets.
 pub fn boundary_distance(wrenches: &[V6]) -> BoundaryDistance {
-    let mut ws = FastWorkspace::default();
-    boundary_distance_with(wrenches, &mut ws)
+    thread_local! {
+        static WORKSPACE: RefCell<FastWorkspace> = RefCell::default();
+    }
+    WORKSPACE.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut ws) => {
+            let b = boundary_distance_with(wrenches, &mut ws);
+            if ws.facets.capacity() > RETAINED_FACETS {
+                *ws = FastWorkspace::default();
+            }
+            b
+        }
+        Err(_) => boundary_distance_with(wrenches, &mut FastWorkspace::default()),
+    })
 }
 
 /// [`boundary_distance`] with caller-owned buffers.
@@ -473,25 +510,11 @@ fn nearest_direction(corral: &([V6; 7], usize), x: &V6) -> V6 {
             m += 1;
         }
     }
-    // Extend q by the complement directions, taking the coordinate axis with the largest residual
-    // each time.
+    // Extend q by the complement directions (see `complement`).
     let mut basis = q;
     let mut y = V6::zeros();
     for c in m..6 {
-        let mut best = V6::zeros();
-        let mut best_n = -1.0;
-        for a in 0..6 {
-            let mut e = V6::zeros();
-            e[a] = 1.0;
-            orthogonalise(&mut e, &basis[..c]);
-            let ne = e.norm();
-            if ne > best_n {
-                best_n = ne;
-                best = e;
-            }
-        }
-        orthogonalise(&mut best, &basis[..c]);
-        let cv = best / best.norm();
+        let cv = complement(&basis[..c]);
         basis[c] = cv;
         y += cv * cv.dot(&s0);
     }
@@ -574,22 +597,23 @@ fn affine_basis(w: &[V6], scale: f64, res: &mut Vec<V6>) -> AffineBasis {
     basis
 }
 
-/// A unit vector orthogonal to the orthonormal vectors `q` (fewer than 6).
+/// A unit vector orthogonal to the orthonormal vectors `q` (fewer than 6): the coordinate axis
+/// e_a with the largest residual, orthogonalised against `q` (twice). The residual's squared norm
+/// is 1 − Σ_j q_j[a]², so the axis is picked from the rows of Q without orthogonalising all six.
 fn complement(q: &[V6]) -> V6 {
-    let mut best = V6::x();
-    let mut best_n = -1.0;
+    let mut best = 0;
+    let mut best_r = f64::NEG_INFINITY;
     for a in 0..6 {
-        let mut e = V6::zeros();
-        e[a] = 1.0;
-        orthogonalise(&mut e, q);
-        let ne = e.norm();
-        if ne > best_n {
-            best_n = ne;
-            best = e;
+        let r = 1.0 - q.iter().map(|qj| qj[a] * qj[a]).sum::<f64>();
+        if r > best_r {
+            best_r = r;
+            best = a;
         }
     }
-    orthogonalise(&mut best, q);
-    best / best.norm()
+    let mut e = V6::zeros();
+    e[best] = 1.0;
+    orthogonalise(&mut e, q);
+    e / e.norm()
 }
 
 /// The simplex's centroid is clearly inside every facet (relative to scale).
@@ -664,6 +688,80 @@ fn facet_plane(verts: &[V6], v: &[u32; 6], interior: &V6) -> (V6, f64) {
     }
     let d = v.iter().map(|&i| n.dot(&verts[i as usize])).sum::<f64>() / 6.0;
     (n, d)
+}
+
+/// The hyperplane through the ridge shared by the facets `f` (which sees `p`) and `g` (which
+/// does not) and the point `p`, as the combination of their planes that contains `p`: both
+/// planes contain the ridge, so n = b·n_g − a·n_f with a = n_g·p − d_g ≤ ~0 < b = n_f·p − d_f
+/// does, and for a ≤ 0 it is a positive combination of two outward normals (no cancellation).
+/// `v` are the new facet's vertices. `None` unless the plane fits all six to within `tol` and
+/// faces away from `interior`, i.e. unless it is as good as [`facet_plane`]'s.
+fn rotated_plane(
+    f: &Facet,
+    g: &Facet,
+    p: &V6,
+    verts: &[V6],
+    v: &[u32; 6],
+    interior: &V6,
+    tol: f64,
+) -> Option<(V6, f64)> {
+    let a = g.n.dot(p) - g.d;
+    let b = f.n.dot(p) - f.d;
+    let m = g.n * b - f.n * a;
+    let nm = m.norm();
+    if nm == 0.0 {
+        return None;
+    }
+    let n = m / nm;
+    let t: [f64; 6] = std::array::from_fn(|i| n.dot(&verts[v[i] as usize]));
+    let d = t.iter().sum::<f64>() / 6.0;
+    let fits = t.iter().all(|ti| (ti - d).abs() <= tol);
+    let outward = n.dot(&(interior - verts[v[0] as usize])) <= 0.0;
+    (fits && outward).then_some((n, d))
+}
+
+/// Links the new facets across their shared sub-ridges (4-vertex keys, each of which must occur
+/// exactly twice), through an open-addressing hash table. `false` when the horizon does not
+/// close: a key occurs once or more than twice.
+fn pair_subridges(
+    subridges: &[([u32; 4], u32, u8)],
+    table: &mut Vec<u32>,
+    facets: &mut [Facet],
+) -> bool {
+    if subridges.len() % 2 != 0 {
+        return false;
+    }
+    let bits = (2 * subridges.len()).next_power_of_two().trailing_zeros().max(1);
+    let mask = (1usize << bits) - 1;
+    table.clear();
+    table.resize(mask + 1, u32::MAX);
+    let mut pairs = 0;
+    for (k, &(key, fa, sa)) in subridges.iter().enumerate() {
+        let lo = key[0] as u64 | (key[1] as u64) << 32;
+        let hi = key[2] as u64 | (key[3] as u64) << 32;
+        let x = (lo ^ hi.rotate_left(17).wrapping_mul(0xff51_afd7_ed55_8ccd))
+            .wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        let mut pos = (x >> (64 - bits)) as usize;
+        loop {
+            let j = table[pos];
+            if j == u32::MAX {
+                table[pos] = k as u32;
+                break;
+            }
+            let (kb, fb, sb) = subridges[j as usize];
+            if kb == key {
+                if facets[fb as usize].nb[sb as usize] != u32::MAX {
+                    return false; // a third occurrence
+                }
+                facets[fa as usize].nb[sa as usize] = fb;
+                facets[fb as usize].nb[sb as usize] = fa;
+                pairs += 1;
+                break;
+            }
+            pos = (pos + 1) & mask;
+        }
+    }
+    2 * pairs == subridges.len()
 }
 
 fn epa_tol(d: f64, scale: f64) -> f64 {
@@ -784,6 +882,7 @@ fn epa(
         // New facets on the horizon ridges.
         ws.subridges.clear();
         let first_new = ws.facets.len() as u32;
+        let plane_tol = PLANE_TOLERANCE * scale;
         for hk in 0..ws.horizon.len() {
             let (f, s, g) = ws.horizon[hk];
             let nf = ws.facets.len() as u32;
@@ -792,7 +891,9 @@ fn epa(
             v[s as usize] = pi;
             let mut nb = [u32::MAX; 6];
             nb[s as usize] = g;
-            let (fn_, fd) = facet_plane(&ws.vertices, &v, &interior);
+            let (fv, fg) = (&ws.facets[f as usize], &ws.facets[g as usize]);
+            let (fn_, fd) = rotated_plane(fv, fg, &p, &ws.vertices, &v, &interior, plane_tol)
+                .unwrap_or_else(|| facet_plane(&ws.vertices, &v, &interior));
             // Re-link g to the new facet.
             if let Some(t) = ws.facets[g as usize].nb.iter().position(|&x| x == f) {
                 ws.facets[g as usize].nb[t] = nf;
@@ -818,22 +919,7 @@ fn epa(
         for &f in &ws.visible {
             ws.facets[f as usize].alive = false;
         }
-        // Pair the new facets along their shared sub-ridges.
-        ws.subridges.sort_unstable_by_key(|a| a.0);
-        let mut ok = ws.subridges.len() % 2 == 0;
-        let mut k = 0;
-        while ok && k + 1 < ws.subridges.len() {
-            let (ka, fa, sa) = ws.subridges[k];
-            let (kb, fb, sb) = ws.subridges[k + 1];
-            if ka != kb || (k + 2 < ws.subridges.len() && ws.subridges[k + 2].0 == ka) {
-                ok = false;
-                break;
-            }
-            ws.facets[fa as usize].nb[sa as usize] = fb;
-            ws.facets[fb as usize].nb[sb as usize] = fa;
-            k += 2;
-        }
-        if !ok {
+        if !pair_subridges(&ws.subridges, &mut ws.subridge_table, &mut ws.facets) {
             let why = format!(
                 "EPA: the horizon did not close (numerical trouble); ε between {d:.6e} and {h:.6e}"
             );
