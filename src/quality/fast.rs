@@ -640,7 +640,8 @@ fn simplex_is_fat(w: &[V6], idx: &[usize; 7], scale: f64) -> bool {
 
 #[derive(Debug, Clone)]
 struct Facet {
-    /// Vertex indices into the polytope's vertex list.
+    /// Vertex indices into the polytope's vertex list, ascending (a new facet keeps its ridge's
+    /// order and ends with the new vertex), so the sub-ridge keys need no sorting.
     v: [u32; 6],
     /// `nb[s]` is the facet across the ridge opposite `v[s]`.
     nb: [u32; 6],
@@ -886,11 +887,14 @@ fn epa(
         for hk in 0..ws.horizon.len() {
             let (f, s, g) = ws.horizon[hk];
             let nf = ws.facets.len() as u32;
+            // The ridge's vertices (in order) then the new one, which has the largest index.
             let old = ws.facets[f as usize].v;
-            let mut v = old;
-            v[s as usize] = pi;
+            let mut v = [pi; 6];
+            for (j, &vj) in old.iter().filter(|&&vj| vj != old[s as usize]).enumerate() {
+                v[j] = vj;
+            }
             let mut nb = [u32::MAX; 6];
-            nb[s as usize] = g;
+            nb[5] = g;
             let (fv, fg) = (&ws.facets[f as usize], &ws.facets[g as usize]);
             let (fn_, fd) = rotated_plane(fv, fg, &p, &ws.vertices, &v, &interior, plane_tol)
                 .unwrap_or_else(|| facet_plane(&ws.vertices, &v, &interior));
@@ -898,20 +902,13 @@ fn epa(
             if let Some(t) = ws.facets[g as usize].nb.iter().position(|&x| x == f) {
                 ws.facets[g as usize].nb[t] = nf;
             }
-            for s2 in 0..6u8 {
-                if s2 == s {
-                    continue;
-                }
+            // The sub-ridge opposite v[t] and the new vertex: the ridge less v[t], still sorted.
+            for t in 0..5u8 {
                 let mut key = [0u32; 4];
-                let mut c = 0;
-                for (j, &vj) in old.iter().enumerate() {
-                    if j != s as usize && j != s2 as usize {
-                        key[c] = vj;
-                        c += 1;
-                    }
+                for (j, k) in (0..5).filter(|&j| j != t as usize).enumerate() {
+                    key[j] = v[k];
                 }
-                key.sort_unstable();
-                ws.subridges.push((key, nf, s2));
+                ws.subridges.push((key, nf, t));
             }
             ws.facets.push(Facet { v, nb, n: fn_, d: fd, alive: true });
             ws.visit_mark.push(0);
