@@ -101,7 +101,7 @@ const GJK_ABSOLUTE_GAP: f64 = 1e-14;
 /// all six vertices lie within this × scale of it (else it is recomputed from the vertices).
 const PLANE_TOLERANCE: f64 = 1e-15;
 /// [`boundary_distance`]'s per-thread workspace is dropped after a call that needed more facets
-/// than this (about 8 MB), so one huge set does not pin its memory.
+/// than this (about 7 MB of facets), so one huge set does not pin its memory.
 pub const RETAINED_FACETS: usize = 1 << 16;
 /// Most facets the EPA polytope may create before it gives up (memory bound).
 const MAX_FACETS: usize = 2_000_000;
