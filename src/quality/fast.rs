@@ -48,15 +48,15 @@
 //!    by a visible facet f and a hidden facet g, and the planes through that ridge are exactly
 //!    the combinations of theirs, so the new normal is `b·n_g − a·n_f` normalised, with
 //!    `b = n_f·p − d_f > 0` and `a = n_g·p − d_g ≤ ~0` (a positive combination of two outward
-//!    normals: no cancellation), some 150 flops against some 800 for a plane computed from the
+//!    normals: no cancellation), some 150 flops against some 1 000 for a plane computed from the
 //!    vertices. It is kept only when all six vertices lie within `1e-15·scale` of it (as close
 //!    as a plane computed from the vertices gets them) and it faces away from the centroid;
 //!    otherwise (under 0.1 % of the facets on the tests' sets) the plane is computed from the
 //!    vertices: a modified Gram–Schmidt of the five edges (done twice) completed by the
 //!    coordinate axis with the largest residual, picked from the rows of the edge basis
 //!    (`complement`). New facets are linked to each other across their shared 4-vertex
-//!    sub-ridges through a hash table; a sub-ridge met once or more than twice means the
-//!    horizon did not close.
+//!    sub-ridges through a hash table (facet vertices are kept ascending, so the keys come out
+//!    sorted); a sub-ridge met once or more than twice means the horizon did not close.
 //!
 //! The result is certified: the inner polytope lies inside the hull and contains the origin, so
 //! its smallest facet offset `d` is a lower bound of ε, and `h = max_i n·w_i ≥ ε` is an upper
