@@ -5,6 +5,9 @@
 //! The sequence is walked forward and back (ping-pong), so every call, wrap-around included, is
 //! one small step from the previous one.
 //!
+//! `locate_optimiser_poses`: the same comparison over the optimiser's own pose sequence (the
+//! 259 configurations Nelder–Mead evaluates from starts/paper-barrett-2.toml, in its order).
+//!
 //! Further groups (figures in docs/readme-bench-clearance.md):
 //! - `clearance_query_phone`: one clearance query (a Barrett link near the phone), parry's mesh
 //!   query against the hull-certified GJK the phone gets by default;
@@ -27,6 +30,8 @@ use grasp_opt::evaluate::evaluate;
 use grasp_opt::kinematics;
 use grasp_opt::model::grasp::GraspFile;
 use grasp_opt::model::{Hand, Link, Object};
+use grasp_opt::optimise::objective::GraspProblem;
+use grasp_opt::optimise::{minimise, Settings};
 use grasp_opt::quality::QualityOptions;
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::shape::{TriMesh, TriMeshFlags};
@@ -108,6 +113,75 @@ fn bench(c: &mut Criterion) {
         });
     }
     group.finish();
+}
+
+/// The configurations the optimiser evaluates from `starts/paper-barrett-2.toml`, in order.
+fn optimiser_poses() -> (GraspFile, Vec<Configuration>) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts/paper-barrett-2.toml");
+    let grasp = GraspFile::load(&path).expect("grasp 2");
+    let problem = GraspProblem {
+        grasp: &grasp,
+        variables: grasp.optimise.variables.clone(),
+        objective: grasp.optimise.objective,
+        search: ContactSearch::Warm,
+    };
+    let o = &grasp.optimise;
+    let settings = Settings {
+        method: o.method,
+        max_evaluations: o.max_evaluations,
+        tolerance: o.tolerance,
+        initial_step: problem.steps(),
+        seed: o.seed,
+    };
+    let mut seq = Vec::new();
+    let mut state = LocatorState::default();
+    let quality = QualityOptions { compute_volume: false };
+    let x0 = vec![0.0; problem.variables.len()];
+    minimise(
+        |x: &[f64]| {
+            let config = problem.configuration(x);
+            let e = evaluate(&grasp, &config, ContactSearch::Warm, &quality, &mut state);
+            seq.push(config);
+            problem.cost_of(&e, x)
+        },
+        &x0,
+        &settings,
+    );
+    (grasp, seq)
+}
+
+/// Warm against cold over the optimiser's pose sequence, replayed in order (one pass per
+/// iteration batch; the time is per located grasp).
+fn bench_optimiser_poses(c: &mut Criterion) {
+    let (grasp, seq) = optimiser_poses();
+    let per_call = |search| {
+        let o = options(&grasp, search);
+        let mut state = LocatorState::default();
+        let total: usize =
+            seq.iter().map(|c| locate(&grasp.hand, &grasp.object, c, &o, &mut state).queries).sum();
+        total as f64 / seq.len() as f64
+    };
+    let (warm_q, cold_q) = (per_call(ContactSearch::Warm), per_call(ContactSearch::Cold));
+    println!(
+        "optimiser poses ({}): clearance queries per locate call: warm {warm_q:.1}, cold \
+         {cold_q:.1}, cold/warm {:.2}",
+        seq.len(),
+        cold_q / warm_q
+    );
+    let mut g = group(c, "locate_optimiser_poses");
+    for (name, search) in [("warm", ContactSearch::Warm), ("cold", ContactSearch::Cold)] {
+        let o = options(&grasp, search);
+        g.bench_function(name, |b| {
+            let mut state = LocatorState::default();
+            let mut i = 0;
+            b.iter(|| {
+                let l = locate(&grasp.hand, &grasp.object, &seq[i], &o, &mut state);
+                i = (i + 1) % seq.len();
+                black_box(l.queries)
+            })
+        });
+    }
+    g.finish();
 }
 
 /// The classic closing: the finger's closing DOF steps 0.01 rad from its open limit until a
@@ -477,5 +551,13 @@ fn bench_spheres(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, bench_methods, bench_scan, bench_eval, bench_spheres);
+criterion_group!(
+    benches,
+    bench,
+    bench_optimiser_poses,
+    bench_methods,
+    bench_scan,
+    bench_eval,
+    bench_spheres
+);
 criterion_main!(benches);
