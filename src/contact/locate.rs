@@ -527,6 +527,9 @@ fn static_links(hand: &Hand) -> Vec<(usize, usize)> {
 
 /// How far any hand point can move when the non-closing DOFs change from `old` to `new`.
 fn fixed_dof_displacement(hand: &Hand, reaches: &[ChainReach], old: &[f64], new: &[f64]) -> f64 {
+    if old == new {
+        return 0.0;
+    }
     let closing: Vec<usize> =
         hand.chains.iter().filter_map(|c| c.closing.as_ref().map(|x| x.dof)).collect();
     hand.chains
@@ -711,6 +714,7 @@ impl FingerContext<'_> {
         let speeds: Vec<f64> =
             links.iter().map(|&k| self.reach.speed(self.chain, k, &rates)).collect();
         let own_radii = links.iter().map(|&k| link_radius(&self.chain.links[k])).collect();
+        let lowered = Vec::with_capacity(16 * (links.len() + 1));
         let mut search = StageSearch {
             finger: self,
             moving,
@@ -723,8 +727,8 @@ impl FingerContext<'_> {
             speeds,
             own_radii,
             here: Arc::new(Origin { pose: self.motion.pose.clone(), starts: starts.to_vec() }),
-            lowered: Vec::new(),
-            samples: Vec::new(),
+            lowered,
+            samples: Vec::with_capacity(16),
             evaluations: 0,
         };
         if search.links.is_empty() {
@@ -840,7 +844,8 @@ impl StageSearch<'_, '_> {
             };
         let n = self.links.len();
         let mut candidates: Vec<&Sample> =
-            old.iter().flat_map(|t| &t.samples).filter(|s| s.margins.len() == n).collect();
+            Vec::with_capacity(old.iter().map(|t| t.samples.len()).sum());
+        candidates.extend(old.iter().flat_map(|t| &t.samples).filter(|s| s.margins.len() == n));
         candidates.sort_unstable_by(|a, b| a.u.total_cmp(&b.u));
         // A sample carried over by several traces appears once.
         candidates.dedup_by(|a, b| a.u == b.u && Arc::ptr_eq(&a.origin, &b.origin));
