@@ -46,9 +46,13 @@ fn start_json_has_the_report_fields() {
         "15",
         "--json",
     ]));
-    for key in ["evaluations", "clearance_queries", "elapsed_s"] {
+    for key in ["evaluations", "clearance_queries", "elapsed_s", "locate_s", "quality_s"] {
         assert!(s[key].is_number(), "{key}");
     }
+    // The evaluations' own times lie within the run's.
+    let part = |k: &str| s[k].as_f64().expect("seconds");
+    assert!(part("locate_s") > 0.0 && part("quality_s") > 0.0);
+    assert!(part("locate_s") + part("quality_s") <= part("elapsed_s"));
     assert!(s["evaluations"].as_u64().expect("n") <= 15);
     for part in ["initial", "optimum"] {
         assert!(s[part]["epsilon"].is_number() && s[part]["volume"].is_number(), "{part}");
