@@ -1073,7 +1073,8 @@ impl StageSearch<'_, '_> {
         // Probed grid points: (index, min margin, margins).
         let mut probed: Vec<(i64, f64, Vec<f64>)> = Vec::new();
         let mut illinois = 0i8;
-        loop {
+        // Probes certified free cost no query; they are bounded too.
+        for _ in 0..4 * MAX_STAGE_SAMPLES {
             if self.evaluations >= MAX_STAGE_SAMPLES {
                 return self.finish(free.0, None, true, None, None);
             }
@@ -1150,6 +1151,7 @@ impl StageSearch<'_, '_> {
                 }
             };
         }
+        self.finish(free.0, None, true, None, None)
     }
 
     /// The margins' lower bounds at `v` if this call's samples certify it free (all positive).
