@@ -734,9 +734,10 @@ impl FingerContext<'_> {
         if search.links.is_empty() {
             return search.finish(span, None, false, None, None);
         }
-        let (u, first_slope, free) = match old.is_empty() {
-            true => (search.start_u, None, None),
-            false => search.warm_start(old, starts, frozen_speeds),
+        let (u, first_slope, free) = if old.is_empty() {
+            (search.start_u, None, None)
+        } else {
+            search.warm_start(old, starts, frozen_speeds)
         };
         search.run(u, first_slope, free, joints, clearance, check_open)
     }
