@@ -227,6 +227,8 @@ struct ChainReach {
     /// joint origins from j to the link's own joint, plus the link's exact largest distance from
     /// its own joint's origin.
     reach: Vec<Vec<f64>>,
+    /// Per link, the largest distance of its points from its own frame's origin.
+    radius: Vec<f64>,
 }
 
 impl ChainReach {
@@ -274,7 +276,7 @@ impl ChainReach {
                     .collect()
             })
             .collect();
-        ChainReach { reach }
+        ChainReach { reach, radius: chain.links.iter().map(link_radius).collect() }
     }
 
     /// How far any point of link `k` can move per unit change of the joints in `joints`, each
@@ -316,7 +318,7 @@ fn hand_radius(hand: &Hand, reaches: &[ChainReach]) -> f64 {
         .map(|(chain, r)| {
             let base = chain.base.translation.vector.norm();
             let links = (0..chain.links.len())
-                .map(|k| r.reach.first().map_or(link_radius(&chain.links[k]), |row| row[k]))
+                .map(|k| r.reach.first().map_or(r.radius[k], |row| row[k]))
                 .fold(0.0, f64::max);
             base + links
         })
@@ -345,7 +347,6 @@ pub fn locate(
         hand,
         reaches: &reaches,
         radius: hand_radius(hand, &reaches),
-        config,
         pose: here.clone(),
         moved: std::cell::RefCell::new(Vec::new()),
     };
@@ -433,7 +434,6 @@ struct Motion<'a> {
     reaches: &'a [ChainReach],
     /// The largest distance of any hand point from the palm origin.
     radius: f64,
-    config: &'a Configuration,
     /// This call's pose.
     pose: Arc<Pose>,
     /// [`Motion::since_pose`] of the earlier poses asked about so far.
@@ -449,15 +449,16 @@ impl Motion<'_> {
         if let Some((_, m)) = moved.iter().find(|(p, _)| Arc::ptr_eq(p, pose)) {
             return *m;
         }
-        let shift = (self.config.wrist.translation.vector - pose.wrist.translation.vector).norm();
-        let angle = (self.config.wrist.rotation * pose.wrist.rotation.inverse()).angle();
-        let dofs = fixed_dof_displacement(self.hand, self.reaches, &pose.dofs, &self.config.dofs);
+        let now = &self.pose;
+        let shift = (now.wrist.translation.vector - pose.wrist.translation.vector).norm();
+        let angle = (now.wrist.rotation * pose.wrist.rotation.inverse()).angle();
+        let dofs = fixed_dof_displacement(self.hand, self.reaches, &pose.dofs, &now.dofs);
         let m = MotionBound {
             shift,
             extra: dofs,
             turn: 2.0 * (angle / 2.0).sin(),
             then: pose.wrist,
-            now: self.config.wrist,
+            now: now.wrist,
         };
         moved.push((pose.clone(), m));
         m
@@ -596,7 +597,7 @@ impl FingerContext<'_> {
     ) -> (FingerResult, Vec<StageTrace>) {
         let dof = &self.hand.dofs[self.dof];
         let span = dof.max - dof.min;
-        let base = self.motion.config.wrist * self.chain.base;
+        let base = self.motion.pose.wrist * self.chain.base;
         let mut moving: Vec<bool> =
             self.chain.joints.iter().map(|j| j.dof == self.dof && j.ratio != 0.0).collect();
         let mut outcome = FingerOutcome {
@@ -713,13 +714,13 @@ impl FingerContext<'_> {
             .collect();
         let speeds: Vec<f64> =
             links.iter().map(|&k| self.reach.speed(self.chain, k, &rates)).collect();
-        let own_radii = links.iter().map(|&k| link_radius(&self.chain.links[k])).collect();
+        let own_radii = links.iter().map(|&k| self.reach.radius[k]).collect();
         let lowered = Vec::with_capacity(16 * (links.len() + 1));
         let mut search = StageSearch {
             finger: self,
             moving,
             base,
-            to_palm: self.motion.config.wrist.inverse(),
+            to_palm: self.motion.pose.wrist.inverse(),
             start_u: starts.last().copied().unwrap_or(0.0),
             span,
             max_speed: speeds.iter().copied().fold(0.0, f64::max),
