@@ -30,8 +30,8 @@ use grasp_opt::evaluate::evaluate;
 use grasp_opt::kinematics;
 use grasp_opt::model::grasp::GraspFile;
 use grasp_opt::model::{Hand, Link, Object};
+use grasp_opt::optimise::minimise;
 use grasp_opt::optimise::objective::GraspProblem;
-use grasp_opt::optimise::{minimise, Settings};
 use grasp_opt::quality::QualityOptions;
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::shape::{TriMesh, TriMeshFlags};
@@ -74,35 +74,44 @@ fn options(grasp: &GraspFile, search: ContactSearch) -> LocateOptions {
     LocateOptions { threshold: grasp.threshold, search, ..LocateOptions::default() }
 }
 
-/// Clearance queries per call over two laps of the sequence (the first call of a warm run is
-/// cold; the second lap is all warm).
-fn queries_per_call(grasp: &GraspFile, seq: &[Configuration], search: ContactSearch) -> f64 {
+/// Clearance queries per call over `laps` laps of the sequence from a fresh state (the first
+/// call of a warm run is cold; later laps are all warm).
+fn queries_per_call(
+    grasp: &GraspFile,
+    seq: &[Configuration],
+    search: ContactSearch,
+    laps: usize,
+) -> f64 {
     let o = options(grasp, search);
     let mut state = LocatorState::default();
-    let mut total = 0;
-    for c in seq.iter().chain(seq) {
-        total += locate(&grasp.hand, &grasp.object, c, &o, &mut state).queries;
-    }
-    total as f64 / (2 * seq.len()) as f64
+    let total: usize = (0..laps)
+        .flat_map(|_| seq)
+        .map(|c| locate(&grasp.hand, &grasp.object, c, &o, &mut state).queries)
+        .sum();
+    total as f64 / (laps * seq.len()) as f64
 }
 
-fn bench(c: &mut Criterion) {
-    let grasp = load();
-    let seq = poses(&grasp);
-    let warm_q = queries_per_call(&grasp, &seq, ContactSearch::Warm);
-    let cold_q = queries_per_call(&grasp, &seq, ContactSearch::Cold);
+/// Warm against cold over `seq`, located in order and cyclically: prints the clearance queries
+/// per call (`laps` laps) and times one located grasp in the criterion group `name`.
+fn bench_sequence(
+    c: &mut Criterion,
+    name: &str,
+    grasp: &GraspFile,
+    seq: &[Configuration],
+    laps: usize,
+) {
+    let warm_q = queries_per_call(grasp, seq, ContactSearch::Warm, laps);
+    let cold_q = queries_per_call(grasp, seq, ContactSearch::Cold, laps);
     println!(
-        "clearance queries per locate call: warm {warm_q:.1}, cold {cold_q:.1}, cold/warm {:.2}",
+        "{name} ({} poses): clearance queries per locate call: warm {warm_q:.1}, cold \
+         {cold_q:.1}, cold/warm {:.2}",
+        seq.len(),
         cold_q / warm_q
     );
-    let mut group = c.benchmark_group("locate_barrett_phone");
-    group
-        .sample_size(10)
-        .measurement_time(Duration::from_secs(3))
-        .warm_up_time(Duration::from_secs(1));
-    for (name, search) in [("warm", ContactSearch::Warm), ("cold", ContactSearch::Cold)] {
-        let o = options(&grasp, search);
-        group.bench_function(name, |b| {
+    let mut g = group(c, name);
+    for (label, search) in [("warm", ContactSearch::Warm), ("cold", ContactSearch::Cold)] {
+        let o = options(grasp, search);
+        g.bench_function(label, |b| {
             let mut state = LocatorState::default();
             let mut i = 0;
             b.iter(|| {
@@ -112,27 +121,20 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
-    group.finish();
+    g.finish();
+}
+
+fn bench(c: &mut Criterion) {
+    let grasp = load();
+    bench_sequence(c, "locate_barrett_phone", &grasp, &poses(&grasp), 2);
 }
 
 /// The configurations the optimiser evaluates from `starts/paper-barrett-2.toml`, in order.
 fn optimiser_poses() -> (GraspFile, Vec<Configuration>) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts/paper-barrett-2.toml");
     let grasp = GraspFile::load(&path).expect("grasp 2");
-    let problem = GraspProblem {
-        grasp: &grasp,
-        variables: grasp.optimise.variables.clone(),
-        objective: grasp.optimise.objective,
-        search: ContactSearch::Warm,
-    };
-    let o = &grasp.optimise;
-    let settings = Settings {
-        method: o.method,
-        max_evaluations: o.max_evaluations,
-        tolerance: o.tolerance,
-        initial_step: problem.steps(),
-        seed: o.seed,
-    };
+    let problem = GraspProblem::from_file(&grasp, ContactSearch::Warm);
+    let settings = problem.file_settings();
     let mut seq = Vec::new();
     let mut state = LocatorState::default();
     let quality = QualityOptions { compute_volume: false };
@@ -150,38 +152,11 @@ fn optimiser_poses() -> (GraspFile, Vec<Configuration>) {
     (grasp, seq)
 }
 
-/// Warm against cold over the optimiser's pose sequence, replayed in order (one pass per
-/// iteration batch; the time is per located grasp).
+/// Warm against cold over the optimiser's pose sequence (one lap: its end is no small step from
+/// its start).
 fn bench_optimiser_poses(c: &mut Criterion) {
     let (grasp, seq) = optimiser_poses();
-    let per_call = |search| {
-        let o = options(&grasp, search);
-        let mut state = LocatorState::default();
-        let total: usize =
-            seq.iter().map(|c| locate(&grasp.hand, &grasp.object, c, &o, &mut state).queries).sum();
-        total as f64 / seq.len() as f64
-    };
-    let (warm_q, cold_q) = (per_call(ContactSearch::Warm), per_call(ContactSearch::Cold));
-    println!(
-        "optimiser poses ({}): clearance queries per locate call: warm {warm_q:.1}, cold \
-         {cold_q:.1}, cold/warm {:.2}",
-        seq.len(),
-        cold_q / warm_q
-    );
-    let mut g = group(c, "locate_optimiser_poses");
-    for (name, search) in [("warm", ContactSearch::Warm), ("cold", ContactSearch::Cold)] {
-        let o = options(&grasp, search);
-        g.bench_function(name, |b| {
-            let mut state = LocatorState::default();
-            let mut i = 0;
-            b.iter(|| {
-                let l = locate(&grasp.hand, &grasp.object, &seq[i], &o, &mut state);
-                i = (i + 1) % seq.len();
-                black_box(l.queries)
-            })
-        });
-    }
-    g.finish();
+    bench_sequence(c, "locate_optimiser_poses", &grasp, &seq, 1);
 }
 
 /// The classic closing: the finger's closing DOF steps 0.01 rad from its open limit until a
@@ -403,8 +378,8 @@ fn bench_scan(c: &mut Criterion) {
         }
     }
     let per_finger = scan_q as f64 / (seq.len() * closing.len()) as f64;
-    let warm_q = queries_per_call(&grasp, &seq, ContactSearch::Warm);
-    let cold_q = queries_per_call(&grasp, &seq, ContactSearch::Cold);
+    let warm_q = queries_per_call(&grasp, &seq, ContactSearch::Warm, 2);
+    let cold_q = queries_per_call(&grasp, &seq, ContactSearch::Cold, 2);
     println!(
         "fixed-step scan: {per_finger:.1} clearance queries per finger, {:.1} per hand ({} fingers, palm not checked); locator per hand (palm and all fingers, breakaway): cold {cold_q:.1}, warm {warm_q:.1}; scan/cold {:.1}, scan/warm {:.1}; largest |scan − locator's first stop| {worst:.2e} rad",
         per_finger * closing.len() as f64,

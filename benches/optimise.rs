@@ -7,34 +7,13 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use grasp_opt::contact::locate::ContactSearch;
 use grasp_opt::model::grasp::GraspFile;
 use grasp_opt::optimise::objective::{GraspOptimum, GraspProblem};
-use grasp_opt::optimise::Settings;
 use std::hint::black_box;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-fn problem(grasp: &GraspFile, search: ContactSearch) -> GraspProblem<'_> {
-    GraspProblem {
-        grasp,
-        variables: grasp.optimise.variables.clone(),
-        objective: grasp.optimise.objective,
-        search,
-    }
-}
-
-fn settings(grasp: &GraspFile, p: &GraspProblem) -> Settings {
-    let o = &grasp.optimise;
-    Settings {
-        method: o.method,
-        max_evaluations: o.max_evaluations,
-        tolerance: o.tolerance,
-        initial_step: p.steps(),
-        seed: o.seed,
-    }
-}
-
 fn run(grasp: &GraspFile, search: ContactSearch) -> GraspOptimum {
-    let p = problem(grasp, search);
-    p.optimise(&settings(grasp, &p), |_| {})
+    let p = GraspProblem::from_file(grasp, search);
+    p.optimise(&p.file_settings(), |_| {})
 }
 
 fn bench(c: &mut Criterion) {

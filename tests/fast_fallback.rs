@@ -17,12 +17,7 @@ fn fast_quality_falls_back_to_the_hull_when_epa_gives_up() {
         "/starts/paper-barrett-1.toml"
     )))
     .expect("start file");
-    let problem = GraspProblem {
-        grasp: &grasp,
-        variables: grasp.optimise.variables.clone(),
-        objective: grasp.optimise.objective,
-        search: ContactSearch::Cold,
-    };
+    let problem = GraspProblem::from_file(&grasp, ContactSearch::Cold);
     // 2.5 mm along the handset from grasp 1 (the optimiser's point, to full precision).
     let x = [
         0.0024990127523224436,

@@ -10,19 +10,8 @@ use std::path::Path;
 fn run(file: &str, method: Method, budget: usize, seed: u64) -> GraspOptimum {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
     let grasp = GraspFile::load(&path).expect("shipped start file loads");
-    let problem = GraspProblem {
-        grasp: &grasp,
-        variables: grasp.optimise.variables.clone(),
-        objective: grasp.optimise.objective,
-        search: ContactSearch::Warm,
-    };
-    let settings = Settings {
-        method,
-        max_evaluations: budget,
-        tolerance: grasp.optimise.tolerance,
-        initial_step: problem.steps(),
-        seed,
-    };
+    let problem = GraspProblem::from_file(&grasp, ContactSearch::Warm);
+    let settings = Settings { method, max_evaluations: budget, seed, ..problem.file_settings() };
     problem.optimise(&settings, |_| {})
 }
 

@@ -48,6 +48,31 @@ pub struct GraspOptimum {
     pub quality_time: Duration,
 }
 
+impl<'a> GraspProblem<'a> {
+    /// The problem `grasp` describes: its `[optimise]` section's variables and objective.
+    pub fn from_file(grasp: &'a GraspFile, search: ContactSearch) -> Self {
+        GraspProblem {
+            grasp,
+            variables: grasp.optimise.variables.clone(),
+            objective: grasp.optimise.objective,
+            search,
+        }
+    }
+
+    /// The optimiser settings of the grasp file's `[optimise]` section (method, evaluation
+    /// budget, tolerance, seed), with this problem's initial steps.
+    pub fn file_settings(&self) -> Settings {
+        let o = &self.grasp.optimise;
+        Settings {
+            method: o.method,
+            max_evaluations: o.max_evaluations,
+            tolerance: o.tolerance,
+            initial_step: self.steps(),
+            seed: o.seed,
+        }
+    }
+}
+
 impl GraspProblem<'_> {
     /// The configuration at variable vector `x` (the seed at `x = 0`).
     pub fn configuration(&self, x: &[f64]) -> Configuration {
