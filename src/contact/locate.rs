@@ -13,11 +13,12 @@
 //!
 //! 1. **Conservative advancement**: step by [`ADVANCE_FRACTION`] of the certified radius. This can
 //!    never step through any part of the object, however thin.
-//! 2. **Near contact** (the smallest margin below [`NEAR_MARGIN`]): a secant step on the margin,
-//!    going at most [`MAX_UNCERTIFIED_MOTION`] (0.5 mm of link motion) beyond the certified
-//!    radius. Only a part of the object thinner than 0.5 mm across the sweep could be crossed
-//!    unseen, and only in this last approach (GraspIt!'s fixed 0.01 rad steps move a Barrett
-//!    fingertip about 1.5 mm).
+//! 2. **Near contact** (the smallest margin below [`NEAR_MARGIN`]): a secant step on the margin
+//!    (its slope from this call's last two samples, or the earlier stop's slope after a warm
+//!    start), going at most [`MAX_UNCERTIFIED_MOTION`] (0.5 mm of link motion, each link by its
+//!    own speed bound) beyond where the sample certifies each moving link free. Only a part of
+//!    the object thinner than 0.5 mm across the sweep could be crossed unseen, and only in this
+//!    last approach (GraspIt!'s fixed 0.01 rad steps move a Barrett fingertip about 1.5 mm).
 //! 3. **Grid**: once a sample brackets the threshold, or the secant step predicts the crossing
 //!    within [`GRID_WINDOW`] steps of the [`STOP_GRID`] (or the margin is within `tolerance`),
 //!    every further probe is a grid point: the first one at or after the regula falsi (Illinois)
@@ -723,7 +724,6 @@ impl FingerContext<'_> {
             to_palm: self.motion.pose.wrist.inverse(),
             start_u: starts.last().copied().unwrap_or(0.0),
             span,
-            max_speed: speeds.iter().copied().fold(0.0, f64::max),
             links,
             speeds,
             own_radii,
@@ -757,7 +757,6 @@ struct StageSearch<'s, 'a> {
     links: Vec<usize>,
     speeds: Vec<f64>,
     own_radii: Vec<f64>,
-    max_speed: f64,
     here: Arc<Origin>,
     /// Old samples where some margin stays positive when lowered by the motion since, as
     /// `u` followed by the lowered margins (one per moving link): lower bounds in this call's
@@ -793,6 +792,18 @@ impl StageSearch<'_, '_> {
                 }
             })
             .fold(f64::INFINITY, f64::min)
+    }
+
+    /// How far a step from a sample at `at` with these margins may go: until some moving link
+    /// has moved [`MAX_UNCERTIFIED_MOTION`] beyond where the sample certifies it free (each link
+    /// by its own speed bound), and no farther than the closed limit.
+    fn uncertified_reach(&self, at: f64, margins: &[f64]) -> f64 {
+        margins
+            .iter()
+            .zip(&self.speeds)
+            .filter(|(_, s)| **s > 0.0)
+            .map(|(m, s)| at + (m.max(0.0) + MAX_UNCERTIFIED_MOTION) / s)
+            .fold(self.span, f64::min)
     }
 
     /// The moving link with the smallest margin.
@@ -906,7 +917,7 @@ impl StageSearch<'_, '_> {
                 let reach = if moved <= MAX_UNCERTIFIED_MOTION {
                     self.span
                 } else {
-                    (covered + MAX_UNCERTIFIED_MOTION / self.max_speed).min(self.span)
+                    self.uncertified_reach(covered, &self.bounds_at(covered))
                 };
                 (stop_u.clamp(covered, reach), Some(slope), free)
             }
@@ -1000,6 +1011,9 @@ impl StageSearch<'_, '_> {
         let threshold = self.finger.options.threshold;
         let tolerance = self.finger.options.tolerance;
         let warm = !self.samples.is_empty();
+        // This call's previous sample here (u, min margin), for the secant slope: a warm start's
+        // free side is a lowered bound, too low for a slope.
+        let mut measured: Option<(f64, f64)> = None;
         loop {
             if self.evaluations >= MAX_STAGE_SAMPLES {
                 let stop = free.map_or(u, |f| f.0);
@@ -1017,7 +1031,7 @@ impl StageSearch<'_, '_> {
                     return Coarse::Done(self.finish(u, None, false, Some(k), None));
                 }
             }
-            let slope = free.map(|(fu, fg)| (g - fg) / (u - fu)).filter(|s| s.is_finite());
+            let slope = measured.map(|(mu, mg)| (g - mg) / (u - mu)).filter(|s| s.is_finite());
             if g <= 0.0 {
                 return match free {
                     Some(free) => {
@@ -1044,14 +1058,14 @@ impl StageSearch<'_, '_> {
                         let (estimate, slope) = (u + predicted, Some(s));
                         return Coarse::Near { estimate, free: (u, g), touching: None, slope };
                     }
-                    predicted.clamp(
-                        radius * ADVANCE_FRACTION,
-                        radius + MAX_UNCERTIFIED_MOTION / self.max_speed,
-                    )
+                    predicted
+                        .min(self.uncertified_reach(u, &margins) - u)
+                        .max(radius * ADVANCE_FRACTION)
                 }
                 _ => radius * ADVANCE_FRACTION,
             };
             free = Some((u, g));
+            measured = free;
             u = (u + step).min(self.span);
         }
     }
@@ -1074,6 +1088,19 @@ impl StageSearch<'_, '_> {
         let last_grid = (self.span / q).ceil() as i64;
         // Probed grid points: (index, min margin, margins).
         let mut probed: Vec<(i64, f64, Vec<f64>)> = Vec::new();
+        // The bracket's ends that this call sampled on the grid (a warm start's first probe, at
+        // an earlier stop, is one) count as probes.
+        for end in touching.iter().chain([&free]) {
+            let k = (end.0 / q).round();
+            let sampled = self
+                .samples
+                .iter()
+                .rev()
+                .find(|s| s.u == end.0 && k * q == end.0 && Arc::ptr_eq(&s.origin, &self.here));
+            if let Some(s) = sampled {
+                probed.push((k as i64, min_of(&s.margins), s.margins.to_vec()));
+            }
+        }
         let mut illinois = 0i8;
         // Probes certified free cost no query; they are bounded too.
         for _ in 0..4 * MAX_STAGE_SAMPLES {
@@ -1148,7 +1175,7 @@ impl StageSearch<'_, '_> {
                 None => {
                     // Still free: a secant step, at most MAX_UNCERTIFIED_MOTION beyond what the
                     // free side certifies.
-                    let reach = free.0 + (free.1 + MAX_UNCERTIFIED_MOTION) / self.max_speed;
+                    let reach = self.uncertified_reach(free.0, &self.bounds_at(free.0));
                     slope.filter(|s| *s < 0.0).map_or(reach, |s| (free.0 - free.1 / s).min(reach))
                 }
             };
