@@ -46,15 +46,15 @@
 //! With [`ContactSearch::Warm`], each stage keeps its clearance samples, each with the
 //! configuration it was measured in, for the last [`HISTORY`] calls. On the next call every
 //! sample's margin is lowered by how far any point of each link can have moved since it was
-//! measured: how far the wrist's change moved the link's frame origin at the sample (held in the
-//! palm frame), plus the rotation's chord 2 sin(angle/2) times the link's own radius about that
-//! origin, plus what the fixed DOFs and the joints frozen by breakaway can have moved it (the
+//! measured: how far the wrist's change moved the centre of the link's bounding ball at the sample
+//! (held in the palm frame), plus the rotation's chord 2 sin(angle/2) times the ball's radius,
+//! plus what the fixed DOFs and the joints frozen by breakaway can have moved it (the
 //! wrist and DOF parts computed once per earlier call). The samples whose lowered certificates
 //! still overlap certify the start of the sweep without a query (only the samples that extend the
 //! certified part are kept), and all lowered margins that stay positive serve as lazy-link
 //! bounds. The search resumes where the certificates end, probing first where the nearest earlier
 //! search stopped, with its slope as the first secant guess: at most [`MAX_UNCERTIFIED_MOTION`]
-//! beyond the certified part, or straight there when no hand point has moved more than that
+//! beyond the certified part (per link, from the lowered bounds there), or straight there when no hand point has moved more than that
 //! since (the sweep up to that stop was certified free in its own pose).
 //! The certified part is free of contact in the new pose, so the result is the cold search's
 //! result: the first crossing of the threshold.
@@ -178,8 +178,9 @@ pub struct LocatorState {
 #[derive(Debug, Clone)]
 pub(crate) struct Previous {
     /// Clearance margins of the links that do not move while closing (palm first), each with the
-    /// configuration it was measured in.
-    static_margins: Vec<(f64, Arc<Pose>)>,
+    /// centre of the link's ball ([`link_ball`]) in the palm frame and the configuration it was
+    /// measured in.
+    static_margins: Vec<(f64, Point3<f64>, Arc<Pose>)>,
     /// Per chain with a closing DOF, the traces of its stages.
     pub(crate) fingers: Vec<Vec<StageTrace>>,
 }
@@ -206,8 +207,8 @@ struct Origin {
 pub(crate) struct Sample {
     pub(crate) u: f64,
     pub(crate) margins: Arc<[f64]>,
-    /// Per moving link, the origin of its frame in the palm frame (its points lie within the
-    /// link's own radius of it): where a wrist motion moves them.
+    /// Per moving link, the centre of its ball ([`link_ball`]) in the palm frame (its points lie
+    /// within the ball's radius of it): where a wrist motion moves them.
     centres: Arc<[Point3<f64>]>,
     origin: Arc<Origin>,
 }
@@ -230,6 +231,8 @@ struct ChainReach {
     reach: Vec<Vec<f64>>,
     /// Per link, the largest distance of its points from its own frame's origin.
     radius: Vec<f64>,
+    /// Per link, a ball in its own frame that holds all its points ([`link_ball`]).
+    ball: Vec<(Point3<f64>, f64)>,
 }
 
 impl ChainReach {
@@ -277,7 +280,11 @@ impl ChainReach {
                     .collect()
             })
             .collect();
-        ChainReach { reach, radius: chain.links.iter().map(link_radius).collect() }
+        ChainReach {
+            reach,
+            radius: chain.links.iter().map(link_radius).collect(),
+            ball: chain.links.iter().map(link_ball).collect(),
+        }
     }
 
     /// How far any point of link `k` can move per unit change of the joints in `joints`, each
@@ -299,6 +306,20 @@ impl ChainReach {
 /// The largest distance of a point of `link` from its frame origin.
 fn link_radius(link: &Link) -> f64 {
     link_radius_about(link, &Isometry3::identity())
+}
+
+/// A ball holding every point of `link`, in the link's frame: the centre of the points' bounding
+/// box, and the largest distance of a point from it (about half the link's frame-origin radius
+/// for a finger link whose frame sits at one end). A wrist rotation moves the link's points by at
+/// most its chord times this radius, beyond what it moves the centre.
+fn link_ball(link: &Link) -> (Point3<f64>, f64) {
+    let points = || link.pieces.iter().flat_map(|p| p.shape.points().iter().map(|v| p.local * v));
+    let (mut lo, mut hi) = (Point3::origin(), Point3::origin());
+    for (i, v) in points().enumerate() {
+        (lo, hi) = if i == 0 { (v, v) } else { (lo.inf(&v), hi.sup(&v)) };
+    }
+    let centre = nalgebra::center(&lo, &hi);
+    (centre, points().map(|v| (v - centre).norm()).fold(0.0, f64::max))
 }
 
 /// The largest distance of a point of `link`, placed at `pose` in some frame, from that frame's
@@ -373,10 +394,12 @@ pub fn locate(
         )
         .enumerate()
     {
+        let (ball_centre, radius) = link_ball(link);
+        let centre = config.wrist.inverse() * pose * ball_centre;
         let certified = previous.iter().find_map(|p| {
-            let (margin, origin) = p.static_margins.get(index)?;
-            (margin - motion.since_pose(origin).at(motion.radius) > 0.0)
-                .then(|| (*margin, origin.clone()))
+            let (margin, centre, origin) = p.static_margins.get(index)?;
+            (margin - motion.since_pose(origin).around(centre, radius) > 0.0)
+                .then(|| (*margin, *centre, origin.clone()))
         });
         let sample = match certified {
             Some(s) => s,
@@ -388,7 +411,7 @@ pub fn locate(
                         link.name
                     ));
                 }
-                (d - options.threshold, here.clone())
+                (d - options.threshold, centre, here.clone())
             }
         };
         static_margins.push(sample);
@@ -715,7 +738,7 @@ impl FingerContext<'_> {
             .collect();
         let speeds: Vec<f64> =
             links.iter().map(|&k| self.reach.speed(self.chain, k, &rates)).collect();
-        let own_radii = links.iter().map(|&k| self.reach.radius[k]).collect();
+        let own_radii = links.iter().map(|&k| self.reach.ball[k].1).collect();
         let lowered = Vec::with_capacity(16 * (links.len() + 1));
         let mut search = StageSearch {
             finger: self,
@@ -753,7 +776,7 @@ struct StageSearch<'s, 'a> {
     start_u: f64,
     span: f64,
     /// The moving links (chain indices), with per link the speed bound (how far any of its points
-    /// moves per unit of `u`) and its own radius (largest distance of a point from its frame).
+    /// moves per unit of `u`) and the radius of its ball ([`link_ball`]).
     links: Vec<usize>,
     speeds: Vec<f64>,
     own_radii: Vec<f64>,
@@ -966,8 +989,8 @@ impl StageSearch<'_, '_> {
                 clearance.of_link(&finger.chain.links[k], &poses[k]) - finger.options.threshold;
             smallest = smallest.min(margins[i]);
         }
-        let centres =
-            self.links.iter().map(|&k| Point3::from((self.to_palm * poses[k]).translation.vector));
+        let balls = &self.finger.reach.ball;
+        let centres = self.links.iter().map(|&k| self.to_palm * poses[k] * balls[k].0);
         self.samples.push(Sample {
             u,
             margins: margins.clone().into(),
@@ -1198,8 +1221,62 @@ fn min_of(margins: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector3;
     use rand::{Rng, SeedableRng};
     use std::path::Path;
+
+    /// The wrist-motion bound of the warm start holds for every link, palm included: over random
+    /// configurations of the shipped hands and random wrist motions (small and large), no vertex
+    /// moves farther than the bound for the link's ball.
+    #[test]
+    fn wrist_motion_bounds_hold_for_every_link_point() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for name in ["barrett", "dlr", "gripper"] {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("hands/{name}.toml"));
+            let hand = Hand::load(&path).expect("a shipped hand");
+            for _ in 0..50 {
+                let dofs: Vec<f64> =
+                    hand.dofs.iter().map(|d| rng.random_range(d.min..=d.max)).collect();
+                let joints = kinematics::joint_values(&hand, &dofs);
+                let scale = if rng.random_bool(0.5) { 0.01 } else { 1.0 };
+                let mut r = || rng.random_range(-scale..scale);
+                let then = Isometry3::new(Vector3::new(r(), r(), r()), Vector3::new(r(), r(), r()));
+                let now =
+                    then * Isometry3::new(Vector3::new(r(), r(), r()), Vector3::new(r(), r(), r()));
+                let angle: f64 = (now.rotation * then.rotation.inverse()).angle();
+                let bound = MotionBound {
+                    shift: (now.translation.vector - then.translation.vector).norm(),
+                    extra: 0.0,
+                    turn: 2.0 * (angle / 2.0).sin(),
+                    then,
+                    now,
+                };
+                // Link poses in the palm frame: the same before and after the wrist moves.
+                let poses = kinematics::forward(&hand, &Isometry3::identity(), &joints);
+                let links = std::iter::once((&hand.palm, poses.palm)).chain(
+                    hand.chains
+                        .iter()
+                        .zip(&poses.chains)
+                        .flat_map(|(c, p)| c.links.iter().zip(p.links.iter().copied())),
+                );
+                for (link, pose) in links {
+                    let (centre, radius) = link_ball(link);
+                    let limit = bound.around(&(pose * centre), radius);
+                    for piece in &link.pieces {
+                        for v in piece.shape.points() {
+                            let p = pose * piece.local * v;
+                            let moved = (now * p - then * p).norm();
+                            assert!(
+                                moved <= limit * (1.0 + 1e-9) + 1e-15,
+                                "{name} {}: moved {moved} > bound {limit}",
+                                link.name
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
 
     /// The speed bound of every moving link holds: over random configurations of the shipped
     /// hands and small changes of the closing DOF, no vertex of a link moves farther than its
