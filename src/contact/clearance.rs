@@ -380,13 +380,20 @@ impl Bounds {
     }
 }
 
+/// A triangle no nearer than the best so far by more than this (metres) beyond its separating
+/// plane is skipped: the triangles that share the closest vertex or edge tie with it, and
+/// would each cost a GJK to confirm what the plane already shows.
+const PLANE_TIE: f64 = 1e-12;
+
 /// The distance between the convex `piece` at `pose` (in the mesh frame) and the surface of
-/// `mesh`, or `max` if that is smaller: the result is `min(distance, max)`, exact.
+/// `mesh`, or `max` if that is smaller: the result is `min(distance, max)`, exact to
+/// [`PLANE_TIE`].
 ///
 /// The mesh's BVH is traversed closer child first; a node is skipped when a lower bound on its
 /// distance (see `Bounds::to_box`: tight for a rotated link, unlike the link's axis-aligned
-/// box) is not below the best distance found, and a triangle when its own cheap bound is not;
-/// the remaining triangles get a triangle–piece GJK.
+/// box) is not below the best distance found, and a triangle when its own cheap bound is not,
+/// or when it lies beyond the best triangle's separating plane by that distance; the remaining
+/// triangles get a triangle–piece GJK.
 pub fn mesh_distance(
     mesh: &TriMesh,
     pose: &Isometry3<f64>,
@@ -394,6 +401,9 @@ pub fn mesh_distance(
     max: f64,
 ) -> f64 {
     let bounds = Bounds::new(pose, piece);
+    // The separating plane of the closest triangle so far, n·x = h with the piece in n·x ≤ h: a
+    // triangle whose vertices all lie at least `best` beyond it is no closer.
+    let plane = std::cell::Cell::new(None::<(Vector3<f64>, f64)>);
     let vertices = mesh.vertices();
     let indices = mesh.indices();
     let found = mesh.bvh().find_best(
@@ -402,11 +412,32 @@ pub fn mesh_distance(
         |leaf, best| {
             let t = indices[leaf as usize];
             let pts = [vertices[t[0] as usize], vertices[t[1] as usize], vertices[t[2] as usize]];
+            if let Some((n, h)) = plane.get() {
+                let beyond = pts.iter().map(|p| n.dot(&p.coords)).fold(f64::INFINITY, f64::min);
+                if beyond - h >= best - PLANE_TIE {
+                    return None;
+                }
+            }
             if bounds.to_triangle(&pts) >= best {
                 return None;
             }
             let tri = parry3d_f64::shape::Triangle::new(pts[0], pts[1], pts[2]);
-            query::distance(&Isometry3::identity(), &tri, pose, piece).ok()
+            let found =
+                query::closest_points(&Isometry3::identity(), &tri, pose, piece, best).ok()?;
+            match found {
+                ClosestPoints::WithinMargin(on_tri, on_piece) => {
+                    let d = (on_tri - on_piece).norm();
+                    if d > 0.0 && d < best {
+                        let n = (on_tri - on_piece) / d;
+                        let h =
+                            bounds.world.iter().map(|w| n.dot(w)).fold(f64::NEG_INFINITY, f64::max);
+                        plane.set(Some((n, h)));
+                    }
+                    Some(d)
+                }
+                ClosestPoints::Intersecting => Some(0.0),
+                ClosestPoints::Disjoint => None,
+            }
         },
     );
     found.map_or(max, |(_, d)| d.min(max))
