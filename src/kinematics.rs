@@ -5,7 +5,7 @@
 //! or d. Joint values are given per chain rather than recomputed from DOF values, because
 //! breakaway lets a distal joint move on while the proximal joint is stopped.
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
 use crate::model::hand::Joint;
 use crate::model::{Chain, Hand, JointKind};
@@ -53,10 +53,12 @@ pub fn dh_transform(joint: &Joint, q: f64) -> Isometry3<f64> {
         JointKind::Revolute => (joint.theta + q, joint.d),
         JointKind::Prismatic => (joint.theta, joint.d + q),
     };
-    let (s, c) = theta.sin_cos();
+    // Half angles: Rz(θ)·Rx(α) is the quaternion (cz·cx, cz·sx, sz·sx, sz·cx), already unit.
+    let (sz, cz) = (theta / 2.0).sin_cos();
+    let (sx, cx) = (joint.alpha / 2.0).sin_cos();
+    let (s, c) = (2.0 * sz * cz, cz * cz - sz * sz);
     let t = Translation3::new(joint.a * c, joint.a * s, d);
-    let r = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), theta)
-        * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), joint.alpha);
+    let r = UnitQuaternion::new_unchecked(Quaternion::new(cz * cx, cz * sx, sz * sx, sz * cx));
     Isometry3::from_parts(t, r)
 }
 
