@@ -54,8 +54,9 @@
 //! certified part are kept), and all lowered margins that stay positive serve as lazy-link
 //! bounds. The search resumes where the certificates end, probing first where the nearest earlier
 //! search stopped, with its slope as the first secant guess: at most [`MAX_UNCERTIFIED_MOTION`]
-//! beyond the certified part (per link, from the lowered bounds there), or straight there when no hand point has moved more than that
-//! since (the sweep up to that stop was certified free in its own pose).
+//! beyond the certified part (per link, from the lowered bounds there), or straight there when
+//! no hand point has moved more than that since (the sweep up to that stop was certified free in
+//! its own pose).
 //! The certified part is free of contact in the new pose, so the result is the cold search's
 //! result: the first crossing of the threshold.
 
