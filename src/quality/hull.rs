@@ -562,9 +562,9 @@ fn construct<const D: usize>(
         (0..=D as u32).filter(|&f| !facets[f as usize].outside.is_empty()).collect();
     let mut visible: Vec<u32> = Vec::new();
     let mut horizon: Vec<(u32, usize, u32)> = Vec::new();
-    let mut links: Vec<(u128, [u32; 8], u32, usize)> = Vec::new();
-    // Sub-ridge keys pack into one u128 (16 bits an index) when the indices are small.
-    let packed = pts.len() < 0xffff && D <= 10;
+    // The sub-ridges of the new facets: (sorted vertex indices, padded with NONE; facet; slot).
+    let mut links: Vec<([u32; 8], u32, usize)> = Vec::new();
+    let mut table: Vec<u32> = Vec::new();
     let mut moved: Vec<u32> = Vec::new();
     let mut mark = 0u32;
     let mut iterations = 0usize;
@@ -651,36 +651,23 @@ fn construct<const D: usize>(
                         n += 1;
                     }
                 }
-                let pk = if packed {
-                    key.iter().fold(0u128, |a, &x| (a << 16) | (x & 0xffff) as u128)
-                } else {
-                    0
-                };
-                links.push((pk, key, id, j));
+                links.push((key, id, j));
             }
             facets.push(WorkFacet::new(verts, nbr, normal, offset));
         }
         // Link the new facets with each other across their sub-ridges (each exactly twice).
-        if packed {
-            links.sort_unstable_by_key(|a| a.0);
-        } else {
-            links.sort_unstable_by_key(|a| a.1);
-        }
-        if links.len() % 2 != 0 {
-            return Err(Failure("open horizon".into()));
-        }
-        for pair in links.chunks_exact(2) {
-            let (a, b) = (&pair[0], &pair[1]);
-            if a.1 != b.1 {
-                return Err(Failure("horizon is not a closed manifold".into()));
-            }
-            facets[a.2 as usize].nbr[a.3] = b.2;
-            facets[b.2 as usize].nbr[b.3] = a.2;
-        }
-        for w in links.windows(3) {
-            if w[0].1 == w[2].1 {
-                return Err(Failure("ridge shared by more than two facets".into()));
-            }
+        let closed = super::pairing::pair_equal(
+            &links,
+            |l| &l.0,
+            &mut table,
+            |a, b| {
+                let ((_, fa, sa), (_, fb, sb)) = (links[a], links[b]);
+                facets[fa as usize].nbr[sa] = fb;
+                facets[fb as usize].nbr[sb] = fa;
+            },
+        );
+        if !closed {
+            return Err(Failure("the horizon is not a closed manifold".into()));
         }
         // Retire the visible facets and hand their outside points to the new facets.
         moved.clear();

@@ -15,6 +15,7 @@ pub const FORCE_CLOSURE_TOLERANCE: f64 = 1e-9;
 pub mod fast;
 pub mod hull;
 pub mod metrics;
+mod pairing;
 pub mod projection;
 pub mod wrench;
 
