@@ -826,12 +826,14 @@ fn finish<const D: usize>(
             // g shares all of f's vertices but f.verts[i], and has exactly one vertex not in f.
             let shared =
                 f.verts.iter().enumerate().filter(|&(j, v)| j != i && g.verts.contains(v)).count();
-            let extra: Vec<u32> =
-                g.verts.iter().copied().filter(|v| !f.verts.contains(v)).collect();
-            if shared != D - 1 || extra.len() != 1 || g.verts.contains(&f.verts[i]) {
+            let mut extra = g.verts.iter().filter(|v| !f.verts.contains(v));
+            let (Some(&apex), None) = (extra.next(), extra.next()) else {
+                return Err(Failure("neighbours do not share a ridge".into()));
+            };
+            if shared != D - 1 || g.verts.contains(&f.verts[i]) {
                 return Err(Failure("neighbours do not share a ridge".into()));
             }
-            if f.normal.dot(&work[extra[0] as usize]) - f.offset > tol {
+            if f.normal.dot(&work[apex as usize]) - f.offset > tol {
                 return Err(Failure("non-convex ridge".into()));
             }
             row[i] = new_id[nb as usize] as usize;
