@@ -17,6 +17,8 @@ use crate::contact_set::{ContactSet, PointContact, DEFAULT_CONE_EDGES};
 use crate::kinematics;
 use crate::model::{Hand, Link, MaterialTable, Object};
 use nalgebra::{Isometry3, Point3, Vector3};
+use parry3d_f64::bounding_volume::BoundingVolume;
+use parry3d_f64::query::details::NormalConstraints;
 use parry3d_f64::query::{ContactManifold, DefaultQueryDispatcher, PersistentQueryDispatcher};
 use parry3d_f64::shape::Shape;
 
@@ -118,6 +120,16 @@ type NormalPoint = (Point3<f64>, Vector3<f64>);
 
 /// The contact points (object frame) and their normals between `link` at `pose` and the object
 /// within `prediction`, and the number of unstable points discarded.
+///
+/// This is parry's triangle-mesh contact manifold (`contact_manifolds` of a convex piece against
+/// the mesh: one convex–convex manifold per mesh triangle near the piece, in the order of the
+/// mesh's BVH), with a tighter choice of triangles. Parry takes every triangle whose box meets
+/// the piece's box grown by the prediction and a 10 % margin, and most of them end up empty;
+/// here a triangle is taken only when its box comes within twice the prediction of the piece's.
+/// A triangle whose box stays farther is farther than the prediction from the piece, so its
+/// manifold holds no point (GJK finds no closest points within the prediction). The BVH visits
+/// its leaves in one fixed order, so the manifolds kept, and their points, come in the order
+/// parry's own call gives them: the result is the same, point for point.
 fn link_points(
     link: &Link,
     pose: &Isometry3<f64>,
@@ -127,24 +139,37 @@ fn link_points(
     let mut points = Vec::new();
     let mut discarded = 0;
     let dispatcher = DefaultQueryDispatcher;
+    let mesh = &object.mesh;
     for piece in &link.pieces {
         let piece_pose = pose * piece.local;
-        let mut manifolds: Vec<ContactManifold<(), ()>> = Vec::new();
+        // The poses exactly as parry's trimesh dispatch derives them from the object's pose in
+        // the piece frame: the piece in the mesh frame, and back.
         let pos12 = piece_pose.inverse();
-        if dispatcher
-            .contact_manifolds(
-                &pos12,
-                &piece.shape as &dyn Shape,
-                &object.mesh as &dyn Shape,
-                prediction,
-                &mut manifolds,
-                &mut None,
-            )
-            .is_err()
-        {
-            continue;
-        }
-        for manifold in &manifolds {
+        let pos21 = pos12.inverse();
+        let pos12 = pos21.inverse();
+        let reach = piece.shape.compute_aabb(&pos21).loosened(2.0 * prediction);
+        for triangle_id in mesh.bvh().intersect_aabb(&reach) {
+            // The BVH may return padding indices past the last triangle.
+            if triangle_id >= mesh.num_triangles() as u32 {
+                continue;
+            }
+            let triangle = mesh.triangle(triangle_id);
+            let constraints = mesh.triangle_normal_constraints(triangle_id);
+            let mut manifold = ContactManifold::<(), ()>::with_data(0, triangle_id, ());
+            if dispatcher
+                .contact_manifold_convex_convex(
+                    &pos12,
+                    &piece.shape,
+                    &triangle,
+                    None,
+                    constraints.as_ref().map(|c| c as &dyn NormalConstraints),
+                    prediction,
+                    &mut manifold,
+                )
+                .is_err()
+            {
+                continue;
+            }
             let normal = (piece_pose.rotation * manifold.local_n1).normalize();
             if !normal.iter().all(|x| x.is_finite()) {
                 continue;
@@ -162,9 +187,8 @@ fn link_points(
                     discarded += 1;
                     continue;
                 }
-                let on_object =
-                    manifold.subshape_pos2.map_or(contact.local_p2, |p| p * contact.local_p2);
-                points.push((on_object, normal));
+                // The triangle is in the mesh (object) frame.
+                points.push((contact.local_p2, normal));
             }
         }
     }
