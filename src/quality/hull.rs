@@ -754,8 +754,12 @@ fn refine_normal<const D: usize>(
     let c = near.iter().fold(SVector::<f64, D>::zeros(), |a, x| a + *x) / near.len() as f64;
     let mut cov = nalgebra::DMatrix::<f64>::zeros(D, D);
     for x in &near {
-        let d = nalgebra::DVector::from_column_slice((*x - c).as_slice());
-        cov += &d * d.transpose();
+        let d = *x - c;
+        for j in 0..D {
+            for i in 0..D {
+                cov[(i, j)] += d[i] * d[j];
+            }
+        }
     }
     let eig = nalgebra::SymmetricEigen::new(cov);
     let mut order: Vec<usize> = (0..D).collect();
