@@ -10,7 +10,9 @@
 //! Group `fast_barrett_phone` times `fast::evaluate` (primitive wrenches, then GJK / EPA) on the
 //! contact sets the optimiser really measures: the Barrett hand on the phone at the poses of
 //! starts/paper-barrett-1.toml (16 contacts, 128 wrenches) and paper-barrett-2.toml (12 contacts,
-//! 96 wrenches), located and analysed once by `grasp_opt::evaluate::evaluate`.
+//! 96 wrenches), located and analysed once by `grasp_opt::evaluate::evaluate`; and, as
+//! `hull_evaluate`, the full `evaluate` (6-D hull, ε + v) the optimiser runs on them at its seed
+//! and its optimum.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use grasp_opt::contact::locate::{ContactSearch, LocatorState};
@@ -162,6 +164,12 @@ fn bench_fast_barrett_phone(c: &mut Criterion) {
         let set = barrett_phone_set(name);
         g.bench_with_input(BenchmarkId::new("fast_evaluate", name), &set, |b, set| {
             b.iter(|| black_box(fast::evaluate(set).epsilon))
+        });
+        g.bench_with_input(BenchmarkId::new("hull_evaluate", name), &set, |b, set| {
+            b.iter(|| {
+                let q = evaluate(set, &QualityOptions::default());
+                black_box((q.epsilon, q.volume))
+            })
         });
     }
     g.finish();
