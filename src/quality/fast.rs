@@ -889,12 +889,13 @@ fn epa(
             let nf = ws.facets.len() as u32;
             // The ridge's vertices (in order) then the new one, which has the largest index.
             let old = ws.facets[f as usize].v;
-            let mut v = [pi; 6];
-            for (j, &vj) in old.iter().filter(|&&vj| vj != old[s as usize]).enumerate() {
-                v[j] = vj;
-            }
-            let mut nb = [u32::MAX; 6];
-            nb[5] = g;
+            let s = s as usize;
+            let v: [u32; 6] = std::array::from_fn(|j| match j {
+                5 => pi,
+                _ if j < s => old[j],
+                _ => old[j + 1],
+            });
+            let nb: [u32; 6] = std::array::from_fn(|j| if j == 5 { g } else { u32::MAX });
             let (fv, fg) = (&ws.facets[f as usize], &ws.facets[g as usize]);
             let (fn_, fd) = rotated_plane(fv, fg, &p, &ws.vertices, &v, &interior, plane_tol)
                 .unwrap_or_else(|| facet_plane(&ws.vertices, &v, &interior));
@@ -904,10 +905,8 @@ fn epa(
             }
             // The sub-ridge opposite v[t] and the new vertex: the ridge less v[t], still sorted.
             for t in 0..5u8 {
-                let mut key = [0u32; 4];
-                for (j, k) in (0..5).filter(|&j| j != t as usize).enumerate() {
-                    key[j] = v[k];
-                }
+                let key: [u32; 4] =
+                    std::array::from_fn(|j| if j < t as usize { v[j] } else { v[j + 1] });
                 ws.subridges.push((key, nf, t));
             }
             ws.facets.push(Facet { v, nb, n: fn_, d: fd, alive: true });
