@@ -113,7 +113,7 @@ pub struct Clearance<'a> {
 }
 
 /// A piece the hull failed to certify tries it again every this many queries.
-const HULL_RETRY: u32 = 4;
+const HULL_RETRY: u32 = 8;
 
 impl<'a> Clearance<'a> {
     /// A counter at zero for `object`, with the method [`Method::auto`] picks.

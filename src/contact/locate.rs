@@ -63,7 +63,7 @@
 use super::clearance::Clearance;
 use crate::kinematics;
 use crate::model::{Chain, Hand, JointKind, Link, Object};
-use nalgebra::{Isometry3, Point3};
+use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use std::sync::Arc;
 
 /// The default contact threshold: a link touches when its separation is at most this (m).
@@ -475,16 +475,8 @@ impl Motion<'_> {
             return *m;
         }
         let now = &self.pose;
-        let shift = (now.wrist.translation.vector - pose.wrist.translation.vector).norm();
-        let angle = (now.wrist.rotation * pose.wrist.rotation.inverse()).angle();
         let dofs = fixed_dof_displacement(self.hand, self.reaches, &pose.dofs, &now.dofs);
-        let m = MotionBound {
-            shift,
-            extra: dofs,
-            turn: 2.0 * (angle / 2.0).sin(),
-            then: pose.wrist,
-            now: now.wrist,
-        };
+        let m = MotionBound::new(&pose.wrist, &now.wrist, dofs);
         moved.push((pose.clone(), m));
         m
     }
@@ -514,11 +506,27 @@ struct MotionBound {
     shift: f64,
     extra: f64,
     turn: f64,
-    then: Isometry3<f64>,
-    now: Isometry3<f64>,
+    /// A palm-frame point `c` moves by `rotation · c + translation` (the difference of the two
+    /// wrist poses applied to it).
+    rotation: Matrix3<f64>,
+    translation: Vector3<f64>,
 }
 
 impl MotionBound {
+    /// The bound for the wrist's change from `then` to `now`, plus `extra` through the DOFs.
+    fn new(then: &Isometry3<f64>, now: &Isometry3<f64>, extra: f64) -> MotionBound {
+        let translation = now.translation.vector - then.translation.vector;
+        let angle = (now.rotation * then.rotation.inverse()).angle();
+        MotionBound {
+            shift: translation.norm(),
+            extra,
+            turn: 2.0 * (angle / 2.0).sin(),
+            rotation: now.rotation.to_rotation_matrix().into_inner()
+                - then.rotation.to_rotation_matrix().into_inner(),
+            translation,
+        }
+    }
+
     /// The bound for any point at distance `r` from the palm origin.
     fn at(&self, r: f64) -> f64 {
         self.shift + self.extra + self.turn * r
@@ -527,7 +535,7 @@ impl MotionBound {
     /// The bound for any point within `radius` of the palm-frame point `centre`: how far the
     /// wrist moved `centre` itself, plus the turn times `radius`.
     fn around(&self, centre: &Point3<f64>, radius: f64) -> f64 {
-        (self.now * centre - self.then * centre).norm() + self.extra + self.turn * radius
+        (self.rotation * centre.coords + self.translation).norm() + self.extra + self.turn * radius
     }
 }
 
@@ -972,29 +980,31 @@ impl StageSearch<'_, '_> {
         u: f64,
         joints: &mut [f64],
         clearance: &mut Clearance,
-    ) -> (Vec<f64>, Vec<Isometry3<f64>>) {
+    ) -> (Arc<[f64]>, Vec<Isometry3<f64>>) {
         self.evaluations += 1;
         let finger = self.finger;
         finger.set_moving(joints, self.moving, u);
         let poses = kinematics::forward_chain(finger.chain, self.base, joints).links;
         let mut margins = self.bounds_at(u);
-        let mut order: Vec<usize> = (0..self.links.len()).collect();
-        order.sort_by(|a, b| margins[*a].total_cmp(&margins[*b]));
+        let mut queried = vec![false; margins.len()];
         let mut smallest = f64::INFINITY;
-        for i in order {
-            if margins[i] > smallest {
-                break;
-            }
+        // The link not yet queried with the smallest bound, while it may be the closest.
+        while let Some(i) = (0..margins.len())
+            .filter(|&i| !queried[i] && margins[i] <= smallest)
+            .min_by(|&a, &b| margins[a].total_cmp(&margins[b]))
+        {
             let k = self.links[i];
             margins[i] =
                 clearance.of_link(&finger.chain.links[k], &poses[k]) - finger.options.threshold;
+            queried[i] = true;
             smallest = smallest.min(margins[i]);
         }
         let balls = &self.finger.reach.ball;
         let centres = self.links.iter().map(|&k| self.to_palm * poses[k] * balls[k].0);
+        let margins: Arc<[f64]> = margins.into();
         self.samples.push(Sample {
             u,
-            margins: margins.clone().into(),
+            margins: margins.clone(),
             centres: centres.collect(),
             origin: self.here.clone(),
         });
@@ -1048,7 +1058,7 @@ impl StageSearch<'_, '_> {
             let g = min_of(&margins);
             if check_open && first {
                 let chain = self.finger.chain;
-                let penetrating = self.links.iter().zip(&margins).find(|(&k, m)| {
+                let penetrating = self.links.iter().zip(margins.iter()).find(|(&k, m)| {
                     **m + threshold <= 0.0 || clearance.link_inside(&chain.links[k], &poses[k])
                 });
                 if let Some((&k, _)) = penetrating {
@@ -1111,7 +1121,7 @@ impl StageSearch<'_, '_> {
         let first_grid = (self.start_u / q).floor() as i64;
         let last_grid = (self.span / q).ceil() as i64;
         // Probed grid points: (index, min margin, margins).
-        let mut probed: Vec<(i64, f64, Vec<f64>)> = Vec::new();
+        let mut probed: Vec<(i64, f64, Arc<[f64]>)> = Vec::new();
         // The bracket's ends that this call sampled on the grid (a warm start's first probe, at
         // an earlier stop, is one) count as probes.
         for end in touching.iter().chain([&free]) {
@@ -1122,7 +1132,7 @@ impl StageSearch<'_, '_> {
                 .rev()
                 .find(|s| s.u == end.0 && k * q == end.0 && Arc::ptr_eq(&s.origin, &self.here));
             if let Some(s) = sampled {
-                probed.push((k as i64, min_of(&s.margins), s.margins.to_vec()));
+                probed.push((k as i64, min_of(&s.margins), s.margins.clone()));
             }
         }
         let mut illinois = 0i8;
@@ -1150,7 +1160,7 @@ impl StageSearch<'_, '_> {
             let (margins, g) = match self.certified_free(v) {
                 Some(bounds) => {
                     let g = min_of(&bounds);
-                    (bounds, g)
+                    (bounds.into(), g)
                 }
                 None => {
                     let (margins, _) = self.sample(v, joints, clearance);
@@ -1222,7 +1232,6 @@ fn min_of(margins: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Vector3;
     use rand::{Rng, SeedableRng};
     use std::path::Path;
 
@@ -1244,14 +1253,7 @@ mod tests {
                 let then = Isometry3::new(Vector3::new(r(), r(), r()), Vector3::new(r(), r(), r()));
                 let now =
                     then * Isometry3::new(Vector3::new(r(), r(), r()), Vector3::new(r(), r(), r()));
-                let angle: f64 = (now.rotation * then.rotation.inverse()).angle();
-                let bound = MotionBound {
-                    shift: (now.translation.vector - then.translation.vector).norm(),
-                    extra: 0.0,
-                    turn: 2.0 * (angle / 2.0).sin(),
-                    then,
-                    now,
-                };
+                let bound = MotionBound::new(&then, &now, 0.0);
                 // Link poses in the palm frame: the same before and after the wrist moves.
                 let poses = kinematics::forward(&hand, &Isometry3::identity(), &joints);
                 let links = std::iter::once((&hand.palm, poses.palm)).chain(
