@@ -258,13 +258,11 @@ impl ChainReach {
             .map(|link| {
                 link.joint.map_or(0.0, |k| {
                     let joint = &chain.joints[k];
-                    let ends = match joint.kind {
-                        JointKind::Revolute => [0.0, 0.0],
-                        JointKind::Prismatic => [joint.min, joint.max],
-                    };
-                    ends.iter()
-                        .map(|q| link_radius_about(link, &kinematics::dh_transform(joint, *q)))
-                        .fold(0.0, f64::max)
+                    let at = |q| link_radius_about(link, &kinematics::dh_transform(joint, q));
+                    match joint.kind {
+                        JointKind::Revolute => at(0.0),
+                        JointKind::Prismatic => at(joint.min).max(at(joint.max)),
+                    }
                 })
             })
             .collect();
@@ -328,7 +326,10 @@ fn link_ball(link: &Link) -> (Point3<f64>, f64) {
 fn link_radius_about(link: &Link, pose: &Isometry3<f64>) -> f64 {
     link.pieces
         .iter()
-        .flat_map(|p| p.shape.points().iter().map(move |v| (pose * p.local * v).coords.norm()))
+        .flat_map(|p| {
+            let to_frame = pose * p.local;
+            p.shape.points().iter().map(move |v| (to_frame * v).coords.norm())
+        })
         .fold(0.0, f64::max)
 }
 
