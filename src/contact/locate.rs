@@ -312,25 +312,30 @@ fn link_radius(link: &Link) -> f64 {
 /// for a finger link whose frame sits at one end). A wrist rotation moves the link's points by at
 /// most its chord times this radius, beyond what it moves the centre.
 fn link_ball(link: &Link) -> (Point3<f64>, f64) {
-    let points = || link.pieces.iter().flat_map(|p| p.shape.points().iter().map(|v| p.local * v));
+    let frame = Isometry3::identity();
     let (mut lo, mut hi) = (Point3::origin(), Point3::origin());
-    for (i, v) in points().enumerate() {
+    for (i, v) in link_points(link, &frame).enumerate() {
         (lo, hi) = if i == 0 { (v, v) } else { (lo.inf(&v), hi.sup(&v)) };
     }
     let centre = nalgebra::center(&lo, &hi);
-    (centre, points().map(|v| (v - centre).norm()).fold(0.0, f64::max))
+    (centre, link_points(link, &frame).map(|v| (v - centre).norm()).fold(0.0, f64::max))
+}
+
+/// The vertices of `link`'s pieces, placed at `pose` in some frame.
+fn link_points<'l>(
+    link: &'l Link,
+    pose: &'l Isometry3<f64>,
+) -> impl Iterator<Item = Point3<f64>> + 'l {
+    link.pieces.iter().flat_map(move |p| {
+        let to_frame = pose * p.local;
+        p.shape.points().iter().map(move |v| to_frame * v)
+    })
 }
 
 /// The largest distance of a point of `link`, placed at `pose` in some frame, from that frame's
 /// origin.
 fn link_radius_about(link: &Link, pose: &Isometry3<f64>) -> f64 {
-    link.pieces
-        .iter()
-        .flat_map(|p| {
-            let to_frame = pose * p.local;
-            p.shape.points().iter().map(move |v| (to_frame * v).coords.norm())
-        })
-        .fold(0.0, f64::max)
+    link_points(link, pose).map(|v| v.coords.norm()).fold(0.0, f64::max)
 }
 
 /// The largest distance of any hand point from the palm origin, in any configuration.
@@ -1236,15 +1241,21 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use std::path::Path;
 
+    /// The hands shipped in `hands/`, by file name.
+    fn shipped_hands() -> impl Iterator<Item = (&'static str, Hand)> {
+        ["barrett", "dlr", "gripper"].into_iter().map(|name| {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("hands/{name}.toml"));
+            (name, Hand::load(&path).expect("a shipped hand"))
+        })
+    }
+
     /// The wrist-motion bound of the warm start holds for every link, palm included: over random
     /// configurations of the shipped hands and random wrist motions (small and large), no vertex
     /// moves farther than the bound for the link's ball.
     #[test]
     fn wrist_motion_bounds_hold_for_every_link_point() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        for name in ["barrett", "dlr", "gripper"] {
-            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("hands/{name}.toml"));
-            let hand = Hand::load(&path).expect("a shipped hand");
+        for (name, hand) in shipped_hands() {
             for _ in 0..50 {
                 let dofs: Vec<f64> =
                     hand.dofs.iter().map(|d| rng.random_range(d.min..=d.max)).collect();
@@ -1266,16 +1277,13 @@ mod tests {
                 for (link, pose) in links {
                     let (centre, radius) = link_ball(link);
                     let limit = bound.around(&(pose * centre), radius);
-                    for piece in &link.pieces {
-                        for v in piece.shape.points() {
-                            let p = pose * piece.local * v;
-                            let moved = (now * p - then * p).norm();
-                            assert!(
-                                moved <= limit * (1.0 + 1e-9) + 1e-15,
-                                "{name} {}: moved {moved} > bound {limit}",
-                                link.name
-                            );
-                        }
+                    for p in link_points(link, &pose) {
+                        let moved = (now * p - then * p).norm();
+                        assert!(
+                            moved <= limit * (1.0 + 1e-9) + 1e-15,
+                            "{name} {}: moved {moved} > bound {limit}",
+                            link.name
+                        );
                     }
                 }
             }
@@ -1289,9 +1297,7 @@ mod tests {
     #[test]
     fn link_speed_bounds_hold_and_are_tighter() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        for name in ["barrett", "dlr", "gripper"] {
-            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("hands/{name}.toml"));
-            let hand = Hand::load(&path).expect("a shipped hand");
+        for (name, hand) in shipped_hands() {
             for chain in &hand.chains {
                 let Some(closing) = &chain.closing else { continue };
                 let reach = ChainReach::new(chain);
@@ -1312,16 +1318,13 @@ mod tests {
                     );
                     for (k, link) in chain.links.iter().enumerate() {
                         let bound = reach.speed(chain, k, &rates) * du;
-                        for piece in &link.pieces {
-                            for v in piece.shape.points() {
-                                let moved =
-                                    (b[k] * piece.local * v - a[k] * piece.local * v).norm();
-                                assert!(
-                                    moved <= bound * (1.0 + 1e-9) + 1e-15,
-                                    "{name} link {}: moved {moved} > bound {bound}",
-                                    link.name
-                                );
-                            }
+                        for (p, q) in link_points(link, &a[k]).zip(link_points(link, &b[k])) {
+                            let moved = (q - p).norm();
+                            assert!(
+                                moved <= bound * (1.0 + 1e-9) + 1e-15,
+                                "{name} link {}: moved {moved} > bound {bound}",
+                                link.name
+                            );
                         }
                     }
                 }
