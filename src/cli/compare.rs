@@ -261,14 +261,9 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
             let (wrist, settle_evaluations) =
                 settle(&seed, &frames[h].approach, max_travel, options.standoff);
             let grasp = grasp_file(&args.hands[h], &hands[h], &object, wrist, args);
-            let problem = GraspProblem {
-                grasp: &grasp,
-                variables: grasp.optimise.variables.clone(),
-                objective: args.objective,
-                search: ContactSearch::Warm,
-            };
-            let settings = Settings { initial_step: problem.steps(), ..settings_probe.clone() };
-            let r = problem.optimise(&settings, |_| {});
+            // The grasp file carries the comparison's method, objective, budget and seed.
+            let problem = GraspProblem::from_file(&grasp, ContactSearch::Warm);
+            let r = problem.optimise(&problem.file_settings(), |_| {});
             let feasible = r.optimum.located.infeasible.is_none();
             let q = &r.optimum.quality;
             (
