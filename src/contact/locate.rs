@@ -46,10 +46,14 @@
 //! With [`ContactSearch::Warm`], each stage keeps its clearance samples, each with the
 //! configuration it was measured in, for the last [`HISTORY`] calls. On the next call every
 //! sample's margin is lowered by how far any point of each link can have moved since it was
-//! measured: how far the wrist's change moved the centre of the link's bounding ball at the sample
-//! (held in the palm frame), plus the rotation's chord 2 sin(angle/2) times the ball's radius,
-//! plus what the fixed DOFs and the joints frozen by breakaway can have moved it (the
-//! wrist and DOF parts computed once per earlier call). The samples whose lowered certificates
+//! measured. A stage's links hang from its frame (the one its first moving joint turns in)
+//! through joints that only `u` drives, so at equal `u` they move as that frame moves: the wrist,
+//! the fixed DOFs before it (the Barrett spread) and the joints breakaway froze (where the
+//! proximal link stopped) together, with no sum of separate bounds. The bound is how far the
+//! frame's change moved the centre of the link's bounding ball at the sample (held in the
+//! frame), plus the rotation's chord 2 sin(angle/2) times the ball's radius, plus what fixed
+//! DOFs after the frame can have moved it (none in the shipped hands); it is computed once per
+//! earlier call and stage. The samples whose lowered certificates
 //! still overlap certify the start of the sweep without a query (only the samples that extend the
 //! certified part are kept), and all lowered margins that stay positive serve as lazy-link
 //! bounds. The search resumes where the certificates end, probing first where the nearest earlier
@@ -62,7 +66,7 @@
 
 use super::clearance::Clearance;
 use crate::kinematics;
-use crate::model::{Chain, Hand, JointKind, Link, Object};
+use crate::model::{Chain, Hand, Joint, JointKind, Link, Object};
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use std::sync::Arc;
 
@@ -193,12 +197,15 @@ struct Pose {
     dofs: Vec<f64>,
 }
 
-/// Where a clearance sample was measured: the call's pose, and the `u` at which each stage of its
-/// finger started (where breakaway froze joints).
+/// Where a clearance sample was measured: the call's pose, and the world pose of its stage's
+/// frame (the frame about whose axis the stage's first moving joint turns). Everything the stage
+/// moves hangs from that frame through joints that only `u` drives, so a change of the wrist, of
+/// the DOFs before the frame or of the joints breakaway froze moves the stage's links exactly as
+/// it moves the frame.
 #[derive(Debug, Clone, PartialEq)]
 struct Origin {
     pose: Arc<Pose>,
-    starts: Vec<f64>,
+    frame: Isometry3<f64>,
 }
 
 /// One clearance sample of a stage: the closing parameter, a lower bound on the margin
@@ -208,8 +215,8 @@ struct Origin {
 pub(crate) struct Sample {
     pub(crate) u: f64,
     pub(crate) margins: Arc<[f64]>,
-    /// Per moving link, the centre of its ball ([`link_ball`]) in the palm frame (its points lie
-    /// within the ball's radius of it): where a wrist motion moves them.
+    /// Per moving link, the centre of its ball ([`link_ball`]) in the stage's frame (its points
+    /// lie within the ball's radius of it): where a motion of that frame moves them.
     centres: Arc<[Point3<f64>]>,
     origin: Arc<Origin>,
 }
@@ -230,8 +237,6 @@ struct ChainReach {
     /// joint origins from j to the link's own joint, plus the link's exact largest distance from
     /// its own joint's origin.
     reach: Vec<Vec<f64>>,
-    /// Per link, the largest distance of its points from its own frame's origin.
-    radius: Vec<f64>,
     /// Per link, a ball in its own frame that holds all its points ([`link_ball`]).
     ball: Vec<(Point3<f64>, f64)>,
 }
@@ -279,11 +284,40 @@ impl ChainReach {
                     .collect()
             })
             .collect();
-        ChainReach {
-            reach,
-            radius: chain.links.iter().map(link_radius).collect(),
-            ball: chain.links.iter().map(link_ball).collect(),
-        }
+        ChainReach { reach, ball: chain.links.iter().map(link_ball).collect() }
+    }
+
+    /// How far any point of the `links` can move when each joint j changes by `change(j, joint)`.
+    fn displacement(
+        &self,
+        chain: &Chain,
+        links: impl Iterator<Item = usize>,
+        change: impl Fn(usize, &Joint) -> f64,
+    ) -> f64 {
+        let rates: Vec<f64> = chain.joints.iter().enumerate().map(|(j, x)| change(j, x)).collect();
+        links.map(|k| self.speed(chain, k, &rates)).fold(0.0, f64::max)
+    }
+
+    /// How far any point of the `links` can move relative to the frame of joint `first_moving`
+    /// (`frames[first_moving]`) when the DOFs other than `closing` change from `old` to `new`:
+    /// through the joints after that frame that those DOFs drive (none in the shipped hands,
+    /// whose fixed DOFs all come before the closing joints).
+    fn displacement_after(
+        &self,
+        chain: &Chain,
+        first_moving: usize,
+        closing: usize,
+        links: &[usize],
+        old: &[f64],
+        new: &[f64],
+    ) -> f64 {
+        self.displacement(chain, links.iter().copied(), |j, joint| {
+            if j <= first_moving || joint.dof == closing {
+                0.0
+            } else {
+                joint.ratio * (new[joint.dof] - old[joint.dof])
+            }
+        })
     }
 
     /// How far any point of link `k` can move per unit change of the joints in `joints`, each
@@ -300,11 +334,6 @@ impl ChainReach {
             })
             .sum()
     }
-}
-
-/// The largest distance of a point of `link` from its frame origin.
-fn link_radius(link: &Link) -> f64 {
-    link_radius_about(link, &Isometry3::identity())
 }
 
 /// A ball holding every point of `link`, in the link's frame: the centre of the points' bounding
@@ -338,22 +367,6 @@ fn link_radius_about(link: &Link, pose: &Isometry3<f64>) -> f64 {
     link_points(link, pose).map(|v| v.coords.norm()).fold(0.0, f64::max)
 }
 
-/// The largest distance of any hand point from the palm origin, in any configuration.
-fn hand_radius(hand: &Hand, reaches: &[ChainReach]) -> f64 {
-    let palm = link_radius(&hand.palm);
-    hand.chains
-        .iter()
-        .zip(reaches)
-        .map(|(chain, r)| {
-            let base = chain.base.translation.vector.norm();
-            let links = (0..chain.links.len())
-                .map(|k| r.reach.first().map_or(r.radius[k], |row| row[k]))
-                .fold(0.0, f64::max);
-            base + links
-        })
-        .fold(palm, f64::max)
-}
-
 /// Closes every finger of `hand` around `object` from `config` and returns the final joint values.
 ///
 /// See the module documentation for the search. `state` carries the warm-start samples between
@@ -375,7 +388,6 @@ pub fn locate(
     let motion = Motion {
         hand,
         reaches: &reaches,
-        radius: hand_radius(hand, &reaches),
         pose: here.clone(),
         moved: std::cell::RefCell::new(Vec::new()),
     };
@@ -459,12 +471,11 @@ pub fn locate(
     Located { dofs, joints, infeasible, fingers, queries: clearance.queries }
 }
 
-/// Bounds on how far hand points can have moved between a sample's origin and this call.
+/// This call's pose, and bounds on how far the palm and the static links can have moved since an
+/// earlier call.
 struct Motion<'a> {
     hand: &'a Hand,
     reaches: &'a [ChainReach],
-    /// The largest distance of any hand point from the palm origin.
-    radius: f64,
     /// This call's pose.
     pose: Arc<Pose>,
     /// [`Motion::since_pose`] of the earlier poses asked about so far.
@@ -485,22 +496,6 @@ impl Motion<'_> {
         let m = MotionBound::new(&pose.wrist, &now.wrist, dofs);
         moved.push((pose.clone(), m));
         m
-    }
-
-    /// [`Motion::since_pose`] for a sample's origin, plus what the joints frozen by breakaway
-    /// can have moved, given this call's stage starts and each frozen set's speed bound.
-    fn since(&self, origin: &Origin, starts: &[f64], frozen_speeds: &[f64]) -> MotionBound {
-        let base = self.since_pose(&origin.pose);
-        let frozen: f64 = frozen_speeds
-            .iter()
-            .enumerate()
-            .map(|(s, speed)| match (origin.starts.get(s + 1), starts.get(s + 1)) {
-                (Some(a), Some(b)) if a == b => 0.0,
-                (Some(a), Some(b)) => speed * (a - b).abs(),
-                _ => f64::INFINITY,
-            })
-            .sum();
-        MotionBound { extra: base.extra + frozen, ..base }
     }
 }
 
@@ -576,20 +571,28 @@ fn fixed_dof_displacement(hand: &Hand, reaches: &[ChainReach], old: &[f64], new:
         .iter()
         .zip(reaches)
         .map(|(chain, reach)| {
-            let rates: Vec<f64> = chain
-                .joints
-                .iter()
-                .map(|j| {
-                    if closing.contains(&j.dof) {
-                        0.0
-                    } else {
-                        j.ratio * (new[j.dof] - old[j.dof])
-                    }
-                })
-                .collect();
-            (0..chain.links.len()).map(|k| reach.speed(chain, k, &rates)).fold(0.0, f64::max)
+            reach.displacement(chain, 0..chain.links.len(), |_, j| {
+                if closing.contains(&j.dof) {
+                    0.0
+                } else {
+                    j.ratio * (new[j.dof] - old[j.dof])
+                }
+            })
         })
         .fold(0.0, f64::max)
+}
+
+/// The links of `chain` moved by the `moving` joints.
+fn moving_links(chain: &Chain, moving: &[bool]) -> Vec<usize> {
+    chain
+        .links
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| {
+            !l.pieces.is_empty() && l.joint.is_some_and(|lj| moving[..=lj].iter().any(|m| *m))
+        })
+        .map(|(k, _)| k)
+        .collect()
 }
 
 /// Everything one finger's closing needs that does not change between its stages.
@@ -646,10 +649,6 @@ impl FingerContext<'_> {
             unconverged: false,
         };
         let mut traces = Vec::new();
-        // Where each stage started, and how fast hand points move per unit change of the joints
-        // frozen at the start of each later stage.
-        let mut starts = vec![0.0];
-        let mut frozen_speeds = Vec::new();
         let mut u = 0.0;
         for stage in 0.. {
             let old: Vec<&StageTrace> =
@@ -658,8 +657,7 @@ impl FingerContext<'_> {
                 joints,
                 &moving,
                 &base,
-                &starts,
-                &frozen_speeds,
+                u,
                 span,
                 &old,
                 clearance,
@@ -688,19 +686,6 @@ impl FingerContext<'_> {
                 break;
             }
             // Breakaway: freeze the joints up to the stopped link; the later joints go on.
-            let frozen_rates: Vec<f64> = self
-                .chain
-                .joints
-                .iter()
-                .enumerate()
-                .map(|(j, joint)| if moving[j] && !later[j] { joint.ratio } else { 0.0 })
-                .collect();
-            frozen_speeds.push(
-                (0..self.chain.links.len())
-                    .map(|l| self.reach.speed(self.chain, l, &frozen_rates))
-                    .fold(0.0, f64::max),
-            );
-            starts.push(u);
             moving = later;
         }
         ((outcome, None, self.dof_value(u)), traces)
@@ -715,19 +700,6 @@ impl FingerContext<'_> {
             }
         }
     }
-
-    /// The links moved by the `moving` joints.
-    fn moving_links(&self, moving: &[bool]) -> Vec<usize> {
-        self.chain
-            .links
-            .iter()
-            .enumerate()
-            .filter(|(_, l)| {
-                !l.pieces.is_empty() && l.joint.is_some_and(|lj| moving[..=lj].iter().any(|m| *m))
-            })
-            .map(|(k, _)| k)
-            .collect()
-    }
     /// One stage: the `moving` joints close together from the stage's start until a moving link
     /// touches or `u` reaches `span`.
     #[allow(clippy::too_many_arguments)]
@@ -736,14 +708,15 @@ impl FingerContext<'_> {
         joints: &mut [f64],
         moving: &[bool],
         base: &Isometry3<f64>,
-        starts: &[f64],
-        frozen_speeds: &[f64],
+        start_u: f64,
         span: f64,
         old: &[&StageTrace],
         clearance: &mut Clearance,
         check_open: bool,
     ) -> StageResult {
-        let links = self.moving_links(moving);
+        let links = moving_links(self.chain, moving);
+        let first_moving = moving.iter().position(|m| *m).unwrap_or(0);
+        let frame = kinematics::forward_chain(self.chain, base, joints).frames[first_moving];
         let rates: Vec<f64> = self
             .chain
             .joints
@@ -759,13 +732,14 @@ impl FingerContext<'_> {
             finger: self,
             moving,
             base,
-            to_palm: self.motion.pose.wrist.inverse(),
-            start_u: starts.last().copied().unwrap_or(0.0),
+            to_frame: frame.inverse(),
+            first_moving,
+            start_u,
             span,
             links,
             speeds,
             own_radii,
-            here: Arc::new(Origin { pose: self.motion.pose.clone(), starts: starts.to_vec() }),
+            here: Arc::new(Origin { pose: self.motion.pose.clone(), frame }),
             lowered,
             samples: Vec::with_capacity(16),
             evaluations: 0,
@@ -773,11 +747,8 @@ impl FingerContext<'_> {
         if search.links.is_empty() {
             return search.finish(span, None, false, None, None);
         }
-        let (u, first_slope, free) = if old.is_empty() {
-            (search.start_u, None, None)
-        } else {
-            search.warm_start(old, starts, frozen_speeds)
-        };
+        let (u, first_slope, free) =
+            if old.is_empty() { (search.start_u, None, None) } else { search.warm_start(old) };
         search.run(u, first_slope, free, joints, clearance, check_open)
     }
 }
@@ -787,7 +758,9 @@ struct StageSearch<'s, 'a> {
     finger: &'s FingerContext<'a>,
     moving: &'s [bool],
     base: &'s Isometry3<f64>,
-    to_palm: Isometry3<f64>,
+    /// From the world to the stage's frame ([`Origin`]), and the joint that frame belongs to.
+    to_frame: Isometry3<f64>,
+    first_moving: usize,
     start_u: f64,
     span: f64,
     /// The moving links (chain indices), with per link the speed bound (how far any of its points
@@ -876,23 +849,30 @@ impl StageSearch<'_, '_> {
     /// have moved since each was measured; returns where the search resumes, the slope of the
     /// nearest old stop (the first secant guess) and the last certifying sample (u, its lowered
     /// min margin), the free side of a first bracket.
-    fn warm_start(
-        &mut self,
-        old: &[&StageTrace],
-        starts: &[f64],
-        frozen_speeds: &[f64],
-    ) -> (f64, Option<f64>, Option<(f64, f64)>) {
-        let motion = self.finger.motion;
+    fn warm_start(&mut self, old: &[&StageTrace]) -> (f64, Option<f64>, Option<(f64, f64)>) {
+        let frame = self.here.frame;
         let mut moved_since: Vec<(Arc<Origin>, MotionBound)> = Vec::new();
         let mut moved =
             |origin: &Arc<Origin>| match moved_since.iter().find(|(o, _)| Arc::ptr_eq(o, origin)) {
                 Some((_, m)) => *m,
                 None => {
-                    let m = motion.since(origin, starts, frozen_speeds);
+                    let finger = self.finger;
+                    let dofs = finger.reach.displacement_after(
+                        finger.chain,
+                        self.first_moving,
+                        finger.dof,
+                        &self.links,
+                        &origin.pose.dofs,
+                        &finger.motion.pose.dofs,
+                    );
+                    let m = MotionBound::new(&origin.frame, &frame, dofs);
                     moved_since.push((origin.clone(), m));
                     m
                 }
             };
+        // Every point of the moving links lies within this of the stage frame's origin.
+        let reach = &self.finger.reach.reach[self.first_moving];
+        let links_radius = self.links.iter().map(|&k| reach[k]).fold(0.0, f64::max);
         let n = self.links.len();
         let mut candidates: Vec<&Sample> =
             Vec::with_capacity(old.iter().map(|t| t.samples.len()).sum());
@@ -945,7 +925,7 @@ impl StageSearch<'_, '_> {
         let nearest = old
             .iter()
             .filter_map(|t| t.stop.as_ref())
-            .map(|(stop_u, slope, origin)| (moved(origin).at(motion.radius), *stop_u, *slope))
+            .map(|(stop_u, slope, origin)| (moved(origin).at(links_radius), *stop_u, *slope))
             .min_by(|a, b| a.0.total_cmp(&b.0));
         match nearest {
             Some((moved, stop_u, slope)) => {
@@ -1006,7 +986,7 @@ impl StageSearch<'_, '_> {
             smallest = smallest.min(margins[i]);
         }
         let balls = &self.finger.reach.ball;
-        let centres = self.links.iter().map(|&k| self.to_palm * poses[k] * balls[k].0);
+        let centres = self.links.iter().map(|&k| self.to_frame * poses[k] * balls[k].0);
         let margins: Arc<[f64]> = margins.into();
         self.samples.push(Sample {
             u,
@@ -1249,6 +1229,95 @@ mod tests {
         })
     }
 
+    /// The stage-frame bound of the warm start holds for every link a stage moves: over random
+    /// configurations of the shipped hands, random wrist motions and random changes of every DOF
+    /// (which moves the joints before the stage's frame, breakaway's frozen ones included), with
+    /// the joints the stage moves at the same values, no vertex moves farther than the bound.
+    /// A DLR variant with a fixed DOF's joint after the first closing joint exercises the part
+    /// the DOFs after the frame add: without it the bound fails there.
+    #[test]
+    fn stage_frame_bounds_hold_for_every_moving_link_point() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let mut hands: Vec<(&str, Hand)> = shipped_hands().collect();
+        let mut variant = hands[1].1.clone();
+        for chain in &mut variant.chains {
+            let (flex, curl) = (chain.joints[1].dof, chain.joints[2].dof);
+            (chain.joints[1].dof, chain.joints[2].dof) = (curl, flex);
+        }
+        hands.push(("dlr, flex after curl", variant));
+        let mut needed_after = 0;
+        for (name, hand) in &hands {
+            for chain in &hand.chains {
+                let Some(closing) = &chain.closing else { continue };
+                let reach = ChainReach::new(chain);
+                let closing_joints: Vec<bool> =
+                    chain.joints.iter().map(|j| j.dof == closing.dof && j.ratio != 0.0).collect();
+                // The first stage, and every later stage breakaway could start.
+                let mut stages = vec![closing_joints.clone()];
+                for lj in 0..chain.joints.len() {
+                    let later: Vec<bool> =
+                        closing_joints.iter().enumerate().map(|(j, m)| *m && j > lj).collect();
+                    if closing_joints[lj] && later.iter().any(|m| *m) {
+                        stages.push(later);
+                    }
+                }
+                for moving in &stages {
+                    let first = moving.iter().position(|m| *m).expect("a moving joint");
+                    let links = moving_links(chain, moving);
+                    for _ in 0..40 {
+                        let random_dofs = |rng: &mut rand_chacha::ChaCha8Rng| -> Vec<f64> {
+                            hand.dofs.iter().map(|d| rng.random_range(d.min..=d.max)).collect()
+                        };
+                        let (old, new) = (random_dofs(&mut rng), random_dofs(&mut rng));
+                        let c = hand.chains.iter().position(|x| std::ptr::eq(x, chain)).unwrap();
+                        let q_old = kinematics::joint_values(hand, &old)[c].clone();
+                        let mut q_new = kinematics::joint_values(hand, &new)[c].clone();
+                        for (j, m) in moving.iter().enumerate() {
+                            if *m {
+                                q_new[j] = q_old[j];
+                            }
+                        }
+                        let scale = if rng.random_bool(0.5) { 0.01 } else { 1.0 };
+                        let mut r = || rng.random_range(-scale..scale);
+                        let w_old = Isometry3::new(
+                            Vector3::new(r(), r(), r()),
+                            Vector3::new(r(), r(), r()),
+                        );
+                        let w_new = w_old
+                            * Isometry3::new(
+                                Vector3::new(r(), r(), r()),
+                                Vector3::new(r(), r(), r()),
+                            );
+                        let a = kinematics::forward_chain(chain, &(w_old * chain.base), &q_old);
+                        let b = kinematics::forward_chain(chain, &(w_new * chain.base), &q_new);
+                        let after =
+                            reach.displacement_after(chain, first, closing.dof, &links, &old, &new);
+                        let bound = MotionBound::new(&a.frames[first], &b.frames[first], after);
+                        let frame_only = MotionBound { extra: 0.0, ..bound };
+                        for &k in &links {
+                            let link = &chain.links[k];
+                            let (centre, radius) = link_ball(link);
+                            let centre = a.frames[first].inverse() * a.links[k] * centre;
+                            let limit = bound.around(&centre, radius);
+                            let points = link_points(link, &a.links[k]);
+                            for (p, q) in points.zip(link_points(link, &b.links[k])) {
+                                let moved = (q - p).norm();
+                                assert!(
+                                    moved <= limit * (1.0 + 1e-9) + 1e-15,
+                                    "{name} {}: moved {moved} > bound {limit}",
+                                    link.name
+                                );
+                                needed_after +=
+                                    (moved > frame_only.around(&centre, radius)) as usize;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(needed_after > 0, "the DOFs after the frame never mattered");
+    }
+
     /// The wrist-motion bound of the warm start holds for every link, palm included: over random
     /// configurations of the shipped hands and random wrist motions (small and large), no vertex
     /// moves farther than the bound for the link's ball.
@@ -1333,7 +1402,8 @@ mod tests {
                     let j = &chain.joints[lj];
                     let step = (j.a * j.a + j.d * j.d).sqrt();
                     if j.kind == JointKind::Revolute {
-                        assert!(reach.reach[lj][k] <= step + link_radius(link) + 1e-12);
+                        let radius = link_radius_about(link, &Isometry3::identity());
+                        assert!(reach.reach[lj][k] <= step + radius + 1e-12);
                     }
                 }
             }
