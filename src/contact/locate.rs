@@ -311,6 +311,10 @@ impl ChainReach {
         old: &[f64],
         new: &[f64],
     ) -> f64 {
+        let changed = |joint: &Joint| joint.dof != closing && new[joint.dof] != old[joint.dof];
+        if !chain.joints.iter().skip(first_moving + 1).any(changed) {
+            return 0.0;
+        }
         self.displacement(chain, links.iter().copied(), |j, joint| {
             if j <= first_moving || joint.dof == closing {
                 0.0
@@ -517,15 +521,12 @@ impl MotionBound {
     /// The bound for the wrist's change from `then` to `now`, plus `extra` through the DOFs.
     fn new(then: &Isometry3<f64>, now: &Isometry3<f64>, extra: f64) -> MotionBound {
         let translation = now.translation.vector - then.translation.vector;
-        let angle = (now.rotation * then.rotation.inverse()).angle();
-        MotionBound {
-            shift: translation.norm(),
-            extra,
-            turn: 2.0 * (angle / 2.0).sin(),
-            rotation: now.rotation.to_rotation_matrix().into_inner()
-                - then.rotation.to_rotation_matrix().into_inner(),
-            translation,
-        }
+        let rotation = now.rotation.to_rotation_matrix().into_inner()
+            - then.rotation.to_rotation_matrix().into_inner();
+        // For the relative rotation D by angle θ, |R_now − R_then|² (Frobenius) = |D − I|² =
+        // 6 − 2 tr D = 8 sin²(θ/2): the chord is that norm over √2.
+        let turn = rotation.norm() / std::f64::consts::SQRT_2;
+        MotionBound { shift: translation.norm(), extra, turn, rotation, translation }
     }
 
     /// The bound for any point at distance `r` from the palm origin.
@@ -727,7 +728,6 @@ impl FingerContext<'_> {
         let speeds: Vec<f64> =
             links.iter().map(|&k| self.reach.speed(self.chain, k, &rates)).collect();
         let own_radii = links.iter().map(|&k| self.reach.ball[k].1).collect();
-        let lowered = Vec::with_capacity(16 * (links.len() + 1));
         let mut search = StageSearch {
             finger: self,
             moving,
@@ -740,7 +740,7 @@ impl FingerContext<'_> {
             speeds,
             own_radii,
             here: Arc::new(Origin { pose: self.motion.pose.clone(), frame }),
-            lowered,
+            lowered: Vec::new(),
             samples: Vec::with_capacity(16),
             evaluations: 0,
         };
@@ -851,7 +851,7 @@ impl StageSearch<'_, '_> {
     /// min margin), the free side of a first bracket.
     fn warm_start(&mut self, old: &[&StageTrace]) -> (f64, Option<f64>, Option<(f64, f64)>) {
         let frame = self.here.frame;
-        let mut moved_since: Vec<(Arc<Origin>, MotionBound)> = Vec::new();
+        let mut moved_since: Vec<(Arc<Origin>, MotionBound)> = Vec::with_capacity(2 * HISTORY);
         let mut moved =
             |origin: &Arc<Origin>| match moved_since.iter().find(|(o, _)| Arc::ptr_eq(o, origin)) {
                 Some((_, m)) => *m,
@@ -880,6 +880,7 @@ impl StageSearch<'_, '_> {
         candidates.sort_unstable_by(|a, b| a.u.total_cmp(&b.u));
         // A sample carried over by several traces appears once.
         candidates.dedup_by(|a, b| a.u == b.u && Arc::ptr_eq(&a.origin, &b.origin));
+        self.lowered.reserve(candidates.len() * (n + 1));
         let mut covered = self.start_u;
         let mut free = None;
         let mut lowered = vec![0.0; n];
@@ -909,17 +910,16 @@ impl StageSearch<'_, '_> {
         }
         // Keep the bounds that can still be positive where the search resumes.
         let stride = n + 1;
-        let useful: Vec<f64> = self
-            .lowered
-            .chunks_exact(stride)
-            .filter(|c| {
-                let behind = (covered - c[0]).max(0.0);
-                c[1..].iter().zip(&self.speeds).any(|(m, speed)| m - speed * behind > 0.0)
-            })
-            .flatten()
-            .copied()
-            .collect();
-        self.lowered = useful;
+        let mut kept = 0;
+        for i in 0..self.lowered.len() / stride {
+            let c = &self.lowered[i * stride..(i + 1) * stride];
+            let behind = (covered - c[0]).max(0.0);
+            if c[1..].iter().zip(&self.speeds).any(|(m, speed)| m - speed * behind > 0.0) {
+                self.lowered.copy_within(i * stride..(i + 1) * stride, kept * stride);
+                kept += 1;
+            }
+        }
+        self.lowered.truncate(kept * stride);
         // Probe first where the nearest old search stopped, if that is not far past the
         // certified part, with its slope for the secant step that follows.
         let nearest = old
@@ -1107,7 +1107,7 @@ impl StageSearch<'_, '_> {
         let first_grid = (self.start_u / q).floor() as i64;
         let last_grid = (self.span / q).ceil() as i64;
         // Probed grid points: (index, min margin, margins).
-        let mut probed: Vec<(i64, f64, Arc<[f64]>)> = Vec::new();
+        let mut probed: Vec<(i64, f64, Arc<[f64]>)> = Vec::with_capacity(8);
         // The bracket's ends that this call sampled on the grid (a warm start's first probe, at
         // an earlier stop, is one) count as probes.
         for end in touching.iter().chain([&free]) {
