@@ -132,6 +132,7 @@ pub struct Hull<const D: usize> {
     volume: f64,
     joggle: f64,
     dropped: usize,
+    attempts: usize,
 }
 
 const MAX_FACETS: usize = 20_000_000;
@@ -453,7 +454,7 @@ impl<const D: usize> Hull<D> {
                     match finish(
                         points, &centroid, &index, &work, &pts, &simplex, built, opt, scale, joggle,
                     ) {
-                        Ok(h) => return Ok(h),
+                        Ok(h) => return Ok(Hull { attempts: attempt + 1 - start, ..h }),
                         Err(Failure(m)) => last = m,
                     }
                 }
@@ -492,6 +493,12 @@ impl<const D: usize> Hull<D> {
     /// The relative joggle the construction needed (0 when the plain construction succeeded).
     pub fn joggle(&self) -> f64 {
         self.joggle
+    }
+
+    /// How many constructions the hull took: 1 when the first one validated, more when it was
+    /// rebuilt on joggled points (each rebuild costs a full construction).
+    pub fn attempts(&self) -> usize {
+        self.attempts
     }
 
     /// Number of input points dropped as coplanar with (within tolerance of) a facet.
@@ -908,6 +915,7 @@ fn finish<const D: usize>(
         volume,
         joggle,
         dropped: built.dropped,
+        attempts: 1,
     })
 }
 

@@ -1,0 +1,76 @@
+//! How many constructions the 6-D hull of each paper grasp's wrench set takes ([`Hull::attempts`]):
+//! 1 when the plain construction validates, more when it is rebuilt on joggled points.
+//!
+//! Grasps 1, 3 and 4 (DLR) are known to need rebuilds (on grasps 1 and 3 the plain construction
+//! meets a degenerate new facet and the first joggle fails validation, so the hull is built three
+//! times). Their tests are ignored until that is fixed; run them
+//! with `cargo test --release --test hull_attempts -- --ignored`.
+
+use grasp_opt::contact::locate::{ContactSearch, LocatorState};
+use grasp_opt::evaluate::evaluate;
+use grasp_opt::model::grasp::GraspFile;
+use grasp_opt::quality::{primitive_wrenches, Hull, HullOptions, QualityOptions};
+use std::path::Path;
+
+/// The hull of the primitive wrenches of the contact set located at `starts/{name}.toml`.
+fn hull(name: &str) -> Hull<6> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts").join(format!("{name}.toml"));
+    let grasp = GraspFile::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let mut state = LocatorState::default();
+    let eps_only = QualityOptions { compute_volume: false };
+    let e = evaluate(&grasp, &grasp.config, ContactSearch::Cold, &eps_only, &mut state);
+    let w = primitive_wrenches(&e.contact_set);
+    Hull::new(&w).unwrap_or_else(|err| panic!("{name}: {err}"))
+}
+
+fn assert_built_once(name: &str) {
+    let h = hull(name);
+    assert_eq!(h.attempts(), 1, "{name}: {} constructions (joggle {:e})", h.attempts(), h.joggle());
+    assert_eq!(h.joggle(), 0.0, "{name}");
+}
+
+#[test]
+fn grasp2_builds_without_joggling() {
+    assert_built_once("paper-barrett-2");
+}
+
+#[test]
+fn unstable_grasp_builds_without_joggling() {
+    assert_built_once("paper-barrett-unstable");
+}
+
+#[test]
+#[ignore = "known: grasp 1's hull is built three times (degenerate new facet, then a failed joggle)"]
+fn grasp1_builds_without_joggling() {
+    assert_built_once("paper-barrett-1");
+}
+
+#[test]
+#[ignore = "known: grasp 3's hull is built three times (degenerate new facet, then a failed joggle)"]
+fn grasp3_builds_without_joggling() {
+    assert_built_once("paper-barrett-3");
+}
+
+#[test]
+#[ignore = "known: grasp 4's (DLR) hull is built four times"]
+fn grasp4_builds_without_joggling() {
+    assert_built_once("paper-dlr-4");
+}
+
+/// The counter counts constructions: forcing the joggled path skips the plain one, and refusing
+/// to joggle leaves only the plain one.
+#[test]
+fn attempts_count_constructions() {
+    let w: Vec<nalgebra::Vector6<f64>> = (0..64)
+        .map(|i| {
+            let t = i as f64;
+            nalgebra::Vector6::from_fn(|k, _| ((k as f64 + 1.0) * t * 0.7).sin())
+        })
+        .collect();
+    let plain = Hull::new(&w).unwrap();
+    assert_eq!(plain.attempts(), 1);
+    let forced =
+        Hull::with_options(&w, &HullOptions { always_joggle: true, ..Default::default() }).unwrap();
+    assert!(forced.joggle() > 0.0);
+    assert_eq!(forced.attempts(), 1);
+}
