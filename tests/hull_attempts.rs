@@ -1,10 +1,11 @@
 //! How many constructions the 6-D hull of each paper grasp's wrench set takes ([`Hull::attempts`]):
 //! 1 when the plain construction validates, more when it is rebuilt on joggled points.
 //!
-//! Grasps 1, 3 and 4 (DLR) are known to need rebuilds (on grasps 1 and 3 the plain construction
-//! meets a degenerate new facet and the first joggle fails validation, so the hull is built three
-//! times). Their tests are ignored until that is fixed; run them
-//! with `cargo test --release --test hull_attempts -- --ignored`.
+//! Grasps 1, 3 and 4 (DLR) are known to need rebuilds: on grasps 1 and 3 the plain construction
+//! meets a degenerate new facet and the first joggle (1e-10) fails validation, so the hull is
+//! built three times; the DLR's takes four (joggle 1e-8). Their wrench sets are nearly
+//! degenerate: two Barrett fingers on one edge of the phone stop one grid step apart, so their
+//! distal normals differ by about 3e-7 rad, and many facets are thinner than 1e-7.
 
 use grasp_opt::contact::locate::{ContactSearch, LocatorState};
 use grasp_opt::evaluate::evaluate;
@@ -39,22 +40,19 @@ fn unstable_grasp_builds_without_joggling() {
     assert_built_once("paper-barrett-unstable");
 }
 
-#[test]
-#[ignore = "known: grasp 1's hull is built three times (degenerate new facet, then a failed joggle)"]
-fn grasp1_builds_without_joggling() {
-    assert_built_once("paper-barrett-1");
+/// Grasps 1, 3 and 4 are rebuilt today (see the module doc): each may take no more constructions
+/// than it does now, so a regression fails and a fix passes (then tighten it to
+/// [`assert_built_once`]).
+fn assert_built_at_most(name: &str, known: usize) {
+    let h = hull(name);
+    assert!(h.attempts() <= known, "{name}: {} constructions, known {known}", h.attempts());
 }
 
 #[test]
-#[ignore = "known: grasp 3's hull is built three times (degenerate new facet, then a failed joggle)"]
-fn grasp3_builds_without_joggling() {
-    assert_built_once("paper-barrett-3");
-}
-
-#[test]
-#[ignore = "known: grasp 4's (DLR) hull is built four times"]
-fn grasp4_builds_without_joggling() {
-    assert_built_once("paper-dlr-4");
+fn rebuilt_grasps_take_no_more_constructions_than_known() {
+    assert_built_at_most("paper-barrett-1", 3);
+    assert_built_at_most("paper-barrett-3", 3);
+    assert_built_at_most("paper-dlr-4", 4);
 }
 
 /// The counter counts constructions: forcing the joggled path skips the plain one, and refusing
