@@ -13,9 +13,10 @@ fn hand(name: &str) -> Hand {
     Hand::load(&p).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// Fingertip frame origins (frame after the last joint) in mm, palm at the identity.
+/// Fingertip frame origins (frame after the last joint) in mm, palm at the identity, with every
+/// DOF at 0 except those in `dofs`.
 fn tips(hand: &Hand, dofs: &[(&str, f64)]) -> Vec<Point3<f64>> {
-    let mut v = hand.default_dofs();
+    let mut v = vec![0.0; hand.dofs.len()];
     for (n, x) in dofs {
         v[hand.dof_index(n).unwrap_or_else(|| panic!("no DOF {n}"))] = *x;
     }
@@ -144,6 +145,11 @@ fn dlr_hand_computed_fingertips() {
     }
     let flex = &h.dofs[h.dof_index("ring_flex").unwrap()];
     assert!((flex.min - d(-20.0)).abs() < 1e-12 && (flex.max - d(70.0)).abs() < 1e-12);
+    // The default pre-shape: every flexion at 70°, everything else at 0.
+    for (dof, default) in h.dofs.iter().zip(h.default_dofs()) {
+        let want = if dof.name.ends_with("_flex") { d(70.0) } else { 0.0 };
+        assert!((default - want).abs() < 1e-12, "{}: default {default}", dof.name);
+    }
 }
 
 #[test]
