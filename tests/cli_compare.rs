@@ -86,3 +86,26 @@ fn every_hand_reaches_force_closure_on_the_box() {
         assert!(h["closure_fraction"].as_f64().expect("fraction") > 0.0);
     }
 }
+
+/// The DLR hand's default pre-shape (flexions at 70°, hands/dlr.toml) lets its thumb oppose its
+/// fingers: on the box it reaches force closure from most of six seeds (with straight fingers it
+/// reached it from one).
+#[test]
+fn dlr_preshape_closes_on_the_box_from_most_seeds() {
+    let out = compare(&[
+        "--object",
+        "objects/box.toml",
+        "--hands",
+        "hands/dlr.toml",
+        "--starts",
+        "6",
+        "--max-evaluations",
+        "200",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let fraction = j["hands"][0]["closure_fraction"].as_f64().expect("fraction");
+    assert!(fraction >= 4.0 / 6.0, "closure from {fraction} of the seeds");
+    assert!(j["hands"][0]["median_epsilon"].as_f64().expect("median") > 0.0);
+}
