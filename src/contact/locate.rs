@@ -223,6 +223,10 @@ pub(crate) struct Sample {
 
 #[derive(Debug, Clone)]
 pub(crate) struct StageTrace {
+    /// The stage's first moving joint: it fixes the stage's frame and its moving joints and
+    /// links (the closing joints from it on), so only a trace with the same one can warm-start a
+    /// stage.
+    first_moving: usize,
     /// Samples in increasing `u`.
     pub(crate) samples: Vec<Sample>,
     /// The stop, the margin's slope d(min margin)/du there, and where they were measured, for a
@@ -747,8 +751,10 @@ impl FingerContext<'_> {
         if search.links.is_empty() {
             return search.finish(span, None, false, None, None);
         }
+        let old: Vec<&StageTrace> =
+            old.iter().copied().filter(|t| t.first_moving == first_moving).collect();
         let (u, first_slope, free) =
-            if old.is_empty() { (search.start_u, None, None) } else { search.warm_start(old) };
+            if old.is_empty() { (search.start_u, None, None) } else { search.warm_start(&old) };
         search.run(u, first_slope, free, joints, clearance, check_open)
     }
 }
@@ -841,7 +847,7 @@ impl StageSearch<'_, '_> {
             stopped_by,
             unconverged,
             penetrating,
-            trace: StageTrace { samples, stop },
+            trace: StageTrace { first_moving: self.first_moving, samples, stop },
         }
     }
 
@@ -876,7 +882,7 @@ impl StageSearch<'_, '_> {
         let n = self.links.len();
         let mut candidates: Vec<&Sample> =
             Vec::with_capacity(old.iter().map(|t| t.samples.len()).sum());
-        candidates.extend(old.iter().flat_map(|t| &t.samples).filter(|s| s.margins.len() == n));
+        candidates.extend(old.iter().flat_map(|t| &t.samples));
         candidates.sort_unstable_by(|a, b| a.u.total_cmp(&b.u));
         // A sample carried over by several traces appears once.
         candidates.dedup_by(|a, b| a.u == b.u && Arc::ptr_eq(&a.origin, &b.origin));

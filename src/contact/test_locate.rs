@@ -193,3 +193,43 @@ fn a_face_on_a_face_is_a_plane_contact() {
     assert!((palm[0].normal + Vector3::z()).norm() < 1e-6);
     assert!((palm[0].mu - 0.2).abs() < 1e-12, "metal on plastic");
 }
+
+/// A three-link finger with breakaway whose second stage moves different joints from call to
+/// call: left of x ≈ 15 mm the medial link stops first (the second stage closes the distal
+/// joint), right of it the proximal link does (the second stage closes the medial and distal
+/// joints). A warm walk across that boundary matches the cold search at every step. (The warm
+/// start uses only traces of a stage with the same moving joints; this walk gives the same
+/// answers without that filter too, so it checks the outcome, not the filter.)
+#[test]
+fn warm_search_matches_cold_when_the_stages_change() {
+    let chain = crate::model::Chain {
+        name: "finger".into(),
+        base: Isometry3::identity(),
+        joints: vec![
+            revolute("proximal", 0.05, 0, 1.0, (0.0, 2.5)),
+            revolute("medial", 0.04, 0, 0.5, (0.0, 2.5)),
+            revolute("distal", 0.03, 0, 0.3, (0.0, 2.5)),
+        ],
+        links: vec![bar("proximal", 0, 0.05), bar("medial", 1, 0.04), bar("distal", 2, 0.03)],
+        closing: Some(crate::model::Closing { dof: 0, direction: 1.0 }),
+    };
+    let hand = hand(vec![dof("q", 0.0, 2.5, true)], vec![chain]);
+    let object = box_object([0.03, 0.02, -0.5], [0.06, 0.3, 0.5]);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let mut warm_state = LocatorState::default();
+    let warm = LocateOptions::default();
+    let cold = LocateOptions { search: ContactSearch::Cold, ..warm };
+    let mut first_stoppers = std::collections::BTreeSet::new();
+    let mut x: f64 = 0.015;
+    for step in 0..80 {
+        x = (x + rng.random_range(-2e-3..2e-3)).clamp(0.008, 0.022);
+        let turn = Vector3::new(0.0, 0.0, rng.random_range(-5e-3..5e-3));
+        let c = config(Isometry3::new(Vector3::new(x, 0.0, 0.0), turn), 1);
+        let a = locate(&hand, &object, &c, &warm, &mut warm_state);
+        let b = locate(&hand, &object, &c, &cold, &mut LocatorState::default());
+        assert_eq!(a.joints, b.joints, "step {step}");
+        assert_eq!(a.fingers, b.fingers, "step {step}");
+        first_stoppers.insert(b.fingers[0].stopped_by[0]);
+    }
+    assert_eq!(first_stoppers.len(), 2, "both stage structures occur: {first_stoppers:?}");
+}
