@@ -31,7 +31,8 @@ pub struct CompareArgs {
     /// The object file.
     #[arg(long, value_name = "FILE")]
     pub object: PathBuf,
-    /// The hand files to compare.
+    /// The hand files to compare. Each hand is optimised over the wrist pose in its default
+    /// pre-shape: each DOF at the `default` its file gives (0, kept in range, where none).
     #[arg(long, value_name = "FILE", num_args = 1.., required = true)]
     pub hands: Vec<PathBuf>,
     /// Seeds per hand (the same approach directions for every hand).
