@@ -507,22 +507,23 @@ impl Motion<'_> {
     }
 }
 
-/// How far a hand point can have moved between two calls: through the wrist (from pose `then`
-/// to `now`: translation `shift`, rotation chord `turn` = 2 sin(angle / 2)) and by at most
-/// `extra` through the DOFs.
+/// How far a hand point can have moved between two calls: through a frame it hangs from (the
+/// palm, or a stage's frame [`Origin`]) going from pose `then` to `now` (translation `shift`,
+/// rotation chord `turn` = 2 sin(angle / 2)), and by at most `extra` through the DOFs between
+/// that frame and the point.
 #[derive(Debug, Clone, Copy)]
 struct MotionBound {
     shift: f64,
     extra: f64,
     turn: f64,
-    /// A palm-frame point `c` moves by `rotation · c + translation` (the difference of the two
-    /// wrist poses applied to it).
+    /// A point `c` of the frame moves by `rotation · c + translation` (the difference of the two
+    /// poses applied to it).
     rotation: Matrix3<f64>,
     translation: Vector3<f64>,
 }
 
 impl MotionBound {
-    /// The bound for the wrist's change from `then` to `now`, plus `extra` through the DOFs.
+    /// The bound for the frame's change from `then` to `now`, plus `extra` through the DOFs.
     fn new(then: &Isometry3<f64>, now: &Isometry3<f64>, extra: f64) -> MotionBound {
         let translation = now.translation.vector - then.translation.vector;
         let rotation = now.rotation.to_rotation_matrix().into_inner()
@@ -533,13 +534,13 @@ impl MotionBound {
         MotionBound { shift: translation.norm(), extra, turn, rotation, translation }
     }
 
-    /// The bound for any point at distance `r` from the palm origin.
+    /// The bound for any point at distance `r` from the frame's origin.
     fn at(&self, r: f64) -> f64 {
         self.shift + self.extra + self.turn * r
     }
 
-    /// The bound for any point within `radius` of the palm-frame point `centre`: how far the
-    /// wrist moved `centre` itself, plus the turn times `radius`.
+    /// The bound for any point within `radius` of the point `centre` of the frame: how far the
+    /// frame's change moved `centre` itself, plus the turn times `radius`.
     fn around(&self, centre: &Point3<f64>, radius: f64) -> f64 {
         (self.rotation * centre.coords + self.translation).norm() + self.extra + self.turn * radius
     }
