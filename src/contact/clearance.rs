@@ -387,7 +387,7 @@ const PLANE_TIE: f64 = 1e-12;
 
 /// The distance between the convex `piece` at `pose` (in the mesh frame) and the surface of
 /// `mesh`, or `max` if that is smaller: the result is `min(distance, max)`, exact to
-/// [`PLANE_TIE`].
+/// `PLANE_TIE` (1e-12 m).
 ///
 /// The mesh's BVH is traversed closer child first; a node is skipped when a lower bound on its
 /// distance (see `Bounds::to_box`: tight for a rotated link, unlike the link's axis-aligned

@@ -1,4 +1,4 @@
-//! Contacts: closing the fingers until they touch ([`locate`]) and turning the touching link
+//! Contacts: closing the fingers until they touch ([`locate()`]) and turning the touching link
 //! patches into point contacts with normals and friction ([`analyse`]).
 
 pub mod analyse;
