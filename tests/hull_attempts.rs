@@ -13,15 +13,19 @@ use grasp_opt::model::grasp::GraspFile;
 use grasp_opt::quality::{primitive_wrenches, Hull, HullOptions, QualityOptions};
 use std::path::Path;
 
-/// The hull of the primitive wrenches of the contact set located at `starts/{name}.toml`.
-fn hull(name: &str) -> Hull<6> {
+/// The primitive wrenches of the contact set located at `starts/{name}.toml`.
+fn wrenches(name: &str) -> Vec<nalgebra::Vector6<f64>> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts").join(format!("{name}.toml"));
     let grasp = GraspFile::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
     let mut state = LocatorState::default();
     let eps_only = QualityOptions { compute_volume: false };
     let e = evaluate(&grasp, &grasp.config, ContactSearch::Cold, &eps_only, &mut state);
-    let w = primitive_wrenches(&e.contact_set);
-    Hull::new(&w).unwrap_or_else(|err| panic!("{name}: {err}"))
+    primitive_wrenches(&e.contact_set)
+}
+
+/// The hull of [`wrenches`].
+fn hull(name: &str) -> Hull<6> {
+    Hull::new(&wrenches(name)).unwrap_or_else(|err| panic!("{name}: {err}"))
 }
 
 fn assert_built_once(name: &str) {
@@ -55,8 +59,8 @@ fn rebuilt_grasps_take_no_more_constructions_than_known() {
     assert_built_at_most("paper-dlr-4", 4);
 }
 
-/// The counter counts constructions: forcing the joggled path skips the plain one, and refusing
-/// to joggle leaves only the plain one.
+/// The counter counts constructions: a set that builds at once takes one, forcing the joggled
+/// path skips the plain one, and refusing to joggle leaves only the plain one.
 #[test]
 fn attempts_count_constructions() {
     let w: Vec<nalgebra::Vector6<f64>> = (0..64)
@@ -71,4 +75,8 @@ fn attempts_count_constructions() {
         Hull::with_options(&w, &HullOptions { always_joggle: true, ..Default::default() }).unwrap();
     assert!(forced.joggle() > 0.0);
     assert_eq!(forced.attempts(), 1);
+    let plain_only = HullOptions { allow_joggle: false, ..Default::default() };
+    assert_eq!(Hull::with_options(&w, &plain_only).unwrap().attempts(), 1);
+    // Grasp 1 needs a joggle: without one, its plain construction is all there is, and fails.
+    assert!(Hull::with_options(&wrenches("paper-barrett-1"), &plain_only).is_err());
 }

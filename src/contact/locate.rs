@@ -227,6 +227,8 @@ pub(crate) struct StageTrace {
     /// links (the closing joints from it on), so only a trace with the same one can warm-start a
     /// stage.
     first_moving: usize,
+    /// Where the stage started (its sweep covered `start_u` to the stop).
+    start_u: f64,
     /// Samples in increasing `u`.
     pub(crate) samples: Vec<Sample>,
     /// The stop, the margin's slope d(min margin)/du there, and where they were measured, for a
@@ -848,7 +850,12 @@ impl StageSearch<'_, '_> {
             stopped_by,
             unconverged,
             penetrating,
-            trace: StageTrace { first_moving: self.first_moving, samples, stop },
+            trace: StageTrace {
+                first_moving: self.first_moving,
+                start_u: self.start_u,
+                samples,
+                stop,
+            },
         }
     }
 
@@ -892,6 +899,8 @@ impl StageSearch<'_, '_> {
         let mut free = None;
         let mut lowered = vec![0.0; n];
         for sample in candidates {
+            // The traces come from stages with this one's first moving joint: the same links.
+            debug_assert_eq!(sample.margins.len(), n, "an old sample of other links");
             let bound = moved(&sample.origin);
             let links = sample.margins.iter().zip(sample.centres.iter()).zip(&self.own_radii);
             for (l, ((m, c), own)) in lowered.iter_mut().zip(links) {
@@ -931,15 +940,18 @@ impl StageSearch<'_, '_> {
         // certified part, with its slope for the secant step that follows.
         let nearest = old
             .iter()
-            .filter_map(|t| t.stop.as_ref())
-            .map(|(stop_u, slope, origin)| (moved(origin).at(links_radius), *stop_u, *slope))
+            .filter_map(|t| t.stop.as_ref().map(|stop| (stop, t.start_u)))
+            .map(|((stop_u, slope, origin), start)| {
+                (moved(origin).at(links_radius), *stop_u, *slope, start)
+            })
             .min_by(|a, b| a.0.total_cmp(&b.0));
         match nearest {
-            Some((moved, stop_u, slope)) => {
+            Some((moved, stop_u, slope, start)) => {
                 // Beyond the certified part, a step may go MAX_UNCERTIFIED_MOTION further; or
-                // straight to the earlier stop when no hand point has moved more than that
-                // since: the sweep up to it was certified free in that pose.
-                let reach = if moved <= MAX_UNCERTIFIED_MOTION {
+                // straight to the earlier stop when no point of the stage's links has moved more
+                // than that since and that stage's sweep (from its start to the stop, certified
+                // free in its pose) covers the rest.
+                let reach = if moved <= MAX_UNCERTIFIED_MOTION && covered >= start {
                     self.span
                 } else {
                     self.uncertified_reach(covered, &self.bounds_at(covered))
@@ -1301,6 +1313,9 @@ mod tests {
                             reach.displacement_after(chain, first, closing.dof, &links, &old, &new);
                         let bound = MotionBound::new(&a.frames[first], &b.frames[first], after);
                         let frame_only = MotionBound { extra: 0.0, ..bound };
+                        // Every point of the links lies within this of the frame's origin.
+                        let links_radius =
+                            links.iter().map(|&k| reach.reach[first][k]).fold(0.0, f64::max);
                         for &k in &links {
                             let link = &chain.links[k];
                             let (centre, radius) = link_ball(link);
@@ -1312,6 +1327,12 @@ mod tests {
                                 assert!(
                                     moved <= limit * (1.0 + 1e-9) + 1e-15,
                                     "{name} {}: moved {moved} > bound {limit}",
+                                    link.name
+                                );
+                                let far = bound.at(links_radius);
+                                assert!(
+                                    moved <= far * (1.0 + 1e-9) + 1e-15,
+                                    "{name} {}: {moved} > {far}",
                                     link.name
                                 );
                                 needed_after +=

@@ -197,9 +197,10 @@ fn a_face_on_a_face_is_a_plane_contact() {
 /// A three-link finger with breakaway whose second stage moves different joints from call to
 /// call: left of x ≈ 15 mm the medial link stops first (the second stage closes the distal
 /// joint), right of it the proximal link does (the second stage closes the medial and distal
-/// joints). A warm walk across that boundary matches the cold search at every step. (The warm
-/// start uses only traces of a stage with the same moving joints; this walk gives the same
-/// answers without that filter too, so it checks the outcome, not the filter.)
+/// joints). A warm walk across that boundary matches the cold search at every step. The warm
+/// start must use only traces of a stage with the same moving joints: without that filter the
+/// walk gives the same answers here, but the debug build's check that an old sample has one
+/// margin per current link fails.
 #[test]
 fn warm_search_matches_cold_when_the_stages_change() {
     let chain = crate::model::Chain {

@@ -64,7 +64,8 @@ pub struct GraspFrame {
     pub centre: Point3<f64>,
     /// The approach: the palm's +z, the hand files' convention. (The direction from the palm's
     /// centroid to the grasp centre was tried: it tilts the DLR hand's approach along its
-    /// fingers, +y, and the DLR hand then never reached force closure on the box.)
+    /// fingers, +y, and the DLR hand, then with straight fingers by default, never reached force
+    /// closure on the box.)
     pub approach: Unit<Vector3<f64>>,
     /// The pinch axis of a hand whose fingertips all close along one line (a parallel-jaw
     /// gripper), perpendicular to the approach; `None` for other hands.
