@@ -12,9 +12,17 @@ fn compare(args: &[&str]) -> Output {
         .expect("runs")
 }
 
+/// Runs `grasp-opt compare` with `args` (which include `--json`), checks it succeeds, and
+/// parses its output.
+fn compare_json(args: &[&str]) -> serde_json::Value {
+    let out = compare(args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("json")
+}
+
 #[test]
 fn compare_json_has_the_table_fields() {
-    let out = compare(&[
+    let j = compare_json(&[
         "--object",
         "objects/box.toml",
         "--hands",
@@ -26,8 +34,6 @@ fn compare_json_has_the_table_fields() {
         "30",
         "--json",
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
     let hands = j["hands"].as_array().expect("hands");
     assert_eq!(hands.len(), 2);
     for h in hands {
@@ -58,7 +64,7 @@ fn compare_rejects_zero_starts() {
 /// of six seeds, even with a small evaluation budget.
 #[test]
 fn every_hand_reaches_force_closure_on_the_box() {
-    let out = compare(&[
+    let j = compare_json(&[
         "--object",
         "objects/box.toml",
         "--hands",
@@ -71,8 +77,6 @@ fn every_hand_reaches_force_closure_on_the_box() {
         "80",
         "--json",
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
     let hands = j["hands"].as_array().expect("hands");
     assert_eq!(hands.len(), 3);
     for h in hands {
@@ -92,7 +96,7 @@ fn every_hand_reaches_force_closure_on_the_box() {
 /// reached it from one).
 #[test]
 fn dlr_preshape_closes_on_the_box_from_most_seeds() {
-    let out = compare(&[
+    let j = compare_json(&[
         "--object",
         "objects/box.toml",
         "--hands",
@@ -103,8 +107,6 @@ fn dlr_preshape_closes_on_the_box_from_most_seeds() {
         "200",
         "--json",
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
     let fraction = j["hands"][0]["closure_fraction"].as_f64().expect("fraction");
     assert!(fraction >= 4.0 / 6.0, "closure from {fraction} of the seeds");
     assert!(j["hands"][0]["median_epsilon"].as_f64().expect("median") > 0.0);
