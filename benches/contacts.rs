@@ -91,6 +91,22 @@ fn queries_per_call(
     total as f64 / (laps * seq.len()) as f64
 }
 
+/// Times one located grasp: the poses of `seq` in order, cyclically, with one locator state.
+fn locate_cyclically(
+    b: &mut criterion::Bencher,
+    grasp: &GraspFile,
+    seq: &[Configuration],
+    o: &LocateOptions,
+) {
+    let mut state = LocatorState::default();
+    let mut i = 0;
+    b.iter(|| {
+        let l = locate(&grasp.hand, &grasp.object, &seq[i], o, &mut state);
+        i = (i + 1) % seq.len();
+        black_box(l.queries)
+    })
+}
+
 /// Warm against cold over `seq`, located in order and cyclically: prints the clearance queries
 /// per call (`laps` laps) and times one located grasp in the criterion group `name`.
 fn bench_sequence(
@@ -111,15 +127,7 @@ fn bench_sequence(
     let mut g = group(c, name);
     for (label, search) in [("warm", ContactSearch::Warm), ("cold", ContactSearch::Cold)] {
         let o = options(grasp, search);
-        g.bench_function(label, |b| {
-            let mut state = LocatorState::default();
-            let mut i = 0;
-            b.iter(|| {
-                let l = locate(&grasp.hand, &grasp.object, &seq[i], &o, &mut state);
-                i = (i + 1) % seq.len();
-                black_box(l.queries)
-            })
-        });
+        g.bench_function(label, |b| locate_cyclically(b, grasp, seq, &o));
     }
     g.finish();
 }
@@ -335,13 +343,7 @@ fn bench_methods(c: &mut Criterion) {
             let o = options(&grasp, search);
             g.bench_function(format!("{name}_{search:?}").to_lowercase(), |b| {
                 Method::force(Some(method));
-                let mut state = LocatorState::default();
-                let mut i = 0;
-                b.iter(|| {
-                    let l = locate(&grasp.hand, &grasp.object, &seq[i], &o, &mut state);
-                    i = (i + 1) % seq.len();
-                    black_box(l.queries)
-                });
+                locate_cyclically(b, &grasp, &seq, &o);
                 Method::force(None);
             });
         }

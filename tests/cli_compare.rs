@@ -1,23 +1,19 @@
 //! `grasp-opt compare --json`: one row per hand with the table's fields.
 
-use std::process::{Command, Output};
+mod common;
+
+use common::cli::{grasp_opt, success_json};
+use std::process::Output;
 
 /// Runs `grasp-opt compare` with `args` from the crate root.
 fn compare(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_grasp-opt"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .arg("compare")
-        .args(args)
-        .output()
-        .expect("runs")
+    grasp_opt(&[&["compare"], args].concat())
 }
 
 /// Runs `grasp-opt compare` with `args` (which include `--json`), checks it succeeds, and
 /// parses its output.
 fn compare_json(args: &[&str]) -> serde_json::Value {
-    let out = compare(args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("json")
+    success_json(&compare(args))
 }
 
 #[test]

@@ -2,23 +2,14 @@
 //! `quality` reads back, and clear errors (exit status 2) for bad grasp files.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+
+mod common;
+
+use common::cli::{grasp_opt, success_json as json};
+use std::process::Output;
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn grasp_opt(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_grasp-opt"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("run grasp-opt")
-}
-
-fn json(out: &Output) -> serde_json::Value {
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("one JSON object")
 }
 
 #[test]

@@ -1,14 +1,8 @@
 //! `grasp-opt grid`: skips infeasible points, its best is at least every grid point, CSV rows.
 
-use std::process::Command;
+mod common;
 
-fn grasp_opt(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_grasp-opt"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
+use common::cli::grasp_opt;
 
 #[test]
 fn grid_skips_infeasible_points_and_its_best_is_the_largest() {

@@ -1,20 +1,17 @@
 //! `grasp-opt info` run as a program: output for hands and objects, exit status 2 on errors.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+
+mod common;
+
+use common::cli::{grasp_opt as run, success_json};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_grasp-opt")).args(args).current_dir(root()).output().unwrap()
-}
-
 fn json(args: &[&str]) -> serde_json::Value {
-    let o = run(args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_slice(&o.stdout).unwrap()
+    success_json(&run(args))
 }
 
 /// Runs `info FILE` and checks the exit status 2 and that stderr names the file and `words`.

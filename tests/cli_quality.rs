@@ -1,11 +1,11 @@
 //! `grasp-opt quality`: JSON and table output, --cone-edges, and the user errors (status 2).
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+
+mod common;
 
 fn run(args: &[&str]) -> (i32, String, String) {
-    let out =
-        Command::new(env!("CARGO_BIN_EXE_grasp-opt")).args(args).output().expect("run grasp-opt");
+    let out = common::cli::grasp_opt(args);
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),

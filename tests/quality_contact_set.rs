@@ -53,37 +53,26 @@ fn default_tangent_recipe() {
 
 #[test]
 fn errors_name_the_field() {
-    let p = Path::new("f.json");
-    let e = ContactSet::from_json_str(
-        r#"{"contacts": [{"position": [0,0], "normal": [1,0,0], "mu": 1}]}"#,
-        p,
-    )
-    .unwrap_err();
-    assert!(e.to_string().contains("contacts[0].position"), "{e}");
-    let e = ContactSet::from_json_str(
-        r#"{"contacts": [{"position": [0,0,0], "normal": [1,0,0], "mu": "x"}]}"#,
-        p,
-    )
-    .unwrap_err();
-    assert!(e.to_string().contains("contacts[0].mu"), "{e}");
-    let e = ContactSet::from_json_str(
-        r#"{"contacts": [{"position": [0,0,0], "normal": [1,0,0], "mu": 1}]}"#,
-        p,
-    )
-    .unwrap_err();
-    assert!(e.to_string().contains("torque_radius"), "{e}");
-    let e = ContactSet::from_json_str(
-        r#"{"contacts": [{"position": [1,0,0], "normal": [1,0,0], "mu": 1, "tangent": [2,0,0]}]}"#,
-        p,
-    )
-    .unwrap_err();
-    assert!(e.to_string().contains("contacts[0].tangent"), "{e}");
-    let e = ContactSet::from_json_str("[1, 2]", p).unwrap_err();
-    assert!(e.to_string().contains("f.json"), "{e}");
-    let e = ContactSet::from_json_str(
-        r#"{"contacts": [{"position": [1e999,0,0], "normal": [1,0,0], "mu": 1}]}"#,
-        p,
-    )
-    .unwrap_err();
-    assert!(e.to_string().contains("f.json"), "{e}");
+    // (file text, what the error must name)
+    let cases = [
+        (
+            r#"{"contacts": [{"position": [0,0], "normal": [1,0,0], "mu": 1}]}"#,
+            "contacts[0].position",
+        ),
+        (
+            r#"{"contacts": [{"position": [0,0,0], "normal": [1,0,0], "mu": "x"}]}"#,
+            "contacts[0].mu",
+        ),
+        (r#"{"contacts": [{"position": [0,0,0], "normal": [1,0,0], "mu": 1}]}"#, "torque_radius"),
+        (
+            r#"{"contacts": [{"position": [1,0,0], "normal": [1,0,0], "mu": 1, "tangent": [2,0,0]}]}"#,
+            "contacts[0].tangent",
+        ),
+        ("[1, 2]", "f.json"),
+        (r#"{"contacts": [{"position": [1e999,0,0], "normal": [1,0,0], "mu": 1}]}"#, "f.json"),
+    ];
+    for (text, named) in cases {
+        let e = ContactSet::from_json_str(text, Path::new("f.json")).unwrap_err();
+        assert!(e.to_string().contains(named), "{text}: {e}");
+    }
 }

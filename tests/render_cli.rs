@@ -2,15 +2,10 @@
 //! grasps; the glb and OBJ exports parse; the quality surface from a grid CSV; bad input exits 2.
 
 use std::path::Path;
-use std::process::Command;
 
-fn grasp_opt(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_grasp-opt"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
+mod common;
+
+use common::cli::grasp_opt;
 
 fn render(grasp: &str, dir: &Path, extra: &[&str]) {
     let mut args = vec!["render", grasp, "--out", dir.to_str().expect("utf-8")];
