@@ -77,3 +77,35 @@ fn warm_matches_cold_with_fewer_queries() {
     assert!(feasible > STEPS / 2, "only {feasible} feasible steps");
     assert!(warm_queries < cold_queries, "warm {warm_queries} ≥ cold {cold_queries}");
 }
+
+/// Clearances far from the object carry an error that grows with their size (GJK stops at a
+/// relative tolerance: about 0.1 m at 1e9 m). An optimiser with a huge initial step visits such
+/// poses and then comes back; the far samples, lowered by the long motion back, must not certify
+/// the way to a contact near the object. (Found with `step_mm = 1e12` on the box: warm then put
+/// the palm through it.)
+#[test]
+fn samples_far_from_the_object_certify_nothing_near_it() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts/barrett-box.toml");
+    let grasp = GraspFile::load(&path).unwrap();
+    let seed = grasp.config.wrist;
+    let far = 1e9;
+    let turned = Isometry3::rotation(Vector3::x() * 5f64.to_radians());
+    let poses = [
+        seed,
+        Isometry3::translation(far, 0.0, 0.0) * seed,
+        Isometry3::translation(0.0, -far, 0.0) * seed,
+        Isometry3::translation(0.0, 0.0, -far) * seed,
+        seed * turned,
+    ];
+    let quality = QualityOptions { compute_volume: false };
+    let mut warm = LocatorState::default();
+    for (step, wrist) in poses.into_iter().enumerate() {
+        let config = Configuration { wrist, dofs: grasp.config.dofs.clone() };
+        let ew = evaluate(&grasp, &config, ContactSearch::Warm, &quality, &mut warm);
+        let ec =
+            evaluate(&grasp, &config, ContactSearch::Cold, &quality, &mut LocatorState::default());
+        assert_eq!(ew.located.infeasible, ec.located.infeasible, "pose {step}");
+        assert_eq!(ew.located.dofs, ec.located.dofs, "pose {step}");
+        assert_eq!(contacts(&ew), contacts(&ec), "pose {step}");
+    }
+}

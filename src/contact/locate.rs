@@ -93,6 +93,16 @@ pub const STOP_GRID: f64 = 1.0 / 1_048_576.0;
 pub const GRID_WINDOW: f64 = 64.0;
 /// The most clearance evaluations one stage of one finger may take before it gives up.
 pub const MAX_STAGE_SAMPLES: usize = 200;
+/// Margins are kept at most this (m). A clearance query's error grows with the distance (GJK
+/// stops at a relative tolerance: about 5e-9 of it, 0.1 m at 1e9 m), and a far sample's margin
+/// lowered by the long motion back to the object would be mostly that error. Capped, a margin
+/// still certifies a hand-sized finger's whole sweep, and its error stays below 1e-8 m.
+pub const MAX_MARGIN: f64 = 1.0;
+
+/// The margin (separation − threshold, at most [`MAX_MARGIN`]) of a clearance `separation`.
+fn margin(separation: f64, threshold: f64) -> f64 {
+    (separation - threshold).min(MAX_MARGIN)
+}
 
 /// How the locator starts its search.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
@@ -440,7 +450,7 @@ pub fn locate(
                         link.name
                     ));
                 }
-                (d - options.threshold, centre, here.clone())
+                (margin(d, options.threshold), centre, here.clone())
             }
         };
         static_margins.push(sample);
@@ -999,8 +1009,8 @@ impl StageSearch<'_, '_> {
             .min_by(|&a, &b| margins[a].total_cmp(&margins[b]))
         {
             let k = self.links[i];
-            margins[i] =
-                clearance.of_link(&finger.chain.links[k], &poses[k]) - finger.options.threshold;
+            let separation = clearance.of_link(&finger.chain.links[k], &poses[k]);
+            margins[i] = margin(separation, finger.options.threshold);
             queried[i] = true;
             smallest = smallest.min(margins[i]);
         }
