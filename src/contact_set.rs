@@ -11,6 +11,11 @@ use nalgebra::{Point3, Vector3};
 /// The default number of friction pyramid edges.
 pub const DEFAULT_CONE_EDGES: usize = 8;
 
+/// The most friction pyramid edges a contact may have, wherever they are set (contact sets, grasp
+/// files, `--cone-edges`): the pyramid is then within 0.12 % of the cone (1 − cos(π/64)), while
+/// the 6-D hull's cost grows steeply with the wrench count (256 edges take about 25 s).
+pub const MAX_CONE_EDGES: usize = 64;
+
 /// One point contact with Coulomb friction.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointContact {
@@ -37,6 +42,7 @@ pub struct ContactSet {
     pub contacts: Vec<PointContact>,
 }
 
+use crate::model::fields::MAX_MAGNITUDE;
 use crate::{Error, Result};
 use serde_json::{json, Map, Value};
 use std::path::Path;
@@ -50,6 +56,13 @@ fn number(path: &Path, field: &str, v: &Value) -> Result<f64> {
         .ok_or_else(|| Error::invalid(path, field, format!("expected a number, found {v}")))?;
     if !x.is_finite() {
         return Err(Error::invalid(path, field, "must be finite"));
+    }
+    if x.abs() > MAX_MAGNITUDE {
+        return Err(Error::invalid(
+            path,
+            field,
+            format!("must be of magnitude at most {MAX_MAGNITUDE:e}, found {x:e}"),
+        ));
     }
     Ok(x)
 }
@@ -115,11 +128,11 @@ impl ContactSet {
                         format!("must be at least 3, found {m}"),
                     ));
                 }
-                if m > 4096 {
+                if m > MAX_CONE_EDGES as u64 {
                     return Err(Error::invalid(
                         path,
                         "cone_edges",
-                        format!("must be at most 4096, found {m}"),
+                        format!("must be at most {MAX_CONE_EDGES}, found {m}"),
                     ));
                 }
                 m as usize

@@ -62,6 +62,16 @@ impl Error {
     pub fn invalid(path: &Path, field: impl Into<String>, message: impl Into<String>) -> Self {
         Error::Invalid { path: path.to_path_buf(), field: field.into(), message: message.into() }
     }
+
+    /// This error, for a file named by `field` of `path`: a file that cannot be read becomes an
+    /// error of that field, so the message also says which file refers to it. Errors inside the
+    /// referenced file already name it and its field or line, and stay as they are.
+    pub fn referred_from(self, path: &Path, field: impl Into<String>) -> Self {
+        match self {
+            Error::Io { .. } => Error::invalid(path, field, self.to_string()),
+            other => other,
+        }
+    }
 }
 
 /// The crate's result type.
@@ -70,4 +80,14 @@ pub type Result<T> = std::result::Result<T, Error>;
 /// Reads a whole text file, mapping the failure to [`Error::Io`].
 pub fn read_text(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(|e| Error::read(path, e))
+}
+
+/// `x` as an error message shows it: plainly for everyday magnitudes, in exponent form for huge
+/// or tiny ones (1e300 would otherwise print 301 digits).
+pub fn shown(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e6).contains(&x.abs()) || !x.is_finite() {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }

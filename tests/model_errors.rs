@@ -56,11 +56,16 @@ fn missing_file() {
 }
 
 #[test]
-fn missing_mesh_file_names_the_mesh() {
+fn missing_mesh_file_names_the_mesh_and_the_field_that_names_it() {
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "o.toml", "mesh = \"gone.off\"\nmaterial = \"wood\"\nmass = 1\n");
     let e = Object::load(&p).unwrap_err();
-    assert!(matches!(e, Error::Io { .. }) && e.to_string().contains("gone.off"), "{e}");
+    let text = e.to_string();
+    assert!(matches!(&e, Error::Invalid { field, .. } if field == "mesh"), "{e:?}");
+    assert!(
+        text.contains("o.toml") && text.contains("gone.off") && text.contains("cannot read"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -222,15 +222,27 @@ fn settle(
     (wrist, evaluations)
 }
 
+/// The most seeds per hand: a thousand optimisations per hand take minutes already.
+pub const MAX_STARTS: usize = 1000;
+
+/// The largest extra stand-off (mm): 10 m, far beyond any hand's reach.
+pub const MAX_STANDOFF_MM: f64 = 1e4;
+
 /// Runs the comparison and returns one row per hand, in the order given.
 pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
-    if args.starts == 0 {
-        return Err(Error::Usage("--starts must be at least 1".into()));
-    }
-    if !(args.standoff_mm.is_finite() && args.standoff_mm >= 0.0) {
+    if !(1..=MAX_STARTS).contains(&args.starts) {
         return Err(Error::Usage(format!(
-            "--standoff-mm must be a non-negative number, found {}",
-            args.standoff_mm
+            "--starts must be from 1 to {MAX_STARTS}, found {}",
+            args.starts
+        )));
+    }
+    if args.max_evaluations == 0 {
+        return Err(Error::Usage("--max-evaluations must be at least 1".into()));
+    }
+    if !(args.standoff_mm.is_finite() && (0.0..=MAX_STANDOFF_MM).contains(&args.standoff_mm)) {
+        return Err(Error::Usage(format!(
+            "--standoff-mm must be a number from 0 to {MAX_STANDOFF_MM}, found {}",
+            crate::error::shown(args.standoff_mm)
         )));
     }
     let materials = MaterialTable::builtin();

@@ -1,10 +1,11 @@
 //! `grasp-opt grid`: the quality over a grid of pose coordinates around a seed (the paper's
 //! section 4.1.1). Each grid point is evaluated in full (ε and v from the 6-D hull); points where
-//! a link starts inside the object are skipped (reported as infeasible, never the best).
+//! a link starts inside the object are skipped (reported as infeasible); the best is the point with
+//! force closure and the largest ε (then v).
 
 use crate::contact::locate::{Configuration, ContactSearch, LocatorState};
 use crate::evaluate::evaluate;
-use crate::model::grasp::GraspFile;
+use crate::model::grasp::{GraspFile, POSE_COORDINATES};
 use crate::optimise::objective::GraspProblem;
 use crate::optimise::objective::{shown_unit, shown_value};
 use crate::quality::QualityOptions;
@@ -13,11 +14,12 @@ use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// The pose coordinates a grid can vary (palm-frame translation in m, rotation vector in rad).
-pub const POSE_COORDINATES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
-
 /// The most grid points one run evaluates.
 pub const MAX_GRID_POINTS: usize = 100_000;
+
+/// The largest half-width of a grid along a translation (m) and along a rotation (rad, one full
+/// turn): a hand's neighbourhood, not a continent.
+pub const MAX_GRID_RANGE: (f64, f64) = (10.0, std::f64::consts::TAU);
 
 /// Arguments of `grasp-opt grid`.
 #[derive(Debug, clap::Args)]
@@ -73,7 +75,8 @@ pub struct Grid {
     pub vary: Vec<String>,
     /// Every grid point, in row-major order (the last coordinate fastest).
     pub points: Vec<GridPoint>,
-    /// The index of the best feasible point (largest ε, then largest v), if any is feasible.
+    /// The index of the best point: force closure with the largest ε, then the largest v; `None`
+    /// if no point reaches force closure.
     pub best: Option<usize>,
 }
 
@@ -94,10 +97,23 @@ pub fn grid_offsets(vary: &[String], step: f64, range: f64) -> Result<Vec<Vec<f6
         }
     }
     if !(step.is_finite() && step > 0.0) {
-        return Err(Error::Usage(format!("--step must be a positive number, found {step}")));
+        return Err(Error::Usage(format!(
+            "--step must be a positive number, found {}",
+            crate::error::shown(step)
+        )));
     }
     if !(range.is_finite() && range >= 0.0) {
         return Err(Error::Usage(format!("--range must be a non-negative number, found {range}")));
+    }
+    let (max_length, max_angle) = MAX_GRID_RANGE;
+    let rotation = vary.iter().any(|v| v.starts_with('r'));
+    let translation = vary.iter().any(|v| !v.starts_with('r'));
+    if (translation && range > max_length) || (rotation && range > max_angle) {
+        return Err(Error::Usage(format!(
+            "the grid's half-width (--range, default 6 steps) is {}: at most {max_length} m \
+             along x, y, z and {max_angle:.4} rad (one turn) along rx, ry, rz",
+            crate::error::shown(range)
+        )));
     }
     let n = (range / step + 1e-9).floor() as i64;
     let per_axis = (2 * n + 1) as f64;
@@ -153,7 +169,7 @@ pub fn run_grid(
             }
         })
         .collect();
-    let best = points.iter().enumerate().filter(|(_, p)| p.feasible).fold(
+    let best = points.iter().enumerate().filter(|(_, p)| p.feasible && p.force_closure).fold(
         None::<usize>,
         |best, (i, p)| match best {
             Some(b) if (points[b].epsilon, points[b].volume) >= (p.epsilon, p.volume) => Some(b),
@@ -206,7 +222,7 @@ pub fn run(args: &GridArgs) -> Result<()> {
         crate::cli::start::write_grasp(&grasp, config, out)?;
     } else if let Some(out) = &args.out {
         return Err(Error::Usage(format!(
-            "no grid point is feasible: nothing to write to {}",
+            "no grid point reaches force closure: nothing to write to {}",
             out.display()
         )));
     }
@@ -307,7 +323,7 @@ fn to_text(grasp: &GraspFile, grid: &Grid, path: &Path, elapsed: f64) -> String 
             );
         }
         None => {
-            let _ = writeln!(out, "best: none (no feasible grid point)");
+            let _ = writeln!(out, "best: none (no grid point reaches force closure)");
         }
     }
     out

@@ -1,6 +1,6 @@
 //! `grasp-opt quality`.
 
-use crate::contact_set::ContactSet;
+use crate::contact_set::{ContactSet, MAX_CONE_EDGES};
 use crate::quality::{evaluate, Quality, QualityOptions};
 use crate::Result;
 use std::path::PathBuf;
@@ -26,8 +26,8 @@ pub struct QualityArgs {
     #[arg(long)]
     pub json: bool,
     /// Friction pyramid edges per contact, overriding the file's `cone_edges`
-    /// [file default: 8; at least 3].
-    #[arg(long, value_name = "M", value_parser = clap::value_parser!(u32).range(3..=4096))]
+    /// [file default: 8; 3 to 64].
+    #[arg(long, value_name = "M", value_parser = clap::value_parser!(u32).range(3..=MAX_CONE_EDGES as i64))]
     pub cone_edges: Option<u32>,
     /// Skip the hull volume (reported as 0).
     #[arg(long)]

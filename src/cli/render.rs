@@ -60,6 +60,17 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
         Some(p) => Some(GraspFile::load(p)?),
         None => None,
     };
+    if let Some(p) = args.prefix.as_deref().filter(|p| p.contains(['/', '\\']) || *p == "..") {
+        return Err(Error::Usage(format!(
+            "--prefix `{p}` names a path; it only prefixes the file names inside --out"
+        )));
+    }
+    if args.out.exists() && !args.out.is_dir() {
+        return Err(Error::Usage(format!(
+            "--out {} is a file; expected a directory (it is created if missing)",
+            args.out.display()
+        )));
+    }
     std::fs::create_dir_all(&args.out).map_err(|e| Error::write(&args.out, e))?;
     let name = |n: &str| match &args.prefix {
         Some(p) => args.out.join(format!("{p}-{n}")),

@@ -46,6 +46,15 @@ pub struct StartArgs {
 
 /// Runs the main job.
 pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
+    if args.max_evaluations == Some(0) {
+        return Err(Error::Usage("--max-evaluations must be at least 1".into()));
+    }
+    if let Some(t) = args.tolerance.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        return Err(Error::Usage(format!(
+            "--tolerance must be a positive number, found {}",
+            crate::error::shown(t)
+        )));
+    }
     let grasp = GraspFile::load(path)?;
     let section = &grasp.optimise;
     let problem = GraspProblem {

@@ -93,7 +93,8 @@ pub fn analyse(
     for (chain, link, pose) in links {
         let (points, discarded) = link_points(link, &pose, object, options.prediction);
         analysis.discarded += discarded;
-        // Friction: the loaders check both materials against the table, so this is found.
+        // Friction: the loaders check every link–object pair against the table (`GraspFile::load`;
+        // the built-in table, which `compare` uses, has every pair), so this is found.
         let mu = materials.mu(&link.material, &object.material).unwrap_or(0.0);
         for (normal, group) in group_by_normal(points) {
             let corners = patch_corners(&group, &normal, options.merge_distance);

@@ -63,7 +63,12 @@ fn type_name(v: &Value) -> &'static str {
     }
 }
 
-/// Converts a TOML value to a finite number.
+/// The largest magnitude a number in a model, grasp or contact-set file (or a mesh coordinate)
+/// may have, in the file's units: far beyond any hand or object (1000 km in mm), and far below
+/// where squared distances, volumes and the geometry queries overflow (about 1e150).
+pub const MAX_MAGNITUDE: f64 = 1e9;
+
+/// Converts a TOML value to a finite number of magnitude at most [`MAX_MAGNITUDE`].
 pub(crate) fn finite(path: &Path, field: &str, v: &Value) -> Result<f64> {
     let x = match v {
         Value::Integer(i) => *i as f64,
@@ -78,6 +83,13 @@ pub(crate) fn finite(path: &Path, field: &str, v: &Value) -> Result<f64> {
     };
     if !x.is_finite() {
         return Err(Error::invalid(path, field, format!("expected a finite number, found {x}")));
+    }
+    if x.abs() > MAX_MAGNITUDE {
+        return Err(Error::invalid(
+            path,
+            field,
+            format!("expected a number of magnitude at most {MAX_MAGNITUDE:e}, found {x:e}"),
+        ));
     }
     Ok(x)
 }

@@ -198,7 +198,8 @@ pub(crate) fn read_piece(tab: &Tab, scale: f64, dir: &Path) -> Result<ConvexPiec
         }
         "mesh" => {
             let file = dir.join(tab.str_req("mesh")?);
-            let m = super::mesh_io::read_mesh(&file)?;
+            let m = super::mesh_io::read_mesh(&file)
+                .map_err(|e| e.referred_from(tab.path, tab.field("mesh")))?;
             m.vertices.iter().map(|p| Point3::from(p.coords * scale)).collect()
         }
         _ => {

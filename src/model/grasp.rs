@@ -36,11 +36,15 @@ use super::geometry::read_pose;
 use super::{Hand, JointKind, MaterialTable, Object};
 use crate::contact::analyse::DEFAULT_MERGE_DISTANCE;
 use crate::contact::locate::{Configuration, DEFAULT_THRESHOLD};
-use crate::contact_set::DEFAULT_CONE_EDGES;
+use crate::contact_set::{DEFAULT_CONE_EDGES, MAX_CONE_EDGES};
 use crate::optimise::Method;
 use crate::{Error, Result};
 use nalgebra::Isometry3;
 use std::path::{Path, PathBuf};
+
+/// The wrist pose coordinates the optimiser and the grid can vary: the palm-frame translation
+/// (m) and rotation vector (rad).
+pub const POSE_COORDINATES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
 
 /// What the optimiser maximises.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
@@ -80,7 +84,7 @@ impl Default for OptimiseSection {
         OptimiseSection {
             method: Method::NelderMead,
             objective: ObjectiveKind::Epsilon,
-            variables: ["x", "y", "z", "rx", "ry", "rz"].map(String::from).to_vec(),
+            variables: POSE_COORDINATES.map(String::from).to_vec(),
             step_length: 0.005,
             step_angle: 5f64.to_radians(),
             max_evaluations: 400,
@@ -130,11 +134,32 @@ impl GraspFile {
         ])?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let materials = match tab.str_opt("materials")? {
-            Some(m) => MaterialTable::load(&dir.join(m))?,
+            Some(m) => {
+                MaterialTable::load(&dir.join(m)).map_err(|e| e.referred_from(path, "materials"))?
+            }
             None => MaterialTable::builtin(),
         };
-        let hand = Hand::load_with(&dir.join(tab.str_req("hand")?), &materials)?;
-        let object = Object::load_with(&dir.join(tab.str_req("object")?), &materials)?;
+        let hand = Hand::load_with(&dir.join(tab.str_req("hand")?), &materials)
+            .map_err(|e| e.referred_from(path, "hand"))?;
+        let object = Object::load_with(&dir.join(tab.str_req("object")?), &materials)
+            .map_err(|e| e.referred_from(path, "object"))?;
+        let links = std::iter::once(&hand.palm).chain(hand.chains.iter().flat_map(|c| &c.links));
+        for link in links {
+            if materials.mu(&link.material, &object.material).is_none() {
+                let key = if tab.has("materials") { "materials" } else { "hand" };
+                return Err(tab.err(
+                    key,
+                    format!(
+                        "the friction table has no μ for `{}` (link `{}` of {}) on `{}` ({}); add a [[pair]] for them to the materials file",
+                        link.material,
+                        link.name,
+                        hand.path.display(),
+                        object.material,
+                        object.path.display()
+                    ),
+                ));
+            }
+        }
         let scale = match tab.str_opt("length_unit")? {
             Some(u) => fields::unit_scale(u).ok_or_else(|| {
                 tab.err("length_unit", format!("unknown unit `{u}`; expected {}", fields::UNITS))
@@ -152,6 +177,9 @@ impl GraspFile {
         let mut dofs = hand.default_dofs();
         if let Some(t) = tab.table_opt("dofs")? {
             let d = Tab { t, at: "dofs", path };
+            let closing: Vec<usize> =
+                hand.chains.iter().filter_map(|c| c.closing.as_ref().map(|x| x.dof)).collect();
+            let mut given: Vec<(usize, &str)> = Vec::new();
             for key in t.keys() {
                 let (name, unit) = split_unit(key);
                 let index = hand.dof_index(name).ok_or_else(|| {
@@ -161,6 +189,19 @@ impl GraspFile {
                         format!("no DOF `{name}` in the hand; its DOFs are: {}", names.join(", ")),
                     )
                 })?;
+                if closing.contains(&index) {
+                    return Err(d.err(
+                        key,
+                        format!("`{name}` is a closing DOF: the contact locator finds its value, so a grasp file does not set it"),
+                    ));
+                }
+                if let Some((_, first)) = given.iter().find(|(i, _)| *i == index) {
+                    return Err(d.err(
+                        key,
+                        format!("DOF `{name}` is already set by `{first}`; give it once"),
+                    ));
+                }
+                given.push((index, key));
                 let raw = d.num_req(key)?;
                 let value = match (unit, hand.dof_kind(index)) {
                     (Unit::Degrees, JointKind::Revolute) => raw.to_radians(),
@@ -170,11 +211,18 @@ impl GraspFile {
                 };
                 let dof = &hand.dofs[index];
                 if value < dof.min - 1e-12 || value > dof.max + 1e-12 {
+                    let (per_si, unit) = match (unit, hand.dof_kind(index)) {
+                        (Unit::Degrees, _) => (1f64.to_degrees(), "°"),
+                        (Unit::Millimetres, _) => (1e3, " mm"),
+                        (Unit::Si, JointKind::Revolute) => (1.0, " rad"),
+                        (Unit::Si, JointKind::Prismatic) => (1.0, " m"),
+                    };
                     return Err(d.err(
                         key,
                         format!(
-                            "{raw} is outside the DOF's range [{}, {}] (SI units)",
-                            dof.min, dof.max
+                            "{raw}{unit} is outside the DOF's range [{:.6}, {:.6}]{unit}",
+                            dof.min * per_si,
+                            dof.max * per_si
                         ),
                     ));
                 }
@@ -193,8 +241,11 @@ impl GraspFile {
                 merge_distance = positive(&c, "merge_mm", v)? * 1e-3;
             }
             if let Some(v) = c.num_opt("cone_edges")? {
-                if v.fract() != 0.0 || !(3.0..=64.0).contains(&v) {
-                    return Err(c.err("cone_edges", "expected a whole number from 3 to 64"));
+                if v.fract() != 0.0 || !(3.0..=MAX_CONE_EDGES as f64).contains(&v) {
+                    return Err(c.err(
+                        "cone_edges",
+                        format!("expected a whole number from 3 to {MAX_CONE_EDGES}"),
+                    ));
                 }
                 cone_edges = v as usize;
             }
@@ -217,6 +268,7 @@ impl GraspFile {
     }
 }
 
+#[derive(Clone, Copy)]
 enum Unit {
     Degrees,
     Millimetres,
@@ -280,7 +332,7 @@ fn read_optimise(o: &Tab, hand: &Hand) -> Result<OptimiseSection> {
             let name = item.as_str().ok_or_else(|| {
                 Error::invalid(o.path, format!("{field}[{i}]"), "expected a string")
             })?;
-            let pose = ["x", "y", "z", "rx", "ry", "rz"].contains(&name);
+            let pose = POSE_COORDINATES.contains(&name);
             let closing = hand
                 .chains
                 .iter()
@@ -293,14 +345,33 @@ fn read_optimise(o: &Tab, hand: &Hand) -> Result<OptimiseSection> {
                     format!("`{name}` is neither a pose coordinate (x, y, z, rx, ry, rz) nor a non-closing DOF of the hand"),
                 ));
             }
+            if s.variables.iter().any(|v| v == name) {
+                return Err(Error::invalid(
+                    o.path,
+                    format!("{field}[{i}]"),
+                    format!("`{name}` is listed twice"),
+                ));
+            }
             s.variables.push(name.to_string());
         }
     }
+    // A local search's first steps: within a hand's reach (10 m) and one turn.
+    let at_most = |key: &str, v: f64, max: f64, unit: &str| {
+        if v > max {
+            Err(o.err(
+                key,
+                format!("expected at most {max} {unit} (a local search's first step), found {v}"),
+            ))
+        } else {
+            Ok(v)
+        }
+    };
     if let Some(v) = o.num_opt("step_mm")? {
-        s.step_length = positive(o, "step_mm", v)? * 1e-3;
+        s.step_length = at_most("step_mm", positive(o, "step_mm", v)?, 1e4, "mm")? * 1e-3;
     }
     if let Some(v) = o.num_opt("step_deg")? {
-        s.step_angle = positive(o, "step_deg", v)?.to_radians();
+        s.step_angle =
+            at_most("step_deg", positive(o, "step_deg", v)?, 360.0, "degrees")?.to_radians();
     }
     if let Some(v) = o.num_opt("max_evaluations")? {
         if v.fract() != 0.0 || v < 1.0 {

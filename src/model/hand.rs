@@ -317,6 +317,9 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         let c = c.tab();
         c.check_keys(&["name", "base", "joints", "links", "closing"])?;
         let cname = c.str_opt("name")?.map_or(format!("chain{ci}"), str::to_string);
+        if chains.iter().any(|other: &Chain| other.name == cname) {
+            return Err(c.err("name", format!("chain `{cname}` is defined twice")));
+        }
         let base = match c.table_opt("base")? {
             None => Isometry3::identity(),
             Some(b) => {
@@ -466,15 +469,21 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
                 }
             };
             let default_name = format!("{cname}.link{li}");
-            links.push(read_link(
-                &l,
-                &default_name,
-                default_material,
-                Some(joint),
-                scale,
-                dir,
-                materials,
-            )?);
+            let link =
+                read_link(&l, &default_name, default_material, Some(joint), scale, dir, materials)?;
+            let mut earlier = std::iter::once(&palm)
+                .chain(chains.iter().flat_map(|c: &Chain| &c.links))
+                .chain(&links);
+            if earlier.any(|other: &Link| other.name == link.name) {
+                return Err(l.err(
+                    "name",
+                    format!(
+                        "link `{}` is defined twice (contacts are reported by link name)",
+                        link.name
+                    ),
+                ));
+            }
+            links.push(link);
         }
         let closing = match c.table_opt("closing")? {
             None => None,

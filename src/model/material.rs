@@ -84,6 +84,7 @@ impl MaterialTable {
         let tab = Tab { t: &root, at: "", path };
         tab.check_keys(&["pair"])?;
         let mut table = MaterialTable::builtin();
+        let mut given: Vec<(String, String)> = Vec::new();
         for p in tab.tables("pair")? {
             let p = p.tab();
             p.check_keys(&["a", "b", "mu"])?;
@@ -103,6 +104,15 @@ impl MaterialTable {
             if mu < 0.0 {
                 return Err(p.err("mu", format!("expected a friction coefficient ≥ 0, found {mu}")));
             }
+            if given.contains(&key(a, b)) {
+                return Err(p.err(
+                    "b",
+                    format!(
+                        "the pair ({a}, {b}) is already set by an earlier [[pair]]; set it once"
+                    ),
+                ));
+            }
+            given.push(key(a, b));
             table.set(a, b, mu);
         }
         Ok(table)

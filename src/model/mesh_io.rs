@@ -7,6 +7,7 @@ use std::path::Path;
 
 use nalgebra::Point3;
 
+use crate::model::fields::MAX_MAGNITUDE;
 use crate::{Error, Result};
 
 /// A triangle mesh as read from a file, in the file's units.
@@ -62,6 +63,15 @@ pub fn read_mesh(path: &Path) -> Result<RawMesh> {
             return Err(Error::syntax(
                 path,
                 format!("vertex {i} is not finite: ({}, {}, {})", p.x, p.y, p.z),
+            ));
+        }
+        if p.coords.amax() > MAX_MAGNITUDE {
+            return Err(Error::syntax(
+                path,
+                format!(
+                    "vertex {i} ({:e}, {:e}, {:e}) has a coordinate of magnitude above {MAX_MAGNITUDE:e}",
+                    p.x, p.y, p.z
+                ),
             ));
         }
     }

@@ -26,6 +26,13 @@ pub enum ModelKind {
 /// Decides from its top-level keys whether a TOML file is a hand or an object file.
 pub fn detect(path: &Path) -> crate::Result<ModelKind> {
     let root = fields::parse_file(path)?;
+    if root.contains_key("hand") && root.contains_key("object") {
+        return Err(crate::Error::invalid(
+            path,
+            "hand",
+            "this is a grasp or start file (it names a hand and an object): `grasp-opt eval` evaluates it; this command reads a hand or an object file",
+        ));
+    }
     let hand = ["chains", "dofs", "palm"].iter().any(|k| root.contains_key(*k));
     match (hand, root.contains_key("mesh")) {
         (true, false) => Ok(ModelKind::Hand),

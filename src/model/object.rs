@@ -89,7 +89,7 @@ impl Object {
         let mesh_name = tab.str_req("mesh")?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let mesh_path = dir.join(mesh_name);
-        let raw = mesh_io::read_mesh(&mesh_path)?;
+        let raw = mesh_io::read_mesh(&mesh_path).map_err(|e| e.referred_from(path, "mesh"))?;
         let vertices: Vec<Point3<f64>> =
             raw.vertices.iter().map(|p| Point3::from(p.coords * scale)).collect();
         let a = analyse_mesh(&vertices, raw.triangles)

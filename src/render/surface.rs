@@ -4,6 +4,7 @@
 
 use super::scene::{render_panels, Label, Part, Scene, Segment, View};
 use super::{draw_error, register_font, Picture, FONT_FAMILY};
+use crate::model::grasp::POSE_COORDINATES;
 use crate::optimise::objective::{shown_unit, shown_value};
 use crate::{Error, Result};
 use nalgebra::{Point3, Vector3};
@@ -53,6 +54,16 @@ impl GridTable {
             ));
         }
         let nc = cols.len() - TAIL.len();
+        if let Some(c) = cols[..nc].iter().find(|c| !POSE_COORDINATES.contains(c)) {
+            return Err(Error::syntax(
+                path,
+                format!(
+                    "line 1: `{c}` is not a pose coordinate; expected some of {} before `{}`",
+                    POSE_COORDINATES.join(", "),
+                    TAIL[0]
+                ),
+            ));
+        }
         let coordinates: Vec<String> = cols[..nc].iter().map(|s| s.to_string()).collect();
         let mut rows = Vec::new();
         for (i, line) in lines {
@@ -75,6 +86,10 @@ impl GridTable {
                 }
             };
             let offset = f[..nc].iter().map(|s| num(s)).collect::<Result<Vec<f64>>>()?;
+            let contacts = f[nc + 4];
+            if contacts.parse::<usize>().is_err() {
+                return Err(at(&format!("`{contacts}` is not a contact count")));
+            }
             rows.push(GridRow {
                 offset,
                 feasible: flag(f[nc])?,

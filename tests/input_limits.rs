@@ -1,0 +1,235 @@
+//! Input that is well-formed but out of any sensible range, contradictory or incomplete: each is an
+//! error that names the file and field (or the flag), with exit status 2 and no panic. Found by a
+//! black-box review that fed the CLI huge numbers, duplicates and missing friction pairs.
+
+mod common;
+
+use common::cli::grasp_opt;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A grasp file in `dir` for the Barrett on the box, with `extra` appended and `[dofs]` lines
+/// `dofs`.
+fn grasp_file(dir: &Path, name: &str, wrist: &str, dofs: &str, extra: &str) -> PathBuf {
+    let text = format!(
+        "hand = {:?}\nobject = {:?}\nlength_unit = \"mm\"\n{extra}\n[wrist]\n{wrist}\n\n[dofs]\n{dofs}\n",
+        root().join("hands/barrett.toml"),
+        root().join("objects/box.toml"),
+    );
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const WRIST: &str = "translation = [0, 0, 52]\nrotate_deg = [[180, 0, 0]]";
+
+/// Runs `args`, expects exit status 2 with every one of `words` on stderr and no panic.
+fn fails(args: &[&str], words: &[&str]) {
+    let out = grasp_opt(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: stderr {err}");
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    for w in words {
+        assert!(err.contains(w), "{args:?}: stderr lacks `{w}`: {err}");
+    }
+}
+
+#[test]
+fn huge_numbers_in_files_are_errors_not_panics() {
+    let dir = tempfile::tempdir().unwrap();
+    let far = grasp_file(dir.path(), "far.toml", "translation = [1e158, 0, 0]", "", "");
+    fails(&["eval", far.to_str().unwrap()], &["far.toml", "wrist.translation[0]", "at most 1e9"]);
+
+    let phone = std::fs::read_to_string(root().join("objects/phone.off")).unwrap();
+    let mut lines: Vec<String> = phone.lines().map(str::to_string).collect();
+    let first_vertex = lines.iter().position(|l| l.split_whitespace().count() == 3).unwrap() + 1;
+    lines[first_vertex] = "1e200 0 0".into();
+    std::fs::write(dir.path().join("huge.off"), lines.join("\n")).unwrap();
+    let object = dir.path().join("huge.toml");
+    std::fs::write(&object, "mesh = \"huge.off\"\nmaterial = \"plastic\"\nmass = 0.5\n").unwrap();
+    fails(&["info", object.to_str().unwrap()], &["huge.off", "vertex", "1e9"]);
+
+    let contacts = dir.path().join("c.json");
+    std::fs::write(
+        &contacts,
+        r#"{"torque_origin": [1e300, 0, 0], "contacts": [{"position": [0,0,0], "normal": [1,0,0], "mu": 1}]}"#,
+    )
+    .unwrap();
+    fails(&["quality", "--contacts", contacts.to_str().unwrap()], &["torque_origin", "1e9"]);
+}
+
+#[test]
+fn a_grid_beyond_a_hands_neighbourhood_is_refused() {
+    let start = "starts/paper-barrett-1.toml";
+    fails(&["grid", "--start", start, "--vary", "x", "--step", "1e155"], &["--range", "10 m"]);
+    fails(&["grid", "--start", start, "--vary", "rx", "--step", "1e300"], &["--range", "one turn"]);
+    fails(&["grid", "--start", start, "--vary", "x", "--step", "1", "--range", "11"], &["10 m"]);
+}
+
+#[test]
+fn cone_edges_have_one_limit_everywhere() {
+    let dir = tempfile::tempdir().unwrap();
+    let contacts = dir.path().join("c.json");
+    let set = |edges: usize| {
+        format!(
+            r#"{{"cone_edges": {edges}, "contacts": [{{"position": [0,0,0], "normal": [1,0,0], "mu": 1}}]}}"#
+        )
+    };
+    std::fs::write(&contacts, set(65)).unwrap();
+    fails(&["quality", "--contacts", contacts.to_str().unwrap()], &["cone_edges", "at most 64"]);
+    std::fs::write(&contacts, set(8)).unwrap();
+    fails(&["quality", "--contacts", contacts.to_str().unwrap(), "--cone-edges", "65"], &["65"]);
+    let grasp = grasp_file(dir.path(), "g.toml", WRIST, "", "[contact]\ncone_edges = 65\n");
+    fails(&["eval", grasp.to_str().unwrap()], &["contact.cone_edges", "3 to 64"]);
+}
+
+#[test]
+fn compare_and_the_main_job_refuse_runaway_settings() {
+    let (object, hand) = ("objects/box.toml", "hands/gripper.toml");
+    fails(&["compare", "--object", object, "--hands", hand, "--starts", "1001"], &["--starts"]);
+    fails(
+        &["compare", "--object", object, "--hands", hand, "--max-evaluations", "0"],
+        &["--max-evaluations"],
+    );
+    let start = "starts/barrett-box.toml";
+    fails(&["--start", start, "--max-evaluations", "0"], &["--max-evaluations"]);
+    fails(&["--start", start, "--tolerance", "0"], &["--tolerance"]);
+    let dir = tempfile::tempdir().unwrap();
+    let huge_step = grasp_file(dir.path(), "s.toml", WRIST, "", "[optimise]\nstep_mm = 1e6\n");
+    fails(&["--start", huge_step.to_str().unwrap()], &["optimise.step_mm", "at most 10000"]);
+}
+
+#[test]
+fn dofs_variables_and_names_are_given_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = grasp_file(dir.path(), "a.toml", WRIST, "spread_deg = 0\nspread = 0.1", "");
+    fails(
+        &["eval", g.to_str().unwrap()],
+        &["dofs.spread", "already set by `spread", "give it once"],
+    );
+    let g = grasp_file(dir.path(), "b.toml", WRIST, "f1_deg = 30", "");
+    fails(&["eval", g.to_str().unwrap()], &["dofs.f1_deg", "closing DOF"]);
+    let g = grasp_file(dir.path(), "c.toml", WRIST, "", "[optimise]\nvariables = [\"x\", \"x\"]\n");
+    fails(&["eval", g.to_str().unwrap()], &["optimise.variables[1]", "twice"]);
+    let g = grasp_file(dir.path(), "d.toml", WRIST, "spread_deg = 500", "");
+    fails(&["eval", g.to_str().unwrap()], &["dofs.spread_deg", "500°", "180.000000]°"]);
+
+    let barrett = std::fs::read_to_string(root().join("hands/barrett.toml")).unwrap();
+    for (from, to, words) in [
+        ("name = \"F2\"", "name = \"F1\"", ["chains[1].name", "chain `F1` is defined twice"]),
+        (
+            "name = \"F2 distal link\"",
+            "name = \"F1 distal link\"",
+            ["chains[1].links[1].name", "link `F1 distal link` is defined twice"],
+        ),
+    ] {
+        assert_eq!(barrett.matches(from).count(), 1, "{from}");
+        let hand = dir.path().join("hand.toml");
+        std::fs::write(&hand, barrett.replacen(from, to, 1)).unwrap();
+        fails(&["info", hand.to_str().unwrap()], &words);
+    }
+}
+
+#[test]
+fn friction_pairs_are_complete_and_set_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let barrett = std::fs::read_to_string(root().join("hands/barrett.toml")).unwrap();
+    // The palm of ice: the materials file knows ice only against rubber, the box is wood.
+    let palm = barrett.find("[palm]").unwrap();
+    let ice = format!("{}[palm]\nmaterial = \"ice\"{}", &barrett[..palm], &barrett[palm + 6..]);
+    std::fs::write(dir.path().join("ice.toml"), ice).unwrap();
+    let pair =
+        |a: &str, b: &str, mu: f64| format!("[[pair]]\na = \"{a}\"\nb = \"{b}\"\nmu = {mu}\n");
+    std::fs::write(dir.path().join("m.toml"), pair("rubber", "ice", 0.1)).unwrap();
+    let g = dir.path().join("g.toml");
+    let text = format!(
+        "hand = \"ice.toml\"\nobject = {:?}\nmaterials = \"m.toml\"\nlength_unit = \"mm\"\n[wrist]\n{WRIST}\n",
+        root().join("objects/box.toml")
+    );
+    std::fs::write(&g, text).unwrap();
+    fails(&["eval", g.to_str().unwrap()], &["g.toml", "`materials`", "`ice`", "`wood`"]);
+
+    let twice = pair("rubber", "wood", 0.3) + &pair("wood", "rubber", 0.9);
+    std::fs::write(dir.path().join("m.toml"), twice).unwrap();
+    fails(
+        &["info", "--materials", dir.path().join("m.toml").to_str().unwrap(), "hands/barrett.toml"],
+        &["pair[1]", "already set"],
+    );
+}
+
+#[test]
+fn missing_files_name_the_field_that_refers_to_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = dir.path().join("g.toml");
+    std::fs::write(&g, "hand = \"nosuch.toml\"\nobject = \"nosuch-object.toml\"\n").unwrap();
+    fails(
+        &["eval", g.to_str().unwrap()],
+        &["g.toml", "field `hand`", "nosuch.toml", "cannot read"],
+    );
+    fails(&["info", "starts/barrett-box.toml"], &["grasp or start file", "grasp-opt eval"]);
+}
+
+#[test]
+fn render_writes_only_inside_its_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("pictures");
+    let out_s = out.to_str().unwrap();
+    let grasp = "starts/paper-barrett-1.toml";
+    fails(&["render", grasp, "--out", out_s, "--prefix", "../escape"], &["--prefix"]);
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "").unwrap();
+    fails(&["render", grasp, "--out", file.to_str().unwrap()], &["is a file"]);
+}
+
+#[test]
+fn grid_csv_for_render_has_pose_coordinates_and_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("g.csv");
+    let header = "feasible,force_closure,epsilon,volume,contacts";
+    for (text, words) in [
+        (format!("foo,{header}\n0,true,true,0.1,0.2,3\n"), ["line 1", "`foo`"]),
+        (format!("x,{header}\n0,true,true,0.1,0.2,abc\n"), ["line 2", "`abc`"]),
+    ] {
+        std::fs::write(&csv, text).unwrap();
+        fails(
+            &["render", "--grid-csv", csv.to_str().unwrap(), "--out", dir.path().to_str().unwrap()],
+            &words,
+        );
+    }
+}
+
+#[test]
+fn a_grid_without_force_closure_has_no_best_point() {
+    // 300 mm above the box: no finger reaches it anywhere on this small grid.
+    let dir = tempfile::tempdir().unwrap();
+    let g = grasp_file(
+        dir.path(),
+        "g.toml",
+        "translation = [0, 0, 352]\nrotate_deg = [[180, 0, 0]]",
+        "",
+        "",
+    );
+    let args = [
+        "grid",
+        "--start",
+        g.to_str().unwrap(),
+        "--vary",
+        "x",
+        "--step",
+        "0.01",
+        "--range",
+        "0.02",
+    ];
+    let out = grasp_opt(&args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("best: none (no grid point reaches force closure)"), "{text}");
+    let to = dir.path().join("best.toml");
+    fails(
+        &[&args[..], &["--out", to.to_str().unwrap()]].concat(),
+        &["force closure", "nothing to write"],
+    );
+}
