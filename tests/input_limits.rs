@@ -233,3 +233,26 @@ fn a_grid_without_force_closure_has_no_best_point() {
         &["force closure", "nothing to write"],
     );
 }
+
+#[test]
+fn broken_mesh_files_say_what_is_wrong() {
+    let dir = tempfile::tempdir().unwrap();
+    let object = |mesh: &str| {
+        let p = dir.path().join(format!("{mesh}.toml"));
+        std::fs::write(&p, format!("mesh = {mesh:?}\nmaterial = \"metal\"\nmass = 1\n")).unwrap();
+        p
+    };
+    // A binary STL whose header declares 1000 triangles but holds one.
+    let mut stl = vec![0u8; 80];
+    stl.extend_from_slice(&1000u32.to_le_bytes());
+    stl.extend_from_slice(&[0u8; 50]);
+    std::fs::write(dir.path().join("short.stl"), &stl).unwrap();
+    let p = object("short.stl");
+    fails(&["info", p.to_str().unwrap()], &["short.stl", "declares 1000 triangles", "134 bytes"]);
+    std::fs::write(dir.path().join("empty.stl"), b"").unwrap();
+    let p = object("empty.stl");
+    fails(&["info", p.to_str().unwrap()], &["empty.stl", "0 bytes", "84-byte header"]);
+    std::fs::write(dir.path().join("mesh"), b"").unwrap();
+    let p = object("mesh");
+    fails(&["info", p.to_str().unwrap()], &["no extension", ".obj, .stl or .off"]);
+}

@@ -51,6 +51,12 @@ pub fn read_mesh(path: &Path) -> Result<RawMesh> {
         "obj" => read_obj(path)?,
         "stl" => read_stl(path)?,
         "off" => read_off(path)?,
+        "" => {
+            return Err(Error::syntax(
+                path,
+                "the file name has no extension; expected a .obj, .stl or .off file",
+            ))
+        }
         _ => {
             return Err(Error::syntax(
                 path,
@@ -144,6 +150,30 @@ fn obj_bad_line(text: &str) -> Option<usize> {
 /// Reads an STL file, ASCII or binary.
 pub fn read_stl(path: &Path) -> Result<RawMesh> {
     let bytes = std::fs::read(path).map_err(|e| Error::read(path, e))?;
+    // A binary STL: an 80-byte header, a triangle count, 50 bytes per triangle. (An ASCII one
+    // starts with `solid`, and so do some binary headers: those are left to the parser.)
+    if !bytes.starts_with(b"solid") {
+        if bytes.len() < 84 {
+            return Err(Error::syntax(
+                path,
+                format!(
+                    "not a valid STL file: {} bytes, without a `solid` line and shorter than a binary STL's 84-byte header",
+                    bytes.len()
+                ),
+            ));
+        }
+        let count = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
+        let needed = 84 + 50 * count;
+        if (bytes.len() as u64) < needed {
+            return Err(Error::syntax(
+                path,
+                format!(
+                    "not a valid STL file: as a binary STL its header declares {count} triangles ({needed} bytes), but the file has {} bytes",
+                    bytes.len()
+                ),
+            ));
+        }
+    }
     let mut cursor = std::io::Cursor::new(bytes);
     let stl = stl_io::read_stl(&mut cursor)
         .map_err(|e| Error::syntax(path, format!("not a valid STL file: {e}")))?;
