@@ -42,7 +42,7 @@ pub struct ContactSet {
     pub contacts: Vec<PointContact>,
 }
 
-use crate::model::fields::MAX_MAGNITUDE;
+use crate::model::fields::within_magnitude;
 use crate::{Error, Result};
 use serde_json::{json, Map, Value};
 use std::path::Path;
@@ -57,14 +57,7 @@ fn number(path: &Path, field: &str, v: &Value) -> Result<f64> {
     if !x.is_finite() {
         return Err(Error::invalid(path, field, "must be finite"));
     }
-    if x.abs() > MAX_MAGNITUDE {
-        return Err(Error::invalid(
-            path,
-            field,
-            format!("must be of magnitude at most {MAX_MAGNITUDE:e}, found {x:e}"),
-        ));
-    }
-    Ok(x)
+    within_magnitude(x).map_err(|m| Error::invalid(path, field, m))
 }
 
 fn vec3(path: &Path, field: &str, v: &Value) -> Result<Vector3<f64>> {

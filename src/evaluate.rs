@@ -13,6 +13,19 @@ use std::time::{Duration, Instant};
 /// of the locator's stop (about 1e-7 m of separation).
 pub const PREDICTION_SLACK: f64 = 0.01;
 
+/// The index of the best of some evaluated grasps, each given as (force closure, ε, v): the
+/// force-closure one with the largest ε, then the largest v (the first of equals); `None` when
+/// none is force closure. `grid` and the quality surface `render` draws from its CSV share it.
+pub fn best_grasp(grasps: impl IntoIterator<Item = (bool, f64, f64)>) -> Option<usize> {
+    let mut best: Option<(usize, f64, f64)> = None;
+    for (i, (closure, epsilon, volume)) in grasps.into_iter().enumerate() {
+        if closure && best.is_none_or(|(_, e, v)| (epsilon, volume) > (e, v)) {
+            best = Some((i, epsilon, volume));
+        }
+    }
+    best.map(|(i, _, _)| i)
+}
+
 /// Everything one evaluation produces.
 #[derive(Debug, Clone)]
 pub struct Evaluation {

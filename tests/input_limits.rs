@@ -81,7 +81,10 @@ fn cone_edges_have_one_limit_everywhere() {
     std::fs::write(&contacts, set(65)).unwrap();
     fails(&["quality", "--contacts", contacts.to_str().unwrap()], &["cone_edges", "at most 64"]);
     std::fs::write(&contacts, set(8)).unwrap();
-    fails(&["quality", "--contacts", contacts.to_str().unwrap(), "--cone-edges", "65"], &["65"]);
+    fails(
+        &["quality", "--contacts", contacts.to_str().unwrap(), "--cone-edges", "65"],
+        &["3..=64"],
+    );
     let grasp = grasp_file(dir.path(), "g.toml", WRIST, "", "[contact]\ncone_edges = 65\n");
     fails(&["eval", grasp.to_str().unwrap()], &["contact.cone_edges", "3 to 64"]);
 }
@@ -100,6 +103,15 @@ fn compare_and_the_main_job_refuse_runaway_settings() {
     let dir = tempfile::tempdir().unwrap();
     let huge_step = grasp_file(dir.path(), "s.toml", WRIST, "", "[optimise]\nstep_mm = 1e6\n");
     fails(&["--start", huge_step.to_str().unwrap()], &["optimise.step_mm", "at most 10000"]);
+    fails(
+        &["compare", "--object", object, "--hands", hand, "--standoff-mm", "20000"],
+        &["--standoff-mm", "0 to 10000"],
+    );
+    // A seed counts, it does not measure: the 1e9 limit on numbers does not apply to it.
+    let big_seed =
+        grasp_file(dir.path(), "seed.toml", WRIST, "", "[optimise]\nseed = 4000000000\n");
+    let out = grasp_opt(&["eval", big_seed.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
 #[test]
@@ -108,7 +120,7 @@ fn dofs_variables_and_names_are_given_once() {
     let g = grasp_file(dir.path(), "a.toml", WRIST, "spread_deg = 0\nspread = 0.1", "");
     fails(
         &["eval", g.to_str().unwrap()],
-        &["dofs.spread", "already set by `spread", "give it once"],
+        &["dofs.spread", "set twice, by `spread` and `spread_deg`", "give it once"],
     );
     let g = grasp_file(dir.path(), "b.toml", WRIST, "f1_deg = 30", "");
     fails(&["eval", g.to_str().unwrap()], &["dofs.f1_deg", "closing DOF"]);
@@ -189,15 +201,18 @@ fn grid_csv_for_render_has_pose_coordinates_and_counts() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("g.csv");
     let header = "feasible,force_closure,epsilon,volume,contacts";
+    let out = dir.path().join("pictures");
     for (text, words) in [
         (format!("foo,{header}\n0,true,true,0.1,0.2,3\n"), ["line 1", "`foo`"]),
         (format!("x,{header}\n0,true,true,0.1,0.2,abc\n"), ["line 2", "`abc`"]),
+        (format!("x,x,{header}\n0,0,true,true,0.1,0.2,3\n"), ["line 1", "`x` is given twice"]),
+        (format!("x,y,z,{header}\n0,0,0,true,true,0.1,0.2,3\n"), ["line 1", "needs 1 or 2"]),
     ] {
         std::fs::write(&csv, text).unwrap();
-        fails(
-            &["render", "--grid-csv", csv.to_str().unwrap(), "--out", dir.path().to_str().unwrap()],
-            &words,
-        );
+        // With a grasp too: the CSV is refused before any picture of the grasp is written.
+        let args = ["render", "starts/paper-barrett-1.toml", "--grid-csv", csv.to_str().unwrap()];
+        fails(&[&args[..], &["--out", out.to_str().unwrap()]].concat(), &words);
+        assert!(!out.exists(), "{words:?}: pictures written before the CSV was refused");
     }
 }
 
@@ -227,11 +242,13 @@ fn a_grid_without_force_closure_has_no_best_point() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("best: none (no grid point reaches force closure)"), "{text}");
+    // With --out the table is still printed, but no grasp file can be written: exit status 2.
     let to = dir.path().join("best.toml");
-    fails(
-        &[&args[..], &["--out", to.to_str().unwrap()]].concat(),
-        &["force closure", "nothing to write"],
-    );
+    let out = grasp_opt(&[&args[..], &["--out", to.to_str().unwrap()]].concat());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("best: none"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("nothing written"));
+    assert!(!to.exists());
 }
 
 #[test]

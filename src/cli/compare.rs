@@ -5,7 +5,7 @@ use crate::contact::analyse::DEFAULT_MERGE_DISTANCE;
 use crate::contact::locate::{Configuration, ContactSearch, LocatorState, DEFAULT_THRESHOLD};
 use crate::contact_set::DEFAULT_CONE_EDGES;
 use crate::evaluate::evaluate;
-use crate::model::grasp::{GraspFile, ObjectiveKind, OptimiseSection};
+use crate::model::grasp::{GraspFile, ObjectiveKind, OptimiseSection, MAX_LOCAL_REACH};
 use crate::model::{Hand, MaterialTable, Object};
 use crate::optimise::objective::GraspProblem;
 use crate::optimise::seed::{grasp_frame, hand_seed_poses, SeedOptions};
@@ -45,7 +45,7 @@ pub struct CompareArgs {
     #[arg(long, value_enum, default_value_t = ObjectiveKind::Epsilon)]
     pub objective: ObjectiveKind,
     /// Evaluation budget of each optimisation.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, value_parser = super::at_least_one())]
     pub max_evaluations: usize,
     /// Random seed of the seed poses (and of CMA-ES).
     #[arg(long, default_value_t = 1)]
@@ -225,8 +225,8 @@ fn settle(
 /// The most seeds per hand: a thousand optimisations per hand take minutes already.
 pub const MAX_STARTS: usize = 1000;
 
-/// The largest extra stand-off (mm): 10 m, far beyond any hand's reach.
-pub const MAX_STANDOFF_MM: f64 = 1e4;
+/// The largest extra stand-off (mm).
+pub const MAX_STANDOFF_MM: f64 = MAX_LOCAL_REACH * 1e3;
 
 /// Runs the comparison and returns one row per hand, in the order given.
 pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
@@ -235,9 +235,6 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
             "--starts must be from 1 to {MAX_STARTS}, found {}",
             args.starts
         )));
-    }
-    if args.max_evaluations == 0 {
-        return Err(Error::Usage("--max-evaluations must be at least 1".into()));
     }
     if !(args.standoff_mm.is_finite() && (0.0..=MAX_STANDOFF_MM).contains(&args.standoff_mm)) {
         return Err(Error::Usage(format!(

@@ -4,8 +4,8 @@
 //! force closure and the largest ε (then v).
 
 use crate::contact::locate::{Configuration, ContactSearch, LocatorState};
-use crate::evaluate::evaluate;
-use crate::model::grasp::{GraspFile, POSE_COORDINATES};
+use crate::evaluate::{best_grasp, evaluate};
+use crate::model::grasp::{GraspFile, MAX_LOCAL_REACH, POSE_COORDINATES};
 use crate::optimise::objective::GraspProblem;
 use crate::optimise::objective::{shown_unit, shown_value};
 use crate::quality::QualityOptions;
@@ -19,7 +19,7 @@ pub const MAX_GRID_POINTS: usize = 100_000;
 
 /// The largest half-width of a grid along a translation (m) and along a rotation (rad, one full
 /// turn): a hand's neighbourhood, not a continent.
-pub const MAX_GRID_RANGE: (f64, f64) = (10.0, std::f64::consts::TAU);
+pub const MAX_GRID_RANGE: (f64, f64) = (MAX_LOCAL_REACH, std::f64::consts::TAU);
 
 /// Arguments of `grasp-opt grid`.
 #[derive(Debug, clap::Args)]
@@ -169,13 +169,8 @@ pub fn run_grid(
             }
         })
         .collect();
-    let best = points.iter().enumerate().filter(|(_, p)| p.feasible && p.force_closure).fold(
-        None::<usize>,
-        |best, (i, p)| match best {
-            Some(b) if (points[b].epsilon, points[b].volume) >= (p.epsilon, p.volume) => Some(b),
-            _ => Some(i),
-        },
-    );
+    let best =
+        best_grasp(points.iter().map(|p| (p.feasible && p.force_closure, p.epsilon, p.volume)));
     Grid { vary: vary.to_vec(), points, best }
 }
 
@@ -220,11 +215,6 @@ pub fn run(args: &GridArgs) -> Result<()> {
     let best_config = grid.best.map(|b| point_configuration(&grasp, &grid, &grid.points[b]));
     if let (Some(out), Some(config)) = (&args.out, &best_config) {
         crate::cli::start::write_grasp(&grasp, config, out)?;
-    } else if let Some(out) = &args.out {
-        return Err(Error::Usage(format!(
-            "no grid point reaches force closure: nothing to write to {}",
-            out.display()
-        )));
     }
     let feasible = grid.points.iter().filter(|p| p.feasible).count();
     let closure = grid.points.iter().filter(|p| p.force_closure).count();
@@ -258,7 +248,14 @@ pub fn run(args: &GridArgs) -> Result<()> {
     } else {
         print!("{}", to_text(&grasp, &grid, &args.start, elapsed));
     }
-    Ok(())
+    // The table (and CSV) are complete; the grasp file asked for cannot be.
+    match (&args.out, &best_config) {
+        (Some(out), None) => Err(Error::Usage(format!(
+            "no grid point reaches force closure: nothing written to {}",
+            out.display()
+        ))),
+        _ => Ok(()),
+    }
 }
 
 fn to_text(grasp: &GraspFile, grid: &Grid, path: &Path, elapsed: f64) -> String {

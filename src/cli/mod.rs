@@ -65,3 +65,8 @@ pub fn main() -> i32 {
         }
     }
 }
+
+/// The parser of an evaluation budget (`--max-evaluations`): a whole number, at least 1.
+fn at_least_one() -> clap::builder::RangedU64ValueParser<usize> {
+    clap::builder::RangedU64ValueParser::<usize>::new().range(1..)
+}

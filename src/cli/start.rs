@@ -27,7 +27,7 @@ pub struct StartArgs {
     #[arg(long, value_enum, default_value_t = ContactSearch::Warm)]
     pub contact_search: ContactSearch,
     /// Evaluation budget [default: the start file's, else 400].
-    #[arg(long)]
+    #[arg(long, value_parser = super::at_least_one())]
     pub max_evaluations: Option<usize>,
     /// Stopping tolerance: Nelder–Mead's spread of simplex costs; CMA-ES's search width in
     /// initial steps [default: the start file's, else 1e-5].
@@ -46,9 +46,6 @@ pub struct StartArgs {
 
 /// Runs the main job.
 pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
-    if args.max_evaluations == Some(0) {
-        return Err(Error::Usage("--max-evaluations must be at least 1".into()));
-    }
     if let Some(t) = args.tolerance.filter(|t| !(t.is_finite() && *t > 0.0)) {
         return Err(Error::Usage(format!(
             "--tolerance must be a positive number, found {}",
@@ -194,8 +191,7 @@ pub(crate) fn write_grasp(grasp: &GraspFile, config: &Configuration, out: &Path)
         absolute(&grasp.object.path).display().to_string(),
         t.x, t.y, t.z, r.x, r.y, r.z
     );
-    let closing: Vec<usize> =
-        grasp.hand.chains.iter().filter_map(|c| c.closing.as_ref().map(|x| x.dof)).collect();
+    let closing = grasp.hand.closing_dofs();
     for (i, (d, v)) in grasp.hand.dofs.iter().zip(&config.dofs).enumerate() {
         if closing.contains(&i) {
             continue;

@@ -583,8 +583,7 @@ fn fixed_dof_displacement(hand: &Hand, reaches: &[ChainReach], old: &[f64], new:
     if old == new {
         return 0.0;
     }
-    let closing: Vec<usize> =
-        hand.chains.iter().filter_map(|c| c.closing.as_ref().map(|x| x.dof)).collect();
+    let closing = hand.closing_dofs();
     hand.chains
         .iter()
         .zip(reaches)

@@ -68,6 +68,16 @@ fn type_name(v: &Value) -> &'static str {
 /// where squared distances, volumes and the geometry queries overflow (about 1e150).
 pub const MAX_MAGNITUDE: f64 = 1e9;
 
+/// `x` if its magnitude is at most [`MAX_MAGNITUDE`], else what was expected (for the caller's
+/// error, which names the file and the field or line).
+pub(crate) fn within_magnitude(x: f64) -> std::result::Result<f64, String> {
+    if x.abs() > MAX_MAGNITUDE {
+        Err(format!("expected a magnitude of at most {MAX_MAGNITUDE:e}, found {x:e}"))
+    } else {
+        Ok(x)
+    }
+}
+
 /// Converts a TOML value to a finite number of magnitude at most [`MAX_MAGNITUDE`].
 pub(crate) fn finite(path: &Path, field: &str, v: &Value) -> Result<f64> {
     let x = match v {
@@ -84,14 +94,7 @@ pub(crate) fn finite(path: &Path, field: &str, v: &Value) -> Result<f64> {
     if !x.is_finite() {
         return Err(Error::invalid(path, field, format!("expected a finite number, found {x}")));
     }
-    if x.abs() > MAX_MAGNITUDE {
-        return Err(Error::invalid(
-            path,
-            field,
-            format!("expected a number of magnitude at most {MAX_MAGNITUDE:e}, found {x:e}"),
-        ));
-    }
-    Ok(x)
+    within_magnitude(x).map_err(|m| Error::invalid(path, field, m))
 }
 
 impl<'a> Tab<'a> {
@@ -162,6 +165,22 @@ impl<'a> Tab<'a> {
     /// A required finite number.
     pub fn num_req(&self, key: &str) -> Result<f64> {
         self.num_opt(key)?.ok_or_else(|| self.err(key, "missing; expected a number"))
+    }
+
+    /// An optional whole number ≥ 0 (an integer, or a float with no fraction below 2⁵³; not
+    /// subject to [`MAX_MAGNITUDE`], as it counts or seeds rather than measures).
+    pub fn whole_opt(&self, key: &str) -> Result<Option<u64>> {
+        let expected = |v: &Value| self.err(key, format!("expected a whole number ≥ 0, found {v}"));
+        match self.t.get(key) {
+            None => Ok(None),
+            Some(Value::Integer(i)) => {
+                u64::try_from(*i).map(Some).map_err(|_| expected(&Value::Integer(*i)))
+            }
+            Some(Value::Float(f)) if *f >= 0.0 && f.fract() == 0.0 && *f < 9007199254740992.0 => {
+                Ok(Some(*f as u64))
+            }
+            Some(v) => Err(expected(v)),
+        }
     }
 
     /// An optional angle given as `key` (radians) or `key_deg` (degrees), in radians.

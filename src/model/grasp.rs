@@ -46,6 +46,10 @@ use std::path::{Path, PathBuf};
 /// (m) and rotation vector (rad).
 pub const POSE_COORDINATES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
 
+/// The farthest (m) a local search's first step, a grid's half-width or `compare`'s stand-off
+/// may reach: a hand's neighbourhood.
+pub const MAX_LOCAL_REACH: f64 = 10.0;
+
 /// What the optimiser maximises.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -143,8 +147,7 @@ impl GraspFile {
             .map_err(|e| e.referred_from(path, "hand"))?;
         let object = Object::load_with(&dir.join(tab.str_req("object")?), &materials)
             .map_err(|e| e.referred_from(path, "object"))?;
-        let links = std::iter::once(&hand.palm).chain(hand.chains.iter().flat_map(|c| &c.links));
-        for link in links {
+        for (_, _, link) in hand.links() {
             if materials.mu(&link.material, &object.material).is_none() {
                 let key = if tab.has("materials") { "materials" } else { "hand" };
                 return Err(tab.err(
@@ -177,8 +180,7 @@ impl GraspFile {
         let mut dofs = hand.default_dofs();
         if let Some(t) = tab.table_opt("dofs")? {
             let d = Tab { t, at: "dofs", path };
-            let closing: Vec<usize> =
-                hand.chains.iter().filter_map(|c| c.closing.as_ref().map(|x| x.dof)).collect();
+            let closing = hand.closing_dofs();
             let mut given: Vec<(usize, &str)> = Vec::new();
             for key in t.keys() {
                 let (name, unit) = split_unit(key);
@@ -198,7 +200,9 @@ impl GraspFile {
                 if let Some((_, first)) = given.iter().find(|(i, _)| *i == index) {
                     return Err(d.err(
                         key,
-                        format!("DOF `{name}` is already set by `{first}`; give it once"),
+                        format!(
+                            "DOF `{name}` is set twice, by `{first}` and `{key}`; give it once"
+                        ),
                     ));
                 }
                 given.push((index, key));
@@ -240,11 +244,11 @@ impl GraspFile {
             if let Some(v) = c.num_opt("merge_mm")? {
                 merge_distance = positive(&c, "merge_mm", v)? * 1e-3;
             }
-            if let Some(v) = c.num_opt("cone_edges")? {
-                if v.fract() != 0.0 || !(3.0..=MAX_CONE_EDGES as f64).contains(&v) {
+            if let Some(v) = c.whole_opt("cone_edges")? {
+                if !(3..=MAX_CONE_EDGES as u64).contains(&v) {
                     return Err(c.err(
                         "cone_edges",
-                        format!("expected a whole number from 3 to {MAX_CONE_EDGES}"),
+                        format!("expected a whole number from 3 to {MAX_CONE_EDGES}, found {v}"),
                     ));
                 }
                 cone_edges = v as usize;
@@ -333,11 +337,7 @@ fn read_optimise(o: &Tab, hand: &Hand) -> Result<OptimiseSection> {
                 Error::invalid(o.path, format!("{field}[{i}]"), "expected a string")
             })?;
             let pose = POSE_COORDINATES.contains(&name);
-            let closing = hand
-                .chains
-                .iter()
-                .filter_map(|c| c.closing.as_ref())
-                .any(|c| hand.dofs[c.dof].name == name);
+            let closing = hand.closing_dofs().iter().any(|&d| hand.dofs[d].name == name);
             if !pose && (hand.dof_index(name).is_none() || closing) {
                 return Err(Error::invalid(
                     o.path,
@@ -355,7 +355,7 @@ fn read_optimise(o: &Tab, hand: &Hand) -> Result<OptimiseSection> {
             s.variables.push(name.to_string());
         }
     }
-    // A local search's first steps: within a hand's reach (10 m) and one turn.
+    // A local search's first steps: within a hand's neighbourhood and one turn.
     let at_most = |key: &str, v: f64, max: f64, unit: &str| {
         if v > max {
             Err(o.err(
@@ -367,26 +367,24 @@ fn read_optimise(o: &Tab, hand: &Hand) -> Result<OptimiseSection> {
         }
     };
     if let Some(v) = o.num_opt("step_mm")? {
-        s.step_length = at_most("step_mm", positive(o, "step_mm", v)?, 1e4, "mm")? * 1e-3;
+        let max = MAX_LOCAL_REACH * 1e3;
+        s.step_length = at_most("step_mm", positive(o, "step_mm", v)?, max, "mm")? * 1e-3;
     }
     if let Some(v) = o.num_opt("step_deg")? {
         s.step_angle =
             at_most("step_deg", positive(o, "step_deg", v)?, 360.0, "degrees")?.to_radians();
     }
-    if let Some(v) = o.num_opt("max_evaluations")? {
-        if v.fract() != 0.0 || v < 1.0 {
-            return Err(o.err("max_evaluations", "expected a positive whole number"));
+    if let Some(v) = o.whole_opt("max_evaluations")? {
+        if v == 0 {
+            return Err(o.err("max_evaluations", "expected a positive whole number, found 0"));
         }
-        s.max_evaluations = v as usize;
+        s.max_evaluations = usize::try_from(v).unwrap_or(usize::MAX);
     }
     if let Some(v) = o.num_opt("tolerance")? {
         s.tolerance = positive(o, "tolerance", v)?;
     }
-    if let Some(v) = o.num_opt("seed")? {
-        if v.fract() != 0.0 || v < 0.0 {
-            return Err(o.err("seed", "expected a non-negative whole number"));
-        }
-        s.seed = v as u64;
+    if let Some(v) = o.whole_opt("seed")? {
+        s.seed = v;
     }
     Ok(s)
 }

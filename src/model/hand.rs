@@ -148,6 +148,11 @@ impl Chain {
 }
 
 impl Hand {
+    /// The closing DOFs (indices into `dofs`), one per chain that closes, in chain order.
+    pub fn closing_dofs(&self) -> Vec<usize> {
+        self.chains.iter().filter_map(|c| c.closing.map(|x| x.dof)).collect()
+    }
+
     /// Loads a hand file with the built-in material table.
     pub fn load(path: &Path) -> Result<Hand> {
         Hand::load_with(path, &MaterialTable::builtin())

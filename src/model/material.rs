@@ -17,7 +17,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::fields::{self, Tab};
-use crate::Result;
+use crate::{Error, Result};
 
 /// The name of the material that has μ = 0 against everything.
 pub const FRICTIONLESS: &str = "frictionless";
@@ -105,8 +105,9 @@ impl MaterialTable {
                 return Err(p.err("mu", format!("expected a friction coefficient ≥ 0, found {mu}")));
             }
             if given.contains(&key(a, b)) {
-                return Err(p.err(
-                    "b",
+                return Err(Error::invalid(
+                    p.path,
+                    p.at,
                     format!(
                         "the pair ({a}, {b}) is already set by an earlier [[pair]]; set it once"
                     ),

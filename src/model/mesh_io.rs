@@ -7,7 +7,7 @@ use std::path::Path;
 
 use nalgebra::Point3;
 
-use crate::model::fields::MAX_MAGNITUDE;
+use crate::model::fields::within_magnitude;
 use crate::{Error, Result};
 
 /// A triangle mesh as read from a file, in the file's units.
@@ -71,15 +71,8 @@ pub fn read_mesh(path: &Path) -> Result<RawMesh> {
                 format!("vertex {i} is not finite: ({}, {}, {})", p.x, p.y, p.z),
             ));
         }
-        if p.coords.amax() > MAX_MAGNITUDE {
-            return Err(Error::syntax(
-                path,
-                format!(
-                    "vertex {i} ({:e}, {:e}, {:e}) has a coordinate of magnitude above {MAX_MAGNITUDE:e}",
-                    p.x, p.y, p.z
-                ),
-            ));
-        }
+        within_magnitude(p.coords.amax())
+            .map_err(|m| Error::syntax(path, format!("vertex {i}: coordinates {m}")))?;
     }
     mesh.weld();
     Ok(mesh)

@@ -4,6 +4,7 @@
 
 use super::scene::{render_panels, Label, Part, Scene, Segment, View};
 use super::{draw_error, register_font, Picture, FONT_FAMILY};
+use crate::evaluate::best_grasp;
 use crate::model::grasp::POSE_COORDINATES;
 use crate::optimise::objective::{shown_unit, shown_value};
 use crate::{Error, Result};
@@ -54,6 +55,15 @@ impl GridTable {
             ));
         }
         let nc = cols.len() - TAIL.len();
+        if nc > 2 {
+            return Err(Error::syntax(
+                path,
+                format!("line 1: the grid varies {nc} coordinates; the surface needs 1 or 2"),
+            ));
+        }
+        if nc == 2 && cols[0] == cols[1] {
+            return Err(Error::syntax(path, format!("line 1: `{}` is given twice", cols[0])));
+        }
         if let Some(c) = cols[..nc].iter().find(|c| !POSE_COORDINATES.contains(c)) {
             return Err(Error::syntax(
                 path,
@@ -110,16 +120,9 @@ impl GridTable {
         GridTable::parse(&text, path)
     }
 
-    /// The best feasible row (largest ε, then largest v).
+    /// The best row, by the grid's own rule ([`best_grasp`]).
     pub fn best(&self) -> Option<usize> {
-        self.rows
-            .iter()
-            .enumerate()
-            .filter(|(_, r)| r.feasible)
-            .max_by(|(_, a), (_, b)| {
-                a.epsilon.total_cmp(&b.epsilon).then(a.volume.total_cmp(&b.volume))
-            })
-            .map(|(i, _)| i)
+        best_grasp(self.rows.iter().map(|r| (r.feasible && r.force_closure, r.epsilon, r.volume)))
     }
 }
 
