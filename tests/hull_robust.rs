@@ -515,3 +515,49 @@ fn hull_is_send_and_sync() {
     fn is<T: Send + Sync>() {}
     is::<Hull<6>>();
 }
+
+/// A hull past its facet budget stops at once with `TooManyFacets` (no joggled retries, which
+/// would be no smaller), and the quality falls back to the fast ε without v, saying so.
+#[test]
+fn facet_budget_stops_the_hull_and_quality_keeps_epsilon() {
+    use grasp_opt::quality::fast::boundary_distance;
+    use grasp_opt::quality::metrics::evaluate_wrenches_with;
+    use grasp_opt::quality::HullError;
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let contacts: Vec<PointContact> = (0..8)
+        .map(|_| {
+            // On a sphere of radius 5 cm, pushing inwards.
+            let u = Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            )
+            .normalize();
+            PointContact { position: Point3::from(u * 0.05), normal: -u, mu: 0.5, tangent: None }
+        })
+        .collect();
+    let set = ContactSet {
+        cone_edges: 16,
+        torque_origin: Point3::origin(),
+        torque_radius: 0.05,
+        contacts,
+    };
+    let w = primitive_wrenches(&set);
+    let full = Hull::new(&w).expect("within the default budget");
+    let small = HullOptions { max_facets: full.facets().len() / 2, ..HullOptions::default() };
+    assert_eq!(
+        Hull::with_options(&w, &small).unwrap_err(),
+        HullError::TooManyFacets { limit: small.max_facets }
+    );
+
+    let q = evaluate_wrenches_with(&w, &QualityOptions::default(), &small);
+    let fast = boundary_distance(&w);
+    assert!(fast.force_closure, "the set must grasp, so that ε is worth keeping");
+    assert_eq!(q.force_closure, fast.force_closure);
+    assert_eq!(q.signed_distance, fast.signed_distance);
+    assert_eq!(q.volume, 0.0);
+    assert!(q.reason.as_deref().is_some_and(|r| r.contains("v is not computed")), "{:?}", q.reason);
+    // Within the budget the same set gets the hull's v.
+    let q = evaluate_wrenches_with(&w, &QualityOptions::default(), &HullOptions::default());
+    assert!(q.volume > 0.0 && q.reason.is_none(), "{q:?}");
+}

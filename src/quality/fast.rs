@@ -972,15 +972,23 @@ pub fn evaluate(set: &crate::contact_set::ContactSet) -> super::Quality {
             &super::QualityOptions { compute_volume: false },
         );
     }
-    super::Quality {
-        force_closure: b.force_closure,
-        epsilon: if b.force_closure { b.signed_distance } else { 0.0 },
-        volume: 0.0,
-        signed_distance: b.signed_distance,
-        worst_wrench: b.worst_wrench.into(),
-        facets: 0,
-        wrenches: wrenches.len(),
-        reason: b.reason,
+    b.quality(wrenches.len())
+}
+
+impl BoundaryDistance {
+    /// This result as a [`super::Quality`] of `wrenches` primitive wrenches, without a hull
+    /// (`volume` and `facets` 0).
+    pub(crate) fn quality(self, wrenches: usize) -> super::Quality {
+        super::Quality {
+            force_closure: self.force_closure,
+            epsilon: if self.force_closure { self.signed_distance } else { 0.0 },
+            volume: 0.0,
+            signed_distance: self.signed_distance,
+            worst_wrench: self.worst_wrench.into(),
+            facets: 0,
+            wrenches,
+            reason: self.reason,
+        }
     }
 }
 

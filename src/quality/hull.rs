@@ -73,6 +73,13 @@ pub enum HullError {
     /// The dimension is outside 2..=8.
     #[error("unsupported hull dimension {0} (2 to 8 supported)")]
     Dimension(usize),
+    /// The hull would have more than `limit` facets ([`HullOptions::max_facets`]): the build
+    /// stops at once (a joggled retry would be no smaller).
+    #[error("the hull has more than {limit} facets")]
+    TooManyFacets {
+        /// The facet budget.
+        limit: usize,
+    },
     /// The construction failed even after joggling (should not happen; reported, not hidden).
     #[error("numerical failure: {0}")]
     Numerical(String),
@@ -96,7 +103,16 @@ pub struct HullOptions {
     /// Skip the plain attempt and start with the joggled ones (for testing the fallback).
     /// Default false.
     pub always_joggle: bool,
+    /// The most facets (working ones included) a construction may create before it stops with
+    /// [`HullError::TooManyFacets`]. Default [`DEFAULT_MAX_FACETS`].
+    pub max_facets: usize,
 }
+
+/// The default facet budget, counting every facet a construction creates: about 1 GB. A
+/// 20-contact set with 64-edge pyramids fits (1.3 million facets in its hull, 15 s); a 50-contact
+/// one (3.3 GB, 80 s without the budget) stops after about 15 s. The paper's grasps have about
+/// ten thousand.
+pub const DEFAULT_MAX_FACETS: usize = 8_000_000;
 
 impl Default for HullOptions {
     fn default() -> Self {
@@ -108,6 +124,7 @@ impl Default for HullOptions {
             joggle: 1e-10,
             allow_joggle: true,
             always_joggle: false,
+            max_facets: DEFAULT_MAX_FACETS,
         }
     }
 }
@@ -135,7 +152,6 @@ pub struct Hull<const D: usize> {
     attempts: usize,
 }
 
-const MAX_FACETS: usize = 20_000_000;
 const NONE: u32 = u32::MAX;
 
 /// Affine rank of a point set: the dimension of the smallest affine subspace that holds every
@@ -372,6 +388,19 @@ impl<const D: usize> WorkFacet<D> {
 /// A failed construction attempt (the reason is reported if every retry fails).
 struct Failure(String);
 
+/// Why a construction stopped: a numerical failure (a joggled retry may succeed), or the facet
+/// budget (no retry helps).
+enum Stop {
+    Failed(Failure),
+    TooManyFacets,
+}
+
+impl From<Failure> for Stop {
+    fn from(f: Failure) -> Stop {
+        Stop::Failed(f)
+    }
+}
+
 struct Built<const D: usize> {
     facets: Vec<WorkFacet<D>>,
     dropped: usize,
@@ -449,7 +478,7 @@ impl<const D: usize> Hull<D> {
                 let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x6a09e667 + attempt as u64);
                 pts.iter().map(|p| p.map(|c| c + amp * rng.random_range(-1.0..=1.0))).collect()
             };
-            match construct(&work, &simplex, opt.coplanar_tol * scale) {
+            match construct(&work, &simplex, opt.coplanar_tol * scale, opt.max_facets) {
                 Ok(built) => {
                     match finish(
                         points, &centroid, &index, &work, &pts, &simplex, built, opt, scale, joggle,
@@ -458,7 +487,10 @@ impl<const D: usize> Hull<D> {
                         Err(Failure(m)) => last = m,
                     }
                 }
-                Err(Failure(m)) => last = m,
+                Err(Stop::Failed(Failure(m))) => last = m,
+                Err(Stop::TooManyFacets) => {
+                    return Err(HullError::TooManyFacets { limit: opt.max_facets })
+                }
             }
         }
         Err(HullError::Numerical(last))
@@ -525,12 +557,14 @@ impl<const D: usize> Hull<D> {
     }
 }
 
-/// Quickhull on `pts` (already centered), starting from `simplex`.
+/// Quickhull on `pts` (already centered), starting from `simplex`, creating at most
+/// `max_facets` facets.
 fn construct<const D: usize>(
     pts: &[SVector<f64, D>],
     simplex: &[usize],
     eps: f64,
-) -> Result<Built<D>, Failure> {
+    max_facets: usize,
+) -> Result<Built<D>, Stop> {
     let interior =
         simplex.iter().fold(SVector::<f64, D>::zeros(), |a, &i| a + pts[i]) / (D + 1) as f64;
     let mut facets: Vec<WorkFacet<D>> = Vec::with_capacity(64);
@@ -582,7 +616,7 @@ fn construct<const D: usize>(
         }
         iterations += 1;
         if iterations > pts.len() + 1 {
-            return Err(Failure("too many insertions".into()));
+            return Err(Failure("too many insertions".into()).into());
         }
         let apex = facets[fu].furthest;
         let p = pts[apex as usize];
@@ -600,7 +634,7 @@ fn construct<const D: usize>(
             for i in 0..D {
                 let nb = facets[v as usize].nbr[i];
                 if nb == NONE {
-                    return Err(Failure("unlinked facet".into()));
+                    return Err(Failure("unlinked facet".into()).into());
                 }
                 let nbf = &mut facets[nb as usize];
                 if nbf.mark == vis_mark {
@@ -619,8 +653,8 @@ fn construct<const D: usize>(
         }
         // New facets: apex + each horizon ridge.
         let first_new = facets.len();
-        if first_new + horizon.len() > MAX_FACETS {
-            return Err(Failure("facet limit exceeded".into()));
+        if first_new + horizon.len() > max_facets {
+            return Err(Stop::TooManyFacets);
         }
         links.clear();
         for &(v, i, nb) in &horizon {
@@ -674,7 +708,7 @@ fn construct<const D: usize>(
             },
         );
         if !closed {
-            return Err(Failure("the horizon is not a closed manifold".into()));
+            return Err(Failure("the horizon is not a closed manifold".into()).into());
         }
         // Retire the visible facets and hand their outside points to the new facets.
         moved.clear();

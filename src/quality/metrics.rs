@@ -81,6 +81,17 @@ fn outside(wrenches: &[Vector6<f64>]) -> Option<(f64, Vector6<f64>)> {
 
 /// Measures a set of primitive wrenches (torques already divided by ρ).
 pub fn evaluate_wrenches(wrenches: &[Vector6<f64>], options: &QualityOptions) -> Quality {
+    evaluate_wrenches_with(wrenches, options, &HullOptions::default())
+}
+
+/// [`evaluate_wrenches`] with the hull's tolerances and facet budget `hull`. A set whose hull
+/// exceeds the budget gets ε, force closure and the worst wrench from the fast boundary search
+/// ([`super::fast`]) and no v, with the reason.
+pub fn evaluate_wrenches_with(
+    wrenches: &[Vector6<f64>],
+    options: &QualityOptions,
+    hull: &HullOptions,
+) -> Quality {
     let n = wrenches.len();
     if n == 0 {
         return not_closure(0, "no contacts".into(), 0.0, [0.0; 6]);
@@ -88,8 +99,7 @@ pub fn evaluate_wrenches(wrenches: &[Vector6<f64>], options: &QualityOptions) ->
     if wrenches.iter().any(|w| w.iter().any(|c| !c.is_finite())) {
         return not_closure(n, "a wrench is not finite".into(), 0.0, [0.0; 6]);
     }
-    let opt = HullOptions::default();
-    match Hull::<6>::with_options(wrenches, &opt) {
+    match Hull::<6>::with_options(wrenches, hull) {
         Ok(hull) => {
             let (fi, d) = hull.nearest_facet(&Vector6::zeros()).unwrap_or((0, 0.0));
             let volume = if options.compute_volume { hull.volume() } else { 0.0 };
@@ -145,6 +155,16 @@ pub fn evaluate_wrenches(wrenches: &[Vector6<f64>], options: &QualityOptions) ->
                     not_closure(n, reason, 0.0, arr(&u))
                 }
             }
+        }
+        Err(e @ HullError::TooManyFacets { .. }) => {
+            // Too big to build: ε, force closure and the worst wrench come from the fast
+            // boundary search, which needs no hull; v is not computed.
+            let fast = super::fast::boundary_distance(wrenches);
+            let why = fast.reason.clone();
+            let mut q = fast.quality(n);
+            let skipped = format!("{e}: v is not computed (fewer cone edges make it smaller)");
+            q.reason = Some(why.map_or(skipped.clone(), |w| format!("{w}; {skipped}")));
+            q
         }
         Err(e) => {
             let (sd, u) = outside(wrenches).unwrap_or((0.0, Vector6::zeros()));
