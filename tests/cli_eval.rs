@@ -53,6 +53,20 @@ fn start_json_has_the_report_fields() {
     assert!(s["optimum"]["epsilon"].as_f64() >= s["initial"]["epsilon"].as_f64());
 }
 
+/// `--out` writes the optimum so that `eval` of the file reproduces it: the same ε to 1e-12
+/// (its numbers are written in full; with 6 decimals the DLR on the sphere was off by 5e-9).
+#[test]
+fn the_written_optimum_evaluates_to_the_same_epsilon() {
+    let dir = tempfile::tempdir().expect("dir");
+    let out = dir.path().join("optimum.toml");
+    let args = ["--start", "starts/dlr-sphere.toml", "--max-evaluations", "50", "--json", "--out"];
+    let run = json(&grasp_opt(&[&args[..], &[out.to_str().expect("utf-8")]].concat()));
+    let again = json(&grasp_opt(&["eval", out.to_str().expect("utf-8"), "--json"]));
+    let (a, b) = (run["optimum"]["epsilon"].as_f64(), again["epsilon"].as_f64());
+    let (a, b) = (a.expect("run ε"), b.expect("eval ε"));
+    assert!(a > 0.0 && (a - b).abs() <= 1e-12, "run {a}, eval of the written file {b}");
+}
+
 /// Writes a grasp file next to the shipped hands and objects and evaluates it.
 fn eval_text(body: &str) -> Output {
     let dir = tempfile::tempdir_in(root().join("starts")).expect("temp dir");

@@ -348,7 +348,7 @@ pub fn run(args: &CompareArgs) -> Result<()> {
             );
         }
         println!(
-            "{} seeds per hand on {} ({}, ≤ {} evaluations each); wall time {:.2} s",
+            "{} seeds per hand on {} ({}, ≤ {} evaluations per seed, plus those that settle the seeds, all counted in `evaluations`); wall time {:.2} s",
             args.starts,
             args.object.display(),
             args.method,

@@ -60,7 +60,7 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
         Some(p) => Some(GraspFile::load(p)?),
         None => None,
     };
-    if let Some(p) = args.prefix.as_deref().filter(|p| p.contains(['/', '\\']) || *p == "..") {
+    if let Some(p) = args.prefix.as_deref().filter(|p| p.contains(['/', '\\'])) {
         return Err(Error::Usage(format!(
             "--prefix `{p}` names a path; it only prefixes the file names inside --out"
         )));

@@ -180,12 +180,15 @@ fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed
 }
 
 /// Writes `config` as a grasp file for `grasp`'s hand and object.
+///
+/// Numbers are written in full (Rust's shortest form that reads back as the same `f64`), so
+/// `eval` of the file reproduces the run's pose to the last bit of its millimetres and degrees.
 pub(crate) fn write_grasp(grasp: &GraspFile, config: &Configuration, out: &Path) -> Result<()> {
     let absolute = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
     let t = config.wrist.translation.vector * 1e3;
     let r = config.wrist.rotation.scaled_axis().map(f64::to_degrees);
     let mut text = format!(
-        "# Written by grasp-opt --start {} --out\nhand = {:?}\nobject = {:?}\nlength_unit = \"mm\"\n\n[wrist]\ntranslation = [{:.6}, {:.6}, {:.6}]\nrotate_deg = [[{:.6}, {:.6}, {:.6}]]\n\n[dofs]\n",
+        "# Written by grasp-opt --start {} --out\nhand = {:?}\nobject = {:?}\nlength_unit = \"mm\"\n\n[wrist]\ntranslation = [{}, {}, {}]\nrotate_deg = [[{}, {}, {}]]\n\n[dofs]\n",
         grasp.path.display(),
         absolute(&grasp.hand.path).display().to_string(),
         absolute(&grasp.object.path).display().to_string(),
@@ -198,10 +201,10 @@ pub(crate) fn write_grasp(grasp: &GraspFile, config: &Configuration, out: &Path)
         }
         match grasp.hand.dof_kind(i) {
             crate::model::JointKind::Revolute => {
-                text.push_str(&format!("{}_deg = {:.6}\n", d.name, v.to_degrees()))
+                text.push_str(&format!("{}_deg = {}\n", d.name, v.to_degrees()))
             }
             crate::model::JointKind::Prismatic => {
-                text.push_str(&format!("{}_mm = {:.6}\n", d.name, v * 1e3))
+                text.push_str(&format!("{}_mm = {}\n", d.name, v * 1e3))
             }
         }
     }

@@ -458,6 +458,8 @@ pub fn locate(
 
     let mut fingers = Vec::new();
     let mut traces = Vec::new();
+    // Per closing chain: (chain, closing DOF, the DOF's stop times its closing direction).
+    let mut stops = Vec::new();
     for (c, chain) in hand.chains.iter().enumerate() {
         let Some(closing) = &chain.closing else { continue };
         let old_traces: Vec<&Vec<StageTrace>> =
@@ -476,10 +478,11 @@ pub fn locate(
         if let Some(reason) = &outcome.1 {
             infeasible.get_or_insert_with(|| reason.clone());
         }
-        dofs[closing.dof] = outcome.2;
+        stops.push((c, closing.dof, context.direction * outcome.2));
         fingers.push(outcome.0);
         traces.push(chain_traces);
     }
+    hold_shared_dofs(hand, &stops, &mut dofs, &mut joints, &mut fingers);
 
     state.total_queries += clearance.queries;
     if infeasible.is_none() {
@@ -489,6 +492,40 @@ pub fn locate(
         state.history.push_front(Previous { static_margins, fingers: traces });
     }
     Located { dofs, joints, infeasible, fingers, queries: clearance.queries }
+}
+
+/// A closing DOF drives all its chains together: without breakaway it has one value, where the
+/// first of its chains stopped (the gripper's jaws, on one motor, stop when one touches; the
+/// other stays short of contact). Each chain was closed on its own (its search and warm-start
+/// traces are its own); this moves the later ones back to that value and sets the DOF. With
+/// breakaway each chain keeps its own stop, as a blocked link lets the rest close on.
+fn hold_shared_dofs(
+    hand: &Hand,
+    stops: &[(usize, usize, f64)],
+    dofs: &mut [f64],
+    joints: &mut [Vec<f64>],
+    fingers: &mut [FingerOutcome],
+) {
+    for (i, &(c, dof, own)) in stops.iter().enumerate() {
+        let direction =
+            if hand.chains[c].closing.is_some_and(|x| x.direction < 0.0) { -1.0 } else { 1.0 };
+        let held = if hand.dofs[dof].breakaway {
+            own
+        } else {
+            stops.iter().filter(|s| s.1 == dof).map(|s| s.2).fold(own, f64::min)
+        };
+        if held < own {
+            let value = direction * held;
+            for (joint, q) in hand.chains[c].joints.iter().zip(joints[c].iter_mut()) {
+                if joint.dof == dof && joint.ratio != 0.0 {
+                    *q = joint.ratio * value + joint.offset;
+                }
+            }
+            fingers[i].stopped_by.clear();
+            fingers[i].reached_limit = false;
+        }
+        dofs[dof] = direction * held;
+    }
 }
 
 /// This call's pose, and bounds on how far the palm and the static links can have moved since an

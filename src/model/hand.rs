@@ -520,6 +520,20 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
                 Some(Closing { dof, direction })
             }
         };
+        if let Some(mine) = closing {
+            let other = chains.iter().find(|o: &&Chain| {
+                o.closing.is_some_and(|x| x.dof == mine.dof && x.direction != mine.direction)
+            });
+            if let Some(other) = other {
+                return Err(c.err(
+                    "closing",
+                    format!(
+                        "chain `{}` closes this DOF in the other direction; chains that share a closing DOF close it the same way",
+                        other.name
+                    ),
+                ));
+            }
+        }
         chains.push(Chain { name: cname, base, joints, links, closing });
     }
 

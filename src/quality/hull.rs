@@ -108,7 +108,7 @@ pub struct HullOptions {
     pub max_facets: usize,
 }
 
-/// The default facet budget, counting every facet a construction creates: about 1 GB. A
+/// The default facet budget, counting every facet a construction creates: 1 to 1.2 GB. A
 /// 20-contact set with 64-edge pyramids fits (1.3 million facets in its hull, 15 s); a 50-contact
 /// one (3.3 GB, 80 s without the budget) stops after about 15 s. The paper's grasps have about
 /// ten thousand.
