@@ -273,3 +273,27 @@ fn broken_mesh_files_say_what_is_wrong() {
     let p = object("mesh");
     fails(&["info", p.to_str().unwrap()], &["no extension", ".obj, .stl or .off"]);
 }
+
+#[test]
+fn a_closing_dof_shared_by_chains_closes_them_all_the_same_way() {
+    let dir = tempfile::tempdir().unwrap();
+    let gripper = std::fs::read_to_string(root().join("hands/gripper.toml")).unwrap();
+    let closing = "closing = { dof = \"grip\", direction = \"+\" }";
+    assert_eq!(gripper.matches(closing).count(), 2);
+    let right = gripper.rfind(closing).unwrap();
+    let write = |name: &str, text: String| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let flipped = format!(
+        "{}closing = {{ dof = \"grip\", direction = \"-\" }}{}",
+        &gripper[..right],
+        &gripper[right + closing.len()..]
+    );
+    let p = write("flipped.toml", flipped);
+    fails(&["info", p.to_str().unwrap()], &["chains[1].closing", "`left jaw`", "the same way"]);
+    let unclosed = format!("{}{}", &gripper[..right], &gripper[right + closing.len()..]);
+    let p = write("unclosed.toml", unclosed);
+    fails(&["info", p.to_str().unwrap()], &["chains[1].joints", "`right slide`", "`grip`"]);
+}

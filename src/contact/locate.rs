@@ -494,11 +494,12 @@ pub fn locate(
     Located { dofs, joints, infeasible, fingers, queries: clearance.queries }
 }
 
-/// A closing DOF drives all its chains together: without breakaway it has one value, where the
-/// first of its chains stopped (the gripper's jaws, on one motor, stop when one touches; the
-/// other stays short of contact). Each chain was closed on its own (its search and warm-start
-/// traces are its own); this moves the later ones back to that value and sets the DOF. With
-/// breakaway each chain keeps its own stop, as a blocked link lets the rest close on.
+/// A closing DOF drives all its chains together. Without breakaway it has one value, where the
+/// first of its chains stopped: rigidly coupled jaws stop when one touches, and the other stays
+/// short of contact. Each chain was closed on its own (its search and warm-start traces are its
+/// own); this moves the later ones back to that value and sets the DOF. With breakaway (the
+/// shipped gripper's self-centring jaws) a blocked chain lets the others close on: each keeps
+/// its own stop, and the DOF reports the most closed one.
 fn hold_shared_dofs(
     hand: &Hand,
     stops: &[(usize, usize, f64)],
@@ -509,10 +510,12 @@ fn hold_shared_dofs(
     for (i, &(c, dof, own)) in stops.iter().enumerate() {
         let direction =
             if hand.chains[c].closing.is_some_and(|x| x.direction < 0.0) { -1.0 } else { 1.0 };
-        let held = if hand.dofs[dof].breakaway {
-            own
+        let shared = stops.iter().filter(|s| s.1 == dof).map(|s| s.2);
+        let (held, reported) = if hand.dofs[dof].breakaway {
+            (own, shared.fold(own, f64::max))
         } else {
-            stops.iter().filter(|s| s.1 == dof).map(|s| s.2).fold(own, f64::min)
+            let first = shared.fold(own, f64::min);
+            (first, first)
         };
         if held < own {
             let value = direction * held;
@@ -523,8 +526,9 @@ fn hold_shared_dofs(
             }
             fingers[i].stopped_by.clear();
             fingers[i].reached_limit = false;
+            fingers[i].unconverged = false;
         }
-        dofs[dof] = direction * held;
+        dofs[dof] = direction * reported;
     }
 }
 

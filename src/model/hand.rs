@@ -536,6 +536,24 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         }
         chains.push(Chain { name: cname, base, joints, links, closing });
     }
+    // A closing DOF moves only chains that close with it: the locator holds such a DOF's chains
+    // together, and a joint of another chain would be left where it opened.
+    for (ci, chain) in chains.iter().enumerate() {
+        for joint in &chain.joints {
+            let closer = chains.iter().find(|c| c.closing.is_some_and(|x| x.dof == joint.dof));
+            let mine = chain.closing.is_some_and(|x| x.dof == joint.dof);
+            if let (Some(closer), false) = (closer, mine) {
+                let dof = dof_names.iter().find(|(_, &i)| i == joint.dof).map_or("?", |(n, _)| n);
+                return Err(top.err(
+                    &format!("chains[{ci}].joints"),
+                    format!(
+                        "joint `{}` is driven by DOF `{dof}`, which closes chain `{}`; a closing DOF may drive only chains that close with it",
+                        joint.name, closer.name
+                    ),
+                ));
+            }
+        }
+    }
 
     let mut dofs = Vec::new();
     for (i, d) in dof_tabs.iter().enumerate() {

@@ -41,7 +41,8 @@ pub struct Quality {
     pub facets: usize,
     /// Number of primitive wrenches.
     pub wrenches: usize,
-    /// Why the grasp is not force closure (`None` when it is).
+    /// Why the grasp is not force closure, or what could not be computed (v past the hull's
+    /// facet budget); `None` for an ordinary force-closure result.
     pub reason: Option<String>,
 }
 
