@@ -4,7 +4,9 @@
 mod common;
 
 use common::wrench_sets::{grasp, random_kind_set, random_rotation, V6};
-use grasp_opt::quality::fast::{boundary_distance, max_support_queries, BoundaryDistance};
+use grasp_opt::quality::fast::{
+    boundary_distance, evaluate_wrenches, max_support_queries, BoundaryDistance,
+};
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -104,6 +106,10 @@ fn set_for(seed: u64, grasp_set: bool) -> Vec<V6> {
     }
 }
 
+// The invariances are of what the tool reports ([`evaluate_wrenches`]: the boundary search, or
+// the hull where EPA gives up). A bare `boundary_distance` that gives up returns only the top of
+// its bracket, which moves with the input: seed 100466, p = 0 gave 1.3259 against 1.3256
+// rotated, where ε is 0.1616 (kept in fast_properties.proptest-regressions).
 proptest! {
     #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
 
@@ -116,8 +122,8 @@ proptest! {
             let j = rng.random_range(0..=i);
             v.swap(i, j);
         }
-        let a = boundary_distance(&w).signed_distance;
-        let b = boundary_distance(&v).signed_distance;
+        let a = evaluate_wrenches(&w).signed_distance;
+        let b = evaluate_wrenches(&v).signed_distance;
         prop_assert!(close(a, b, scale(&w)), "{a:e} vs {b:e}");
     }
 
@@ -133,8 +139,8 @@ proptest! {
         let interior: V6 = w.iter().zip(&lam).map(|(x, l)| x * (l / total)).sum();
         let at = rng.random_range(0..=v.len());
         v.insert(at, interior);
-        let a = boundary_distance(&w).signed_distance;
-        let b = boundary_distance(&v).signed_distance;
+        let a = evaluate_wrenches(&w).signed_distance;
+        let b = evaluate_wrenches(&v).signed_distance;
         prop_assert!(close(a, b, scale(&w)), "{a:e} vs {b:e}");
     }
 
@@ -144,8 +150,8 @@ proptest! {
         let mut rng = ChaCha8Rng::seed_from_u64(p);
         let q = random_rotation(&mut rng);
         let v: Vec<V6> = w.iter().map(|x| q * x).collect();
-        let ra = boundary_distance(&w);
-        let rb = boundary_distance(&v);
+        let ra = evaluate_wrenches(&w);
+        let rb = evaluate_wrenches(&v);
         prop_assert!(close(ra.signed_distance, rb.signed_distance, scale(&w)),
             "{:e} vs {:e}", ra.signed_distance, rb.signed_distance);
         prop_assert_eq!(ra.force_closure, rb.force_closure);

@@ -964,11 +964,18 @@ pub fn evaluate(set: &crate::contact_set::ContactSet) -> super::Quality {
     if set.contacts.is_empty() {
         return super::evaluate(set, &super::QualityOptions { compute_volume: false });
     }
-    let wrenches = super::primitive_wrenches(set);
-    let b = boundary_distance(&wrenches);
+    evaluate_wrenches(&super::primitive_wrenches(set))
+}
+
+/// [`evaluate`] on primitive wrenches: the boundary search, or the full hull (without v) when
+/// EPA gives up. Its signed distance is what the tool reports, so it carries the invariances
+/// (rotations, permutations, interior points) that a bare [`boundary_distance`] loses when it
+/// stops with only a bracket.
+pub fn evaluate_wrenches(wrenches: &[V6]) -> super::Quality {
+    let b = boundary_distance(wrenches);
     if is_epa_failure(&b) {
         return super::evaluate_wrenches(
-            &wrenches,
+            wrenches,
             &super::QualityOptions { compute_volume: false },
         );
     }
