@@ -167,3 +167,25 @@ fn help_explains_info() {
     let s = String::from_utf8(o.stdout).unwrap();
     assert!(s.contains("--json") && s.contains("max radius") && s.contains("status 2"), "{s}");
 }
+
+#[test]
+fn a_small_object_shows_its_mass() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut obj = String::new();
+    for i in 0..8 {
+        let (x, y, z) = (i & 1, (i >> 1) & 1, (i >> 2) & 1);
+        obj.push_str(&format!("v {x} {y} {z}\n"));
+    }
+    for f in [[1, 3, 4, 2], [5, 6, 8, 7], [1, 2, 6, 5], [3, 7, 8, 4], [1, 5, 7, 3], [2, 4, 8, 6]] {
+        obj.push_str(&format!("f {} {} {} {}\n", f[0], f[1], f[2], f[3]));
+    }
+    std::fs::write(dir.path().join("cube.obj"), obj).unwrap();
+    let p = dir.path().join("cube.toml");
+    let text = "mesh = \"cube.obj\"\nlength_unit = \"mm\"\nmaterial = \"wood\"\ndensity = 1000\n";
+    std::fs::write(&p, text).unwrap();
+    let o = run(&["info", p.to_str().unwrap()]);
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // 1 mm³ of density 1000 kg/m³: 1e-6 kg, not "0.0000 kg".
+    assert!(s.contains("mass            1.0000e-6 kg"), "{s}");
+}

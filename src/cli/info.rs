@@ -285,7 +285,9 @@ pub fn object_text(o: &Object) -> String {
         if o.closed { "closed" } else { "NOT closed" }
     );
     let _ = writeln!(s, "  volume          {:.6e} m³", o.volume);
-    let _ = writeln!(s, "  mass            {:.4} kg", o.mass);
+    // Four decimals for everyday masses, four significant digits for small ones (a 1 mm cube).
+    let mass = if o.mass >= 0.01 { format!("{:.4}", o.mass) } else { format!("{:.4e}", o.mass) };
+    let _ = writeln!(s, "  mass            {mass} kg");
     let z = |x: f64| if x.abs() < 5e-6 { 0.0 } else { x }; // no "-0.00000"
     let _ = writeln!(s, "  centre of mass  ({:.5}, {:.5}, {:.5}) m", z(c.x), z(c.y), z(c.z));
     let _ = writeln!(s, "  max radius ρ    {:.5} m", o.max_radius);
