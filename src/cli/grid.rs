@@ -7,7 +7,7 @@ use crate::contact::locate::{Configuration, ContactSearch, LocatorState};
 use crate::evaluate::{best_grasp, evaluate};
 use crate::model::grasp::{GraspFile, MAX_LOCAL_REACH, POSE_COORDINATES};
 use crate::optimise::objective::GraspProblem;
-use crate::optimise::objective::{shown_unit, shown_value};
+use crate::optimise::objective::{is_rotation, shown_unit, shown_value};
 use crate::quality::QualityOptions;
 use crate::{Error, Result};
 use rayon::prelude::*;
@@ -106,8 +106,8 @@ pub fn grid_offsets(vary: &[String], step: f64, range: f64) -> Result<Vec<Vec<f6
         return Err(Error::Usage(format!("--range must be a non-negative number, found {range}")));
     }
     let (max_length, max_angle) = MAX_GRID_RANGE;
-    let rotation = vary.iter().any(|v| v.starts_with('r'));
-    let translation = vary.iter().any(|v| !v.starts_with('r'));
+    let rotation = vary.iter().any(|v| is_rotation(v));
+    let translation = vary.iter().any(|v| !is_rotation(v));
     if (translation && range > max_length) || (rotation && range > max_angle) {
         return Err(Error::Usage(format!(
             "the grid's half-width (--range, default 6 steps) is {}: at most {max_length} m \

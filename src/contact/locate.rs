@@ -458,7 +458,7 @@ pub fn locate(
 
     let mut fingers = Vec::new();
     let mut traces = Vec::new();
-    // Per closing chain: (chain, closing DOF, the DOF's stop times its closing direction).
+    // Per closing chain: (chain, closing DOF, closing direction ±1, the DOF's stop times it).
     let mut stops = Vec::new();
     for (c, chain) in hand.chains.iter().enumerate() {
         let Some(closing) = &chain.closing else { continue };
@@ -478,7 +478,7 @@ pub fn locate(
         if let Some(reason) = &outcome.1 {
             infeasible.get_or_insert_with(|| reason.clone());
         }
-        stops.push((c, closing.dof, context.direction * outcome.2));
+        stops.push((c, closing.dof, context.direction, context.direction * outcome.2));
         fingers.push(outcome.0);
         traces.push(chain_traces);
     }
@@ -502,15 +502,13 @@ pub fn locate(
 /// its own stop, and the DOF reports the most closed one.
 fn hold_shared_dofs(
     hand: &Hand,
-    stops: &[(usize, usize, f64)],
+    stops: &[(usize, usize, f64, f64)],
     dofs: &mut [f64],
     joints: &mut [Vec<f64>],
     fingers: &mut [FingerOutcome],
 ) {
-    for (i, &(c, dof, own)) in stops.iter().enumerate() {
-        let direction =
-            if hand.chains[c].closing.is_some_and(|x| x.direction < 0.0) { -1.0 } else { 1.0 };
-        let shared = stops.iter().filter(|s| s.1 == dof).map(|s| s.2);
+    for (i, &(c, dof, direction, own)) in stops.iter().enumerate() {
+        let shared = stops.iter().filter(|s| s.1 == dof).map(|s| s.3);
         let (held, reported) = if hand.dofs[dof].breakaway {
             (own, shared.fold(own, f64::max))
         } else {

@@ -520,13 +520,18 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
                 Some(Closing { dof, direction })
             }
         };
-        if let Some(mine) = closing {
-            let other = chains.iter().find(|o: &&Chain| {
+        chains.push(Chain { name: cname, base, joints, links, closing });
+    }
+    // The locator holds a closing DOF's chains together: the DOF moves only chains that close
+    // with it (a joint of another chain would be left where it opened), all in one direction.
+    for (ci, chain) in chains.iter().enumerate() {
+        if let Some(mine) = chain.closing {
+            let other = chains[..ci].iter().find(|o| {
                 o.closing.is_some_and(|x| x.dof == mine.dof && x.direction != mine.direction)
             });
             if let Some(other) = other {
-                return Err(c.err(
-                    "closing",
+                return Err(top.err(
+                    &format!("chains[{ci}].closing"),
                     format!(
                         "chain `{}` closes this DOF in the other direction; chains that share a closing DOF close it the same way",
                         other.name
@@ -534,11 +539,6 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
                 ));
             }
         }
-        chains.push(Chain { name: cname, base, joints, links, closing });
-    }
-    // A closing DOF moves only chains that close with it: the locator holds such a DOF's chains
-    // together, and a joint of another chain would be left where it opened.
-    for (ci, chain) in chains.iter().enumerate() {
         for joint in &chain.joints {
             let closer = chains.iter().find(|c| c.closing.is_some_and(|x| x.dof == joint.dof));
             let mine = chain.closing.is_some_and(|x| x.dof == joint.dof);

@@ -188,10 +188,15 @@ impl GraspProblem<'_> {
     }
 }
 
+/// Whether the pose coordinate `name` is a rotation (`rx`, `ry`, `rz`), not a translation.
+pub fn is_rotation(name: &str) -> bool {
+    name.starts_with('r')
+}
+
 /// A variable's value for people: mm for translations (`x`, `y`, `z`), degrees for rotations
 /// (`rx`, `ry`, `rz`).
 pub fn shown_value(name: &str, v: f64) -> f64 {
-    if name.starts_with('r') {
+    if is_rotation(name) {
         v.to_degrees()
     } else {
         v * 1e3
@@ -200,7 +205,7 @@ pub fn shown_value(name: &str, v: f64) -> f64 {
 
 /// The unit of [`shown_value`].
 pub fn shown_unit(name: &str) -> &'static str {
-    if name.starts_with('r') {
+    if is_rotation(name) {
         "deg"
     } else {
         "mm"

@@ -160,11 +160,12 @@ pub fn evaluate_wrenches_with(
         Err(e @ HullError::TooManyFacets { .. }) => {
             // Too big to build: ε, force closure and the worst wrench come from the fast
             // boundary search, which needs no hull; v is not computed.
-            let fast = super::fast::boundary_distance(wrenches);
-            let why = fast.reason.clone();
-            let mut q = fast.quality(n);
+            let mut q = super::fast::boundary_distance(wrenches).quality(n);
             let skipped = format!("{e}: v is not computed (fewer cone edges make it smaller)");
-            q.reason = Some(why.map_or(skipped.clone(), |w| format!("{w}; {skipped}")));
+            q.reason = Some(match q.reason.take() {
+                Some(why) => format!("{why}; {skipped}"),
+                None => skipped,
+            });
             q
         }
         Err(e) => {
