@@ -236,18 +236,21 @@ fn patch_corners(points: &[Point3<f64>], normal: &Vector3<f64>, merge: f64) -> V
 
 /// Indices of the convex hull corners of 2-D points (Andrew's monotone chain), counter-clockwise.
 /// Collinear points give the two extremes.
+///
+/// The chain pops only strict right turns and non-turns in floating point, so rounding in the
+/// sort order (points on an edge parallel to an axis differ in x by 1e-17) cannot drop a corner;
+/// corners within 1e-6 of the points' extent from the line through their neighbours, and between
+/// them, are removed afterwards.
 fn hull_2d(points: &[(f64, f64)]) -> Vec<usize> {
     let mut order: Vec<usize> = (0..points.len()).collect();
     order.sort_by(|&a, &b| {
         points[a].0.total_cmp(&points[b].0).then(points[a].1.total_cmp(&points[b].1))
     });
-    let scale =
-        points.iter().map(|p| p.0.abs().max(p.1.abs())).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    let sub = |a: usize, b: usize| (points[b].0 - points[a].0, points[b].1 - points[a].1);
     let cross = |o: usize, a: usize, b: usize| {
-        let (o, a, b) = (points[o], points[a], points[b]);
-        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+        let (a, b) = (sub(o, a), sub(o, b));
+        a.0 * b.1 - a.1 * b.0
     };
-    let tolerance = 1e-6 * scale * scale;
     let mut hull: Vec<usize> = Vec::new();
     for pass in 0..2 {
         let start = hull.len();
@@ -255,13 +258,31 @@ fn hull_2d(points: &[(f64, f64)]) -> Vec<usize> {
             if pass == 0 { order.clone() } else { order.iter().rev().copied().collect() };
         for i in sequence {
             while hull.len() >= start + 2
-                && cross(hull[hull.len() - 2], hull[hull.len() - 1], i) <= tolerance
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], i) <= 0.0
             {
                 hull.pop();
             }
             hull.push(i);
         }
         hull.pop();
+    }
+    let scale =
+        points.iter().map(|p| p.0.abs().max(p.1.abs())).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    let tolerance = 1e-6 * scale;
+    // Drop a corner that lies on the segment between its neighbours, within the tolerance.
+    let mut k = 0;
+    while hull.len() > 2 && k < hull.len() {
+        let n = hull.len();
+        let (a, b, c) = (hull[(k + n - 1) % n], hull[k], hull[(k + 1) % n]);
+        let (ab, bc, ac) = (sub(a, b), sub(b, c), sub(a, c));
+        let length = (ac.0 * ac.0 + ac.1 * ac.1).sqrt();
+        let between = ab.0 * bc.0 + ab.1 * bc.1 > 0.0;
+        if between && cross(a, b, c).abs() <= tolerance * length {
+            hull.remove(k);
+            k = k.saturating_sub(1);
+        } else {
+            k += 1;
+        }
     }
     hull
 }
@@ -302,5 +323,63 @@ mod tests {
         let mut ends = hull_2d(&line);
         ends.sort();
         assert_eq!(ends, vec![0, 1]);
+    }
+
+    #[test]
+    fn hull_2d_keeps_corners_when_rounding_reorders_points_on_an_edge() {
+        // The gripper pad's patch (m): the edge x = 0 carries a point whose x is 1e-17 below
+        // the corners', so it sorts first; a tolerant chain then dropped the corner (0, 0).
+        let points = [(-1e-17, 0.030), (0.0, 0.0), (0.0, 0.055), (0.020, 0.0), (0.020, 0.055)];
+        let mut hull = hull_2d(&points);
+        hull.sort();
+        assert_eq!(hull, vec![1, 2, 3, 4]);
+    }
+
+    proptest::proptest! {
+        /// Every point lies in the hull (within the tolerance) and the hull's corners turn left.
+        #[test]
+        fn hull_2d_contains_every_point_and_turns_left(
+            points in proptest::collection::vec((-1.0..1.0f64, -1.0..1.0f64), 3..12),
+        ) {
+            let hull = hull_2d(&points);
+            let n = hull.len();
+            let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+                (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+            };
+            for k in 0..n {
+                let (a, b) = (points[hull[k]], points[hull[(k + 1) % n]]);
+                if n >= 3 {
+                    let c = points[hull[(k + 2) % n]];
+                    proptest::prop_assert!(cross(a, b, c) > 0.0, "no left turn at {b:?}: {hull:?}");
+                }
+                for p in &points {
+                    proptest::prop_assert!(cross(a, b, *p) >= -1e-6, "{p:?} outside {hull:?}");
+                }
+            }
+        }
+
+        /// Points inside a square and on its edges (shifted by rounding-sized amounts, in any
+        /// order) give exactly the square's four corners.
+        #[test]
+        fn hull_2d_of_a_square_is_its_corners(
+            inside in proptest::collection::vec((0.01..0.99f64, 0.01..0.99f64), 0..6),
+            on_edges in proptest::collection::vec((0usize..4, 0.0..1.0f64, -1e-15..1e-15f64), 0..8),
+            rotation in 0usize..20,
+        ) {
+            let square = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
+            let mut points: Vec<(f64, f64)> = square.to_vec();
+            points.extend(inside);
+            for &(edge, t, noise) in &on_edges {
+                let (a, b) = (square[edge], square[(edge + 1) % 4]);
+                points.push((a.0 + t * (b.0 - a.0) + noise, a.1 + t * (b.1 - a.1) - noise));
+            }
+            let shift = rotation % points.len();
+            points.rotate_left(shift);
+            let mut corners: Vec<(f64, f64)> = hull_2d(&points).iter().map(|&i| points[i]).collect();
+            corners.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+            let mut expected = square.to_vec();
+            expected.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+            proptest::prop_assert_eq!(corners, expected);
+        }
     }
 }
