@@ -17,14 +17,19 @@ use grasp_opt::quality::QualityOptions;
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 use std::path::Path;
 
-fn eval(name: &str, turn_deg: f64) -> Evaluation {
+/// Evaluates a start's seed with the wrist turned by `turn_deg` about `axis` (world frame).
+fn eval_turned(name: &str, axis: Vector3<f64>, turn_deg: f64) -> Evaluation {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts").join(name);
     let grasp = GraspFile::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
     let mut config = grasp.config.clone();
-    let turn = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), turn_deg.to_radians());
+    let turn = UnitQuaternion::from_scaled_axis(axis.normalize() * turn_deg.to_radians());
     config.wrist.rotation = turn * config.wrist.rotation;
     let mut state = LocatorState::default();
     evaluate(&grasp, &config, ContactSearch::Cold, &QualityOptions::default(), &mut state)
+}
+
+fn eval(name: &str) -> Evaluation {
+    eval_turned(name, Vector3::x(), 0.0)
 }
 
 /// The kind and corners (mm) of `link`'s patch.
@@ -44,7 +49,7 @@ fn assert_corners(actual: &[Point3<f64>], expected: &[[f64; 3]]) {
 
 #[test]
 fn gripper_pads_on_the_box_touch_over_their_whole_rectangle() {
-    let e = eval("gripper-box.toml", 0.0);
+    let e = eval("gripper-box.toml");
     for (link, x) in [("left pad", -30.0), ("right pad", 30.0)] {
         let (kind, corners) = corners_mm(&e, link);
         assert_eq!(kind, ContactKind::Plane, "{link}");
@@ -55,7 +60,7 @@ fn gripper_pads_on_the_box_touch_over_their_whole_rectangle() {
 
 #[test]
 fn gripper_pads_on_the_can_touch_along_the_can_height_they_cover() {
-    let e = eval("gripper-can.toml", 0.0);
+    let e = eval("gripper-can.toml");
     for (link, x) in [("left pad", -33.0), ("right pad", 33.0)] {
         let (kind, corners) = corners_mm(&e, link);
         assert_eq!(kind, ContactKind::Line, "{link}");
@@ -63,13 +68,36 @@ fn gripper_pads_on_the_can_touch_along_the_can_height_they_cover() {
     }
 }
 
+/// Every start's seed: ε and v change by at most 1e-5 (relative for v) when the wrist turns by
+/// 1e-7° about any world axis. The turn itself moves the contacts by about 2e-10 m, but a finger
+/// may stop one step of the locator's grid (2⁻²⁰ rad) earlier or later, about 1e-7 m of contact
+/// motion on a 0.1 m finger, which moves ε by about 1e-6; a dropped patch corner moved v by 7 %.
 #[test]
 fn a_tiny_turn_of_the_wrist_changes_the_quality_only_slightly() {
-    for name in ["gripper-box.toml", "gripper-can.toml", "barrett-box.toml"] {
-        let (still, turned) = (eval(name, 0.0), eval(name, 1e-7));
-        let (a, b) = (&still.quality, &turned.quality);
-        assert!((a.epsilon - b.epsilon).abs() < 1e-6, "{name}: ε {} vs {}", a.epsilon, b.epsilon);
-        let dv = (a.volume - b.volume).abs() / a.volume;
-        assert!(dv < 1e-6, "{name}: v {} vs {} turned by 1e-7°", a.volume, b.volume);
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    for name in &names {
+        let still = eval(name);
+        for axis in [Vector3::x(), Vector3::y(), Vector3::z()] {
+            let turned = eval_turned(name, axis, 1e-7);
+            let (a, b) = (&still.quality, &turned.quality);
+            assert!(
+                (a.epsilon - b.epsilon).abs() < 1e-5,
+                "{name}: ε {} vs {}",
+                a.epsilon,
+                b.epsilon
+            );
+            let dv = (a.volume - b.volume).abs();
+            assert!(
+                dv <= 1e-5 * a.volume.max(b.volume),
+                "{name}: v {} vs {} turned by 1e-7° about {axis:?}",
+                a.volume,
+                b.volume
+            );
+        }
     }
 }
