@@ -112,6 +112,10 @@ pub struct Clearance<'a> {
     misses: Vec<(usize, u32)>,
 }
 
+/// A link that overlaps the object's surface by at most this (m) only touches it: rounding in a
+/// pose built to put a face exactly on a face.
+pub const TOUCH_DEPTH: f64 = 1e-9;
+
 /// A piece the hull failed to certify tries it again every this many queries.
 const HULL_RETRY: u32 = 8;
 
@@ -181,6 +185,26 @@ impl<'a> Clearance<'a> {
             best = best.min(d);
         }
         best
+    }
+
+    /// Whether `link` at `pose`, at separation `separation` (from [`Clearance::of_link`]),
+    /// penetrates the object: it lies inside the closed object, or a piece overlaps the surface
+    /// by more than [`TOUCH_DEPTH`]. A link that only touches the surface (a palm put exactly on
+    /// a face, separation 0) does not penetrate.
+    pub fn penetrates(&self, link: &Link, pose: &Isometry3<f64>, separation: f64) -> bool {
+        self.link_inside(link, pose)
+            || (separation <= 0.0
+                && link.pieces.iter().any(|piece| {
+                    let contact = query::contact(
+                        &(pose * piece.local),
+                        &piece.shape,
+                        &Isometry3::identity(),
+                        &self.object.mesh,
+                        0.0,
+                    );
+                    // No answer from parry counts as an overlap, as the distance 0 says.
+                    contact.map_or(true, |c| c.is_some_and(|c| c.dist < -TOUCH_DEPTH))
+                }))
     }
 
     /// Whether `link` at `pose` lies (partly) inside the closed object without touching its surface.

@@ -444,7 +444,7 @@ pub fn locate(
             Some(s) => s,
             None => {
                 let d = clearance.of_link(link, &pose);
-                if infeasible.is_none() && (d <= 0.0 || clearance.link_inside(link, &pose)) {
+                if infeasible.is_none() && clearance.penetrates(link, &pose, d) {
                     infeasible = Some(format!(
                         "link `{}` penetrates the object in the open configuration",
                         link.name
@@ -1112,7 +1112,7 @@ impl StageSearch<'_, '_> {
             if check_open && first {
                 let chain = self.finger.chain;
                 let penetrating = self.links.iter().zip(margins.iter()).find(|(&k, m)| {
-                    **m + threshold <= 0.0 || clearance.link_inside(&chain.links[k], &poses[k])
+                    clearance.penetrates(&chain.links[k], &poses[k], **m + threshold)
                 });
                 if let Some((&k, _)) = penetrating {
                     return Coarse::Done(self.finish(u, None, false, Some(k), None));

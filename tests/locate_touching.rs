@@ -1,0 +1,76 @@
+//! A palm put exactly on a face touches it: the pose is feasible and the palm is a plane contact.
+//! Pushed 1 µm into the face, the pose is infeasible. The box is 60 × 40 × 100 mm about the
+//! origin; each hand's palm face is its frame's z = 0 plane (approach +z): the Barrett's 89 × 89
+//! mm palm on the top, the gripper's 120 × 30 mm palm (jaws open at ±45 mm, clear of the box)
+//! on the top and on a 60 × 100 mm side.
+
+use grasp_opt::contact::analyse::ContactKind;
+use grasp_opt::contact::locate::{ContactSearch, LocatorState};
+use grasp_opt::evaluate::{evaluate, Evaluation};
+use grasp_opt::model::grasp::GraspFile;
+use grasp_opt::quality::QualityOptions;
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use std::path::Path;
+
+/// The start file's hand on the box with the palm frame at `wrist`.
+fn eval_at(start: &str, wrist: Isometry3<f64>) -> Evaluation {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts").join(start);
+    let grasp = GraspFile::load(&path).expect("start file");
+    let mut config = grasp.config.clone();
+    config.wrist = wrist;
+    let mut state = LocatorState::default();
+    evaluate(&grasp, &config, ContactSearch::Warm, &QualityOptions::default(), &mut state)
+}
+
+/// A face of the box: the palm frame's rotation that points the approach into it, the approach,
+/// and the face's distance from the origin (m).
+type Face = (UnitQuaternion<f64>, Vector3<f64>, f64);
+
+/// Start files and the box faces their palm goes on: the top (z = 50 mm), a side (y = 20 mm).
+fn cases() -> Vec<(&'static str, Face)> {
+    let about_x = |deg: f64| UnitQuaternion::from_scaled_axis(Vector3::x() * deg.to_radians());
+    let top = (about_x(180.0), -Vector3::z(), 0.05);
+    let side = (about_x(90.0), -Vector3::y(), 0.02);
+    vec![("barrett-box.toml", top), ("gripper-box.toml", top), ("gripper-box.toml", side)]
+}
+
+/// The palm frame on a face (see [`faces`]), `depth` (m) into it, turned by `yaw_deg` about the
+/// face's normal.
+fn palm_on_face(
+    face: (UnitQuaternion<f64>, Vector3<f64>, f64),
+    depth: f64,
+    yaw_deg: f64,
+) -> Isometry3<f64> {
+    let (rotation, approach, offset) = face;
+    let yaw = UnitQuaternion::from_scaled_axis(approach * yaw_deg.to_radians());
+    Isometry3::from_parts((-approach * (offset - depth)).into(), yaw * rotation)
+}
+
+fn palm_patch(e: &Evaluation) -> Option<(ContactKind, usize)> {
+    e.analysis.contacts.iter().find(|c| c.link == "palm").map(|c| (c.kind, c.points.len()))
+}
+
+#[test]
+fn a_palm_exactly_on_a_face_touches_it() {
+    // The top (z = 50 mm) and a side (y = 20 mm), each at several turns about the face normal.
+    for (start, face) in cases() {
+        // Turns that keep the gripper's open jaws clear of the box.
+        for yaw_deg in [0.0, 1.0, 3.0, 180.0] {
+            let e = eval_at(start, palm_on_face(face, 0.0, yaw_deg));
+            let at = format!("{start}, approach {:?}, turned {yaw_deg}°", face.1);
+            assert!(e.located.infeasible.is_none(), "{at}: {:?}", e.located.infeasible);
+            let (kind, corners) = palm_patch(&e).unwrap_or_else(|| panic!("{at}: no palm contact"));
+            assert_eq!(kind, ContactKind::Plane, "{at}");
+            assert!(corners >= 4, "{at}: {corners} corners");
+        }
+    }
+}
+
+#[test]
+fn a_palm_a_micrometre_inside_a_face_penetrates() {
+    for (start, face) in cases() {
+        let e = eval_at(start, palm_on_face(face, 1e-6, 1.0));
+        let reason = e.located.infeasible.unwrap_or_default();
+        assert!(reason.contains("`palm` penetrates"), "{start}, {:?}: {reason:?}", face.1);
+    }
+}
