@@ -72,6 +72,7 @@ pub fn evaluate(
                 &located.joints,
                 &grasp.materials,
                 &AnalyseOptions {
+                    threshold: grasp.threshold,
                     prediction: grasp.threshold * (1.0 + PREDICTION_SLACK) + options.tolerance,
                     merge_distance: grasp.merge_distance,
                 },

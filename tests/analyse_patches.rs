@@ -101,3 +101,56 @@ fn a_tiny_turn_of_the_wrist_changes_the_quality_only_slightly() {
         }
     }
 }
+
+/// A start's seed with the wrist translated by `dt` (m) and turned by `dr` (a scaled axis,
+/// applied before the seed's rotation).
+fn eval_moved(name: &str, dt: [f64; 3], dr: [f64; 3]) -> Evaluation {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts").join(name);
+    let grasp = GraspFile::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let mut config = grasp.config.clone();
+    config.wrist.translation.vector += Vector3::from(dt);
+    config.wrist.rotation =
+        UnitQuaternion::from_scaled_axis(Vector3::from(dr)) * config.wrist.rotation;
+    let mut state = LocatorState::default();
+    evaluate(&grasp, &config, ContactSearch::Cold, &QualityOptions::default(), &mut state)
+}
+
+/// Poses 1e-9 m or 1e-7 m apart whose quality once jumped (found by a probe of
+/// 26 000 tiny perturbations around every start): each pair now gives nearly the same ε and v.
+/// - The Barrett on the can: parry repeats a manifold's closest point a varying number of times,
+///   and the patch normal was a mean over points (Δε −1.1e-3); now one vote per manifold.
+/// - The DLR on the can: the 1 mm merge kept the first point in the mesh's triangle order, a
+///   point just inside the prediction instead of the touching one 0.39 mm away (Δε −2.5 %); now
+///   the closest point is kept, and a facet that enters at the prediction starts with no weight
+///   in the patch normal.
+#[test]
+fn poses_a_hair_apart_give_nearly_the_same_quality() {
+    let can_dt = [-0.0002195642152942405, -0.0006422621595737003, 0.0017545686889769232];
+    let can_dr = [0.003035660838482104, 0.01149204012727692, 0.0008777892730705989];
+    let shift = Vector3::new(0.99282, 0.11914, 0.01075).normalize() * 1e-9;
+    let shifted = [can_dt[0] + shift.x, can_dt[1] + shift.y, can_dt[2] + shift.z];
+    let dlr_dr = [-0.016055395719493954, 0.005466720079251935, -0.0006121450831453654];
+    let dlr_dt = |x: f64| [x, 8.184704425355429e-05, -0.00018550522628087311];
+    let pairs = [
+        ("barrett-can.toml", (can_dt, can_dr), (shifted, can_dr)),
+        (
+            "dlr-can.toml",
+            (dlr_dt(0.0008775625617692552), dlr_dr),
+            (dlr_dt(0.0008776625617692552), dlr_dr),
+        ),
+    ];
+    for (name, (dt_a, dr_a), (dt_b, dr_b)) in pairs {
+        let (a, b) = (eval_moved(name, dt_a, dr_a), eval_moved(name, dt_b, dr_b));
+        let (qa, qb) = (&a.quality, &b.quality);
+        eprintln!("{name}: ε {} / {}, v {} / {}", qa.epsilon, qb.epsilon, qa.volume, qb.volume);
+        assert_eq!(qa.force_closure, qb.force_closure, "{name}: force closure changed");
+        assert!(
+            (qa.epsilon - qb.epsilon).abs() < 1e-5,
+            "{name}: ε {} vs {}",
+            qa.epsilon,
+            qb.epsilon
+        );
+        let dv = (qa.volume - qb.volume).abs();
+        assert!(dv <= 1e-4 * qa.volume.max(qb.volume), "{name}: v {} vs {}", qa.volume, qb.volume);
+    }
+}

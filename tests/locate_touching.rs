@@ -1,4 +1,5 @@
-//! A palm put exactly on a face touches it: the pose is feasible and the palm is a plane contact.
+//! A palm put exactly on a face touches it: the pose is feasible and the palm is one plane
+//! contact with the face's normal.
 //! Pushed 1 µm into the face, the pose is infeasible. The box is 60 × 40 × 100 mm about the
 //! origin; each hand's palm face is its frame's z = 0 plane (approach +z): the Barrett's 89 × 89
 //! mm palm on the top, the gripper's 120 × 30 mm palm (jaws open at ±45 mm, clear of the box)
@@ -46,10 +47,6 @@ fn palm_on_face(
     Isometry3::from_parts((-approach * (offset - depth)).into(), yaw * rotation)
 }
 
-fn palm_patch(e: &Evaluation) -> Option<(ContactKind, usize)> {
-    e.analysis.contacts.iter().find(|c| c.link == "palm").map(|c| (c.kind, c.points.len()))
-}
-
 #[test]
 fn a_palm_exactly_on_a_face_touches_it() {
     // The top (z = 50 mm) and a side (y = 20 mm), each at several turns about the face normal.
@@ -59,9 +56,13 @@ fn a_palm_exactly_on_a_face_touches_it() {
             let e = eval_at(start, palm_on_face(face, 0.0, yaw_deg));
             let at = format!("{start}, approach {:?}, turned {yaw_deg}°", face.1);
             assert!(e.located.infeasible.is_none(), "{at}: {:?}", e.located.infeasible);
-            let (kind, corners) = palm_patch(&e).unwrap_or_else(|| panic!("{at}: no palm contact"));
-            assert_eq!(kind, ContactKind::Plane, "{at}");
-            assert!(corners >= 4, "{at}: {corners} corners");
+            let palm: Vec<_> = e.analysis.contacts.iter().filter(|c| c.link == "palm").collect();
+            assert_eq!(palm.len(), 1, "{at}: palm patches {palm:?}");
+            assert_eq!(palm[0].kind, ContactKind::Plane, "{at}");
+            assert!(palm[0].points.len() >= 4, "{at}: corners {:?}", palm[0].points);
+            // The face's normal, into the box: the approach.
+            let off = (palm[0].normal - face.1).norm();
+            assert!(off < 1e-9, "{at}: normal {:?}", palm[0].normal);
         }
     }
 }

@@ -13,6 +13,7 @@
 //! convex hull. A group of one point is a point contact, two a line contact, more a plane contact.
 //! Normals point into the object: the direction the link pushes.
 
+use super::clearance::TOUCH_DEPTH;
 use crate::contact_set::{ContactSet, PointContact, DEFAULT_CONE_EDGES};
 use crate::kinematics;
 use crate::model::{Hand, Link, MaterialTable, Object};
@@ -20,7 +21,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::bounding_volume::BoundingVolume;
 use parry3d_f64::query::details::NormalConstraints;
 use parry3d_f64::query::{ContactManifold, DefaultQueryDispatcher, PersistentQueryDispatcher};
-use parry3d_f64::shape::Shape;
+use parry3d_f64::shape::{ConvexPolyhedron, Shape};
 
 /// Normals within this cosine belong to one contact patch.
 pub const SAME_NORMAL_COS: f64 = 0.999;
@@ -59,7 +60,9 @@ pub struct LinkContact {
 /// Settings of the contact analysis.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AnalyseOptions {
-    /// Points farther apart than this are separate contacts (m).
+    /// The contact threshold (m): a point at most this far from the link touches it.
+    pub threshold: f64,
+    /// Points up to this far from the link (m, at least `threshold`) belong to a patch.
     pub prediction: f64,
     /// Points closer than this are merged (m).
     pub merge_distance: f64,
@@ -91,13 +94,13 @@ pub fn analyse(
         }),
     );
     for (chain, link, pose) in links {
-        let (points, discarded) = link_points(link, &pose, object, options.prediction);
+        let (manifolds, discarded) = link_manifolds(link, &pose, object, options.prediction);
         analysis.discarded += discarded;
         // Friction: the loaders check every link–object pair against the table (`GraspFile::load`;
         // the built-in table, which `compare` uses, has every pair), so this is found.
         let mu = materials.mu(&link.material, &object.material).unwrap_or(0.0);
-        for (normal, group) in group_by_normal(points) {
-            let corners = patch_corners(&group, &normal, options.merge_distance);
+        for (normal, group) in group_by_normal(manifolds, options) {
+            let corners = patch_corners(group, &normal, options.merge_distance);
             let kind = match corners.len() {
                 1 => ContactKind::Point,
                 2 => ContactKind::Line,
@@ -116,67 +119,84 @@ pub fn analyse(
     analysis
 }
 
-/// A contact point on the object (object frame) and the normal of its patch.
-type NormalPoint = (Point3<f64>, Vector3<f64>);
+/// A contact point on the object (object frame) and its separation from the link (m).
+type SeparatedPoint = (Point3<f64>, f64);
 
-/// The contact points (object frame) and their normals between `link` at `pose` and the object
-/// within `prediction`, and the number of unstable points discarded.
+/// The contact points of a link piece against one object triangle, within the prediction.
+struct Manifold {
+    /// Unit normal into the object.
+    normal: Vector3<f64>,
+    /// The points, each with its separation.
+    points: Vec<SeparatedPoint>,
+}
+
+impl Manifold {
+    /// The smallest separation of its points.
+    fn closest(&self) -> f64 {
+        self.points.iter().map(|p| p.1).fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// The contact manifolds (object frame) between `link` at `pose` and the object within
+/// `prediction`, one per link piece and object triangle, and the number of unstable points
+/// discarded.
 ///
-/// This is parry's triangle-mesh contact manifold (`contact_manifolds` of a convex piece against
-/// the mesh: one convex–convex manifold per mesh triangle near the piece, in the order of the
-/// mesh's BVH), with a tighter choice of triangles. Parry takes every triangle whose box meets
-/// the piece's box grown by the prediction and a 10 % margin, and most of them end up empty;
-/// here a triangle is taken only when its box comes within twice the prediction of the piece's.
-/// A triangle whose box stays farther is farther than the prediction from the piece, so its
-/// manifold holds no point (GJK finds no closest points within the prediction). The BVH visits
-/// its leaves in one fixed order, so the manifolds kept, and their points, come in the order
-/// parry's own call gives them: the result is the same, point for point.
-fn link_points(
+/// Each is parry's convex–convex manifold of the piece against the triangle (what parry's
+/// triangle-mesh manifold holds, one per triangle near the piece, in the order of the mesh's
+/// BVH), with a tighter choice of triangles: parry takes every triangle whose box meets the
+/// piece's box grown by the prediction and a 10 % margin, and most of them end up empty; here a
+/// triangle is taken only when its box comes within twice the prediction of the piece's. A
+/// triangle whose box stays farther is farther than the prediction from the piece, so its
+/// manifold holds no point.
+fn link_manifolds(
     link: &Link,
     pose: &Isometry3<f64>,
     object: &Object,
     prediction: f64,
-) -> (Vec<NormalPoint>, usize) {
-    let mut points = Vec::new();
+) -> (Vec<Manifold>, usize) {
+    let mut manifolds = Vec::new();
     let mut discarded = 0;
-    let dispatcher = DefaultQueryDispatcher;
     let mesh = &object.mesh;
     for piece in &link.pieces {
         let piece_pose = pose * piece.local;
-        // The poses exactly as parry's trimesh dispatch derives them from the object's pose in
-        // the piece frame: the piece in the mesh frame, and back.
-        let pos12 = piece_pose.inverse();
-        let pos21 = pos12.inverse();
-        let pos12 = pos21.inverse();
-        let reach = piece.shape.compute_aabb(&pos21).loosened(2.0 * prediction);
+        let reach = piece.shape.compute_aabb(&piece_pose).loosened(2.0 * prediction);
         for triangle_id in mesh.bvh().intersect_aabb(&reach) {
             // The BVH may return padding indices past the last triangle.
             if triangle_id >= mesh.num_triangles() as u32 {
                 continue;
             }
             let triangle = mesh.triangle(triangle_id);
-            let constraints = mesh.triangle_normal_constraints(triangle_id);
-            let mut manifold = ContactManifold::<(), ()>::with_data(0, triangle_id, ());
-            if dispatcher
-                .contact_manifold_convex_convex(
-                    &pos12,
+            let mut lift = 0.0;
+            let mut manifold =
+                triangle_manifold(object, triangle_id, &piece.shape, &piece_pose, prediction);
+            let closest = manifold.points.iter().map(|c| c.dist).fold(f64::INFINITY, f64::min);
+            if closest <= TOUCH_DEPTH {
+                // Touching (a face put exactly on a face): parry's direction between coincident
+                // closest points is arbitrary (a palm on a box's top gave a normal 22° off, and
+                // points 2 cm "deep"). Measure with the piece lifted off the triangle's plane.
+                let Some(normal) = triangle.normal() else { continue };
+                let centre = piece_pose * piece.shape.local_aabb().center();
+                let up = if normal.dot(&(centre - triangle.a)) < 0.0 { -normal } else { normal };
+                lift = TOUCH_LIFT;
+                let lifted =
+                    Isometry3::from_parts((up.into_inner() * lift).into(), Default::default())
+                        * piece_pose;
+                manifold = triangle_manifold(
+                    object,
+                    triangle_id,
                     &piece.shape,
-                    &triangle,
-                    None,
-                    constraints.as_ref().map(|c| c as &dyn NormalConstraints),
-                    prediction,
-                    &mut manifold,
-                )
-                .is_err()
-            {
-                continue;
+                    &lifted,
+                    prediction + lift,
+                );
             }
             let normal = (piece_pose.rotation * manifold.local_n1).normalize();
             if !normal.iter().all(|x| x.is_finite()) {
                 continue;
             }
+            let mut found = Manifold { normal, points: Vec::new() };
             for contact in &manifold.points {
-                if contact.dist > prediction {
+                let separation = contact.dist - lift;
+                if separation > prediction {
                     continue;
                 }
                 let stable = contact.fid1.is_face()
@@ -189,38 +209,104 @@ fn link_points(
                     continue;
                 }
                 // The triangle is in the mesh (object) frame.
-                points.push((contact.local_p2, normal));
+                found.points.push((contact.local_p2, separation));
+            }
+            if !found.points.is_empty() {
+                manifolds.push(found);
             }
         }
     }
-    (points, discarded)
+    (manifolds, discarded)
 }
 
-/// Groups points whose normals agree (cos > [`SAME_NORMAL_COS`]); each group's normal is the
-/// normalised mean of its members'.
-fn group_by_normal(points: Vec<NormalPoint>) -> Vec<(Vector3<f64>, Vec<Point3<f64>>)> {
-    // (first member's normal, sum of normals, members)
-    type Group = (Vector3<f64>, Vector3<f64>, Vec<Point3<f64>>);
+/// A piece that touches a triangle (separation within [`TOUCH_DEPTH`]) is measured this far
+/// (m) off the triangle's plane, where the closest points, and so the normal, are well defined;
+/// the separations are then taken back by as much.
+const TOUCH_LIFT: f64 = 1e-6;
+
+/// parry's convex–convex contact manifold of a piece (at `piece_pose`, object frame) against
+/// one triangle of the object's mesh, within `prediction`; empty if parry fails.
+fn triangle_manifold(
+    object: &Object,
+    triangle_id: u32,
+    shape: &ConvexPolyhedron,
+    piece_pose: &Isometry3<f64>,
+    prediction: f64,
+) -> ContactManifold<(), ()> {
+    let mesh = &object.mesh;
+    // The pose exactly as parry's trimesh dispatch derives it from the object's pose in the
+    // piece frame: the piece in the mesh frame, and back.
+    let pos12 = piece_pose.inverse().inverse().inverse();
+    let constraints = mesh.triangle_normal_constraints(triangle_id);
+    let mut manifold = ContactManifold::<(), ()>::with_data(0, triangle_id, ());
+    let result = DefaultQueryDispatcher.contact_manifold_convex_convex(
+        &pos12,
+        shape,
+        &mesh.triangle(triangle_id),
+        None,
+        constraints.as_ref().map(|c| c as &dyn NormalConstraints),
+        prediction,
+        &mut manifold,
+    );
+    if result.is_err() {
+        manifold.points.clear();
+    }
+    manifold
+}
+
+/// Groups the manifolds whose normals agree (cos > [`SAME_NORMAL_COS`] with the group's closest
+/// manifold; manifolds are taken closest first, so the grouping does not depend on the mesh's
+/// triangle order); a group's points are its manifolds' points.
+///
+/// A group's normal is the mean of its manifolds' normals, one weight per manifold (not per
+/// point: parry repeats a manifold's closest point a number of times that changes with
+/// rounding). A manifold whose closest point is within the contact threshold weighs 1; one
+/// between the threshold and the prediction weighs less the farther it is, down to 0 at the
+/// prediction, so a manifold that enters there (a neighbouring facet of a curved object) turns
+/// the normal continuously as the hand moves.
+fn group_by_normal(
+    mut manifolds: Vec<Manifold>,
+    options: &AnalyseOptions,
+) -> Vec<(Vector3<f64>, Vec<SeparatedPoint>)> {
+    let ramp = (options.prediction - options.threshold).max(f64::MIN_POSITIVE);
+    manifolds.sort_by(|a, b| a.closest().total_cmp(&b.closest()));
+    // (closest manifold's normal, weighted sum of normals, points)
+    type Group = (Vector3<f64>, Vector3<f64>, Vec<SeparatedPoint>);
     let mut groups: Vec<Group> = Vec::new();
-    for (p, n) in points {
-        match groups.iter_mut().find(|(first, _, _)| first.dot(&n) > SAME_NORMAL_COS) {
-            Some((_, sum, members)) => {
-                *sum += n;
-                members.push(p);
+    for m in manifolds {
+        let weight = ((options.prediction - m.closest()) / ramp).clamp(0.0, 1.0);
+        let weighted = m.normal * weight;
+        match groups.iter_mut().find(|(first, _, _)| first.dot(&m.normal) > SAME_NORMAL_COS) {
+            Some((_, sum, points)) => {
+                *sum += weighted;
+                points.extend(m.points);
             }
-            None => groups.push((n, n, vec![p])),
+            None => groups.push((m.normal, weighted, m.points)),
         }
     }
-    groups.into_iter().map(|(_, sum, members)| (sum.normalize(), members)).collect()
+    groups
+        .into_iter()
+        .map(|(first, sum, points)| {
+            // All at the prediction exactly: the closest manifold's normal.
+            let normal = sum.try_normalize(0.0).unwrap_or(first);
+            (normal, points)
+        })
+        .collect()
 }
 
-/// Merges points closer than `merge` and keeps the corners of their convex hull in the plane
-/// perpendicular to `normal` (all of them when they are collinear: the two ends).
-fn patch_corners(points: &[Point3<f64>], normal: &Vector3<f64>, merge: f64) -> Vec<Point3<f64>> {
+/// Merges points closer than `merge` (closest to the link first, so each cluster keeps the point
+/// that touches most) and keeps the corners of their convex hull in the plane perpendicular to
+/// `normal` (all of them when they are collinear: the two ends).
+fn patch_corners(
+    mut points: Vec<SeparatedPoint>,
+    normal: &Vector3<f64>,
+    merge: f64,
+) -> Vec<Point3<f64>> {
+    points.sort_by(|a, b| a.1.total_cmp(&b.1));
     let mut merged: Vec<Point3<f64>> = Vec::new();
-    for p in points {
+    for (p, _) in points {
         if merged.iter().all(|q| (p - q).norm() >= merge) {
-            merged.push(*p);
+            merged.push(p);
         }
     }
     if merged.len() <= 2 {

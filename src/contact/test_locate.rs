@@ -154,7 +154,11 @@ fn analyse_located(
 }
 
 fn analyse_options() -> AnalyseOptions {
-    AnalyseOptions { prediction: DEFAULT_THRESHOLD + 1e-6, merge_distance: 1e-3 }
+    AnalyseOptions {
+        threshold: DEFAULT_THRESHOLD,
+        prediction: DEFAULT_THRESHOLD + 1e-6,
+        merge_distance: 1e-3,
+    }
 }
 
 /// The bar closes onto the plane y = 0.05 and touches it with its far edge: a line contact
