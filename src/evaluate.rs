@@ -51,47 +51,59 @@ pub fn evaluate(
     quality_options: &QualityOptions,
     state: &mut LocatorState,
 ) -> Evaluation {
+    let measure = |set: &ContactSet| {
+        // ε alone comes from the fast boundary search; the volume needs the full hull.
+        let q = if quality_options.compute_volume {
+            quality::evaluate(set, quality_options)
+        } else {
+            quality::fast::evaluate(set)
+        };
+        (q, ())
+    };
+    evaluate_with(grasp, config, search, state, measure).0
+}
+
+/// [`evaluate`] with the quality measured by `measure`, which also returns what it built along
+/// the way (`render` keeps the 6-D hull for the slices). `measure` is called once, on the
+/// located contact set (empty for an infeasible pose, whose quality then carries the reason).
+pub fn evaluate_with<T>(
+    grasp: &GraspFile,
+    config: &Configuration,
+    search: locate::ContactSearch,
+    state: &mut LocatorState,
+    measure: impl FnOnce(&ContactSet) -> (Quality, T),
+) -> (Evaluation, T) {
     let start = Instant::now();
     let options = LocateOptions { threshold: grasp.threshold, search, ..LocateOptions::default() };
     let located = locate::locate(&grasp.hand, &grasp.object, config, &options, state);
     let locate_time = start.elapsed();
     let start = Instant::now();
-    let (analysis, contact_set, quality) = match &located.infeasible {
-        Some(reason) => {
-            let set =
-                analyse::contact_set(&Analysis::default(), &grasp.object, Some(grasp.cone_edges));
-            let mut q = quality::evaluate(&set, quality_options);
-            q.reason = Some(format!("infeasible pose: {reason}"));
-            (Analysis::default(), set, q)
-        }
-        None => {
-            let analysis = analyse::analyse(
-                &grasp.hand,
-                &grasp.object,
-                &config.wrist,
-                &located.joints,
-                &grasp.materials,
-                &AnalyseOptions {
-                    prediction: grasp.threshold * (1.0 + PREDICTION_SLACK) + options.tolerance,
-                    merge_distance: grasp.merge_distance,
-                },
-            );
-            let set = analyse::contact_set(&analysis, &grasp.object, Some(grasp.cone_edges));
-            // ε alone comes from the fast boundary search; the volume needs the full hull.
-            let q = if quality_options.compute_volume {
-                quality::evaluate(&set, quality_options)
-            } else {
-                quality::fast::evaluate(&set)
-            };
-            (analysis, set, q)
-        }
+    let analysis = match &located.infeasible {
+        Some(_) => Analysis::default(),
+        None => analyse::analyse(
+            &grasp.hand,
+            &grasp.object,
+            &config.wrist,
+            &located.joints,
+            &grasp.materials,
+            &AnalyseOptions {
+                prediction: grasp.threshold * (1.0 + PREDICTION_SLACK) + options.tolerance,
+                merge_distance: grasp.merge_distance,
+            },
+        ),
     };
-    Evaluation {
+    let contact_set = analyse::contact_set(&analysis, &grasp.object, Some(grasp.cone_edges));
+    let (mut quality, built) = measure(&contact_set);
+    if let Some(reason) = &located.infeasible {
+        quality.reason = Some(format!("infeasible pose: {reason}"));
+    }
+    let evaluation = Evaluation {
         located,
         analysis,
         contact_set,
         quality,
         locate_time,
         quality_time: start.elapsed(),
-    }
+    };
+    (evaluation, built)
 }

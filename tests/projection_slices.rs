@@ -7,8 +7,9 @@ use common::wrench_sets::{cross_polytope, hypercube};
 use grasp_opt::contact::locate::{ContactSearch, LocatorState};
 use grasp_opt::evaluate::evaluate;
 use grasp_opt::model::grasp::GraspFile;
-use grasp_opt::quality::projection::{projections, SliceKind};
-use grasp_opt::quality::{primitive_wrenches, Hull, QualityOptions};
+use grasp_opt::quality::metrics::measure_wrenches;
+use grasp_opt::quality::projection::{projections, projections_of, SliceKind};
+use grasp_opt::quality::{primitive_wrenches, Hull, HullError, HullOptions, QualityOptions};
 use nalgebra::{Vector3, Vector6};
 use std::path::Path;
 
@@ -102,5 +103,41 @@ fn grasp_tau0_slice_lies_inside_the_force_shadow() {
             let (_, b) = poly.face_plane(f).expect("face");
             assert!(b >= s.ball_radius - 1e-7);
         }
+    }
+}
+
+/// `render` builds a grasp's 6-D hull once: the quality measures it and the slices take the same
+/// result. Past the facet budget, the slices say so, with the budget, instead of building the hull
+/// a second time; within it, the shared hull gives the slices a fresh build gives.
+#[test]
+fn slices_share_the_quality_hull_and_name_the_facet_budget() {
+    let w = common::wrench_sets::grasp(5, 8, 16, false);
+    let full = Hull::new(&w).expect("within the default budget");
+    let small = HullOptions { max_facets: full.facets().len() / 2, ..HullOptions::default() };
+    let (q, hull) = measure_wrenches(&w, &QualityOptions::default(), &small);
+    assert_eq!(hull.as_ref().err(), Some(&HullError::TooManyFacets { limit: small.max_facets }));
+    let says_budget = |r: &str, limit: usize| {
+        r.contains("facet budget") && r.contains(&limit.to_string()) && !r.contains("hull failed")
+    };
+    let reason = q.reason.as_deref().unwrap_or_default();
+    assert!(says_budget(reason, small.max_facets), "{reason}");
+    let p = projections_of(&w, &hull);
+    assert!(p.reason.as_deref().is_some_and(|r| says_budget(r, small.max_facets)), "{p:?}");
+    for s in &p.slices {
+        let r = s.reason.as_deref().unwrap_or_default();
+        assert!(s.polytope.is_none() && says_budget(r, small.max_facets), "{:?}: {r}", s.kind);
+    }
+    // The slices take the hull result they are given: this set's hull builds, but they are told
+    // it did not, and they do not build it again.
+    let told = projections_of(&cross_polytope(), &Err(HullError::TooManyFacets { limit: 7 }));
+    assert!(told.slices.iter().all(|s| s.reason.as_deref().is_some_and(|r| says_budget(r, 7))));
+    // Within the budget the shared hull gives the quality's ε and the same slices as a new build.
+    let (q, hull) = measure_wrenches(&w, &QualityOptions::default(), &HullOptions::default());
+    let shared = projections_of(&w, &hull);
+    let fresh = projections(&w);
+    assert!(q.force_closure && (shared.epsilon - q.epsilon).abs() < 1e-12, "{q:?}");
+    assert_eq!(shared.epsilon, fresh.epsilon);
+    for (a, b) in shared.slices.iter().zip(&fresh.slices) {
+        assert_eq!(a.polytope, b.polytope, "{:?}", a.kind);
     }
 }

@@ -2,10 +2,11 @@
 //! the scene as .glb / .obj.
 
 use crate::contact::locate::{ContactSearch, LocatorState};
-use crate::evaluate::evaluate;
+use crate::evaluate::evaluate_with;
 use crate::model::grasp::GraspFile;
-use crate::quality::projection::projections;
-use crate::quality::{primitive_wrenches, QualityOptions};
+use crate::quality::metrics::measure_wrenches;
+use crate::quality::projection::projections_of;
+use crate::quality::{primitive_wrenches, HullOptions, QualityOptions};
 use crate::render::scene::View;
 use crate::render::surface::{render_surface, render_surface_3d, GridTable};
 use crate::render::{export, grasp as grasp_pic, parse_size, slices, Picture};
@@ -83,12 +84,21 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
         Ok(())
     };
     if let Some(grasp) = &grasp {
-        let e = evaluate(
+        // The quality and the slices share one 6-D hull (or the reason it was not built).
+        let (e, (wrenches, hull)) = evaluate_with(
             grasp,
             &grasp.config,
             ContactSearch::Warm,
-            &QualityOptions::default(),
             &mut LocatorState::default(),
+            |set| {
+                let wrenches = primitive_wrenches(set);
+                let (q, hull) = measure_wrenches(
+                    &wrenches,
+                    &QualityOptions::default(),
+                    &HullOptions::default(),
+                );
+                (q, (wrenches, hull))
+            },
         );
         let scene = grasp_pic::grasp_scene(grasp, &grasp.config.wrist, &e);
         let caption = grasp_pic::grasp_caption(grasp, &e);
@@ -103,7 +113,7 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
                 save(pic, path, &mut written)?;
             }
         }
-        let proj = projections(&primitive_wrenches(&e.contact_set));
+        let proj = projections_of(&wrenches, &hull);
         let path = name("slices.png");
         let pic = slices::render_slices(&proj, size).map_err(drawn(&path))?;
         save(pic, path, &mut written)?;

@@ -75,7 +75,7 @@ pub enum HullError {
     Dimension(usize),
     /// The hull would have more than `limit` facets ([`HullOptions::max_facets`]): the build
     /// stops at once (a joggled retry would be no smaller).
-    #[error("the hull has more than {limit} facets")]
+    #[error("the hull exceeds the facet budget of {limit} facets")]
     TooManyFacets {
         /// The facet budget.
         limit: usize,

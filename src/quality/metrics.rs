@@ -48,9 +48,6 @@ pub struct Quality {
 
 /// Measures a contact set: its primitive wrenches, then [`evaluate_wrenches`].
 pub fn evaluate(set: &ContactSet, options: &QualityOptions) -> Quality {
-    if set.contacts.is_empty() {
-        return not_closure(0, "no contacts".into(), 0.0, [0.0; 6]);
-    }
     evaluate_wrenches(&primitive_wrenches(set), options)
 }
 
@@ -93,14 +90,39 @@ pub fn evaluate_wrenches_with(
     options: &QualityOptions,
     hull: &HullOptions,
 ) -> Quality {
+    measure_wrenches(wrenches, options, hull).0
+}
+
+/// [`evaluate_wrenches_with`], also returning the 6-D hull it built, or why it could not build
+/// one, so that the slices ([`super::projection::projections_of`]) can share it instead of
+/// building it again. An empty or non-finite set builds no hull and gives the hull's own error
+/// for it.
+pub fn measure_wrenches(
+    wrenches: &[Vector6<f64>],
+    options: &QualityOptions,
+    hull: &HullOptions,
+) -> (Quality, Result<Hull<6>, HullError>) {
     let n = wrenches.len();
     if n == 0 {
-        return not_closure(0, "no contacts".into(), 0.0, [0.0; 6]);
+        let none = HullError::TooFewPoints { got: 0, need: 7, dim: 6 };
+        return (not_closure(0, "no contacts".into(), 0.0, [0.0; 6]), Err(none));
     }
-    if wrenches.iter().any(|w| w.iter().any(|c| !c.is_finite())) {
-        return not_closure(n, "a wrench is not finite".into(), 0.0, [0.0; 6]);
+    if let Some(i) = wrenches.iter().position(|w| w.iter().any(|c| !c.is_finite())) {
+        let q = not_closure(n, "a wrench is not finite".into(), 0.0, [0.0; 6]);
+        return (q, Err(HullError::NonFinite(i)));
     }
-    match Hull::<6>::with_options(wrenches, hull) {
+    let built = Hull::<6>::with_options(wrenches, hull);
+    (quality_of_hull(wrenches, &built, options), built)
+}
+
+/// The quality of a non-empty, finite wrench set from its 6-D hull (or why it has none).
+fn quality_of_hull(
+    wrenches: &[Vector6<f64>],
+    built: &Result<Hull<6>, HullError>,
+    options: &QualityOptions,
+) -> Quality {
+    let n = wrenches.len();
+    match built {
         Ok(hull) => {
             let (fi, d) = hull.nearest_facet(&Vector6::zeros()).unwrap_or((0, 0.0));
             let volume = if options.compute_volume { hull.volume() } else { 0.0 };

@@ -168,12 +168,21 @@ pub struct Projections {
     pub w_min: Vector6<f64>,
     /// The four slices, in [`SliceKind::ALL`] order.
     pub slices: Vec<Slice>,
-    /// Why no slice could be built at all (the 6-D hull failed), if so.
+    /// Why no slice could be built at all (the 6-D hull is flat, failed or exceeds its facet
+    /// budget), if so.
     pub reason: Option<String>,
 }
 
 /// Computes the four slices of the hull of `wrenches` (torques already divided by ρ).
 pub fn projections(wrenches: &[Vector6<f64>]) -> Projections {
+    projections_of(wrenches, &Hull::<6>::new(wrenches))
+}
+
+/// The four slices of `wrenches` from their 6-D hull as already built (for example by
+/// [`super::metrics::measure_wrenches`], so a grasp's hull is built once), or from why it could
+/// not be built: then every slice carries that reason (for a hull past its facet budget, the
+/// budget).
+pub fn projections_of(wrenches: &[Vector6<f64>], hull: &Result<Hull<6>, HullError>) -> Projections {
     let empty = |reason: String| Projections {
         epsilon: 0.0,
         force_closure: false,
@@ -194,14 +203,14 @@ pub fn projections(wrenches: &[Vector6<f64>]) -> Projections {
     if wrenches.is_empty() {
         return empty("no wrenches (no contacts)".into());
     }
-    let hull = match Hull::<6>::new(wrenches) {
-        Ok(h) => h,
+    match hull {
+        Ok(hull) => projections_of_hull(hull, wrenches),
         Err(e @ (HullError::RankDeficient { .. } | HullError::TooFewPoints { .. })) => {
-            return empty(format!("the wrench space is not 6-D: {e}"))
+            empty(format!("the wrench space is not 6-D: {e}"))
         }
-        Err(e) => return empty(format!("hull failed: {e}")),
-    };
-    projections_of_hull(&hull, wrenches)
+        Err(e @ HullError::TooManyFacets { .. }) => empty(e.to_string()),
+        Err(e) => empty(format!("hull failed: {e}")),
+    }
 }
 
 /// The closest boundary point `w_min` of a hull and ε: with force closure ε·n of the nearest
