@@ -56,6 +56,28 @@ fn compare_rejects_zero_starts() {
     assert_eq!(out.status.code(), Some(2));
 }
 
+/// A hand file given twice to `--hands` would make two identical rows: an argument error
+/// (status 2) that names the file, however it is spelled.
+#[test]
+fn compare_rejects_a_repeated_hand() {
+    for again in ["hands/barrett.toml", "./hands/barrett.toml"] {
+        let out = compare(&[
+            "--object",
+            "objects/box.toml",
+            "--hands",
+            "hands/barrett.toml",
+            "hands/gripper.toml",
+            again,
+            "--starts",
+            "1",
+        ]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{again}: {err}");
+        assert!(err.contains("hands/barrett.toml") && err.contains("twice"), "{again}: {err}");
+        assert!(out.stdout.is_empty(), "{again}");
+    }
+}
+
 /// The hand-aware seeds: on the box, every shipped hand reaches force closure from at least one
 /// of six seeds, even with a small evaluation budget.
 #[test]

@@ -228,6 +228,15 @@ pub const MAX_STARTS: usize = 1000;
 /// The largest extra stand-off (mm).
 pub const MAX_STANDOFF_MM: f64 = MAX_LOCAL_REACH * 1e3;
 
+/// The first file of `files` that is given again (the same file however spelled, when it
+/// exists), as its two spellings.
+fn repeated_file(files: &[PathBuf]) -> Option<(&PathBuf, &PathBuf)> {
+    let same = |p: &PathBuf| std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
+    let keys: Vec<PathBuf> = files.iter().map(same).collect();
+    (0..files.len())
+        .find_map(|j| (0..j).find(|&i| keys[i] == keys[j]).map(|i| (&files[i], &files[j])))
+}
+
 /// Runs the comparison and returns one row per hand, in the order given.
 pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
     if !(1..=MAX_STARTS).contains(&args.starts) {
@@ -240,6 +249,17 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
         return Err(Error::Usage(format!(
             "--standoff-mm must be a number from 0 to {MAX_STANDOFF_MM}, found {}",
             crate::error::shown(args.standoff_mm)
+        )));
+    }
+    if let Some((first, again)) = repeated_file(&args.hands) {
+        let spelled = if first == again {
+            String::new()
+        } else {
+            format!(" (as {} and {})", first.display(), again.display())
+        };
+        return Err(Error::Usage(format!(
+            "--hands names {} twice{spelled}; give each hand once",
+            first.display()
         )));
     }
     let materials = MaterialTable::builtin();
