@@ -3,6 +3,7 @@
 mod common;
 
 use common::cli::{grasp_opt, success_json};
+use std::path::Path;
 use std::process::Output;
 
 /// Runs `grasp-opt compare` with `args` from the crate root.
@@ -76,6 +77,56 @@ fn compare_rejects_a_repeated_hand() {
         assert!(err.contains("hands/barrett.toml") && err.contains("twice"), "{again}: {err}");
         assert!(out.stdout.is_empty(), "{again}");
     }
+}
+
+/// A hand that reaches force closure from no seed says why, in the JSON row and under the
+/// table: the most common reason among its optima. The gripper's two pads on a frictionless box
+/// can push only along one axis, so it never closes.
+#[test]
+fn a_hand_without_force_closure_says_why() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let object = dir.path().join("slippery-box.toml");
+    let mesh = Path::new(env!("CARGO_MANIFEST_DIR")).join("objects/box.obj");
+    let text = format!(
+        "name = \"slippery box\"\nmesh = {:?}\nlength_unit = \"mm\"\nmaterial = \"frictionless\"\ndensity = 700.0\n",
+        mesh.display().to_string()
+    );
+    std::fs::write(&object, text).expect("object file");
+    let object = object.to_str().expect("UTF-8 path");
+    let args = ["--object", object, "--hands", "hands/gripper.toml", "--starts", "3"];
+    let args = [&args[..], &["--max-evaluations", "20"]].concat();
+    let j = compare_json(&[&args[..], &["--json"]].concat());
+    let row = &j["hands"][0];
+    assert_eq!(row["closure_fraction"].as_f64(), Some(0.0), "{row}");
+    let reason = row["no_closure"]["reason"].as_str().expect("a reason");
+    let seeds = row["no_closure"]["seeds"].as_u64().expect("a count");
+    let runs = row["runs"].as_array().expect("runs");
+    assert!(runs.iter().all(|r| r["reason"].as_str().is_some()), "{row}");
+    let alike = runs.iter().filter(|r| r["reason"].as_str() == Some(reason)).count();
+    assert!(seeds >= 1 && seeds as usize == alike, "{row}");
+    assert!(runs
+        .iter()
+        .all(|r| runs.iter().filter(|o| o["reason"] == r["reason"]).count() <= alike));
+    let out = compare(&args);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let note = format!(
+        "no seed reached force closure; the most common reason ({seeds} of 3 optima): {reason}"
+    );
+    assert!(text.contains(&note), "{text}");
+    // A hand that closes has no such note.
+    let j = compare_json(&[
+        "--object",
+        "objects/box.toml",
+        "--hands",
+        "hands/gripper.toml",
+        "--starts",
+        "2",
+        "--max-evaluations",
+        "20",
+        "--json",
+    ]);
+    assert!(j["hands"][0]["no_closure"].is_null(), "{}", j["hands"][0]);
 }
 
 /// The hand-aware seeds: on the box, every shipped hand reaches force closure from at least one

@@ -4,7 +4,7 @@
 use crate::contact::analyse::DEFAULT_MERGE_DISTANCE;
 use crate::contact::locate::{Configuration, ContactSearch, LocatorState, DEFAULT_THRESHOLD};
 use crate::contact_set::DEFAULT_CONE_EDGES;
-use crate::evaluate::evaluate;
+use crate::evaluate::{evaluate, Evaluation};
 use crate::model::grasp::{GraspFile, ObjectiveKind, OptimiseSection, MAX_LOCAL_REACH};
 use crate::model::{Hand, MaterialTable, Object};
 use crate::optimise::objective::GraspProblem;
@@ -71,6 +71,9 @@ pub struct Run {
     pub epsilon: f64,
     /// v at the optimum.
     pub volume: f64,
+    /// Why the optimum is not force closure, in the evaluator's words without its measures
+    /// ([`no_closure_reason`]); `None` with force closure.
+    pub reason: Option<String>,
     /// Cost evaluations, seed settling included.
     pub evaluations: usize,
     /// Wall time of this run (s).
@@ -96,8 +99,46 @@ pub struct HandRow {
     pub evaluations: usize,
     /// Summed run time over all seeds (s).
     pub time_s: f64,
+    /// When no seed reached force closure: the most common reason among the optima.
+    pub no_closure: Option<NoClosure>,
     /// Every run.
     pub runs: Vec<Run>,
+}
+
+/// Why none of a hand's seeds reached force closure: the reason most of its optima share.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct NoClosure {
+    /// The most common [`Run::reason`] (the earliest seed's among equally common ones).
+    pub reason: String,
+    /// How many of the hand's seeds ended with it.
+    pub seeds: usize,
+}
+
+/// Why an optimum is not force closure, in the evaluator's words without the measures that
+/// would make every seed's differ, so runs that fail alike count together: the locator's reason
+/// for an infeasible pose, "no contacts", "origin outside the hull" (negative signed distance)
+/// or "origin on the hull boundary". `None` for a feasible force-closure optimum.
+pub fn no_closure_reason(e: &Evaluation) -> Option<String> {
+    let q = &e.quality;
+    Some(match &e.located.infeasible {
+        Some(why) => format!("infeasible pose: {why}"),
+        None if q.force_closure => return None,
+        None if e.contact_set.contacts.is_empty() => "no contacts".into(),
+        None if q.signed_distance < 0.0 => "origin outside the hull".into(),
+        None => "origin on the hull boundary".into(),
+    })
+}
+
+/// The most common reason among `runs` when none is force closure (`None` otherwise).
+fn most_common_reason(runs: &[Run]) -> Option<NoClosure> {
+    if runs.iter().any(|r| r.force_closure) {
+        return None;
+    }
+    let reasons: Vec<&str> = runs.iter().filter_map(|r| r.reason.as_deref()).collect();
+    let count = |a: &str| reasons.iter().filter(|&&b| b == a).count();
+    // The first of the most common: `max_by_key` keeps the last maximum, so search reversed.
+    let reason = reasons.iter().rev().max_by_key(|&&a| count(a))?;
+    Some(NoClosure { reason: reason.to_string(), seeds: count(reason) })
 }
 
 /// The median of `v` (0 when empty).
@@ -304,6 +345,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
                     force_closure: feasible && q.force_closure,
                     epsilon: if feasible { q.epsilon } else { 0.0 },
                     volume: if feasible { q.volume } else { 0.0 },
+                    reason: no_closure_reason(&r.optimum),
                     evaluations: r.outcome.evaluations + settle_evaluations,
                     elapsed_s: start.elapsed().as_secs_f64(),
                 },
@@ -327,6 +369,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
                     / runs.len().max(1) as f64,
                 evaluations: runs.iter().map(|r| r.evaluations).sum(),
                 time_s: runs.iter().map(|r| r.elapsed_s).sum(),
+                no_closure: most_common_reason(&runs),
                 runs,
             }
         })
@@ -375,6 +418,17 @@ pub fn run(args: &CompareArgs) -> Result<()> {
             args.max_evaluations,
             elapsed
         );
+        for r in &rows {
+            if let Some(n) = &r.no_closure {
+                println!(
+                    "{}: no seed reached force closure; the most common reason ({} of {} optima): {}",
+                    r.hand,
+                    n.seeds,
+                    r.runs.len(),
+                    n.reason
+                );
+            }
+        }
     }
     Ok(())
 }
