@@ -43,6 +43,7 @@ pub struct ContactSet {
 }
 
 use crate::model::fields::within_magnitude;
+use crate::model::material::implausible_mu;
 use crate::{Error, Result};
 use serde_json::{json, Map, Value};
 use std::path::Path;
@@ -212,6 +213,17 @@ impl ContactSet {
             }
         };
         Ok(ContactSet { cone_edges, torque_origin, torque_radius, contacts })
+    }
+
+    /// Warnings for the user about the set as read from `path`: each contact whose μ is above
+    /// [`MAX_PLAUSIBLE_MU`](crate::model::material::MAX_PLAUSIBLE_MU), with the file and the
+    /// field. The set is measured as it is.
+    pub fn friction_warnings(&self, path: &Path) -> Vec<String> {
+        self.contacts
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| implausible_mu(path, &format!("contacts[{i}].mu"), c.mu))
+            .collect()
     }
 
     /// Reads a contact set from a JSON file (see [`ContactSet::from_json_str`]).

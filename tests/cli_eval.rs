@@ -114,3 +114,25 @@ fn bad_grasp_files_are_clear_errors() {
     );
     assert_error(&eval_text(&format!("{HEAD}[wrist\n")), &["bad.toml"]);
 }
+
+/// A friction-table override with μ far outside the physical range (> 10) is used as given, with
+/// a warning on stderr naming the materials file and the pair's field.
+#[test]
+fn an_implausible_mu_in_the_materials_file_warns() {
+    let dir = tempfile::tempdir_in(root().join("starts")).expect("temp dir");
+    let materials = dir.path().join("sticky.toml");
+    std::fs::write(&materials, "[[pair]]\na = \"rubber\"\nb = \"wood\"\nmu = 1.5\n[[pair]]\na = \"rubber\"\nb = \"plastic\"\nmu = 50\n").expect("write");
+    let grasp = dir.path().join("grasp.toml");
+    let text = std::fs::read_to_string(root().join("starts/paper-barrett-1.toml")).expect("read");
+    let text = text.replace("\"../", "\"../../");
+    std::fs::write(&grasp, format!("materials = \"sticky.toml\"\n{text}")).expect("write");
+    let out = grasp_opt(&["eval", grasp.to_str().expect("path"), "--json"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    let j = json(&out);
+    assert!(j["contacts"].as_array().expect("contacts").iter().all(|c| c["mu"] == 50.0), "{j}");
+    let warnings: Vec<&str> = err.lines().filter(|l| l.starts_with("warning: ")).collect();
+    assert_eq!(warnings.len(), 1, "{err}");
+    for needle in ["sticky.toml", "pair[1].mu", "50", "physical range"] {
+        assert!(warnings[0].contains(needle), "{needle:?} missing from {err}");
+    }
+}

@@ -76,6 +76,32 @@ fn not_force_closure() {
     assert!(v["reason"].as_str().unwrap().contains("5 dimensions"));
 }
 
+/// A friction coefficient far outside the physical range (μ > 10) is measured as given, with a
+/// warning on stderr that names the file and the contact; a plausible one warns of nothing.
+#[test]
+fn an_implausible_mu_warns_and_is_still_measured() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "sticky.json",
+        r#"{"contacts": [{"position": [1, 0, 0], "normal": [-1, 0, 0], "mu": 0.5},
+            {"position": [-0.5, 0.8660254037844386, 0], "normal": [0.5, -0.8660254037844386, 0], "mu": 1e6},
+            {"position": [-0.5, -0.8660254037844387, 0], "normal": [0.5, 0.8660254037844387, 0], "mu": 10}]}"#,
+    );
+    let (code, out, err) = run(&["quality", "--contacts", p.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("one JSON object");
+    assert_eq!(v["force_closure"], true, "{v}");
+    let warnings: Vec<&str> = err.lines().filter(|l| l.starts_with("warning: ")).collect();
+    assert_eq!(warnings.len(), 1, "{err}");
+    for needle in ["sticky.json", "contacts[1].mu", "1e6", "physical range"] {
+        assert!(warnings[0].contains(needle), "{needle:?} missing from {err}");
+    }
+    let (code, _, err) = run(&["quality", "--contacts", &example()]);
+    assert_eq!(code, 0);
+    assert!(!err.contains("warning"), "{err}");
+}
+
 fn expect_error(name: &str, text: &str, needles: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), name, text);

@@ -22,7 +22,7 @@ pub struct EvalArgs {
 
 /// Runs `grasp-opt eval`.
 pub fn run(args: &EvalArgs) -> Result<()> {
-    let grasp = GraspFile::load(&args.grasp)?;
+    let grasp = super::load_grasp(&args.grasp)?;
     let e = evaluate(
         &grasp,
         &grasp.config,

@@ -205,7 +205,7 @@ pub fn to_csv(grid: &Grid) -> String {
 pub fn run(args: &GridArgs) -> Result<()> {
     let range = args.range.unwrap_or(6.0 * args.step);
     let offsets = grid_offsets(&args.vary, args.step, range)?;
-    let grasp = GraspFile::load(&args.start)?;
+    let grasp = super::load_grasp(&args.start)?;
     let start = Instant::now();
     let grid = run_grid(&grasp, &args.vary, &offsets, args.contact_search);
     let elapsed = start.elapsed().as_secs_f64();

@@ -42,7 +42,11 @@ pub struct InfoArgs {
 /// Runs `grasp-opt info`.
 pub fn run(args: &InfoArgs) -> Result<()> {
     let materials = match &args.materials {
-        Some(p) => MaterialTable::load(p)?,
+        Some(p) => {
+            let table = MaterialTable::load(p)?;
+            super::warn(table.warnings());
+            table
+        }
         None => MaterialTable::builtin(),
     };
     let out = match model::detect(&args.file)? {

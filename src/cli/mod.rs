@@ -66,6 +66,21 @@ pub fn main() -> i32 {
     }
 }
 
+/// Prints warnings on stderr, one `warning: …` line each (as errors are printed); the command
+/// goes on.
+fn warn(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+}
+
+/// Loads a grasp or start file and prints its friction table's warnings.
+fn load_grasp(path: &std::path::Path) -> crate::Result<crate::model::grasp::GraspFile> {
+    let grasp = crate::model::grasp::GraspFile::load(path)?;
+    warn(grasp.materials.warnings());
+    Ok(grasp)
+}
+
 /// The parser of an evaluation budget (`--max-evaluations`): a whole number, at least 1.
 fn at_least_one() -> clap::builder::RangedU64ValueParser<usize> {
     clap::builder::RangedU64ValueParser::<usize>::new().range(1..)

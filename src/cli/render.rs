@@ -3,7 +3,6 @@
 
 use crate::contact::locate::{ContactSearch, LocatorState};
 use crate::evaluate::evaluate_with;
-use crate::model::grasp::GraspFile;
 use crate::quality::metrics::measure_wrenches;
 use crate::quality::projection::projections_of;
 use crate::quality::{primitive_wrenches, HullOptions, QualityOptions};
@@ -58,7 +57,7 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
         None => None,
     };
     let grasp = match &args.grasp {
-        Some(p) => Some(GraspFile::load(p)?),
+        Some(p) => Some(super::load_grasp(p)?),
         None => None,
     };
     if let Some(p) = args.prefix.as_deref().filter(|p| p.contains(['/', '\\'])) {

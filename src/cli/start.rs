@@ -52,7 +52,7 @@ pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
             crate::error::shown(t)
         )));
     }
-    let grasp = GraspFile::load(path)?;
+    let grasp = super::load_grasp(path)?;
     let section = &grasp.optimise;
     let problem = GraspProblem {
         grasp: &grasp,

@@ -47,11 +47,29 @@ pub const BUILTIN_FRICTION: &[(&str, &str, f64)] = &[
     ("stone", "stone", 0.7),
 ];
 
+/// A friction coefficient above this is far outside the physical range (the built-in table's
+/// largest is 2): a file that gives one loads with a warning, and the computation uses it as is.
+pub const MAX_PLAUSIBLE_MU: f64 = 10.0;
+
+/// The warning for μ = `mu` given at `field` of `path` (naming both, as an error would), when it
+/// is above [`MAX_PLAUSIBLE_MU`]; `None` otherwise.
+pub fn implausible_mu(path: &Path, field: &str, mu: f64) -> Option<String> {
+    (mu > MAX_PLAUSIBLE_MU).then(|| {
+        let message = format!(
+            "μ = {} is far outside the physical range (above {MAX_PLAUSIBLE_MU}); computing with it anyway",
+            crate::error::shown(mu)
+        );
+        Error::invalid(path, field, message).to_string()
+    })
+}
+
 /// A symmetric table of friction coefficients between named materials.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MaterialTable {
     /// μ for each unordered pair, keyed with the smaller name first.
     pairs: BTreeMap<(String, String), f64>,
+    /// Warnings from the override file (μ above [`MAX_PLAUSIBLE_MU`]).
+    warnings: Vec<String>,
 }
 
 fn key(a: &str, b: &str) -> (String, String) {
@@ -65,7 +83,7 @@ fn key(a: &str, b: &str) -> (String, String) {
 impl MaterialTable {
     /// The built-in table of REFERENCE.md (plus `frictionless`).
     pub fn builtin() -> MaterialTable {
-        let mut t = MaterialTable { pairs: BTreeMap::new() };
+        let mut t = MaterialTable { pairs: BTreeMap::new(), warnings: Vec::new() };
         for &(a, b, mu) in BUILTIN_FRICTION {
             t.set(a, b, mu);
         }
@@ -114,9 +132,16 @@ impl MaterialTable {
                 ));
             }
             given.push(key(a, b));
+            table.warnings.extend(implausible_mu(p.path, &p.field("mu"), mu));
             table.set(a, b, mu);
         }
         Ok(table)
+    }
+
+    /// Warnings for the user from the override file: each pair whose μ is above
+    /// [`MAX_PLAUSIBLE_MU`], with the file and the field (none for the built-in table).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
     }
 
     /// μ between materials `a` and `b` (symmetric); `None` if the pair is not in the table.
