@@ -127,12 +127,11 @@ fn an_implausible_mu_in_the_materials_file_warns() {
     let text = text.replace("\"../", "\"../../");
     std::fs::write(&grasp, format!("materials = \"sticky.toml\"\n{text}")).expect("write");
     let out = grasp_opt(&["eval", grasp.to_str().expect("path"), "--json"]);
-    let err = String::from_utf8_lossy(&out.stderr);
     let j = json(&out);
     assert!(j["contacts"].as_array().expect("contacts").iter().all(|c| c["mu"] == 50.0), "{j}");
-    let warnings: Vec<&str> = err.lines().filter(|l| l.starts_with("warning: ")).collect();
-    assert_eq!(warnings.len(), 1, "{err}");
+    let warnings = common::cli::warnings(&out);
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
     for needle in ["sticky.toml", "pair[1].mu", "50", "physical range"] {
-        assert!(warnings[0].contains(needle), "{needle:?} missing from {err}");
+        assert!(warnings[0].contains(needle), "{needle:?} missing from {warnings:?}");
     }
 }

@@ -19,6 +19,17 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
+/// Writes `text` as `name` into a temporary directory and runs `quality --contacts` on it with
+/// `args`; the code, stdout and the warnings on stderr.
+fn quality_of(name: &str, text: &str, args: &[&str]) -> (i32, String, Vec<String>) {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), name, text);
+    let out =
+        common::cli::grasp_opt(&[&["quality", "--contacts", p.to_str().unwrap()], args].concat());
+    let code = out.status.code().unwrap_or(-1);
+    (code, String::from_utf8_lossy(&out.stdout).into_owned(), common::cli::warnings(&out))
+}
+
 fn example() -> String {
     format!("{}/examples/contacts-equator.json", env!("CARGO_MANIFEST_DIR"))
 }
@@ -60,14 +71,12 @@ fn cone_edges_override() {
 
 #[test]
 fn not_force_closure() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = write(
-        dir.path(),
+    let (code, out, _) = quality_of(
         "two.json",
         r#"{"contacts": [{"position": [1,0,0], "normal": [-1,0,0], "mu": 0.5},
                          {"position": [-1,0,0], "normal": [1,0,0], "mu": 0.5}]}"#,
+        &["--json"],
     );
-    let (code, out, _) = run(&["quality", "--contacts", p.to_str().unwrap(), "--json"]);
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["force_closure"], false);
@@ -80,22 +89,19 @@ fn not_force_closure() {
 /// warning on stderr that names the file and the contact; a plausible one warns of nothing.
 #[test]
 fn an_implausible_mu_warns_and_is_still_measured() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = write(
-        dir.path(),
+    let (code, out, warnings) = quality_of(
         "sticky.json",
         r#"{"contacts": [{"position": [1, 0, 0], "normal": [-1, 0, 0], "mu": 0.5},
             {"position": [-0.5, 0.8660254037844386, 0], "normal": [0.5, -0.8660254037844386, 0], "mu": 1e6},
             {"position": [-0.5, -0.8660254037844387, 0], "normal": [0.5, 0.8660254037844387, 0], "mu": 10}]}"#,
+        &["--json"],
     );
-    let (code, out, err) = run(&["quality", "--contacts", p.to_str().unwrap(), "--json"]);
-    assert_eq!(code, 0, "{err}");
+    assert_eq!(code, 0, "{warnings:?}");
     let v: serde_json::Value = serde_json::from_str(&out).expect("one JSON object");
     assert_eq!(v["force_closure"], true, "{v}");
-    let warnings: Vec<&str> = err.lines().filter(|l| l.starts_with("warning: ")).collect();
-    assert_eq!(warnings.len(), 1, "{err}");
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
     for needle in ["sticky.json", "contacts[1].mu", "1e6", "physical range"] {
-        assert!(warnings[0].contains(needle), "{needle:?} missing from {err}");
+        assert!(warnings[0].contains(needle), "{needle:?} missing from {warnings:?}");
     }
     let (code, _, err) = run(&["quality", "--contacts", &example()]);
     assert_eq!(code, 0);

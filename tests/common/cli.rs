@@ -17,3 +17,9 @@ pub fn success_json(out: &Output) -> serde_json::Value {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     serde_json::from_slice(&out.stdout).expect("one JSON value")
 }
+
+/// The warnings a run printed on stderr (its `warning: …` lines).
+pub fn warnings(out: &Output) -> Vec<String> {
+    let err = String::from_utf8_lossy(&out.stderr);
+    err.lines().filter(|l| l.starts_with("warning: ")).map(str::to_string).collect()
+}
