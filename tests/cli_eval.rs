@@ -135,3 +135,33 @@ fn an_implausible_mu_in_the_materials_file_warns() {
         assert!(warnings[0].contains(needle), "{needle:?} missing from {warnings:?}");
     }
 }
+
+#[test]
+fn an_open_mesh_warns_on_eval_not_only_on_info() {
+    let dir = tempfile::tempdir_in(root().join("starts")).expect("temp dir");
+    // The shipped box without its last triangle: an open mesh, loaded with the fallback.
+    let mesh = std::fs::read_to_string(root().join("objects/box.obj")).expect("read");
+    let mut lines: Vec<&str> = mesh.lines().collect();
+    let last_face = lines.iter().rposition(|l| l.starts_with("f ")).expect("a face");
+    lines.remove(last_face);
+    std::fs::write(dir.path().join("open.obj"), lines.join("\n")).expect("write");
+    let object = dir.path().join("open.toml");
+    std::fs::write(
+        &object,
+        "mesh = \"open.obj\"\nlength_unit = \"mm\"\nmaterial = \"wood\"\nmass = 0.1\n",
+    )
+    .expect("write");
+    let text = std::fs::read_to_string(root().join("starts/gripper-box.toml")).expect("read");
+    let text = text
+        .replace("\"../hands/", "\"../../hands/")
+        .replace("\"../objects/box.toml\"", "\"open.toml\"");
+    let grasp = dir.path().join("grasp.toml");
+    std::fs::write(&grasp, text).expect("write");
+    let out = grasp_opt(&["eval", grasp.to_str().expect("path")]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let warnings = common::cli::warnings(&out);
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    for needle in ["open.toml", "not a closed manifold", "convex hull"] {
+        assert!(warnings[0].contains(needle), "{needle:?} missing from {warnings:?}");
+    }
+}

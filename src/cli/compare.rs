@@ -305,6 +305,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
     }
     let materials = MaterialTable::builtin();
     let object = Object::load_with(&args.object, &materials)?;
+    super::warn_object(&object);
     let hands: Vec<Hand> =
         args.hands.iter().map(|p| Hand::load_with(p, &materials)).collect::<Result<_>>()?;
     let options = SeedOptions { standoff: args.standoff_mm * 1e-3, seed: args.seed };

@@ -74,10 +74,19 @@ fn warn(warnings: &[String]) {
     }
 }
 
-/// Loads a grasp or start file and prints its friction table's warnings.
+/// Prints an object's mesh warnings (an open or non-manifold mesh and the fallback used, …),
+/// each naming the object file.
+fn warn_object(object: &crate::model::Object) {
+    let named: Vec<String> =
+        object.warnings.iter().map(|w| format!("{}: {w}", object.path.display())).collect();
+    warn(&named);
+}
+
+/// Loads a grasp or start file and prints its friction table's and its object's warnings.
 fn load_grasp(path: &std::path::Path) -> crate::Result<crate::model::grasp::GraspFile> {
     let grasp = crate::model::grasp::GraspFile::load(path)?;
     warn(grasp.materials.warnings());
+    warn_object(&grasp.object);
     Ok(grasp)
 }
 
