@@ -180,3 +180,43 @@ fn dlr_preshape_closes_on_the_box_from_most_seeds() {
     assert!(fraction >= 4.0 / 6.0, "closure from {fraction} of the seeds");
     assert!(j["hands"][0]["median_epsilon"].as_f64().expect("median") > 0.0);
 }
+
+/// `--materials` replaces the built-in μ: the Barrett's rubber on wood at μ 0.3 instead of 1.0
+/// gives a smaller best ε from the same seeds; a table without the pair a hand needs is an error.
+#[test]
+fn compare_takes_a_friction_table() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let table = dir.path().join("slip.toml");
+    std::fs::write(&table, "[[pair]]\na = \"rubber\"\nb = \"wood\"\nmu = 0.3\n").expect("write");
+    let table = table.to_str().expect("UTF-8 path");
+    let args = ["--object", "objects/box.toml", "--hands", "hands/barrett.toml", "--starts", "2"];
+    let args = [&args[..], &["--max-evaluations", "40", "--json"]].concat();
+    let builtin = compare_json(&args);
+    let slippery = compare_json(&[&args[..], &["--materials", table]].concat());
+    assert_eq!(slippery["materials"].as_str(), Some(table));
+    let best = |j: &serde_json::Value| j["hands"][0]["best_epsilon"].as_f64().expect("best ε");
+    assert!(best(&slippery) < 0.5 * best(&builtin), "{} vs {}", best(&slippery), best(&builtin));
+
+    // The gripper's pads are rubber and its palm metal: a table that makes the box a material
+    // with no pair for metal fails before any optimisation.
+    let object = dir.path().join("odd-box.toml");
+    let mesh = Path::new(env!("CARGO_MANIFEST_DIR")).join("objects/box.obj");
+    let text = format!(
+        "mesh = {:?}\nlength_unit = \"mm\"\nmaterial = \"cork\"\ndensity = 700.0\n",
+        mesh.display().to_string()
+    );
+    std::fs::write(&object, text).expect("object file");
+    let cork = dir.path().join("cork.toml");
+    std::fs::write(&cork, "[[pair]]\na = \"rubber\"\nb = \"cork\"\nmu = 0.8\n").expect("write");
+    let out = compare(&[
+        "--object",
+        object.to_str().expect("path"),
+        "--hands",
+        "hands/gripper.toml",
+        "--materials",
+        cork.to_str().expect("path"),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no μ for `metal`") && err.contains("`cork`"), "{err}");
+}

@@ -5,7 +5,9 @@ use crate::contact::analyse::DEFAULT_MERGE_DISTANCE;
 use crate::contact::locate::{Configuration, ContactSearch, LocatorState, DEFAULT_THRESHOLD};
 use crate::contact_set::DEFAULT_CONE_EDGES;
 use crate::evaluate::{evaluate, Evaluation};
-use crate::model::grasp::{GraspFile, ObjectiveKind, OptimiseSection, MAX_LOCAL_REACH};
+use crate::model::grasp::{
+    missing_friction_pair, GraspFile, ObjectiveKind, OptimiseSection, MAX_LOCAL_REACH,
+};
 use crate::model::{Hand, MaterialTable, Object};
 use crate::optimise::objective::GraspProblem;
 use crate::optimise::seed::{grasp_frame, hand_seed_poses, SeedOptions};
@@ -56,6 +58,10 @@ pub struct CompareArgs {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// A friction-table override (TOML with [[pair]] a, b, mu entries) merged over the built-in
+    /// table, as a grasp file's `materials`.
+    #[arg(long, value_name = "FILE")]
+    pub materials: Option<PathBuf>,
 }
 
 /// One optimisation of a comparison.
@@ -155,11 +161,13 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
-/// A grasp file for `hand` on `object` at `wrist`, with the comparison's optimiser settings.
+/// A grasp file for `hand` on `object` at `wrist`, with the comparison's friction table and
+/// optimiser settings.
 fn grasp_file(
     path: &std::path::Path,
     hand: &Hand,
     object: &Object,
+    materials: &MaterialTable,
     wrist: Isometry3<f64>,
     args: &CompareArgs,
 ) -> GraspFile {
@@ -167,7 +175,7 @@ fn grasp_file(
         path: path.to_path_buf(),
         hand: hand.clone(),
         object: object.clone(),
-        materials: MaterialTable::builtin(),
+        materials: materials.clone(),
         config: Configuration { wrist, dofs: hand.default_dofs() },
         threshold: DEFAULT_THRESHOLD,
         cone_edges: DEFAULT_CONE_EDGES,
@@ -303,11 +311,22 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
             first.display()
         )));
     }
-    let materials = MaterialTable::builtin();
+    let materials = match &args.materials {
+        Some(p) => {
+            let table = MaterialTable::load(p)?;
+            super::warn(table.warnings());
+            table
+        }
+        None => MaterialTable::builtin(),
+    };
     let object = Object::load_with(&args.object, &materials)?;
     super::warn_object(&object);
     let hands: Vec<Hand> =
         args.hands.iter().map(|p| Hand::load_with(p, &materials)).collect::<Result<_>>()?;
+    if let Some(missing) = hands.iter().find_map(|h| missing_friction_pair(&materials, h, &object))
+    {
+        return Err(Error::Usage(missing));
+    }
     let options = SeedOptions { standoff: args.standoff_mm * 1e-3, seed: args.seed };
     let poses: Vec<Vec<Isometry3<f64>>> =
         hands.iter().map(|hand| hand_seed_poses(&object, hand, args.starts, &options)).collect();
@@ -326,13 +345,14 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
         .par_iter()
         .map(|&(h, s)| {
             let start = Instant::now();
-            let seed = grasp_file(&args.hands[h], &hands[h], &object, poses[h][s], args);
+            let seed =
+                grasp_file(&args.hands[h], &hands[h], &object, &materials, poses[h][s], args);
             // From the grasp centre at the object's centre, far enough back to clear its
             // bounding sphere with the whole hand.
             let max_travel = frames[h].centre.coords.norm() + 2.0 * object.max_radius + BACK_OFF;
             let (wrist, settle_evaluations) =
                 settle(&seed, &frames[h].approach, max_travel, options.standoff);
-            let grasp = grasp_file(&args.hands[h], &hands[h], &object, wrist, args);
+            let grasp = grasp_file(&args.hands[h], &hands[h], &object, &materials, wrist, args);
             // The grasp file carries the comparison's method, objective, budget and seed.
             let problem = GraspProblem::from_file(&grasp, ContactSearch::Warm);
             let r = problem.optimise(&problem.file_settings(), |_| {});
@@ -385,6 +405,7 @@ pub fn run(args: &CompareArgs) -> Result<()> {
     if args.json {
         let json = serde_json::json!({
             "object": args.object,
+            "materials": args.materials,
             "starts": args.starts,
             "method": args.method,
             "objective": args.objective,
@@ -411,8 +432,12 @@ pub fn run(args: &CompareArgs) -> Result<()> {
                 r.time_s
             );
         }
+        let friction = match &args.materials {
+            Some(p) => format!(", friction from {}", p.display()),
+            None => String::new(),
+        };
         println!(
-            "{} seeds per hand on {} ({}, ≤ {} evaluations per seed, plus those that settle the seeds, all counted in `evaluations`); wall time {:.2} s",
+            "{} seeds per hand on {}{friction} ({}, ≤ {} evaluations per seed, plus those that settle the seeds, all counted in `evaluations`); wall time {:.2} s",
             args.starts,
             args.object.display(),
             args.method,

@@ -121,6 +121,25 @@ pub struct GraspFile {
     pub optimise: OptimiseSection,
 }
 
+/// Why `materials` cannot give a friction coefficient for every link of `hand` on `object` (the
+/// first link–object material pair it lacks), or `None` when it can.
+pub fn missing_friction_pair(
+    materials: &MaterialTable,
+    hand: &Hand,
+    object: &Object,
+) -> Option<String> {
+    hand.links().map(|(_, _, link)| link).find(|link| materials.mu(&link.material, &object.material).is_none()).map(|link| {
+        format!(
+            "the friction table has no μ for `{}` (link `{}` of {}) on `{}` ({}); add a [[pair]] for them to the materials file",
+            link.material,
+            link.name,
+            hand.path.display(),
+            object.material,
+            object.path.display()
+        )
+    })
+}
+
 impl GraspFile {
     /// Loads a grasp or start file and the hand and object it names.
     pub fn load(path: &Path) -> Result<GraspFile> {
@@ -147,21 +166,9 @@ impl GraspFile {
             .map_err(|e| e.referred_from(path, "hand"))?;
         let object = Object::load_with(&dir.join(tab.str_req("object")?), &materials)
             .map_err(|e| e.referred_from(path, "object"))?;
-        for (_, _, link) in hand.links() {
-            if materials.mu(&link.material, &object.material).is_none() {
-                let key = if tab.has("materials") { "materials" } else { "hand" };
-                return Err(tab.err(
-                    key,
-                    format!(
-                        "the friction table has no μ for `{}` (link `{}` of {}) on `{}` ({}); add a [[pair]] for them to the materials file",
-                        link.material,
-                        link.name,
-                        hand.path.display(),
-                        object.material,
-                        object.path.display()
-                    ),
-                ));
-            }
+        if let Some(missing) = missing_friction_pair(&materials, &hand, &object) {
+            let key = if tab.has("materials") { "materials" } else { "hand" };
+            return Err(tab.err(key, missing));
         }
         let scale = match tab.str_opt("length_unit")? {
             Some(u) => fields::unit_scale(u).ok_or_else(|| {
