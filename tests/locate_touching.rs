@@ -75,3 +75,30 @@ fn a_palm_a_micrometre_inside_a_face_penetrates() {
         assert!(reason.contains("`palm` penetrates"), "{start}, {:?}: {reason:?}", face.1);
     }
 }
+
+/// The gripper's 120 × 30 mm palm on the box's 60 × 40 mm top, turned by 45° and by 135°: mirror
+/// images, so their patches are mirror images too (x → −x), corner for corner within 1e-7 m;
+/// and 5e-10 m into the top (within the touching depth) gives the same patch.
+#[test]
+fn a_turned_palm_on_a_face_has_the_overlap_as_its_patch() {
+    let top = cases()[1].1;
+    let corners = |yaw: f64, depth: f64| -> Vec<nalgebra::Point3<f64>> {
+        let e = eval_at("gripper-box.toml", palm_on_face(top, depth, yaw));
+        assert!(e.located.infeasible.is_none(), "turned {yaw}°: {:?}", e.located.infeasible);
+        let palm: Vec<_> = e.analysis.contacts.iter().filter(|c| c.link == "palm").collect();
+        assert_eq!(palm.len(), 1, "turned {yaw}°: {palm:?}");
+        palm[0].points.clone()
+    };
+    let (a, b) = (corners(45.0, 0.0), corners(135.0, 0.0));
+    assert_eq!(a.len(), b.len(), "{a:?} vs {b:?}");
+    for p in &a {
+        let mirrored = nalgebra::Point3::new(-p.x, p.y, p.z);
+        let d = b.iter().map(|q| (q - mirrored).norm()).fold(f64::MAX, f64::min);
+        assert!(d < 1e-7, "{p:?} has no mirror image in {b:?} ({d} m)");
+    }
+    let deeper = corners(45.0, 5e-10);
+    assert_eq!(deeper.len(), a.len());
+    for (p, q) in a.iter().zip(&deeper) {
+        assert!((p - q).norm() < 1e-7, "{p:?} vs {q:?}");
+    }
+}

@@ -221,8 +221,10 @@ fn link_manifolds(
 
 /// A piece that touches a triangle (separation within [`TOUCH_DEPTH`]) is measured this far
 /// (m) off the triangle's plane, where the closest points, and so the normal, are well defined;
-/// the separations are then taken back by as much.
-const TOUCH_LIFT: f64 = 1e-6;
+/// the separations are then taken back by as much. The points can move by up to this (a
+/// triangle perpendicular to the face it touches is lifted sideways), below the 2-D hull's
+/// tolerance on a patch of a millimetre or more.
+const TOUCH_LIFT: f64 = 1e-8;
 
 /// parry's convex–convex contact manifold of a piece (at `piece_pose`, object frame) against
 /// one triangle of the object's mesh, within `prediction`; empty if parry fails.
@@ -355,19 +357,24 @@ fn hull_2d(points: &[(f64, f64)]) -> Vec<usize> {
     let scale =
         points.iter().map(|p| p.0.abs().max(p.1.abs())).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
     let tolerance = 1e-6 * scale;
-    // Drop a corner that lies on the segment between its neighbours, within the tolerance.
-    let mut k = 0;
-    while hull.len() > 2 && k < hull.len() {
-        let n = hull.len();
-        let (a, b, c) = (hull[(k + n - 1) % n], hull[k], hull[(k + 1) % n]);
-        let (ab, bc, ac) = (sub(a, b), sub(b, c), sub(a, c));
-        let length = (ac.0 * ac.0 + ac.1 * ac.1).sqrt();
-        let between = ab.0 * bc.0 + ab.1 * bc.1 > 0.0;
-        if between && cross(a, b, c).abs() <= tolerance * length {
-            hull.remove(k);
-            k = k.saturating_sub(1);
-        } else {
-            k += 1;
+    // Drop corners that lie on the segment between their neighbours, within the tolerance,
+    // until a whole pass drops none.
+    let mut dropped = true;
+    while dropped && hull.len() > 2 {
+        dropped = false;
+        let mut k = 0;
+        while hull.len() > 2 && k < hull.len() {
+            let n = hull.len();
+            let (a, b, c) = (hull[(k + n - 1) % n], hull[k], hull[(k + 1) % n]);
+            let (ab, bc, ac) = (sub(a, b), sub(b, c), sub(a, c));
+            let length = (ac.0 * ac.0 + ac.1 * ac.1).sqrt();
+            let between = ab.0 * bc.0 + ab.1 * bc.1 > 0.0;
+            if between && cross(a, b, c).abs() <= tolerance * length {
+                hull.remove(k);
+                dropped = true;
+            } else {
+                k += 1;
+            }
         }
     }
     hull
