@@ -315,14 +315,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
             first.display()
         )));
     }
-    let materials = match &args.materials {
-        Some(p) => {
-            let table = MaterialTable::load(p)?;
-            super::warn(table.warnings());
-            table
-        }
-        None => MaterialTable::builtin(),
-    };
+    let materials = super::load_materials(args.materials.as_deref())?;
     let object = Object::load_with(&args.object, &materials)?;
     super::warn_object(&object);
     let hands: Vec<Hand> =

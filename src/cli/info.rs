@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use nalgebra::Isometry3;
 use serde_json::{json, Value};
 
-use crate::model::{self, Hand, JointKind, Link, MaterialTable, ModelKind, Object};
+use crate::model::{self, Hand, JointKind, Link, ModelKind, Object};
 use crate::Result;
 
 /// Arguments of `grasp-opt info`.
@@ -41,14 +41,7 @@ pub struct InfoArgs {
 
 /// Runs `grasp-opt info`.
 pub fn run(args: &InfoArgs) -> Result<()> {
-    let materials = match &args.materials {
-        Some(p) => {
-            let table = MaterialTable::load(p)?;
-            super::warn(table.warnings());
-            table
-        }
-        None => MaterialTable::builtin(),
-    };
+    let materials = super::load_materials(args.materials.as_deref())?;
     let out = match model::detect(&args.file)? {
         ModelKind::Hand => {
             let h = Hand::load_with(&args.file, &materials)?;

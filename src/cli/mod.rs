@@ -74,6 +74,19 @@ fn warn(warnings: &[String]) {
     }
 }
 
+/// The friction table of a `--materials` override file (merged over the built-in table), with
+/// its warnings printed, or the built-in table.
+fn load_materials(path: Option<&std::path::Path>) -> crate::Result<crate::model::MaterialTable> {
+    match path {
+        Some(p) => {
+            let table = crate::model::MaterialTable::load(p)?;
+            warn(table.warnings());
+            Ok(table)
+        }
+        None => Ok(crate::model::MaterialTable::builtin()),
+    }
+}
+
 /// Prints an object's mesh warnings (an open or non-manifold mesh and the fallback used, …),
 /// each naming the object file.
 fn warn_object(object: &crate::model::Object) {
