@@ -73,3 +73,38 @@ fn every_shipped_start_is_a_feasible_seed_that_touches() {
         assert!(!r.initial.analysis.contacts.is_empty(), "{name} touches nothing");
     }
 }
+
+/// A pose with no contact costs more than any pose with contacts: [`INFEASIBLE_COST`] plus the
+/// distance from the seed, as an infeasible one does. Before, it cost 0 (the empty set's signed
+/// distance), less than a touching grasp whose wrench hull misses the origin, so the search was
+/// drawn away from the object.
+#[test]
+fn a_pose_without_contact_costs_more_than_any_touching_one() {
+    use grasp_opt::contact::locate::LocatorState;
+    use grasp_opt::evaluate::evaluate;
+    use grasp_opt::optimise::objective::INFEASIBLE_COST;
+    use grasp_opt::quality::QualityOptions;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts/barrett-phone-nonclosure.toml");
+    let grasp = GraspFile::load(&path).expect("start file");
+    let problem = GraspProblem::from_file(&grasp, ContactSearch::Cold);
+    let cost = |x: &[f64]| {
+        let config = problem.configuration(x);
+        let e = evaluate(
+            &grasp,
+            &config,
+            ContactSearch::Cold,
+            &QualityOptions::default(),
+            &mut LocatorState::default(),
+        );
+        (e.contact_set.contacts.len(), e.located.infeasible.is_some(), problem.cost_of(&e, x))
+    };
+    let (touching, infeasible, seed_cost) = cost(&[0.0; 6]);
+    assert!(touching > 0 && !infeasible);
+    assert!(seed_cost < INFEASIBLE_COST, "the seed costs {seed_cost}");
+    // Backed off along the palm's −z (away from the handset), 0.3 m and 0.6 m.
+    let (near_contacts, near_infeasible, near) = cost(&[0.0, 0.0, -0.3, 0.0, 0.0, 0.0]);
+    let (far_contacts, _, far) = cost(&[0.0, 0.0, -0.6, 0.0, 0.0, 0.0]);
+    assert_eq!((near_contacts, far_contacts, near_infeasible), (0, 0, false));
+    assert!(near >= INFEASIBLE_COST && near > seed_cost, "no contact costs {near}");
+    assert!(far > near, "farther from the seed must cost more: {far} vs {near}");
+}

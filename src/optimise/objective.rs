@@ -12,8 +12,10 @@ use std::cell::Cell;
 use std::time::Duration;
 
 /// The cost of an infeasible pose (penetration in the open configuration, or a DOF outside its
-/// range), plus the distance from the seed in initial steps so the search has a way back. Any
-/// feasible grasp costs less: its cost is −ε, −v or −(signed distance) ≤ about 2.
+/// range) or of one where nothing touches, plus the distance from the seed in initial steps so
+/// the search has a way back. Any touching grasp costs less: its cost is −ε, −v or −(signed
+/// distance) ≤ about 2. (Without contact the signed distance is 0, which would rank a hand that
+/// touches nothing above a touching one whose wrenches miss the origin.)
 pub const INFEASIBLE_COST: f64 = 10.0;
 
 /// A grasp problem: the seed and which variables the optimiser moves.
@@ -114,10 +116,11 @@ impl GraspProblem<'_> {
     }
 
     /// The cost of an evaluation: −ε (or −v) with force closure, −(signed distance) before it,
-    /// [`INFEASIBLE_COST`] plus the distance from the seed for an infeasible pose. Never NaN.
+    /// [`INFEASIBLE_COST`] plus the distance from the seed for an infeasible pose or one without
+    /// contact. Never NaN.
     pub fn cost_of(&self, e: &Evaluation, x: &[f64]) -> f64 {
         let q = &e.quality;
-        let cost = if e.located.infeasible.is_some() {
+        let cost = if e.located.infeasible.is_some() || e.contact_set.contacts.is_empty() {
             f64::NAN
         } else if q.force_closure {
             match self.objective {
