@@ -17,19 +17,26 @@ use grasp_opt::quality::QualityOptions;
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 use std::path::Path;
 
-/// Evaluates a start's seed with the wrist turned by `turn_deg` about `axis` (world frame).
-fn eval_turned(name: &str, axis: Vector3<f64>, turn_deg: f64) -> Evaluation {
+/// A start's seed with the wrist translated by `dt` (m) and turned by `dr` (a scaled axis,
+/// applied before the seed's rotation).
+fn eval_moved(name: &str, dt: [f64; 3], dr: [f64; 3]) -> Evaluation {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts").join(name);
     let grasp = GraspFile::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
     let mut config = grasp.config.clone();
-    let turn = UnitQuaternion::from_scaled_axis(axis.normalize() * turn_deg.to_radians());
-    config.wrist.rotation = turn * config.wrist.rotation;
+    config.wrist.translation.vector += Vector3::from(dt);
+    config.wrist.rotation =
+        UnitQuaternion::from_scaled_axis(Vector3::from(dr)) * config.wrist.rotation;
     let mut state = LocatorState::default();
     evaluate(&grasp, &config, ContactSearch::Cold, &QualityOptions::default(), &mut state)
 }
 
+/// Evaluates a start's seed with the wrist turned by `turn_deg` about `axis` (world frame).
+fn eval_turned(name: &str, axis: Vector3<f64>, turn_deg: f64) -> Evaluation {
+    eval_moved(name, [0.0; 3], (axis.normalize() * turn_deg.to_radians()).into())
+}
+
 fn eval(name: &str) -> Evaluation {
-    eval_turned(name, Vector3::x(), 0.0)
+    eval_moved(name, [0.0; 3], [0.0; 3])
 }
 
 /// The kind and corners (mm) of `link`'s patch.
@@ -100,19 +107,6 @@ fn a_tiny_turn_of_the_wrist_changes_the_quality_only_slightly() {
             );
         }
     }
-}
-
-/// A start's seed with the wrist translated by `dt` (m) and turned by `dr` (a scaled axis,
-/// applied before the seed's rotation).
-fn eval_moved(name: &str, dt: [f64; 3], dr: [f64; 3]) -> Evaluation {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts").join(name);
-    let grasp = GraspFile::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
-    let mut config = grasp.config.clone();
-    config.wrist.translation.vector += Vector3::from(dt);
-    config.wrist.rotation =
-        UnitQuaternion::from_scaled_axis(Vector3::from(dr)) * config.wrist.rotation;
-    let mut state = LocatorState::default();
-    evaluate(&grasp, &config, ContactSearch::Cold, &QualityOptions::default(), &mut state)
 }
 
 /// Poses 1e-9 m or 1e-7 m apart whose quality once jumped (found by a probe of

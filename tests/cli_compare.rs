@@ -17,6 +17,18 @@ fn compare_json(args: &[&str]) -> serde_json::Value {
     success_json(&compare(args))
 }
 
+/// An object file in `dir` for the shipped box's mesh made of `material`.
+fn box_of(dir: &Path, material: &str) -> std::path::PathBuf {
+    let object = dir.join(format!("{material}-box.toml"));
+    let mesh = Path::new(env!("CARGO_MANIFEST_DIR")).join("objects/box.obj");
+    let text = format!(
+        "mesh = {:?}\nlength_unit = \"mm\"\nmaterial = {material:?}\ndensity = 700.0\n",
+        mesh.display().to_string()
+    );
+    std::fs::write(&object, text).expect("object file");
+    object
+}
+
 #[test]
 fn compare_json_has_the_table_fields() {
     let j = compare_json(&[
@@ -85,13 +97,7 @@ fn compare_rejects_a_repeated_hand() {
 #[test]
 fn a_hand_without_force_closure_says_why() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let object = dir.path().join("slippery-box.toml");
-    let mesh = Path::new(env!("CARGO_MANIFEST_DIR")).join("objects/box.obj");
-    let text = format!(
-        "name = \"slippery box\"\nmesh = {:?}\nlength_unit = \"mm\"\nmaterial = \"frictionless\"\ndensity = 700.0\n",
-        mesh.display().to_string()
-    );
-    std::fs::write(&object, text).expect("object file");
+    let object = box_of(dir.path(), "frictionless");
     let object = object.to_str().expect("UTF-8 path");
     let args = ["--object", object, "--hands", "hands/gripper.toml", "--starts", "3"];
     let args = [&args[..], &["--max-evaluations", "20"]].concat();
@@ -201,13 +207,7 @@ fn compare_takes_a_friction_table() {
 
     // The gripper's pads are rubber and its palm metal: a table that makes the box a material
     // with no pair for metal fails before any optimisation.
-    let object = dir.path().join("odd-box.toml");
-    let mesh = Path::new(env!("CARGO_MANIFEST_DIR")).join("objects/box.obj");
-    let text = format!(
-        "mesh = {:?}\nlength_unit = \"mm\"\nmaterial = \"cork\"\ndensity = 700.0\n",
-        mesh.display().to_string()
-    );
-    std::fs::write(&object, text).expect("object file");
+    let object = box_of(dir.path(), "cork");
     let cork = dir.path().join("cork.toml");
     std::fs::write(&cork, "[[pair]]\na = \"rubber\"\nb = \"cork\"\nmu = 0.8\n").expect("write");
     let out = compare(&[

@@ -17,7 +17,7 @@ use super::clearance::TOUCH_DEPTH;
 use crate::contact_set::{ContactSet, PointContact, DEFAULT_CONE_EDGES};
 use crate::kinematics;
 use crate::model::{Hand, Link, MaterialTable, Object};
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use parry3d_f64::bounding_volume::BoundingVolume;
 use parry3d_f64::query::details::NormalConstraints;
 use parry3d_f64::query::{ContactManifold, DefaultQueryDispatcher, PersistentQueryDispatcher};
@@ -178,9 +178,7 @@ fn link_manifolds(
                 let centre = piece_pose * piece.shape.local_aabb().center();
                 let up = if normal.dot(&(centre - triangle.a)) < 0.0 { -normal } else { normal };
                 lift = TOUCH_LIFT;
-                let lifted =
-                    Isometry3::from_parts((up.into_inner() * lift).into(), Default::default())
-                        * piece_pose;
+                let lifted = Translation3::from(up.into_inner() * lift) * piece_pose;
                 manifold = triangle_manifold(
                     object,
                     triangle_id,
