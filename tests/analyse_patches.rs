@@ -13,7 +13,7 @@ use grasp_opt::contact::analyse::ContactKind;
 use grasp_opt::contact::locate::{ContactSearch, LocatorState};
 use grasp_opt::evaluate::{evaluate, Evaluation};
 use grasp_opt::model::grasp::GraspFile;
-use grasp_opt::quality::QualityOptions;
+use grasp_opt::quality::{Quality, QualityOptions};
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 use std::path::Path;
 
@@ -75,6 +75,18 @@ fn gripper_pads_on_the_can_touch_along_the_can_height_they_cover() {
     }
 }
 
+/// ε within 1e-5 and v within `volume_tolerance` (relative) of each other.
+fn assert_nearly_same(at: &str, a: &Quality, b: &Quality, volume_tolerance: f64) {
+    assert!((a.epsilon - b.epsilon).abs() < 1e-5, "{at}: ε {} vs {}", a.epsilon, b.epsilon);
+    let dv = (a.volume - b.volume).abs();
+    assert!(
+        dv <= volume_tolerance * a.volume.max(b.volume),
+        "{at}: v {} vs {}",
+        a.volume,
+        b.volume
+    );
+}
+
 /// Every start's seed: ε and v change by at most 1e-5 (relative for v) when the wrist turns by
 /// 1e-7° about any world axis. The turn itself moves the contacts by about 2e-10 m, but a finger
 /// may stop one step of the locator's grid (2⁻²⁰ rad) earlier or later, about 1e-7 m of contact
@@ -91,20 +103,8 @@ fn a_tiny_turn_of_the_wrist_changes_the_quality_only_slightly() {
         let still = eval(name);
         for axis in [Vector3::x(), Vector3::y(), Vector3::z()] {
             let turned = eval_turned(name, axis, 1e-7);
-            let (a, b) = (&still.quality, &turned.quality);
-            assert!(
-                (a.epsilon - b.epsilon).abs() < 1e-5,
-                "{name}: ε {} vs {}",
-                a.epsilon,
-                b.epsilon
-            );
-            let dv = (a.volume - b.volume).abs();
-            assert!(
-                dv <= 1e-5 * a.volume.max(b.volume),
-                "{name}: v {} vs {} turned by 1e-7° about {axis:?}",
-                a.volume,
-                b.volume
-            );
+            let at = format!("{name} turned by 1e-7° about {axis:?}");
+            assert_nearly_same(&at, &still.quality, &turned.quality, 1e-5);
         }
     }
 }
@@ -138,13 +138,6 @@ fn poses_a_hair_apart_give_nearly_the_same_quality() {
         let (qa, qb) = (&a.quality, &b.quality);
         eprintln!("{name}: ε {} / {}, v {} / {}", qa.epsilon, qb.epsilon, qa.volume, qb.volume);
         assert_eq!(qa.force_closure, qb.force_closure, "{name}: force closure changed");
-        assert!(
-            (qa.epsilon - qb.epsilon).abs() < 1e-5,
-            "{name}: ε {} vs {}",
-            qa.epsilon,
-            qb.epsilon
-        );
-        let dv = (qa.volume - qb.volume).abs();
-        assert!(dv <= 1e-4 * qa.volume.max(qb.volume), "{name}: v {} vs {}", qa.volume, qb.volume);
+        assert_nearly_same(name, qa, qb, 1e-4);
     }
 }
