@@ -388,6 +388,18 @@ impl<const D: usize> WorkFacet<D> {
 /// A failed construction attempt (the reason is reported if every retry fails).
 struct Failure(String);
 
+/// A copy of `points` with every coordinate moved by a deterministic uniform perturbation in
+/// `[-amplitude, amplitude]` (seeded by `attempt`, so a retry is reproducible): points in
+/// general position for a construction that failed on exact coplanarities.
+pub(crate) fn joggled<const D: usize>(
+    points: &[SVector<f64, D>],
+    amplitude: f64,
+    attempt: u32,
+) -> Vec<SVector<f64, D>> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x6a09e667 + u64::from(attempt));
+    points.iter().map(|p| p.map(|c| c + amplitude * rng.random_range(-1.0..=1.0))).collect()
+}
+
 /// Why a construction stopped: a numerical failure (a joggled retry may succeed), or the facet
 /// budget (no retry helps).
 enum Stop {
@@ -474,9 +486,7 @@ impl<const D: usize> Hull<D> {
                 pts.clone()
             } else {
                 joggle = opt.joggle * 10f64.powi(attempt as i32 - 1);
-                let amp = joggle * scale;
-                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x6a09e667 + attempt as u64);
-                pts.iter().map(|p| p.map(|c| c + amp * rng.random_range(-1.0..=1.0))).collect()
+                joggled(&pts, joggle * scale, attempt as u32)
             };
             match construct(&work, &simplex, opt.coplanar_tol * scale, opt.max_facets) {
                 Ok(built) => {

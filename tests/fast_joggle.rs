@@ -1,0 +1,67 @@
+//! Real grasp wrench sets on which the fast method's first EPA run gives up, and its joggled
+//! retry answers: the result must be the full hull's ε, a support value of the original
+//! wrenches, obtained without building the hull, and the same for a shuffled copy.
+//!
+//! - `epa_folded_polytope.json` (96 wrenches): met by Nelder–Mead from
+//!   `starts/paper-barrett-2.toml` (the path `cargo bench --bench optimise` times). EPA's polytope
+//!   folded: the closest facet's support point was already one of its vertices (bracket
+//!   0.1431–0.2008). Before the retry, the hull answered in 57 ms.
+//! - `epa_open_horizon.json` (80 wrenches): met by `grasp-opt compare` on the shipped box. A
+//!   horizon did not close, also at EPA tolerances 10, 100 and 1000 times coarser.
+//!
+//! The files hold the wrenches as written by serde_json (round-trip exact), so the sets do not
+//! move when the contact code changes.
+
+use grasp_opt::quality::fast::{boundary_distance, evaluate_wrenches};
+use grasp_opt::quality::{self, QualityOptions};
+use nalgebra::Vector6;
+
+type V6 = Vector6<f64>;
+
+fn load(name: &str) -> Vec<V6> {
+    let path = format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"));
+    let rows: Vec<[f64; 6]> =
+        serde_json::from_str(&std::fs::read_to_string(&path).expect("fixture")).expect("json");
+    rows.iter().map(|r| V6::from_column_slice(r)).collect()
+}
+
+fn support(w: &[V6], u: &V6) -> f64 {
+    w.iter().map(|x| u.dot(x)).fold(f64::NEG_INFINITY, f64::max)
+}
+
+fn check(name: &str) {
+    let w = load(name);
+    let fast = boundary_distance(&w);
+    let hull = quality::evaluate_wrenches(&w, &QualityOptions { compute_volume: false });
+    assert!(hull.force_closure, "{name}: {hull:?}");
+    assert!(fast.joggle > 0.0, "{name}: the first EPA run did not give up: {fast:?}");
+    assert_eq!(fast.reason, None, "{name}");
+    assert!(fast.force_closure, "{name}");
+    // A support value of the original wrenches, hence an upper bound of the true ε.
+    assert_eq!(fast.signed_distance, support(&w, &fast.worst_wrench), "{name}");
+    assert!((fast.worst_wrench.norm() - 1.0).abs() < 1e-12, "{name}");
+    let relative = (fast.signed_distance - hull.epsilon) / hull.epsilon;
+    assert!(relative.abs() <= 1e-8, "{name}: fast {} hull {}", fast.signed_distance, hull.epsilon);
+
+    // What the tool reports comes from the retry, not from a hull (which would count facets).
+    let reported = evaluate_wrenches(&w);
+    assert_eq!(reported.facets, 0, "{name}");
+    assert_eq!(reported.epsilon, fast.signed_distance, "{name}");
+
+    // A shuffled copy (reversed, then the even positions before the odd ones) gives the same ε.
+    let reversed: Vec<V6> = w.iter().rev().copied().collect();
+    let shuffled: Vec<V6> =
+        reversed.iter().step_by(2).chain(reversed.iter().skip(1).step_by(2)).copied().collect();
+    let again = evaluate_wrenches(&shuffled).epsilon;
+    assert!((again - hull.epsilon).abs() <= 1e-8 * hull.epsilon, "{name}: shuffled {again}");
+}
+
+#[test]
+fn a_folded_epa_polytope_is_settled_by_a_joggled_retry() {
+    check("epa_folded_polytope.json");
+}
+
+#[test]
+fn an_open_epa_horizon_is_settled_by_a_joggled_retry() {
+    check("epa_open_horizon.json");
+}
