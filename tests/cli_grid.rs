@@ -2,27 +2,13 @@
 
 mod common;
 
-use common::cli::grasp_opt;
+use common::cli::{grasp1_grid, grasp_opt};
 
 #[test]
 fn grid_skips_infeasible_points_and_its_best_is_the_largest() {
     let csv = tempfile::NamedTempFile::new().expect("temp file");
     let csv_path = csv.path().to_str().expect("utf-8").to_string();
-    let out = grasp_opt(&[
-        "grid",
-        "--start",
-        "starts/paper-barrett-1.toml",
-        "--vary",
-        "x,y",
-        "--step",
-        "0.03",
-        "--range",
-        "0.06",
-        "--csv",
-        &csv_path,
-        "--json",
-    ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = grasp1_grid(&csv_path, &["--json"]);
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
     let points = j["points"].as_array().expect("points");
     assert_eq!(points.len(), 25);

@@ -5,7 +5,7 @@ use std::path::Path;
 
 mod common;
 
-use common::cli::grasp_opt;
+use common::cli::{grasp1_grid, grasp_opt};
 
 fn render(grasp: &str, dir: &Path, extra: &[&str]) {
     let mut args = vec!["render", grasp, "--out", dir.to_str().expect("utf-8")];
@@ -129,20 +129,7 @@ fn surface_from_a_grid_csv() {
     let dir = tempfile::tempdir().expect("dir");
     let csv = dir.path().join("grid.csv");
     let csv_s = csv.to_str().expect("utf-8");
-    let out = grasp_opt(&[
-        "grid",
-        "--start",
-        "starts/paper-barrett-1.toml",
-        "--vary",
-        "x,y",
-        "--step",
-        "0.03",
-        "--range",
-        "0.06",
-        "--csv",
-        csv_s,
-    ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    grasp1_grid(csv_s, &[]);
     let out_dir = dir.path().join("pics");
     let out = grasp_opt(&[
         "render",

@@ -23,3 +23,25 @@ pub fn warnings(out: &Output) -> Vec<String> {
     let err = String::from_utf8_lossy(&out.stderr);
     err.lines().filter(|l| l.starts_with("warning: ")).map(str::to_string).collect()
 }
+
+/// A 5 × 5 grid over x, y around grasp 1 (0.03 m steps, ±0.06 m), written as CSV to `csv`, with
+/// `extra` arguments; the run must succeed.
+pub fn grasp1_grid(csv: &str, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "grid",
+        "--start",
+        "starts/paper-barrett-1.toml",
+        "--vary",
+        "x,y",
+        "--step",
+        "0.03",
+        "--range",
+        "0.06",
+        "--csv",
+        csv,
+    ];
+    args.extend_from_slice(extra);
+    let out = grasp_opt(&args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    out
+}
