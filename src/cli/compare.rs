@@ -123,17 +123,16 @@ pub struct NoClosure {
 /// Why an optimum is not force closure, in the evaluator's words without the measures that
 /// would make every seed's differ, so runs that fail alike count together: the locator's reason
 /// for an infeasible pose, "no contacts", "the wrenches span fewer than 6 dimensions" (a flat
-/// wrench set: both quality methods' reasons then say the wrenches "span only" so many),
+/// wrench set, [`crate::quality::is_flat`]),
 /// "origin outside the hull" (negative signed distance) or "origin on the hull boundary".
 /// `None` for a feasible force-closure optimum.
 pub fn no_closure_reason(e: &Evaluation) -> Option<String> {
     let q = &e.quality;
-    let flat = q.reason.as_deref().is_some_and(|r| r.contains("span only"));
     Some(match &e.located.infeasible {
         Some(why) => format!("infeasible pose: {why}"),
         None if q.force_closure => return None,
         None if e.contact_set.contacts.is_empty() => "no contacts".into(),
-        None if flat => "the wrenches span fewer than 6 dimensions".into(),
+        None if crate::quality::is_flat(q) => "the wrenches span fewer than 6 dimensions".into(),
         None if q.signed_distance < 0.0 => "origin outside the hull".into(),
         None => "origin on the hull boundary".into(),
     })

@@ -248,10 +248,7 @@ pub fn boundary_distance_with(wrenches: &[V6], ws: &mut FastWorkspace) -> Bounda
     let basis = affine_basis(wrenches, scale, &mut ws.residuals);
     if basis.rank < 6 {
         let normal = complement(&basis.q[..basis.rank]);
-        let reason = format!(
-            "the wrenches span only {} of 6 dimensions (origin on the flat hull)",
-            basis.rank
-        );
+        let reason = format!("{} (origin on the flat hull)", super::flat_reason(basis.rank));
         return result(0.0, normal, sup.queries, Some(reason));
     }
 

@@ -162,7 +162,7 @@ fn quality_of_hull(
         Err(HullError::RankDeficient { .. }) | Err(HullError::TooFewPoints { .. }) => {
             // A flat set: the origin is at best on it (signed distance 0), else outside.
             let rank = super::hull::rank(wrenches, rank_tol(wrenches)).min(5);
-            let reason = format!("wrenches span only {rank} dimensions");
+            let reason = super::flat_reason(rank);
             match outside(wrenches) {
                 Some((sd, u)) => not_closure(
                     n,

@@ -12,6 +12,20 @@
 /// distance in wrench space.
 pub const FORCE_CLOSURE_TOLERANCE: f64 = 1e-9;
 
+/// The start of the reason both quality methods give for a flat wrench set (affine span below 6
+/// dimensions), as [`flat_reason`] writes it and [`is_flat`] reads it.
+const FLAT_REASON: &str = "the wrenches span only";
+
+/// The reason for a wrench set whose affine span has `rank` < 6 dimensions.
+pub fn flat_reason(rank: usize) -> String {
+    format!("{FLAT_REASON} {rank} of 6 dimensions")
+}
+
+/// Whether `quality` reports a flat wrench set ([`flat_reason`]).
+pub fn is_flat(quality: &Quality) -> bool {
+    quality.reason.as_deref().is_some_and(|r| r.starts_with(FLAT_REASON))
+}
+
 pub mod fast;
 pub mod hull;
 pub mod metrics;
@@ -25,3 +39,32 @@ pub use wrench::{default_tangent, primitive_wrenches};
 
 #[cfg(feature = "qhull")]
 pub mod qhull_backend;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector6;
+
+    /// ± each axis: the origin well inside; with the last axis dropped, a flat set.
+    fn cross_polytope(dims: usize) -> Vec<Vector6<f64>> {
+        (0..dims)
+            .flat_map(|k| {
+                [1.0, -1.0].map(|s| Vector6::from_fn(|i, _| if i == k { s } else { 0.0 }))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn both_methods_report_a_flat_set_as_flat() {
+        let flat = cross_polytope(5);
+        let hull = evaluate_wrenches(&flat, &QualityOptions::default());
+        let quick = fast::evaluate_wrenches(&flat);
+        for q in [&hull, &quick] {
+            assert!(is_flat(q), "{q:?}");
+            assert!(q.reason.as_deref().unwrap().starts_with(&flat_reason(5)), "{q:?}");
+        }
+        let full = cross_polytope(6);
+        assert!(!is_flat(&evaluate_wrenches(&full, &QualityOptions::default())));
+        assert!(!is_flat(&fast::evaluate_wrenches(&full)));
+    }
+}
