@@ -102,3 +102,20 @@ fn a_turned_palm_on_a_face_has_the_overlap_as_its_patch() {
         assert!((p - q).norm() < 1e-7, "{p:?} vs {q:?}");
     }
 }
+
+/// The gripper's open pads are at ±45 mm and the box's x faces at ±30 mm, so with the wrist
+/// 15 mm along x one pad lies exactly on a face. It touches it on either side: a vertex of the
+/// pad on the face once made the pad count as inside the box on one side only.
+#[test]
+fn an_open_pad_exactly_on_a_face_touches_it_on_either_side() {
+    let upside_down = UnitQuaternion::from_scaled_axis(Vector3::x() * std::f64::consts::PI);
+    let mut epsilons = Vec::new();
+    for x in [-0.015, 0.015] {
+        let wrist = Isometry3::from_parts(Vector3::new(x, 0.0, 0.065).into(), upside_down);
+        let e = eval_at("gripper-box.toml", wrist);
+        assert!(e.located.infeasible.is_none(), "x = {x}: {:?}", e.located.infeasible);
+        assert!(e.quality.force_closure, "x = {x}: {:?}", e.quality.reason);
+        epsilons.push(e.quality.epsilon);
+    }
+    assert!((epsilons[0] - epsilons[1]).abs() < 1e-9, "{epsilons:?}");
+}

@@ -207,13 +207,19 @@ impl<'a> Clearance<'a> {
                 }))
     }
 
-    /// Whether `link` at `pose` lies (partly) inside the closed object without touching its surface.
+    /// Whether `link` at `pose` lies (partly) inside the closed object without touching its surface:
+    /// whether a piece's centroid is inside. (The centroid is interior to the piece, so a piece
+    /// that only touches the surface from outside has it outside; a vertex could lie on the
+    /// surface, where inside and outside are a matter of rounding.)
     pub fn link_inside(&self, link: &Link, pose: &Isometry3<f64>) -> bool {
         if !self.object.closed {
             return false;
         }
         link.pieces.iter().any(|piece| {
-            let p = pose * piece.local * piece.shape.points()[0];
+            let corners = piece.shape.points();
+            let centroid =
+                corners.iter().map(|c| c.coords).sum::<Vector3<f64>>() / corners.len() as f64;
+            let p = pose * piece.local * Point3::from(centroid);
             match &self.object.hull {
                 Some(h) if self.method == Method::Convex => inside_depth(&h.shape, &p) > 0.0,
                 _ => parry3d_f64::query::PointQuery::contains_local_point(&self.object.mesh, &p),
