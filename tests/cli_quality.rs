@@ -82,7 +82,7 @@ fn not_force_closure() {
     assert_eq!(v["force_closure"], false);
     assert_eq!(v["epsilon"], 0.0);
     assert_eq!(v["volume"], 0.0);
-    assert!(v["reason"].as_str().unwrap().contains("5 dimensions"));
+    assert!(v["reason"].as_str().unwrap().contains("span only 5 of 6 dimensions"));
 }
 
 /// A friction coefficient far outside the physical range (μ > 10) is measured as given, with a

@@ -82,7 +82,7 @@ fn two_antipodal_contacts() {
     assert_eq!(q.epsilon, 0.0);
     assert_eq!(q.volume, 0.0);
     assert_eq!(q.signed_distance, 0.0);
-    assert!(q.reason.as_deref().unwrap_or("").contains("5 dimensions"), "{q:?}");
+    assert_eq!(q.reason.as_deref(), Some(grasp_opt::quality::flat_reason(5).as_str()), "{q:?}");
     // The worst direction is the torque about the axis through the contacts.
     assert!((q.worst_wrench[3].abs() - 1.0).abs() < 1e-9, "{q:?}");
 }
