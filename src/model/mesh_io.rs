@@ -259,7 +259,7 @@ pub fn parse_off(path: &Path, text: &str) -> Result<RawMesh> {
             .first()
             .and_then(|w| w.parse::<usize>().ok())
             .ok_or_else(|| err(l, format!("expected a face `n i1 … in`, found `{s}`")))?;
-        if n < 3 || xs.len() < n + 1 {
+        if n < 3 || xs.len() - 1 < n {
             return Err(err(
                 l,
                 format!("expected a face of at least 3 vertex indices, found `{s}`"),
@@ -299,6 +299,10 @@ mod tests {
         assert!(e.contains("t.off") && e.contains("line 4"), "{e}");
         let e = parse_off(p, "OFF 3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n").unwrap_err().to_string();
         assert!(e.contains("line 5") && e.contains("out of range"), "{e}");
+        // A vertex count whose `n + 1` overflows (found by fuzzing; it once panicked).
+        let huge = format!("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n{} 0 1 2\n", usize::MAX);
+        let e = parse_off(p, &huge).unwrap_err().to_string();
+        assert!(e.contains("line 6") && e.contains("at least 3 vertex indices"), "{e}");
     }
 
     #[test]
