@@ -63,14 +63,11 @@ impl Error {
         Error::Invalid { path: path.to_path_buf(), field: field.into(), message: message.into() }
     }
 
-    /// This error, for a file named by `field` of `path`: a file that cannot be read becomes an
-    /// error of that field, so the message also says which file refers to it. Errors inside the
-    /// referenced file already name it and its field or line, and stay as they are.
+    /// This error, for a file named by `field` of `path`: it becomes an error of that field, so
+    /// the message also says which file refers to the one at fault (`grasp.toml: field `hand`:
+    /// hands/x.toml: field `chains[0].name`: …`), which matters when the wrong file was named.
     pub fn referred_from(self, path: &Path, field: impl Into<String>) -> Self {
-        match self {
-            Error::Io { .. } => Error::invalid(path, field, self.to_string()),
-            other => other,
-        }
+        Error::invalid(path, field, self.to_string())
     }
 }
 
@@ -79,7 +76,22 @@ pub type Result<T> = std::result::Result<T, Error>;
 
 /// Reads a whole text file, mapping the failure to [`Error::Io`].
 pub fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| Error::read(path, e))
+    String::from_utf8(read_bytes(path)?).map_err(|_| {
+        let invalid = std::io::Error::new(std::io::ErrorKind::InvalidData, "not UTF-8 text");
+        Error::read(path, invalid)
+    })
+}
+
+/// The contents of the regular file `path`. Anything else (a directory, a FIFO, a device) is an
+/// error: reading a FIFO would wait for a writer forever.
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::read(path, e))?;
+    if !meta.is_file() {
+        let kind = if meta.is_dir() { "a directory" } else { "not a regular file" };
+        let not_file = std::io::Error::new(std::io::ErrorKind::InvalidInput, kind);
+        return Err(Error::read(path, not_file));
+    }
+    std::fs::read(path).map_err(|e| Error::read(path, e))
 }
 
 /// `x` as an error message shows it: plainly for everyday magnitudes, in exponent form for huge

@@ -68,6 +68,32 @@ fn missing_mesh_file_names_the_mesh_and_the_field_that_names_it() {
     );
 }
 
+/// A grasp whose `hand` names an object file: the error says which field named it, then what is
+/// wrong inside it.
+#[test]
+fn an_error_in_a_referenced_file_names_the_field_that_refers_to_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let phone = root().join("objects/phone.toml");
+    let text = format!(
+        "hand = {:?}\nobject = {:?}\n[wrist]\ntranslation = [0, 0, 0.2]\n",
+        phone.display().to_string(),
+        phone.display().to_string()
+    );
+    let p = write(dir.path(), "g.toml", &text);
+    let e = grasp_opt::model::grasp::GraspFile::load(&p).unwrap_err();
+    assert!(matches!(&e, Error::Invalid { field, .. } if field == "hand"), "{e:?}");
+    let s = e.to_string();
+    assert!(s.contains("g.toml") && s.contains("phone.toml") && s.contains("`mass`"), "{s}");
+}
+
+#[test]
+fn empty_names_are_rejected() {
+    let (p, e) = barrett_error("name = \"f2\"\nbreakaway = true", "name = \"\"\nbreakaway = true");
+    assert_invalid(&e, &p, "dofs[2].name", &["non-empty name"]);
+    let (p, e) = barrett_error("name = \"F1 distal link\"", "name = \"  \"");
+    assert_invalid(&e, &p, "chains[0].links[1].name", &["non-empty name"]);
+}
+
 #[test]
 fn malformed_toml_names_the_line() {
     let dir = tempfile::tempdir().unwrap();

@@ -143,6 +143,22 @@ impl<'a> Tab<'a> {
         self.str_opt(key)?.ok_or_else(|| self.err(key, "missing; expected a string"))
     }
 
+    /// An optional name: a string that is not empty or blank (names are how other fields and
+    /// the output refer to a part).
+    pub fn name_opt(&self, key: &str) -> Result<Option<&'a str>> {
+        match self.str_opt(key)? {
+            Some(s) if s.trim().is_empty() => {
+                Err(self.err(key, format!("expected a non-empty name, found `{s}`")))
+            }
+            other => Ok(other),
+        }
+    }
+
+    /// A required name (see [`Tab::name_opt`]).
+    pub fn name_req(&self, key: &str) -> Result<&'a str> {
+        self.name_opt(key)?.ok_or_else(|| self.err(key, "missing; expected a name"))
+    }
+
     /// An optional boolean.
     pub fn bool_opt(&self, key: &str) -> Result<Option<bool>> {
         match self.t.get(key) {

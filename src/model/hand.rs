@@ -212,7 +212,7 @@ fn read_link(
     allowed.extend_from_slice(POSE_KEYS);
     allowed.push("segments");
     tab.check_keys(&allowed)?;
-    let name = tab.str_opt("name")?.unwrap_or(default_name).to_string();
+    let name = tab.name_opt("name")?.unwrap_or(default_name).to_string();
     let material = match (tab.str_opt("material")?, default_material) {
         (Some(m), _) | (None, Some(m)) => m.to_string(),
         (None, None) => return Err(tab.err("material", "missing; expected a material name")),
@@ -270,7 +270,7 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         top.err("length_unit", format!("unknown unit `{unit}`; expected {}", fields::UNITS))
     })?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    let name = match top.str_opt("name")? {
+    let name = match top.name_opt("name")? {
         Some(n) => n.to_string(),
         None => path.file_stem().and_then(|s| s.to_str()).unwrap_or("hand").to_string(),
     };
@@ -294,7 +294,7 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
             "max",
             "max_deg",
         ])?;
-        let n = d.str_req("name")?;
+        let n = d.name_req("name")?;
         if dof_names.insert(n.to_string(), i).is_some() {
             return Err(d.err("name", format!("DOF `{n}` is defined twice")));
         }
@@ -321,7 +321,7 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
     for (ci, c) in chain_tabs.iter().enumerate() {
         let c = c.tab();
         c.check_keys(&["name", "base", "joints", "links", "closing"])?;
-        let cname = c.str_opt("name")?.map_or(format!("chain{ci}"), str::to_string);
+        let cname = c.name_opt("name")?.map_or(format!("chain{ci}"), str::to_string);
         if chains.iter().any(|other: &Chain| other.name == cname) {
             return Err(c.err("name", format!("chain `{cname}` is defined twice")));
         }
@@ -369,7 +369,7 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
                 JointKind::Prismatic => allowed.extend(["offset", "min", "max"]),
             }
             j.check_keys(&allowed)?;
-            let jname = j.str_opt("name")?.map_or(format!("{cname}.joint{ji}"), str::to_string);
+            let jname = j.name_opt("name")?.map_or(format!("{cname}.joint{ji}"), str::to_string);
             if joints.iter().any(|x: &Joint| x.name == jname) {
                 return Err(
                     j.err("name", format!("joint `{jname}` appears twice in chain `{cname}`"))
@@ -558,7 +558,7 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
     let mut dofs = Vec::new();
     for (i, d) in dof_tabs.iter().enumerate() {
         let d = d.tab();
-        let name = d.str_req("name")?.to_string();
+        let name = d.name_req("name")?.to_string();
         let Some(kind) = kinds[i] else {
             return Err(d.err("name", format!("DOF `{name}` drives no joint")));
         };

@@ -142,7 +142,7 @@ fn obj_bad_line(text: &str) -> Option<usize> {
 
 /// Reads an STL file, ASCII or binary.
 pub fn read_stl(path: &Path) -> Result<RawMesh> {
-    let bytes = std::fs::read(path).map_err(|e| Error::read(path, e))?;
+    let bytes = crate::error::read_bytes(path)?;
     // A binary STL: an 80-byte header, a triangle count, 50 bytes per triangle. (An ASCII one
     // starts with `solid`, and so do some binary headers: those are left to the parser.)
     if !bytes.starts_with(b"solid") {

@@ -107,7 +107,7 @@ impl Object {
         let flags = if a.closed { TriMeshFlags::ORIENTED } else { TriMeshFlags::empty() };
         let mesh = TriMesh::with_flags(vertices, a.triangles.clone(), flags)
             .map_err(|e| Error::invalid(path, "mesh", format!("{}: {e}", mesh_path.display())))?;
-        let name = match tab.str_opt("name")? {
+        let name = match tab.name_opt("name")? {
             Some(n) => n.to_string(),
             None => path.file_stem().and_then(|s| s.to_str()).unwrap_or("object").to_string(),
         };
