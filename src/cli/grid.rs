@@ -5,7 +5,7 @@
 
 use crate::contact::locate::{Configuration, ContactSearch, LocatorState};
 use crate::evaluate::{best_grasp, evaluate};
-use crate::model::grasp::{GraspFile, MAX_LOCAL_REACH, POSE_COORDINATES};
+use crate::model::grasp::{GraspFile, MAX_GRID_RANGE, POSE_COORDINATES};
 use crate::optimise::objective::GraspProblem;
 use crate::optimise::objective::{is_rotation, shown_unit, shown_value};
 use crate::quality::QualityOptions;
@@ -16,10 +16,6 @@ use std::time::Instant;
 
 /// The most grid points one run evaluates.
 pub const MAX_GRID_POINTS: usize = 100_000;
-
-/// The largest half-width of a grid along a translation (m) and along a rotation (rad, one full
-/// turn): a hand's neighbourhood, not a continent.
-pub const MAX_GRID_RANGE: (f64, f64) = (MAX_LOCAL_REACH, std::f64::consts::TAU);
 
 /// Arguments of `grasp-opt grid`.
 #[derive(Debug, clap::Args)]

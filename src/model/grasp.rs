@@ -50,6 +50,10 @@ pub const POSE_COORDINATES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
 /// may reach: a hand's neighbourhood.
 pub const MAX_LOCAL_REACH: f64 = 10.0;
 
+/// The largest half-width of a grid (`grasp-opt grid`) along a translation (m) and along a
+/// rotation (rad, one full turn): a hand's neighbourhood, not a continent.
+pub const MAX_GRID_RANGE: (f64, f64) = (MAX_LOCAL_REACH, std::f64::consts::TAU);
+
 /// What the optimiser maximises.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]

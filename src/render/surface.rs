@@ -5,8 +5,8 @@
 use super::scene::{render_panels, Label, Part, Scene, Segment, View};
 use super::{draw_error, register_font, Picture, FONT_FAMILY};
 use crate::evaluate::best_grasp;
-use crate::model::grasp::POSE_COORDINATES;
-use crate::optimise::objective::{shown_unit, shown_value};
+use crate::model::grasp::{MAX_GRID_RANGE, POSE_COORDINATES};
+use crate::optimise::objective::{is_rotation, shown_unit, shown_value};
 use crate::{Error, Result};
 use nalgebra::{Point3, Vector3};
 use plotters::prelude::*;
@@ -37,6 +37,9 @@ pub struct GridRow {
 }
 
 const TAIL: [&str; 5] = ["feasible", "force_closure", "epsilon", "volume", "contacts"];
+
+/// The largest |ε| or |v| a grid CSV may hold, so that the plot's ranges stay finite.
+const MAX_QUALITY: f64 = 1e12;
 
 impl GridTable {
     /// Parses the CSV text of `grasp-opt grid --csv`; `path` names the file in errors.
@@ -95,7 +98,26 @@ impl GridTable {
                     _ => Err(at(&format!("`{s}` is not true or false"))),
                 }
             };
-            let offset = f[..nc].iter().map(|s| num(s)).collect::<Result<Vec<f64>>>()?;
+            let (max_length, max_angle) = MAX_GRID_RANGE;
+            let mut offset = Vec::with_capacity(nc);
+            for (name, s) in coordinates.iter().zip(&f[..nc]) {
+                let v = num(s)?;
+                let (limit, unit) =
+                    if is_rotation(name) { (max_angle, "rad") } else { (max_length, "m") };
+                if v.abs() > limit * (1.0 + 1e-9) {
+                    return Err(at(&format!(
+                        "{name} = {s} is beyond the grid's reach of ±{limit:.4} {unit}"
+                    )));
+                }
+                offset.push(v);
+            }
+            let quality = |s: &str| -> Result<f64> {
+                let v = num(s)?;
+                if v.abs() > MAX_QUALITY {
+                    return Err(at(&format!("`{s}` is beyond ±{MAX_QUALITY:e} for ε or v")));
+                }
+                Ok(v)
+            };
             let contacts = f[nc + 4];
             if contacts.parse::<usize>().is_err() {
                 return Err(at(&format!("`{contacts}` is not a contact count")));
@@ -104,8 +126,8 @@ impl GridTable {
                 offset,
                 feasible: flag(f[nc])?,
                 force_closure: flag(f[nc + 1])?,
-                epsilon: num(f[nc + 2])?,
-                volume: num(f[nc + 3])?,
+                epsilon: quality(f[nc + 2])?,
+                volume: quality(f[nc + 3])?,
             });
         }
         if rows.is_empty() {
@@ -116,8 +138,7 @@ impl GridTable {
 
     /// Reads and parses a grid CSV file.
     pub fn load(path: &Path) -> Result<GridTable> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
-        GridTable::parse(&text, path)
+        GridTable::parse(&crate::error::read_text(path)?, path)
     }
 
     /// The best row, by the grid's own rule ([`best_grasp`]).
@@ -453,5 +474,23 @@ mod tests {
         assert!(GridTable::parse(bad, p).is_err());
         let nan = "x,feasible,force_closure,epsilon,volume,contacts\nNaN,true,true,0.1,0.1,1\n";
         assert!(GridTable::parse(nan, p).is_err());
+    }
+
+    /// Values no grid writes, whose plot ranges overflowed (a panic in plotters, or a hang).
+    #[test]
+    fn rejects_values_beyond_a_grids_reach() {
+        let p = Path::new("g.csv");
+        let head = "x,rz,feasible,force_closure,epsilon,volume,contacts\n";
+        for (row, words) in [
+            ("1.7e308,0,true,true,0.5,1,2", "x = 1.7e308 is beyond"),
+            ("0,7,true,true,0.5,1,2", "rz = 7 is beyond"),
+            ("0,0,true,true,1e308,1,2", "`1e308` is beyond"),
+            ("0,0,true,true,0.5,-2e12,2", "`-2e12` is beyond"),
+        ] {
+            let e = GridTable::parse(&format!("{head}{row}\n"), p).unwrap_err().to_string();
+            assert!(e.contains("line 2") && e.contains(words), "{row}: {e}");
+        }
+        let fine = format!("{head}10,-6.283,true,true,0.5,1e11,2\n");
+        assert!(GridTable::parse(&fine, p).is_ok());
     }
 }
