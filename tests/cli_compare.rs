@@ -222,3 +222,39 @@ fn compare_takes_a_friction_table() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("no μ for `metal`") && err.contains("`cork`"), "{err}");
 }
+
+/// A seed's walk to where the open hand clears the object takes steps scaled to the object, so
+/// a 10 km object settles in a few hundred evaluations (with 10 mm steps it took a million, and
+/// a 1000 km one over two minutes; found by fuzzing).
+#[test]
+fn seeds_settle_in_bounded_steps_on_a_huge_object() {
+    let dir = tempfile::tempdir().expect("dir");
+    let mesh = dir.path().join("tetra.obj");
+    let km = 1e7; // 10 km in mm
+    std::fs::write(
+        &mesh,
+        format!(
+            "v 0 0 0\nv {km} 0 0\nv 0 {km} 0\nv 0 0 {km}\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n"
+        ),
+    )
+    .expect("mesh");
+    let object = dir.path().join("tetra.toml");
+    std::fs::write(
+        &object,
+        "mesh = \"tetra.obj\"\nlength_unit = \"mm\"\nmaterial = \"wood\"\nmass = 1\n",
+    )
+    .expect("object");
+    let j = compare_json(&[
+        "--object",
+        object.to_str().expect("utf-8"),
+        "--hands",
+        "hands/gripper.toml",
+        "--starts",
+        "2",
+        "--max-evaluations",
+        "1",
+        "--json",
+    ]);
+    let evaluations = j["hands"][0]["evaluations"].as_u64().expect("evaluations");
+    assert!((2..=2 * 600).contains(&evaluations), "{evaluations} evaluations");
+}

@@ -19,8 +19,12 @@ use rayon::prelude::*;
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// The step of a seed's search along its approach for where the open hand clears the object (m).
+/// The step of a seed's search along its approach for where the open hand clears the object (m),
+/// for an object of up to [`BACK_OFF_PER_RADIUS`] × this in radius; a larger object's step is
+/// its radius / [`BACK_OFF_PER_RADIUS`], so the search takes a few hundred steps at most.
 pub const BACK_OFF: f64 = 0.01;
+/// See [`BACK_OFF`].
+pub const BACK_OFF_PER_RADIUS: f64 = 100.0;
 /// How many times a seed moves in (when nothing touches) before it is used as is. The search
 /// for where the open hand clears the object takes as many steps as crossing the object needs.
 pub const SETTLE_STEPS: usize = 10;
@@ -216,9 +220,10 @@ fn settle(
     evaluations += 1;
     // Find where along the approach the open hand starts to penetrate: back off while it does,
     // or (when it starts clear) move in until it does, at most `max_travel` either way.
-    let steps = (max_travel / BACK_OFF).ceil().max(1.0) as usize;
+    let back_off = BACK_OFF.max(grasp.object.max_radius / BACK_OFF_PER_RADIUS);
+    let steps = (max_travel / back_off).ceil().max(1.0) as usize;
     let clear_at_start = e.located.infeasible.is_none();
-    let step = if clear_at_start { BACK_OFF } else { -BACK_OFF };
+    let step = if clear_at_start { back_off } else { -back_off };
     let mut boundary = false;
     for _ in 0..steps {
         let next = along(wrist, step);
@@ -239,10 +244,12 @@ fn settle(
         e = at(wrist, &mut state);
         evaluations += 1;
     }
-    // Refine: `wrist` is clear and `BACK_OFF` further in penetrates; halve toward it.
+    // Refine: `wrist` is clear and `back_off` further in penetrates; halve toward it, down to
+    // BACK_OFF / 2^REFINE_STEPS whatever the object's size.
     if boundary {
-        let mut step = BACK_OFF;
-        for _ in 0..REFINE_STEPS {
+        let mut step = back_off;
+        let halvings = REFINE_STEPS + (back_off / BACK_OFF).log2().ceil() as usize;
+        for _ in 0..halvings {
             step /= 2.0;
             let next = along(wrist, step);
             let n = at(next, &mut state);
