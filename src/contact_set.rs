@@ -49,6 +49,10 @@ use serde_json::{json, Map, Value};
 use std::path::Path;
 
 const TOP_KEYS: [&str; 4] = ["cone_edges", "torque_origin", "torque_radius", "contacts"];
+
+/// The smallest `torque_radius` accepted, as a fraction of the largest contact distance from the
+/// torque origin.
+pub const MIN_TORQUE_RADIUS_RATIO: f64 = 1e-9;
 const CONTACT_KEYS: [&str; 4] = ["position", "normal", "mu", "tangent"];
 
 fn number(path: &Path, field: &str, v: &Value) -> Result<f64> {
@@ -185,6 +189,8 @@ impl ContactSet {
             };
             contacts.push(PointContact { position, normal, mu, tangent });
         }
+        let reach =
+            contacts.iter().map(|c| (c.position - torque_origin).norm()).fold(0.0, f64::max);
         let torque_radius = match obj.get("torque_radius") {
             Some(v) => {
                 let r = number(path, "torque_radius", v)?;
@@ -192,16 +198,28 @@ impl ContactSet {
                     return Err(Error::invalid(
                         path,
                         "torque_radius",
-                        format!("must be > 0, found {r}"),
+                        format!("must be > 0, found {}", crate::error::shown(r)),
+                    ));
+                }
+                // Torques are divided by ρ: a far smaller ρ than the contacts' reach makes them
+                // overflow (a wrench of 1e300 squared is infinite).
+                if r < MIN_TORQUE_RADIUS_RATIO * reach {
+                    return Err(Error::invalid(
+                        path,
+                        "torque_radius",
+                        format!(
+                            "{} is below {MIN_TORQUE_RADIUS_RATIO:e} of the largest contact \
+                             distance from the torque origin ({}); expected a length of the \
+                             object's size",
+                            crate::error::shown(r),
+                            crate::error::shown(reach)
+                        ),
                     ));
                 }
                 r
             }
             None => {
-                let r = contacts
-                    .iter()
-                    .map(|c| (c.position - torque_origin).norm())
-                    .fold(0.0, f64::max);
+                let r = reach;
                 if !(r > 0.0) {
                     return Err(Error::invalid(
                         path,

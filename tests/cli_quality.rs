@@ -162,3 +162,21 @@ fn help_explains_options() {
         assert!(out.contains(s), "{s} missing from help");
     }
 }
+
+/// Torques are divided by ρ: a ρ far below the contacts' reach made the wrenches overflow (and
+/// the set read as "0 dimensions"); it is an error naming the field.
+#[test]
+fn a_torque_radius_far_below_the_contacts_reach_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let contacts = r#""contacts": [{"position": [1,0,0], "normal": [-1,0,0], "mu": 0.5},
+                      {"position": [-1,0,0], "normal": [1,0,0], "mu": 0.5}]"#;
+    let tiny =
+        write(dir.path(), "tiny.json", &format!(r#"{{"torque_radius": 1e-300, {contacts}}}"#));
+    let (code, _, err) = run(&["quality", "--contacts", tiny.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("tiny.json") && err.contains("torque_radius"), "{err}");
+    let small =
+        write(dir.path(), "small.json", &format!(r#"{{"torque_radius": 1e-8, {contacts}}}"#));
+    let (code, _, err) = run(&["quality", "--contacts", small.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+}

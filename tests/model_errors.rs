@@ -175,6 +175,14 @@ fn empty_and_degenerate_meshes() {
     write(dir.path(), "line.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n");
     let p = write(dir.path(), "l.toml", "mesh = \"line.obj\"\nmaterial = \"wood\"\nmass = 1\n");
     assert_invalid(&Object::load(&p).unwrap_err(), &p, "mesh", &["degenerate"]);
+    // A non-finite vertex is found by its line (the OBJ reader renumbers the vertices).
+    write(dir.path(), "nan.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan 0 0\nf 1 2 4\n");
+    let p = write(dir.path(), "n.toml", "mesh = \"nan.obj\"\nmaterial = \"wood\"\nmass = 1\n");
+    assert_invalid(&Object::load(&p).unwrap_err(), &p, "mesh", &["nan.obj", "line 4", "finite"]);
+    // Faces whose corners are all the same point are degenerate, not missing.
+    write(dir.path(), "point.obj", "v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n");
+    let p = write(dir.path(), "p.toml", "mesh = \"point.obj\"\nmaterial = \"wood\"\nmass = 1\n");
+    assert_invalid(&Object::load(&p).unwrap_err(), &p, "mesh", &["degenerate", "repeated vertex"]);
     // A geometry piece whose points are flat.
     let (p, e) = barrett_error(
         "box = [89, 89, 40]",

@@ -230,7 +230,8 @@ fn degenerate_meshes_are_errors() {
     let e = analyse_mesh(&v, vec![[0, 1, 2], [0, 2, 1]]).unwrap_err();
     assert!(e.contains("no volume"), "{e}");
     // Only triangles with a repeated vertex.
-    assert!(analyse_mesh(&v, vec![[0, 0, 1]]).unwrap_err().contains("no triangles"));
+    let e = analyse_mesh(&v, vec![[0, 0, 1]]).unwrap_err();
+    assert!(e.contains("degenerate") && e.contains("repeated vertex"), "{e}");
 }
 
 proptest! {

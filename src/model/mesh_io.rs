@@ -64,15 +64,15 @@ pub fn read_mesh(path: &Path) -> Result<RawMesh> {
             ))
         }
     };
-    for (i, p) in mesh.vertices.iter().enumerate() {
+    // (The readers number vertices differently from the file, so no number is given here.)
+    for p in &mesh.vertices {
+        let shown = crate::error::shown;
+        let at = format!("({}, {}, {})", shown(p.x), shown(p.y), shown(p.z));
         if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
-            return Err(Error::syntax(
-                path,
-                format!("vertex {i} is not finite: ({}, {}, {})", p.x, p.y, p.z),
-            ));
+            return Err(Error::syntax(path, format!("a vertex is not finite: {at}")));
         }
         within_magnitude(p.coords.amax())
-            .map_err(|m| Error::syntax(path, format!("vertex {i}: coordinates {m}")))?;
+            .map_err(|m| Error::syntax(path, format!("vertex {at}: coordinates {m}")))?;
     }
     mesh.weld();
     Ok(mesh)
@@ -81,6 +81,19 @@ pub fn read_mesh(path: &Path) -> Result<RawMesh> {
 /// Reads a Wavefront OBJ file (all its groups, polygons triangulated).
 pub fn read_obj(path: &Path) -> Result<RawMesh> {
     let text = crate::error::read_text(path)?;
+    // tobj numbers the vertices the faces use, not the file's: find a bad one's line here.
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        if words.next() == Some("v")
+            && words.take(3).any(|w| w.parse::<f64>().is_ok_and(|c| !c.is_finite()))
+        {
+            let found = line.trim();
+            return Err(Error::syntax(
+                path,
+                format!("line {}: expected finite coordinates, found `{found}`", i + 1),
+            ));
+        }
+    }
     let opts = tobj::LoadOptions { triangulate: true, ..Default::default() };
     let mut reader = std::io::BufReader::new(text.as_bytes());
     let loaded = tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed));

@@ -306,6 +306,12 @@ pub fn analyse_mesh(
     if n0 > tris.len() {
         warnings.push(format!("{} triangles with a repeated vertex were dropped", n0 - tris.len()));
     }
+    if tris.is_empty() && n0 > 0 {
+        return Err(format!(
+            "the mesh is degenerate: each of its {n0} triangles has a repeated vertex (after \
+             merging vertices at the same point); expected a closed triangle mesh"
+        ));
+    }
     if tris.is_empty() {
         return Err("the mesh has no triangles; expected a closed triangle mesh".into());
     }
