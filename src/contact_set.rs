@@ -49,11 +49,11 @@ use serde_json::{json, Map, Value};
 use std::path::Path;
 
 const TOP_KEYS: [&str; 4] = ["cone_edges", "torque_origin", "torque_radius", "contacts"];
+const CONTACT_KEYS: [&str; 4] = ["position", "normal", "mu", "tangent"];
 
 /// The smallest `torque_radius` accepted, as a fraction of the largest contact distance from the
 /// torque origin.
 pub const MIN_TORQUE_RADIUS_RATIO: f64 = 1e-9;
-const CONTACT_KEYS: [&str; 4] = ["position", "normal", "mu", "tangent"];
 
 fn number(path: &Path, field: &str, v: &Value) -> Result<f64> {
     let x = v

@@ -64,8 +64,8 @@ impl Error {
     }
 
     /// This error, for a file named by `field` of `path`: it becomes an error of that field, so
-    /// the message also says which file refers to the one at fault (`grasp.toml: field `hand`:
-    /// hands/x.toml: field `chains[0].name`: …`), which matters when the wrong file was named.
+    /// the message also says which file refers to the one at fault ("grasp.toml: field `hand`:
+    /// hands/x.toml: field `chains[0].name`: …"), which matters when the wrong file was named.
     pub fn referred_from(self, path: &Path, field: impl Into<String>) -> Self {
         Error::invalid(path, field, self.to_string())
     }

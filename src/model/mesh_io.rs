@@ -67,12 +67,12 @@ pub fn read_mesh(path: &Path) -> Result<RawMesh> {
     // (The readers number vertices differently from the file, so no number is given here.)
     for p in &mesh.vertices {
         let shown = crate::error::shown;
-        let at = format!("({}, {}, {})", shown(p.x), shown(p.y), shown(p.z));
+        let at = || format!("({}, {}, {})", shown(p.x), shown(p.y), shown(p.z));
         if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
-            return Err(Error::syntax(path, format!("a vertex is not finite: {at}")));
+            return Err(Error::syntax(path, format!("a vertex is not finite: {}", at())));
         }
         within_magnitude(p.coords.amax())
-            .map_err(|m| Error::syntax(path, format!("vertex {at}: coordinates {m}")))?;
+            .map_err(|m| Error::syntax(path, format!("vertex {}: coordinates {m}", at())))?;
     }
     mesh.weld();
     Ok(mesh)
