@@ -183,6 +183,15 @@ fn empty_and_degenerate_meshes() {
     write(dir.path(), "point.obj", "v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n");
     let p = write(dir.path(), "p.toml", "mesh = \"point.obj\"\nmaterial = \"wood\"\nmass = 1\n");
     assert_invalid(&Object::load(&p).unwrap_err(), &p, "mesh", &["degenerate", "repeated vertex"]);
+    // An object a nanometre across: a unit mistake.
+    write(
+        dir.path(),
+        "nano.obj",
+        "v 0 0 0\nv 1e-6 0 0\nv 0 1e-6 0\nv 0 0 1e-6\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n",
+    );
+    let text = "mesh = \"nano.obj\"\nlength_unit = \"mm\"\nmaterial = \"wood\"\nmass = 1\n";
+    let p = write(dir.path(), "nano.toml", text);
+    assert_invalid(&Object::load(&p).unwrap_err(), &p, "mesh", &["nano.obj", "length_unit"]);
     // A geometry piece whose points are flat.
     let (p, e) = barrett_error(
         "box = [89, 89, 40]",

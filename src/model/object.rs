@@ -50,6 +50,10 @@ pub struct Object {
     pub warnings: Vec<String>,
 }
 
+/// The smallest object accepted: its farthest point at least this far (m) from its centre of mass,
+/// a micrometre. Anything smaller is a unit mistake, and far below the contact threshold.
+pub const MIN_OBJECT_RADIUS: f64 = 1e-6;
+
 impl Object {
     /// Loads an object file with the built-in material table.
     pub fn load(path: &Path) -> Result<Object> {
@@ -94,6 +98,18 @@ impl Object {
             raw.vertices.iter().map(|p| Point3::from(p.coords * scale)).collect();
         let a = analyse_mesh(&vertices, raw.triangles)
             .map_err(|m| Error::invalid(path, "mesh", format!("{}: {m}", mesh_path.display())))?;
+        if a.max_radius < MIN_OBJECT_RADIUS {
+            return Err(Error::invalid(
+                path,
+                "mesh",
+                format!(
+                    "{}: the object reaches only {} m from its centre of mass; expected at least \
+                     {MIN_OBJECT_RADIUS:e} m (is `length_unit` right?)",
+                    mesh_path.display(),
+                    crate::error::shown(a.max_radius)
+                ),
+            ));
+        }
         let mass =
             match (mass, density) {
                 (Some(m), _) => m,
