@@ -82,10 +82,11 @@ pub fn read_mesh(path: &Path) -> Result<RawMesh> {
 pub fn read_obj(path: &Path) -> Result<RawMesh> {
     let text = crate::error::read_text(path)?;
     // tobj numbers the vertices the faces use, not the file's: find a bad one's line here.
+    // (tobj reads coordinates as f32, so anything beyond f32's range is not finite.)
     for (i, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
         if words.next() == Some("v")
-            && words.take(3).any(|w| w.parse::<f64>().is_ok_and(|c| !c.is_finite()))
+            && words.take(3).any(|w| w.parse::<f32>().is_ok_and(|c| !c.is_finite()))
         {
             let found = line.trim();
             return Err(Error::syntax(

@@ -58,9 +58,9 @@
 //!    sub-ridges through a hash table (facet vertices are kept ascending, so the keys come out
 //!    sorted); a sub-ridge met once or more than twice means the horizon did not close.
 //!
-//! The result is certified: the inner polytope lies inside the hull and contains the origin, so
-//! its smallest facet offset `d` is a lower bound of ε, and `h = max_i n·w_i ≥ ε` is an upper
-//! bound; the stop rule makes them agree to the tolerance. The reported value is `h`, so
+//! Without a retry (step 5), the result is certified: the inner polytope lies inside the hull
+//! and contains the origin, so its smallest facet offset `d` is a lower bound of ε, and
+//! `h = max_i n·w_i ≥ ε` is an upper bound; the stop rule makes them agree to the tolerance. The reported value is `h`, so
 //! `h(worst_wrench) = signed_distance` exactly. Only facets toward the closest part of the hull
 //! are ever built, and each EPA step adds a wrench not yet in the polytope, so EPA takes at most
 //! `n` steps.
@@ -70,12 +70,15 @@
 //!    contact's corners share their force directions): rounding splits a point lying on a
 //!    ridge's flat between a facet that sees it and one that does not. EPA is then run again on
 //!    a copy of the wrenches in general position, joggled by a deterministic uniform
-//!    perturbation of [`EPA_JOGGLE`]·scale (then ×10, [`EPA_JOGGLE_RETRIES`] tries). Its answer
-//!    is measured on the original wrenches: of the copy's worst direction and the normal of the
-//!    plane through the original wrenches of the copy's closest facet, the one with the smaller
-//!    support value `h` (both are support values, so upper bounds of ε; the plane is exact when
-//!    those wrenches span a facet of the hull). [`BoundaryDistance::joggle`] says which joggle
-//!    was used. Only if every retry fails are the first run's bounds returned, with the reason.
+//!    perturbation of [`EPA_JOGGLE`]·scale (then ×10, [`EPA_JOGGLE_RETRIES`] tries; not after
+//!    the facet budget, which a copy would exhaust too). Its answer is measured on the original
+//!    wrenches: of the copy's worst direction and the normal of the plane through the original
+//!    wrenches of the copy's closest facet, the one with the smaller support value `h`. It is a
+//!    support value, so an upper bound of ε, but only the copy is certified from below: the
+//!    original set's ε lies within √6·joggle·scale (plus EPA's tolerance) below `h`, about
+//!    2.4e-10·scale after the first joggle, not EPA's 1e-12. [`BoundaryDistance::joggle`] says
+//!    which joggle was used. Only if every retry fails are the first run's bounds returned, with
+//!    the reason.
 //!    Measured on every set met by `grasp-opt compare` on the four shipped objects (three
 //!    hands, 8 seeds, both methods) and by both methods from every shipped start: EPA gave up
 //!    on 156 sets, the first joggle settled 154 and the second the other 2. Against the full
@@ -240,6 +243,11 @@ pub fn boundary_distance_with(wrenches: &[V6], ws: &mut FastWorkspace) -> Bounda
             if gjk.stalled {
                 reason.push_str("; GJK reached its iteration limit");
             }
+            // A flat set says so first, as the hull's reason does ([`super::is_flat`]).
+            let rank = affine_basis(wrenches, scale, &mut ws.residuals).rank;
+            if rank < 6 {
+                reason = format!("{}; {reason}", super::flat_reason(rank));
+            }
             return result(h, worst, sup.queries, Some(reason));
         }
     }
@@ -259,7 +267,8 @@ pub fn boundary_distance_with(wrenches: &[V6], ws: &mut FastWorkspace) -> Bounda
     }
     let first = match epa(&mut sup, scale, &start, ws) {
         Ok((answer, _)) => return answer,
-        Err(gave_up) => gave_up,
+        Err(EpaStop::Budget(gave_up)) => return gave_up,
+        Err(EpaStop::Numerical(gave_up)) => gave_up,
     };
     // Grasp wrench sets are full of exact coplanarities (a plane contact's corners share their
     // force directions). Rounding can then split a point lying on a ridge's flat between a facet
@@ -271,9 +280,13 @@ pub fn boundary_distance_with(wrenches: &[V6], ws: &mut FastWorkspace) -> Bounda
         let mut joggled_support = Support { w: &joggled, queries: 0 };
         let retry = epa(&mut joggled_support, scale, &start, ws);
         sup.queries += joggled_support.queries;
-        if let Ok((answer, facet)) = retry {
-            let remeasured = remeasure(&mut sup, &answer.worst_wrench, &facet, &start);
-            return BoundaryDistance { joggle, ..remeasured };
+        match retry {
+            Ok((answer, facet)) => {
+                let remeasured = remeasure(&mut sup, &answer.worst_wrench, &facet, &start);
+                return BoundaryDistance { joggle, ..remeasured };
+            }
+            Err(EpaStop::Budget(_)) => break,
+            Err(EpaStop::Numerical(_)) => {}
         }
     }
     BoundaryDistance { support_queries: sup.queries, ..first }
@@ -832,14 +845,22 @@ fn epa_tol(d: f64, scale: f64) -> f64 {
     (EPA_RELATIVE_TOLERANCE * d.abs()).max(ABSOLUTE_TOLERANCE * scale)
 }
 
+/// Why EPA stopped without an answer: the bounds reached, with the reason.
+enum EpaStop {
+    /// Rounding (a horizon that does not close, a folded polytope): a joggled copy may succeed.
+    Numerical(BoundaryDistance),
+    /// The facet budget: a joggled copy would need as many facets.
+    Budget(BoundaryDistance),
+}
+
 /// Step 4 of the module doc. On success, the answer and the wrenches (indices) of the facet it
-/// stopped on; on numerical trouble, the bounds reached, with the reason.
+/// stopped on.
 fn epa(
     sup: &mut Support<'_>,
     scale: f64,
     start: &[usize; 7],
     ws: &mut FastWorkspace,
-) -> Result<(BoundaryDistance, [usize; 6]), BoundaryDistance> {
+) -> Result<(BoundaryDistance, [usize; 6]), EpaStop> {
     let w = sup.w;
     let n = w.len();
     ws.in_polytope.clear();
@@ -884,7 +905,7 @@ fn epa(
         };
         let Some(f0) = f0 else {
             let why = Some("EPA lost all its facets".into());
-            return Err(result(0.0, V6::x(), sup.queries, why));
+            return Err(EpaStop::Numerical(result(0.0, V6::x(), sup.queries, why)));
         };
         let nrm = ws.facets[f0 as usize].n;
         let d = ws.facets[f0 as usize].d;
@@ -898,11 +919,11 @@ fn epa(
             let why = format!(
                 "EPA: support point already in the polytope (ε between {d:.6e} and {h:.6e})"
             );
-            return Err(finish(h, nrm, sup.queries, Some(why)));
+            return Err(EpaStop::Numerical(finish(h, nrm, sup.queries, Some(why))));
         }
         if ws.facets.len() > MAX_FACETS {
             let why = format!("EPA: facet limit reached (ε between {d:.6e} and {h:.6e})");
-            return Err(finish(h, nrm, sup.queries, Some(why)));
+            return Err(EpaStop::Budget(finish(h, nrm, sup.queries, Some(why))));
         }
         let p = w[ip];
         ws.in_polytope[ip] = true;
@@ -986,7 +1007,7 @@ fn epa(
             let why = format!(
                 "EPA: the horizon did not close (numerical trouble); ε between {d:.6e} and {h:.6e}"
             );
-            return Err(finish(h, nrm, sup.queries, Some(why)));
+            return Err(EpaStop::Numerical(finish(h, nrm, sup.queries, Some(why))));
         }
         for f in first_new..ws.facets.len() as u32 {
             ws.heap.push(HeapItem(ws.facets[f as usize].d, f));
@@ -1002,7 +1023,7 @@ fn epa(
         .unwrap_or((V6::x(), 0.0));
     let (_, h) = sup.query(&best_n);
     let why = format!("EPA: step limit reached (ε between {best_d:.6e} and {h:.6e})");
-    Err(finish(h, best_n, sup.queries, Some(why)))
+    Err(EpaStop::Numerical(finish(h, best_n, sup.queries, Some(why))))
 }
 
 /// EPA's answer: the origin is in the hull, so a tiny negative support value is rounding.
@@ -1025,7 +1046,7 @@ pub fn is_epa_failure(b: &BoundaryDistance) -> bool {
 
 /// Measures a contact set by this method: force closure, ε, signed distance and the worst wrench,
 /// without building the hull (so `volume` and `facets` are reported as 0). When EPA gives up on
-/// numerical trouble even on its joggled copies (none of the 128 sets that needed a joggle in
+/// numerical trouble even on its joggled copies (none of the 156 sets that needed a joggle in
 /// the measurement of the module doc), the full hull answers instead.
 pub fn evaluate(set: &crate::contact_set::ContactSet) -> super::Quality {
     if set.contacts.is_empty() {
@@ -1035,9 +1056,10 @@ pub fn evaluate(set: &crate::contact_set::ContactSet) -> super::Quality {
 }
 
 /// [`evaluate`] on primitive wrenches: the boundary search, or the full hull (without v) when
-/// EPA gives up on the joggled copies too. Its signed distance is what the tool reports, so it carries the invariances
-/// (rotations, permutations, interior points) that a bare [`boundary_distance`] loses when it
-/// stops with only a bracket.
+/// EPA gives up on the joggled copies too. Its signed distance is what the tool reports, so it
+/// carries the invariances (rotations, permutations, interior points) that a bare
+/// [`boundary_distance`] loses when it stops with only a bracket: exactly, or within the
+/// joggle's bound (module doc, step 5) when a retry answered.
 pub fn evaluate_wrenches(wrenches: &[V6]) -> super::Quality {
     let b = boundary_distance(wrenches);
     if is_epa_failure(&b) {

@@ -54,6 +54,11 @@ mod tests {
             .collect()
     }
 
+    /// Half a unit along the sixth axis, off the flat of `cross_polytope(5)`.
+    fn lift() -> Vector6<f64> {
+        Vector6::from_fn(|i, _| if i == 5 { 0.5 } else { 0.0 })
+    }
+
     #[test]
     fn both_methods_report_a_flat_set_as_flat() {
         let flat = cross_polytope(5);
@@ -62,6 +67,14 @@ mod tests {
         for q in [&hull, &quick] {
             assert!(is_flat(q), "{q:?}");
             assert!(q.reason.as_deref().unwrap().starts_with(&flat_reason(5)), "{q:?}");
+        }
+        // Flat with the origin off the flat: both say it is flat (and that the origin is out).
+        let shifted: Vec<Vector6<f64>> = flat.iter().map(|w| w + lift()).collect();
+        let hull = evaluate_wrenches(&shifted, &QualityOptions::default());
+        let quick = fast::evaluate_wrenches(&shifted);
+        for q in [&hull, &quick] {
+            assert!(is_flat(q) && q.signed_distance < 0.0, "{q:?}");
+            assert!(q.reason.as_deref().unwrap().contains("outside"), "{q:?}");
         }
         let full = cross_polytope(6);
         assert!(!is_flat(&evaluate_wrenches(&full, &QualityOptions::default())));
