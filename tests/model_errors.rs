@@ -179,10 +179,10 @@ fn empty_and_degenerate_meshes() {
     write(dir.path(), "nan.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan 0 0\nf 1 2 4\n");
     let p = write(dir.path(), "n.toml", "mesh = \"nan.obj\"\nmaterial = \"wood\"\nmass = 1\n");
     assert_invalid(&Object::load(&p).unwrap_err(), &p, "mesh", &["nan.obj", "line 4", "finite"]);
-    // The OBJ reader keeps f32 coordinates: 1e39 is not finite there.
-    write(dir.path(), "f32.obj", "v 0 0 0\nv 1e39 0 0\nv 0 1 0\nf 1 2 3\n");
-    let p = write(dir.path(), "f.toml", "mesh = \"f32.obj\"\nmaterial = \"wood\"\nmass = 1\n");
-    assert_invalid(&Object::load(&p).unwrap_err(), &p, "mesh", &["f32.obj", "line 2", "finite"]);
+    // So is a coordinate beyond the 1e9 limit (1e39 is also beyond f32's range).
+    write(dir.path(), "huge.obj", "v 0 0 0\nv 1e39 0 0\nv 0 1 0\nf 1 2 3\n");
+    let p = write(dir.path(), "f.toml", "mesh = \"huge.obj\"\nmaterial = \"wood\"\nmass = 1\n");
+    assert_invalid(&Object::load(&p).unwrap_err(), &p, "mesh", &["huge.obj", "line 2", "1e9"]);
     // Faces whose corners are all the same point are degenerate, not missing.
     write(dir.path(), "point.obj", "v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n");
     let p = write(dir.path(), "p.toml", "mesh = \"point.obj\"\nmaterial = \"wood\"\nmass = 1\n");

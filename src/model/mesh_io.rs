@@ -82,17 +82,20 @@ pub fn read_mesh(path: &Path) -> Result<RawMesh> {
 pub fn read_obj(path: &Path) -> Result<RawMesh> {
     let text = crate::error::read_text(path)?;
     // tobj numbers the vertices the faces use, not the file's: find a bad one's line here.
-    // (tobj reads coordinates as f32, so anything beyond f32's range is not finite.)
     for (i, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
-        if words.next() == Some("v")
-            && words.take(3).any(|w| w.parse::<f32>().is_ok_and(|c| !c.is_finite()))
-        {
-            let found = line.trim();
-            return Err(Error::syntax(
-                path,
-                format!("line {}: expected finite coordinates, found `{found}`", i + 1),
-            ));
+        if words.next() != Some("v") {
+            continue;
+        }
+        for c in words.take(3).filter_map(|w| w.parse::<f64>().ok()) {
+            let problem = if c.is_finite() {
+                within_magnitude(c).err()
+            } else {
+                Some(format!("expected finite coordinates, found `{}`", line.trim()))
+            };
+            if let Some(problem) = problem {
+                return Err(Error::syntax(path, format!("line {}: {problem}", i + 1)));
+            }
         }
     }
     let opts = tobj::LoadOptions { triangulate: true, ..Default::default() };
@@ -110,7 +113,7 @@ pub fn read_obj(path: &Path) -> Result<RawMesh> {
         let base = mesh.vertices.len() as u64;
         let pos = &m.mesh.positions;
         for c in pos.chunks_exact(3) {
-            mesh.vertices.push(Point3::new(c[0] as f64, c[1] as f64, c[2] as f64));
+            mesh.vertices.push(Point3::new(c[0], c[1], c[2]));
         }
         let n = (pos.len() / 3) as u64;
         for t in m.mesh.indices.chunks_exact(3) {
@@ -317,6 +320,18 @@ mod tests {
         let huge = format!("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n{} 0 1 2\n", usize::MAX);
         let e = parse_off(p, &huge).unwrap_err().to_string();
         assert!(e.contains("line 6") && e.contains("at least 3 vertex indices"), "{e}");
+    }
+
+    /// OBJ coordinates keep f64 precision (tobj's `use_f64`; with f32, 1e20 read back as
+    /// 1.0000000200408773e20 and a 0.1 mm part lost its last nanometres).
+    #[test]
+    fn obj_coordinates_keep_double_precision() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.obj");
+        std::fs::write(&path, "v 0 0 0\nv 0.1000000001 0 0\nv 0 123456789.5 0\nf 1 2 3\n").unwrap();
+        let m = read_obj(&path).unwrap();
+        assert_eq!(m.vertices[1].x, 0.1000000001);
+        assert_eq!(m.vertices[2].y, 123456789.5);
     }
 
     #[test]
