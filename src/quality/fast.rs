@@ -33,6 +33,8 @@
 //!    of their affine span: a new direction counts when its residual exceeds
 //!    [`RANK_TOLERANCE`] × the spread (largest distance from the mean). A flat set (< 6
 //!    dimensions) has signed distance 0 and, as worst direction, a unit normal of the span.
+//!    (The rank is taken right after GJK, so an outside answer for a flat set names the flat
+//!    first too, as the hull's does.)
 //! 4. **EPA (origin inside).** Starting from a full-dimensional simplex of wrenches (GJK's final
 //!    7-point corral when it is well shaped, else the 7 pivots of step 3), the inner polytope is
 //!    grown toward its closest facet: take the facet with the smallest offset `d`, query
@@ -60,10 +62,10 @@
 //!
 //! Without a retry (step 5), the result is certified: the inner polytope lies inside the hull
 //! and contains the origin, so its smallest facet offset `d` is a lower bound of ε, and
-//! `h = max_i n·w_i ≥ ε` is an upper bound; the stop rule makes them agree to the tolerance. The reported value is `h`, so
-//! `h(worst_wrench) = signed_distance` exactly. Only facets toward the closest part of the hull
-//! are ever built, and each EPA step adds a wrench not yet in the polytope, so EPA takes at most
-//! `n` steps.
+//! `h = max_i n·w_i ≥ ε` is an upper bound; the stop rule makes them agree to the tolerance.
+//! The reported value is `h`, so `h(worst_wrench) = signed_distance` exactly. Only facets
+//! toward the closest part of the hull are ever built, and each EPA step adds a wrench not yet
+//! in the polytope, so EPA takes at most `n` steps.
 //! 5. **Joggled retries.** EPA gives up on numerical trouble: a horizon that does not close, or
 //!    a closest facet whose support point is already a vertex of the polytope (the polytope has
 //!    folded). Both come from exact coplanarities, which grasp wrench sets are full of (a plane
@@ -223,6 +225,8 @@ pub fn boundary_distance_with(wrenches: &[V6], ws: &mut FastWorkspace) -> Bounda
     // GJK: distance from the origin to the hull.
     let gjk = gjk(&mut sup, scale);
     let dist = gjk.x.norm();
+    // Rank of the affine span: a flat set says so whether the origin is on it or off it.
+    let basis = affine_basis(wrenches, scale, &mut ws.residuals);
     if !gjk.inside {
         // Report the support value along the worst direction (a certified lower bound of the
         // distance, −h(u) ≤ dist ≤ |x|), so that h(worst_wrench) = signed_distance.
@@ -244,16 +248,13 @@ pub fn boundary_distance_with(wrenches: &[V6], ws: &mut FastWorkspace) -> Bounda
                 reason.push_str("; GJK reached its iteration limit");
             }
             // A flat set says so first, as the hull's reason does ([`super::is_flat`]).
-            let rank = affine_basis(wrenches, scale, &mut ws.residuals).rank;
-            if rank < 6 {
-                reason = format!("{}; {reason}", super::flat_reason(rank));
+            if basis.rank < 6 {
+                reason = format!("{}; {reason}", super::flat_reason(basis.rank));
             }
             return result(h, worst, sup.queries, Some(reason));
         }
     }
 
-    // Rank of the affine span.
-    let basis = affine_basis(wrenches, scale, &mut ws.residuals);
     if basis.rank < 6 {
         let normal = complement(&basis.q[..basis.rank]);
         let reason = format!("{} (origin on the flat hull)", super::flat_reason(basis.rank));
