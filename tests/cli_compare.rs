@@ -56,6 +56,45 @@ fn compare_json_has_the_table_fields() {
     }
 }
 
+/// Warm and cold contact search give the same optimiser runs: every located grasp along each
+/// run is the same, or the Nelder–Mead paths part. The DLR hand's fingertips pass close by the
+/// box's and the phone's edges on these paths: a warm start once jumped over such a near miss
+/// that the new pose turned into a contact (a finger closed through to its limit), and a link
+/// crawling past an edge ran out of samples at a point that depended on the search.
+#[test]
+fn warm_and_cold_contact_search_give_the_same_runs() {
+    for object in
+        ["objects/box.toml", "objects/phone.toml", "objects/can.toml", "objects/sphere.toml"]
+    {
+        let runs = |search: &str| {
+            let j = compare_json(&[
+                "--object",
+                object,
+                "--hands",
+                "hands/dlr.toml",
+                "hands/barrett.toml",
+                "--starts",
+                "8",
+                "--max-evaluations",
+                "200",
+                "--contact-search",
+                search,
+                "--json",
+            ]);
+            assert_eq!(j["contact_search"], search);
+            let hands = j["hands"].as_array().expect("hands").clone();
+            hands
+                .iter()
+                .flat_map(|h| h["runs"].as_array().expect("runs").clone())
+                .map(|r| (r["epsilon"].as_f64(), r["volume"].as_f64(), r["evaluations"].as_u64()))
+                .collect::<Vec<_>>()
+        };
+        let (warm, cold) = (runs("warm"), runs("cold"));
+        assert_eq!(warm.len(), 16);
+        assert_eq!(warm, cold, "{object}");
+    }
+}
+
 #[test]
 fn compare_rejects_zero_starts() {
     let out = compare(&[

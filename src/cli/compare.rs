@@ -53,6 +53,10 @@ pub struct CompareArgs {
     /// Evaluation budget of each optimisation.
     #[arg(long, default_value_t = 200, value_parser = super::at_least_one())]
     pub max_evaluations: usize,
+    /// Contact search of the optimisations: warm reuses the clearance samples of the last
+    /// poses; cold starts afresh (the same results, more clearance queries).
+    #[arg(long, value_enum, default_value_t = ContactSearch::Warm)]
+    pub contact_search: ContactSearch,
     /// Random seed of the seed poses (and of CMA-ES).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -357,7 +361,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
                 settle(&seed, &frames[h].approach, max_travel, options.standoff);
             let grasp = grasp_file(&args.hands[h], &hands[h], &object, &materials, wrist, args);
             // The grasp file carries the comparison's method, objective, budget and seed.
-            let problem = GraspProblem::from_file(&grasp, ContactSearch::Warm);
+            let problem = GraspProblem::from_file(&grasp, args.contact_search);
             let r = problem.optimise(&problem.file_settings(), |_| {});
             let feasible = r.optimum.located.infeasible.is_none();
             let q = &r.optimum.quality;
@@ -413,6 +417,7 @@ pub fn run(args: &CompareArgs) -> Result<()> {
             "method": args.method,
             "objective": args.objective,
             "max_evaluations": args.max_evaluations,
+            "contact_search": args.contact_search,
             "seed": args.seed,
             "hands": rows,
             "elapsed_s": elapsed,

@@ -8,17 +8,32 @@
 //! - [`Method::Convex`]: the object is convex ([`Hull::convex`]): convex–convex GJK against
 //!   its hull, plus the depth below the hull's faces for a piece wholly inside (the distance to
 //!   the surface, as the mesh gives);
-//! - [`Method::Hull`]: a non-convex closed object with a small hull ([`Object::hull`]): the
-//!   GJK closest point on the hull; when it lies on a hull face that the mesh covers
-//!   ([`Hull::on_surface`]) the hull distance is the mesh distance (the mesh's solid lies in the
-//!   hull and touches it there); otherwise (overlap, or the closest point on a face bridging a
-//!   concavity) the traversal of [`Method::Bvh`];
+//! - [`Method::Hull`]: a non-convex closed object with a small hull ([`Object::hull`]): away
+//!   from the mesh, the GJK closest point on the hull; when it lies on a hull face that the
+//!   mesh covers ([`Hull::on_surface`]) the hull distance is the mesh distance (the mesh's solid
+//!   lies in the hull and touches it there); otherwise (overlap, or the closest point on a face
+//!   bridging a concavity), and near the mesh, the queries of [`Method::Bvh`];
 //! - [`Method::Bvh`]: the mesh's BVH traversed depth first, closer child first, with a tight
 //!   lower bound per node (the larger of the separations along the world axes, along the
 //!   piece's own axes, and from the piece's bounding sphere), then a cheap per-triangle bound
 //!   (the piece's axes, the triangle's normal) before each triangle–piece GJK
 //!   ([`mesh_distance`]): the default for meshes, faster than [`Method::Mesh`] from 44
 //!   triangles up and by 70× at 100k (docs/readme-bench-clearance.md).
+//!
+//! **Memory of nearby triangles** ([`Method::Hull`], [`Method::Bvh`]). A contact search queries
+//! each link piece many times in nearly the same pose. A piece whose last answer was within
+//! [`NEAR_RANGE`] of its size from the mesh gets a traversal that also keeps every triangle within
+//! a window of the answer ([`NEAR_WINDOW`] of its size), with a lower bound on the distance to
+//! all the others (the floor). The next query of the piece measures how far it has moved (the
+//! largest displacement of a vertex: the displacement of a point is convex in the point, so no
+//! point of the piece moved farther), and every triangle's distance is at least its kept value
+//! less that motion. So only the kept triangles that may be nearer than the best so far are
+//! measured, and the answer stands when it is below the floor less the motion; otherwise a
+//! traversal renews the memory. A kept triangle is measured in closed form when the piece's
+//! nearest vertex lies over the triangle's face (its height over the plane), else by GJK from the
+//! simplex the same triangle and piece ended with last time, its points moved with the piece
+//! (they are points of the new Minkowski difference, so GJK's answer is unchanged in accuracy).
+//! The memory lives in a [`Memory`] that warm contact searches carry between calls.
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
@@ -26,6 +41,8 @@ use crate::model::object::Hull;
 use crate::model::{Link, Object};
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::partitioning::BvhNode;
+use parry3d_f64::query::details::closest_points_support_map_support_map_with_params;
+use parry3d_f64::query::gjk::{self, CSOPoint, GJKResult, VoronoiSimplex};
 use parry3d_f64::query::{self, ClosestPoints};
 use parry3d_f64::shape::{ConvexPolyhedron, Shape, TriMesh};
 
@@ -107,10 +124,77 @@ pub struct Clearance<'a> {
     method: Method,
     /// Distance queries made so far (one per convex piece queried).
     pub queries: usize,
-    /// [`Method::Hull`]: per piece (by address), how many queries in a row the hull did not
-    /// certify; such a piece tries the hull again only every [`HULL_RETRY`]th query.
-    misses: Vec<(usize, u32)>,
+    /// How many of them the memory of nearby triangles answered (module doc).
+    pub remembered: usize,
+    /// What the queries of [`Method::Hull`] and [`Method::Bvh`] remember of each piece.
+    pub memory: Memory,
 }
+
+/// What the clearance queries remember of each piece queried, for one mesh: kept between warm
+/// contact searches ([`crate::contact::locate::LocatorState`]).
+#[derive(Debug, Clone, Default)]
+pub struct Memory {
+    /// The mesh the pieces were queried against: the address of its vertex buffer, its vertex
+    /// and triangle counts.
+    mesh: (usize, usize, usize),
+    pieces: Vec<PieceMemory>,
+}
+
+/// What the queries remember of one piece.
+#[derive(Debug, Clone)]
+struct PieceMemory {
+    /// The piece's address, and its vertices (a piece at the same address with other vertices
+    /// is another piece).
+    key: usize,
+    points: Vec<Point3<f64>>,
+    /// [`Method::Hull`]: how many queries in a row the hull did not certify; such a piece tries
+    /// the hull again only every [`HULL_RETRY`]th query.
+    misses: u32,
+    /// The last answer (a distance, or the cap it was held to).
+    last: f64,
+    /// The radius of the piece's bounding sphere.
+    radius: f64,
+    /// The triangles near the piece at its last traversal within [`NEAR_RANGE`].
+    near: Option<Near>,
+}
+
+impl Memory {
+    /// The memory of `piece` in queries against `mesh` (forgetting another mesh's pieces).
+    fn of(&mut self, mesh: &TriMesh, piece: &ConvexPolyhedron) -> &mut PieceMemory {
+        let vertices = mesh.vertices();
+        let mesh_key = (vertices.as_ptr() as usize, vertices.len(), mesh.indices().len());
+        if self.mesh != mesh_key {
+            self.pieces.clear();
+            self.mesh = mesh_key;
+        }
+        let key = piece as *const ConvexPolyhedron as usize;
+        let points = piece.points();
+        let slot = match self.pieces.iter().position(|p| p.key == key) {
+            Some(i) if self.pieces[i].points == points => i,
+            found => {
+                let fresh = PieceMemory {
+                    key,
+                    points: points.to_vec(),
+                    misses: 0,
+                    last: f64::INFINITY,
+                    radius: piece.local_bounding_sphere().radius,
+                    near: None,
+                };
+                match found {
+                    Some(i) => self.pieces[i] = fresh,
+                    None => self.pieces.push(fresh),
+                }
+                found.unwrap_or(self.pieces.len() - 1)
+            }
+        };
+        &mut self.pieces[slot]
+    }
+}
+
+/// A piece whose last answer was within this fraction of its bounding radius of the mesh keeps
+/// the triangles near it for its next queries (module doc): near contact, where a contact
+/// search's samples are close together.
+pub const NEAR_RANGE: f64 = 0.1;
 
 /// A link that overlaps the object's surface by at most this (m) only touches it: rounding in a
 /// pose built to put a face exactly on a face.
@@ -132,7 +216,8 @@ impl<'a> Clearance<'a> {
             object,
             method: Method::allowed(method, object),
             queries: 0,
-            misses: Vec::new(),
+            remembered: 0,
+            memory: Memory::default(),
         }
     }
 
@@ -151,40 +236,61 @@ impl<'a> Clearance<'a> {
             let hull = self.object.hull.as_ref();
             let d = match (self.method, hull) {
                 (Method::Convex, Some(h)) => convex_distance(&h.shape, &piece_pose, &piece.shape),
-                (Method::Bvh, _) => {
-                    mesh_distance(&self.object.mesh, &piece_pose, &piece.shape, best)
-                }
+                (Method::Bvh, _) => self.mesh_query(None, &piece_pose, &piece.shape, best),
                 (Method::Hull, Some(h)) => {
-                    let key = &piece.shape as *const ConvexPolyhedron as usize;
-                    let slot = match self.misses.iter().position(|m| m.0 == key) {
-                        Some(i) => i,
-                        None => {
-                            self.misses.push((key, 0));
-                            self.misses.len() - 1
-                        }
-                    };
-                    let misses = &mut self.misses[slot].1;
-                    let certified = if *misses % HULL_RETRY == 0 {
-                        hull_distance(h, &piece_pose, &piece.shape)
-                    } else {
-                        None
-                    };
-                    match certified {
-                        Some(d) => {
-                            *misses = 0;
-                            d
-                        }
-                        None => {
-                            *misses += 1;
-                            mesh_distance(&self.object.mesh, &piece_pose, &piece.shape, best)
-                        }
-                    }
+                    self.mesh_query(Some(h), &piece_pose, &piece.shape, best)
                 }
                 _ => parry_distance(&self.object.mesh, &piece_pose, &piece.shape),
             };
             best = best.min(d);
         }
         best
+    }
+
+    /// `min(distance, max)` for `piece` at `pose` by the mesh: from the triangles it was near
+    /// at its last query where they certify the answer; else, near the mesh, by a traversal
+    /// that keeps the triangles near it; else from `hull` where it certifies the distance
+    /// ([`hull_distance`], [`Method::Hull`]), or by a plain traversal.
+    fn mesh_query(
+        &mut self,
+        hull: Option<&Hull>,
+        pose: &Isometry3<f64>,
+        piece: &ConvexPolyhedron,
+        max: f64,
+    ) -> f64 {
+        let mesh = &self.object.mesh;
+        let memory = self.memory.of(mesh, piece);
+        let remembered = memory.near.as_mut().and_then(|n| n.distance(mesh, pose, piece, max));
+        let d = match remembered {
+            Some(d) => {
+                self.remembered += 1;
+                d
+            }
+            None if memory.last <= NEAR_RANGE * memory.radius => {
+                let (d, near) = Near::build(mesh, pose, piece, max);
+                memory.near = Some(near);
+                d
+            }
+            None => {
+                memory.near = None;
+                let certified = match hull {
+                    Some(h) if memory.misses % HULL_RETRY == 0 => hull_distance(h, pose, piece),
+                    _ => None,
+                };
+                match certified {
+                    Some(d) => {
+                        memory.misses = 0;
+                        d
+                    }
+                    None => {
+                        memory.misses += 1;
+                        mesh_distance(mesh, pose, piece, max)
+                    }
+                }
+            }
+        };
+        memory.last = d;
+        d
     }
 
     /// Whether `link` at `pose`, at separation `separation` (from [`Clearance::of_link`]),
@@ -430,7 +536,257 @@ pub fn mesh_distance(
     piece: &ConvexPolyhedron,
     max: f64,
 ) -> f64 {
-    let bounds = Bounds::new(pose, piece);
+    traverse(mesh, &Bounds::new(pose, piece), pose, piece, max, None).0
+}
+
+/// The triangles near a piece at a reference pose, which answer later queries of the same
+/// piece nearby without a traversal ([`Near::distance`]).
+#[derive(Debug, Clone)]
+struct Near {
+    /// The piece's vertices in the mesh frame at the reference pose.
+    world: Vec<Vector3<f64>>,
+    /// Triangles (index, lower bound on their distance at the reference pose), nearest first.
+    triangles: Vec<(u32, f64)>,
+    /// A lower bound on the distance at the reference pose from the piece to every triangle
+    /// not in `triangles`.
+    floor: f64,
+    /// The direction from the piece to the nearest triangle at the reference pose (GJK's
+    /// first guess in later queries).
+    towards: Option<Vector3<f64>>,
+    /// The GJK simplex of the nearest triangle at the last query that ran one, with that
+    /// triangle and the piece's pose then: the next GJK on the triangle starts from it.
+    simplex: Option<(u32, VoronoiSimplex, Isometry3<f64>)>,
+}
+
+impl Near {
+    /// The mesh BVH traversal of [`mesh_distance`] that also keeps every triangle whose lower
+    /// bound lies within [`NEAR_WINDOW`] of the piece's size of the result.
+    fn build(
+        mesh: &TriMesh,
+        pose: &Isometry3<f64>,
+        piece: &ConvexPolyhedron,
+        max: f64,
+    ) -> (f64, Near) {
+        let bounds = Bounds::new(pose, piece);
+        let window = NEAR_WINDOW * bounds.radius;
+        let mut kept = Vec::new();
+        let (d, towards) = traverse(mesh, &bounds, pose, piece, max, Some((window, &mut kept)));
+        let floor = d + window;
+        kept.retain(|&(_, lower)| lower < floor);
+        kept.sort_by(|a, b| a.1.total_cmp(&b.1));
+        (d, Near { world: bounds.world, triangles: kept, floor, towards, simplex: None })
+    }
+
+    /// `min(distance, max)` for `piece` at `pose`, when this entry certifies it: every
+    /// triangle's distance is at least its reference distance less how far the piece can have
+    /// moved (the largest displacement of a vertex: the displacement of a point is convex in
+    /// the point), so the kept triangles that may be nearer get a GJK and the others are no
+    /// nearer than the floor less that motion. `None` when the floor does not certify it.
+    fn distance(
+        &mut self,
+        mesh: &TriMesh,
+        pose: &Isometry3<f64>,
+        piece: &ConvexPolyhedron,
+        max: f64,
+    ) -> Option<f64> {
+        let points = piece.points();
+        if points.len() != self.world.len() {
+            return None;
+        }
+        let world: Vec<Vector3<f64>> = points.iter().map(|p| (pose * p).coords).collect();
+        let moved = world
+            .iter()
+            .zip(&self.world)
+            .map(|(p, w)| (p - w).norm_squared())
+            .fold(0.0, f64::max)
+            .sqrt();
+        let floor = self.floor - moved;
+        if floor <= 0.0 {
+            return None;
+        }
+        let vertices = mesh.vertices();
+        let indices = mesh.indices();
+        let mut best = max;
+        // The separating plane of the closest triangle so far, as in `traverse`.
+        let mut plane = None::<(Vector3<f64>, f64)>;
+        let mut nearest = None;
+        for &(index, lower) in &self.triangles {
+            if lower - moved >= best {
+                break;
+            }
+            let t = indices[index as usize];
+            let pts = [vertices[t[0] as usize], vertices[t[1] as usize], vertices[t[2] as usize]];
+            if let Some((n, h)) = plane {
+                let beyond = pts.iter().map(|p| n.dot(&p.coords)).fold(f64::INFINITY, f64::min);
+                if beyond - h >= best - PLANE_TIE {
+                    continue;
+                }
+            }
+            let mut simplex = VoronoiSimplex::new();
+            let start = match &self.simplex {
+                Some((cached, s, then)) if *cached == index => {
+                    simplex = s.clone();
+                    GjkStart::Simplex(&mut simplex, *then)
+                }
+                _ => GjkStart::Towards(self.towards, &mut simplex),
+            };
+            let (closest, by_gjk) = triangle_distance(&pts, &world, pose, piece, best, start)?;
+            match closest {
+                Closest::Apart(d, n) => {
+                    if d < best {
+                        let h = world.iter().map(|w| n.dot(w)).fold(f64::NEG_INFINITY, f64::max);
+                        plane = Some((n, h));
+                        best = d;
+                        if by_gjk {
+                            nearest = Some((index, simplex));
+                        }
+                    }
+                }
+                Closest::Overlap => best = 0.0,
+                Closest::Beyond => {}
+            }
+        }
+        if let Some((n, _)) = plane {
+            self.towards = Some(n);
+        }
+        if let Some((index, simplex)) = nearest {
+            self.simplex = Some((index, simplex, *pose));
+        }
+        (best <= floor).then_some(best)
+    }
+}
+
+/// The triangles kept near a piece lie within this fraction of its bounding radius of the
+/// nearest one (module doc): the memory serves while the piece moves by less than about half
+/// of that.
+pub const NEAR_WINDOW: f64 = 0.1;
+
+/// How a triangle lies from a piece.
+enum Closest {
+    /// At this distance (> 0), in this direction (unit, from the piece to the triangle).
+    Apart(f64, Vector3<f64>),
+    /// They overlap.
+    Overlap,
+    /// Farther than the distance asked about.
+    Beyond,
+}
+
+/// How the triangle `pts` lies from `piece` at `pose` (its vertices `world`, in the mesh frame),
+/// within `max`; `None` when GJK fails. When the triangle's plane separates them and the
+/// projection of a nearest vertex of the piece onto that plane lies in the triangle, the
+/// distance is that vertex's height over the plane (the plane bounds it from below, and the
+/// vertex and its projection attain it); otherwise a triangle–piece GJK. Also says whether GJK
+/// ran (and left its simplex in `start`'s).
+fn triangle_distance(
+    pts: &[Point3<f64>; 3],
+    world: &[Vector3<f64>],
+    pose: &Isometry3<f64>,
+    piece: &ConvexPolyhedron,
+    max: f64,
+    start: GjkStart<'_>,
+) -> Option<(Closest, bool)> {
+    if let Some((d, n)) = over_face(pts, world) {
+        return Some((if d <= max { Closest::Apart(d, n) } else { Closest::Beyond }, false));
+    }
+    let tri = parry3d_f64::shape::Triangle::new(pts[0], pts[1], pts[2]);
+    let found = match start {
+        // GJK on the Minkowski difference triangle − piece, from its support away from `towards`.
+        GjkStart::Towards(towards, simplex) => closest_points_support_map_support_map_with_params(
+            pose,
+            &tri,
+            piece,
+            max,
+            simplex,
+            towards.map(|t| -t),
+        ),
+        // From the simplex of an earlier query, its points moved with the piece: they are
+        // points of the new Minkowski difference, so GJK's answer is as exact.
+        GjkStart::Simplex(simplex, then) => {
+            let shift = pose * then.inverse();
+            simplex.modify_pnts(&|p: &mut CSOPoint| *p = CSOPoint::new(p.orig1, shift * p.orig2));
+            gjk::closest_points(pose, &tri, piece, max, true, simplex)
+        }
+    };
+    let closest = match found {
+        GJKResult::ClosestPoints(on_tri, on_piece, _) => {
+            let d = (on_tri - on_piece).norm();
+            if d > 0.0 {
+                Closest::Apart(d, (on_tri - on_piece) / d)
+            } else {
+                Closest::Overlap
+            }
+        }
+        GJKResult::Intersection => Closest::Overlap,
+        GJKResult::NoIntersection(_) | GJKResult::Proximity(_) => Closest::Beyond,
+    };
+    Some((closest, true))
+}
+
+/// Where a triangle–piece GJK starts; the simplex holds its final simplex afterwards.
+enum GjkStart<'s> {
+    /// A fresh simplex, from the support away from this direction (from the piece to the
+    /// triangle) when there is one.
+    Towards(Option<Vector3<f64>>, &'s mut VoronoiSimplex),
+    /// The simplex of the same triangle and piece with the piece at this pose.
+    Simplex(&'s mut VoronoiSimplex, Isometry3<f64>),
+}
+
+/// The distance between the triangle `pts` and the convex hull of `world` when it is a vertex's
+/// height over the triangle's face (see [`triangle_distance`]), with the direction from the
+/// piece to the triangle.
+fn over_face(pts: &[Point3<f64>; 3], world: &[Vector3<f64>]) -> Option<(f64, Vector3<f64>)> {
+    let normal = (pts[1] - pts[0]).cross(&(pts[2] - pts[0]));
+    let len = normal.norm();
+    if len <= 0.0 {
+        return None;
+    }
+    let n = normal / len;
+    let c = n.dot(&pts[0].coords);
+    let (mut lo, mut hi) = ((f64::INFINITY, 0), (f64::NEG_INFINITY, 0));
+    for (i, w) in world.iter().enumerate() {
+        let h = n.dot(w) - c;
+        if h < lo.0 {
+            lo = (h, i);
+        }
+        if h > hi.0 {
+            hi = (h, i);
+        }
+    }
+    let (height, vertex, towards) = if lo.0 > 0.0 {
+        (lo.0, lo.1, -n)
+    } else if hi.0 < 0.0 {
+        (-hi.0, hi.1, n)
+    } else {
+        return None;
+    };
+    let foot = world[vertex] + towards * height;
+    let inside = (0..3).all(|k| {
+        let (a, b) = (pts[k].coords, pts[(k + 1) % 3].coords);
+        n.dot(&(b - a).cross(&(foot - a))) >= 0.0
+    });
+    inside.then_some((height, towards))
+}
+
+/// The traversal of [`mesh_distance`]. With `keep = Some((window, kept))` nodes are pruned only
+/// when their bound is not below the best distance plus `window`, and every triangle reached
+/// is pushed to `kept` with a lower bound on its distance (its GJK distance when it got one).
+fn traverse(
+    mesh: &TriMesh,
+    bounds: &Bounds,
+    pose: &Isometry3<f64>,
+    piece: &ConvexPolyhedron,
+    max: f64,
+    keep: Option<(f64, &mut Vec<(u32, f64)>)>,
+) -> (f64, Option<Vector3<f64>>) {
+    let (window, kept) = match keep {
+        Some((w, k)) => (w, Some(std::cell::RefCell::new(k))),
+        None => (0.0, None),
+    };
+    let record = |leaf: u32, lower: f64| {
+        if let Some(k) = &kept {
+            k.borrow_mut().push((leaf, lower));
+        }
+    };
     // The separating plane of the closest triangle so far, n·x = h with the piece in n·x ≤ h: a
     // triangle whose vertices all lie at least `best` beyond it is no closer.
     let plane = std::cell::Cell::new(None::<(Vector3<f64>, f64)>);
@@ -438,39 +794,52 @@ pub fn mesh_distance(
     let indices = mesh.indices();
     let found = mesh.bvh().find_best(
         max,
-        |node: &BvhNode, _| bounds.to_box(&node.mins().coords, &node.maxs().coords),
+        |node: &BvhNode, _| bounds.to_box(&node.mins().coords, &node.maxs().coords) - window,
         |leaf, best| {
             let t = indices[leaf as usize];
             let pts = [vertices[t[0] as usize], vertices[t[1] as usize], vertices[t[2] as usize]];
             if let Some((n, h)) = plane.get() {
                 let beyond = pts.iter().map(|p| n.dot(&p.coords)).fold(f64::INFINITY, f64::min);
                 if beyond - h >= best - PLANE_TIE {
+                    record(leaf, beyond - h);
                     return None;
                 }
             }
-            if bounds.to_triangle(&pts) >= best {
+            let lower = bounds.to_triangle(&pts);
+            if lower >= best {
+                record(leaf, lower);
                 return None;
             }
-            let tri = parry3d_f64::shape::Triangle::new(pts[0], pts[1], pts[2]);
-            let found =
-                query::closest_points(&Isometry3::identity(), &tri, pose, piece, best).ok()?;
+            let towards = plane.get().map(|(n, _)| n);
+            let start = GjkStart::Towards(towards, &mut VoronoiSimplex::new());
+            let Some((found, _)) = triangle_distance(&pts, &bounds.world, pose, piece, best, start)
+            else {
+                record(leaf, lower);
+                return None;
+            };
             match found {
-                ClosestPoints::WithinMargin(on_tri, on_piece) => {
-                    let d = (on_tri - on_piece).norm();
-                    if d > 0.0 && d < best {
-                        let n = (on_tri - on_piece) / d;
+                Closest::Apart(d, n) => {
+                    record(leaf, d);
+                    if d < best {
                         let h =
                             bounds.world.iter().map(|w| n.dot(w)).fold(f64::NEG_INFINITY, f64::max);
                         plane.set(Some((n, h)));
                     }
                     Some(d)
                 }
-                ClosestPoints::Intersecting => Some(0.0),
-                ClosestPoints::Disjoint => None,
+                Closest::Overlap => {
+                    record(leaf, 0.0);
+                    Some(0.0)
+                }
+                Closest::Beyond => {
+                    record(leaf, lower.max(best));
+                    None
+                }
             }
         },
     );
-    found.map_or(max, |(_, d)| d.min(max))
+    let d = found.map_or(max, |(_, d)| d.min(max));
+    (d, plane.get().map(|(n, _)| n))
 }
 
 #[cfg(test)]
@@ -612,6 +981,72 @@ mod tests {
             assert!((d - e).abs() <= 1e-9, "step {i}: {d} vs {e}");
         }
         assert_eq!(hull.queries, 3000);
+    }
+
+    /// A link sinking slowly onto the surface and sliding over it, from 50 mm above to 10 mm
+    /// into it, in 3000 steps; one counter (so its memory of nearby triangles is used).
+    fn sinking_walk(object: &Object, method: Method, triangle: usize) -> (usize, usize, usize) {
+        let l = link();
+        let t = object.mesh.triangle(triangle as u32);
+        let (centre, n) = (t.center(), t.normal().expect("a proper triangle"));
+        let mut clearance = Clearance::with_method(object, method);
+        assert_eq!(clearance.method(), method);
+        let mut zero = 0;
+        for i in 0..3000 {
+            let s = i as f64 / 3000.0;
+            let slide = Vector3::new((7.0 * s).sin(), (5.0 * s).cos(), 0.0) * 0.004;
+            let along = n.into_inner() * (0.05 - 0.06 * s);
+            let pose =
+                Isometry3::new(centre.coords + along + slide, Vector3::new(0.3, 0.2 + s, 0.1));
+            let d = clearance.of_link(&l, &pose);
+            let e = Clearance::with_method(object, Method::Mesh).of_link(&l, &pose);
+            assert!((d - e).abs() <= 1e-9, "{method:?} step {i}: {d} vs {e}");
+            zero += (d == 0.0) as usize;
+        }
+        (clearance.queries, clearance.remembered, zero)
+    }
+
+    #[test]
+    fn remembered_triangles_give_the_mesh_distance() {
+        let phone = load("phone.toml");
+        let bracket = load("bracket.toml");
+        for (object, method, triangle) in
+            [(&phone, Method::Hull, 0), (&phone, Method::Bvh, 7), (&bracket, Method::Bvh, 3)]
+        {
+            let (queries, remembered, zero) = sinking_walk(object, method, triangle);
+            assert_eq!(queries, 3000);
+            // Near the surface most queries come from memory; some renew it.
+            assert!(remembered > 600 && remembered < 2900, "{method:?}: {remembered} remembered");
+            assert!(zero > 0 && zero < 3000, "{method:?}: {zero} overlapping");
+        }
+    }
+
+    #[test]
+    fn a_vertex_over_a_face_is_measured_in_closed_form() {
+        let tri =
+            [Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0), Point3::new(0.0, 1.0, 0.0)];
+        let over = |z: f64| {
+            let (x, y) = (0.2, 0.3);
+            [
+                Vector3::new(x, y, z),
+                Vector3::new(x + 0.1, y, z + 0.5),
+                Vector3::new(x, y + 0.1, z + 0.2),
+            ]
+        };
+        let (d, towards) = over_face(&tri, &over(0.25)).expect("over the face");
+        assert!(
+            (d - 0.25).abs() <= 1e-15 && (towards - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-15
+        );
+        let under = over(0.25).map(|v| Vector3::new(v.x, v.y, -v.z));
+        let (d, towards) = over_face(&tri, &under).expect("under the face");
+        assert!(
+            (d - 0.25).abs() <= 1e-15 && (towards - Vector3::new(0.0, 0.0, 1.0)).norm() < 1e-15
+        );
+        // Straddling the plane, or nearest vertex beside the triangle: GJK's case.
+        assert!(over_face(&tri, &over(-0.1)).is_none());
+        let beside =
+            [Vector3::new(2.0, 2.0, 0.1), Vector3::new(2.5, 2.0, 0.3), Vector3::new(2.0, 2.5, 0.4)];
+        assert!(over_face(&tri, &beside).is_none());
     }
 
     #[test]

@@ -16,9 +16,12 @@
 //! 2. **Near contact** (the smallest margin below [`NEAR_MARGIN`]): a secant step on the margin
 //!    (its slope from this call's last two samples, or the earlier stop's slope after a warm
 //!    start), going at most [`MAX_UNCERTIFIED_MOTION`] (0.5 mm of link motion, each link by its
-//!    own speed bound) beyond where the sample certifies each moving link free. Only a part of
-//!    the object thinner than 0.5 mm across the sweep could be crossed unseen, and only in this
-//!    last approach (GraspIt!'s fixed 0.01 rad steps move a Barrett fingertip about 1.5 mm).
+//!    own speed bound) beyond where the sample certifies each moving link free; where the margin
+//!    is not falling (a link passing close by an edge) the step goes that far, not the
+//!    certified radius alone, which shrinks with the margin and would crawl past a near miss
+//!    (hundreds of samples). Only a part of the object thinner than 0.5 mm across the sweep could
+//!    be crossed unseen, and only near it (GraspIt!'s fixed 0.01 rad steps move a Barrett
+//!    fingertip about 1.5 mm).
 //! 3. **Grid**: once a sample brackets the threshold, or the secant step predicts the crossing
 //!    within [`GRID_WINDOW`] steps of the [`STOP_GRID`] (or the margin is within `tolerance`),
 //!    every further probe is a grid point: the first one at or after the regula falsi (Illinois)
@@ -44,9 +47,11 @@
 //!
 //! # Warm start
 //! With [`ContactSearch::Warm`], each stage keeps its clearance samples, each with the
-//! configuration it was measured in, for the last [`HISTORY`] calls. On the next call every
-//! sample's margin is lowered by how far any point of each link can have moved since it was
-//! measured. A stage's links hang from its frame (the one its first moving joint turns in)
+//! configuration it was measured in, for the last [`HISTORY`] calls. The next call draws on the
+//! stage's trace measured nearest its pose (by how far the stage's links can have moved since
+//! that trace's stop): the older ones' samples would be lowered by more, and sorting them in costs
+//! more than the few queries they save. Each of that trace's samples has its margin lowered by
+//! how far any point of each link can have moved since it was measured. A stage's links hang from its frame (the one its first moving joint turns in)
 //! through joints that only `u` drives, so at equal `u` they move as that frame moves: the wrist,
 //! the fixed DOFs before it (the Barrett spread) and the joints breakaway froze (where the
 //! proximal link stopped) together, with no sum of separate bounds. The bound is how far the
@@ -55,16 +60,21 @@
 //! DOFs after the frame can have moved it (none in the shipped hands); it is computed once per
 //! earlier call and stage. The samples whose lowered certificates
 //! still overlap certify the start of the sweep without a query (only the samples that extend the
-//! certified part are kept), and all lowered margins that stay positive serve as lazy-link
+//! certified part are kept), and the lowered margins that stay positive serve as lazy-link
 //! bounds. The search resumes where the certificates end, probing first where the nearest earlier
-//! search stopped, with its slope as the first secant guess: at most [`MAX_UNCERTIFIED_MOTION`]
-//! beyond the certified part (per link, from the lowered bounds there), or straight there when
-//! no hand point has moved more than that since (the sweep up to that stop was certified free in
-//! its own pose).
+//! search stopped, with its slope as the first secant guess, but at most [`MAX_UNCERTIFIED_MOTION`]
+//! beyond the certified part (per link, from the lowered bounds there), as a cold search's
+//! secant step goes. A probe there that is free but does not certify the way back to the
+//! certified part sends the search back to its end: the new pose may touch in between where
+//! the earlier one only came near, and a cold search would stop there.
 //! The certified part is free of contact in the new pose, so the result is the cold search's
 //! result: the first crossing of the threshold.
+//!
+//! The clearance queries' own memory ([`super::clearance::Memory`]: the triangles near each
+//! link piece and its last GJK simplex) is kept between warm calls as well; a cold call starts
+//! it afresh. It changes what a query costs, not what it answers.
 
-use super::clearance::Clearance;
+use super::clearance::{Clearance, Memory};
 use crate::kinematics;
 use crate::model::{Chain, Hand, Joint, JointKind, Link, Object};
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
@@ -181,13 +191,16 @@ pub struct Located {
 pub const HISTORY: usize = 4;
 
 /// The locator's own state between calls: the warm-start samples of the last [`HISTORY`]
-/// feasible calls and a query counter.
-/// The hand and object stay immutable; parallel searches each own a state.
+/// feasible calls, what the clearance queries remember of each link piece, and a query counter.
+/// A state serves one hand and one object, which stay immutable; parallel searches each own a
+/// state.
 #[derive(Debug, Clone, Default)]
 pub struct LocatorState {
     pub(crate) history: std::collections::VecDeque<Previous>,
     /// Clearance queries made over all calls with this state.
     pub total_queries: usize,
+    /// What the clearance queries of the last call remember (warm searches start from it).
+    pub(crate) memory: Memory,
 }
 
 #[derive(Debug, Clone)]
@@ -237,8 +250,6 @@ pub(crate) struct StageTrace {
     /// links (the closing joints from it on), so only a trace with the same one can warm-start a
     /// stage.
     first_moving: usize,
-    /// Where the stage started (its sweep covered `start_u` to the stop).
-    start_u: f64,
     /// Samples in increasing `u`.
     pub(crate) samples: Vec<Sample>,
     /// The stop, the margin's slope d(min margin)/du there, and where they were measured, for a
@@ -399,6 +410,9 @@ pub fn locate(
     state: &mut LocatorState,
 ) -> Located {
     let mut clearance = Clearance::new(object);
+    if options.search == ContactSearch::Warm {
+        clearance.memory = std::mem::take(&mut state.memory);
+    }
     let reaches: Vec<ChainReach> = hand.chains.iter().map(ChainReach::new).collect();
     let previous: Vec<&Previous> = match options.search {
         ContactSearch::Warm => state.history.iter().collect(),
@@ -485,6 +499,7 @@ pub fn locate(
     hold_shared_dofs(hand, &stops, &mut dofs, &mut joints, &mut fingers);
 
     state.total_queries += clearance.queries;
+    state.memory = std::mem::take(&mut clearance.memory);
     if infeasible.is_none() {
         if state.history.len() == HISTORY {
             state.history.pop_back();
@@ -804,9 +819,12 @@ impl FingerContext<'_> {
         }
         let old: Vec<&StageTrace> =
             old.iter().copied().filter(|t| t.first_moving == first_moving).collect();
-        let (u, first_slope, free) =
-            if old.is_empty() { (search.start_u, None, None) } else { search.warm_start(&old) };
-        search.run(u, first_slope, free, joints, clearance, check_open)
+        let (u, first_slope, free, covered) = if old.is_empty() {
+            (search.start_u, None, None, search.start_u)
+        } else {
+            search.warm_start(&old)
+        };
+        search.run(u, first_slope, free, covered, joints, clearance, check_open)
     }
 }
 
@@ -898,12 +916,7 @@ impl StageSearch<'_, '_> {
             stopped_by,
             unconverged,
             penetrating,
-            trace: StageTrace {
-                first_moving: self.first_moving,
-                start_u: self.start_u,
-                samples,
-                stop,
-            },
+            trace: StageTrace { first_moving: self.first_moving, samples, stop },
         }
     }
 
@@ -911,7 +924,7 @@ impl StageSearch<'_, '_> {
     /// have moved since each was measured; returns where the search resumes, the slope of the
     /// nearest old stop (the first secant guess) and the last certifying sample (u, its lowered
     /// min margin), the free side of a first bracket.
-    fn warm_start(&mut self, old: &[&StageTrace]) -> (f64, Option<f64>, Option<(f64, f64)>) {
+    fn warm_start(&mut self, old: &[&StageTrace]) -> (f64, Option<f64>, Option<(f64, f64)>, f64) {
         let frame = self.here.frame;
         let mut moved_since: Vec<(Arc<Origin>, MotionBound)> = Vec::with_capacity(2 * HISTORY);
         let mut moved =
@@ -936,12 +949,16 @@ impl StageSearch<'_, '_> {
         let reach = &self.finger.reach.reach[self.first_moving];
         let links_radius = self.links.iter().map(|&k| reach[k]).fold(0.0, f64::max);
         let n = self.links.len();
-        let mut candidates: Vec<&Sample> =
-            Vec::with_capacity(old.iter().map(|t| t.samples.len()).sum());
-        candidates.extend(old.iter().flat_map(|t| &t.samples));
-        candidates.sort_unstable_by(|a, b| a.u.total_cmp(&b.u));
-        // A sample carried over by several traces appears once.
-        candidates.dedup_by(|a, b| a.u == b.u && Arc::ptr_eq(&a.origin, &b.origin));
+        // The samples of the trace measured nearest this pose (by where it stopped, or its
+        // last sample): the older traces' samples are lowered by more and seldom certify more.
+        let nearest_trace = old
+            .iter()
+            .filter_map(|t| {
+                let origin = t.stop.as_ref().map(|s| &s.2).or(t.samples.last().map(|s| &s.origin));
+                origin.map(|o| (moved(o).at(links_radius), t))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        let candidates: &[Sample] = nearest_trace.map_or(&[], |(_, t)| &t.samples);
         self.lowered.reserve(candidates.len() * (n + 1));
         let mut covered = self.start_u;
         let mut free = None;
@@ -970,7 +987,7 @@ impl StageSearch<'_, '_> {
         }
         if free.is_none() {
             self.lowered.clear();
-            return (self.start_u, None, None);
+            return (self.start_u, None, None, self.start_u);
         }
         // Keep the bounds that can still be positive where the search resumes.
         let stride = n + 1;
@@ -988,25 +1005,19 @@ impl StageSearch<'_, '_> {
         // certified part, with its slope for the secant step that follows.
         let nearest = old
             .iter()
-            .filter_map(|t| t.stop.as_ref().map(|stop| (stop, t.start_u)))
-            .map(|((stop_u, slope, origin), start)| {
-                (moved(origin).at(links_radius), *stop_u, *slope, start)
-            })
-            .min_by(|a, b| a.0.total_cmp(&b.0));
+            .filter_map(|t| t.stop.as_ref())
+            .map(|(stop_u, slope, origin)| (moved(origin).at(links_radius), *stop_u, *slope))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, stop_u, slope)| (stop_u, slope));
         match nearest {
-            Some((moved, stop_u, slope, start)) => {
-                // Beyond the certified part, a step may go MAX_UNCERTIFIED_MOTION further; or
-                // straight to the earlier stop when no point of the stage's links has moved more
-                // than that since and that stage's sweep (from its start to the stop, certified
-                // free in its pose) covers the rest.
-                let reach = if moved <= MAX_UNCERTIFIED_MOTION && covered >= start {
-                    self.span
-                } else {
-                    self.uncertified_reach(covered, &self.bounds_at(covered))
-                };
-                (stop_u.clamp(covered, reach), Some(slope), free)
+            Some((stop_u, slope)) => {
+                // Beyond the certified part, a probe may go MAX_UNCERTIFIED_MOTION further, as a
+                // cold search's secant step may (not straight to an earlier stop farther on: the
+                // new pose may touch where the earlier one only came near).
+                let reach = self.uncertified_reach(covered, &self.bounds_at(covered));
+                (stop_u.clamp(covered, reach), Some(slope), free, covered)
             }
-            None => (covered, None, free),
+            None => (covered, None, free, covered),
         }
     }
 
@@ -1064,17 +1075,20 @@ impl StageSearch<'_, '_> {
         (margins, poses)
     }
 
-    /// Runs the stage from `u`: the coarse phase, then the grid search.
+    /// Runs the stage from `u` (the sweep is certified free up to `covered`): the coarse phase,
+    /// then the grid search.
+    #[allow(clippy::too_many_arguments)]
     fn run(
         &mut self,
         u: f64,
         first_slope: Option<f64>,
         free: Option<(f64, f64)>,
+        covered: f64,
         joints: &mut [f64],
         clearance: &mut Clearance,
         check_open: bool,
     ) -> StageResult {
-        match self.coarse(u, first_slope, free, joints, clearance, check_open) {
+        match self.coarse(u, first_slope, free, covered, joints, clearance, check_open) {
             Coarse::Done(result) => result,
             Coarse::Near { estimate, free, touching, slope } => {
                 self.grid(estimate, free, touching, slope, joints, clearance)
@@ -1091,6 +1105,8 @@ impl StageSearch<'_, '_> {
         mut first_slope: Option<f64>,
         // The last free sample (u, min margin): the free side of the bracket.
         mut free: Option<(f64, f64)>,
+        // The sweep is certified free up to here (a warm start's first probe may lie beyond).
+        covered: f64,
         joints: &mut [f64],
         clearance: &mut Clearance,
         check_open: bool,
@@ -1101,6 +1117,7 @@ impl StageSearch<'_, '_> {
         // This call's previous sample here (u, min margin), for the secant slope: a warm start's
         // free side is a lowered bound, too low for a slope.
         let mut measured: Option<(f64, f64)> = None;
+        let mut gap = (u > covered).then_some(covered);
         loop {
             if self.evaluations >= MAX_STAGE_SAMPLES {
                 let stop = free.map_or(u, |f| f.0);
@@ -1116,6 +1133,15 @@ impl StageSearch<'_, '_> {
                 });
                 if let Some((&k, _)) = penetrating {
                     return Coarse::Done(self.finish(u, None, false, Some(k), None));
+                }
+            }
+            if let Some(c) = gap.take() {
+                if g > 0.0 && u - self.radius_of(&margins) > c {
+                    // A warm start's probe beyond the certified part, free but not certifying the
+                    // gap back to it: the search goes on from there, as a cold one would (the
+                    // gap may hold a contact the earlier pose did not have).
+                    u = c;
+                    continue;
                 }
             }
             let slope = measured.map(|(mu, mg)| (g - mg) / (u - mu)).filter(|s| s.is_finite());
@@ -1148,6 +1174,9 @@ impl StageSearch<'_, '_> {
                     predicted
                         .min(self.uncertified_reach(u, &margins) - u)
                         .max(radius * ADVANCE_FRACTION)
+                }
+                None if g < NEAR_MARGIN => {
+                    (self.uncertified_reach(u, &margins) - u).max(radius * ADVANCE_FRACTION)
                 }
                 _ => radius * ADVANCE_FRACTION,
             };
