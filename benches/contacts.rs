@@ -9,8 +9,9 @@
 //! 259 configurations Nelder–Mead evaluates from starts/paper-barrett-2.toml, in its order).
 //!
 //! Further groups (figures in docs/readme-bench-clearance.md):
-//! - `clearance_query_phone`: one clearance query (a Barrett link near the phone), parry's mesh
-//!   query against the hull-certified GJK the phone gets by default;
+//! - `clearance_query_phone`: one clearance query (a Barrett link near the phone, by a fresh
+//!   counter: no memory of nearby triangles), parry's mesh query against the hull-certified GJK
+//!   the phone gets by default;
 //! - `locate_barrett_phone_methods`: the locator, cold and warm, with each clearance method;
 //! - `scan_baseline`: the classic fixed-step scan (0.01 rad steps, then bisection) closing the
 //!   Barrett's fingers, against the locator;
@@ -252,21 +253,29 @@ fn located_links<'h>(
     out
 }
 
-/// Mean time of one clearance query over `links` with `method` (ns), best of a few rounds.
+/// One clearance query of `link` at `pose` with `method` by a fresh counter (with no memory of
+/// nearby triangles from earlier queries: the queries of a contact search use it, see the
+/// locate benches) and the number of pieces it queried.
+fn fresh_query(object: &Object, method: Method, link: &Link, pose: &Isometry3<f64>) -> usize {
+    let mut c = Clearance::with_method(object, method);
+    black_box(c.of_link(link, pose));
+    c.queries
+}
+
+/// Mean time of one fresh clearance query over `links` with `method` (ns), best of a few rounds.
 fn query_ns(object: &Object, links: &[(&Link, Isometry3<f64>)], method: Method) -> f64 {
     let rounds = 5;
     let mut best = f64::INFINITY;
     for _ in 0..rounds {
-        let mut c = Clearance::with_method(object, method);
         let start = Instant::now();
-        let mut reps = 0;
+        let (mut reps, mut queries) = (0, 0);
         while start.elapsed() < Duration::from_millis(200) || reps == 0 {
             for (l, p) in links {
-                black_box(c.of_link(l, p));
+                queries += fresh_query(object, method, l, p);
             }
             reps += 1;
         }
-        best = best.min(start.elapsed().as_secs_f64() * 1e9 / c.queries as f64);
+        best = best.min(start.elapsed().as_secs_f64() * 1e9 / queries as f64);
     }
     best
 }
@@ -326,12 +335,11 @@ fn bench_methods(c: &mut Criterion) {
     let mut g = group(c, "clearance_query_phone");
     for (name, method) in [("mesh", Method::Mesh), ("hull", Method::Hull), ("bvh", Method::Bvh)] {
         g.bench_function(name, |b| {
-            let mut cl = Clearance::with_method(&grasp.object, method);
             let mut i = 0;
             b.iter(|| {
                 let (l, p) = &links[i];
                 i = (i + 1) % links.len();
-                black_box(cl.of_link(l, p))
+                fresh_query(&grasp.object, method, l, p)
             })
         });
     }
@@ -504,12 +512,11 @@ fn bench_spheres(c: &mut Criterion) {
         );
         for (name, method) in [("mesh", Method::Mesh), ("bvh", Method::Bvh)] {
             g.bench_function(format!("query_{name}_{n}"), |b| {
-                let mut cl = Clearance::with_method(&sphere, method);
                 let mut i = 0;
                 b.iter(|| {
                     let (l, p) = &links[i];
                     i = (i + 1) % links.len();
-                    black_box(cl.of_link(l, p))
+                    fresh_query(&sphere, method, l, p)
                 })
             });
         }

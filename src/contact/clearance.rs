@@ -574,14 +574,16 @@ impl Near {
         let floor = d + window;
         kept.retain(|&(_, lower)| lower < floor);
         kept.sort_by(|a, b| a.1.total_cmp(&b.1));
+
         (d, Near { world: bounds.world, triangles: kept, floor, towards, simplex: None })
     }
 
     /// `min(distance, max)` for `piece` at `pose`, when this entry certifies it: every
     /// triangle's distance is at least its reference distance less how far the piece can have
     /// moved (the largest displacement of a vertex: the displacement of a point is convex in
-    /// the point), so the kept triangles that may be nearer get a GJK and the others are no
-    /// nearer than the floor less that motion. `None` when the floor does not certify it.
+    /// the point), so the kept triangles that may be nearer are measured ([`triangle_distance`])
+    /// and the others are no nearer than the floor less that motion. `None` when the floor does
+    /// not certify it.
     fn distance(
         &mut self,
         mesh: &TriMesh,
@@ -604,23 +606,17 @@ impl Near {
         if floor <= 0.0 {
             return None;
         }
-        let vertices = mesh.vertices();
-        let indices = mesh.indices();
         let mut best = max;
         // The separating plane of the closest triangle so far, as in `traverse`.
-        let mut plane = None::<(Vector3<f64>, f64)>;
+        let mut plane = None;
         let mut nearest = None;
         for &(index, lower) in &self.triangles {
             if lower - moved >= best {
                 break;
             }
-            let t = indices[index as usize];
-            let pts = [vertices[t[0] as usize], vertices[t[1] as usize], vertices[t[2] as usize]];
-            if let Some((n, h)) = plane {
-                let beyond = pts.iter().map(|p| n.dot(&p.coords)).fold(f64::INFINITY, f64::min);
-                if beyond - h >= best - PLANE_TIE {
-                    continue;
-                }
+            let pts = triangle_points(mesh, index);
+            if plane.is_some_and(|p: Separating| p.beyond(&pts) >= best - PLANE_TIE) {
+                continue;
             }
             let mut simplex = VoronoiSimplex::new();
             let start = match &self.simplex {
@@ -634,8 +630,7 @@ impl Near {
             match closest {
                 Closest::Apart(d, n) => {
                     if d < best {
-                        let h = world.iter().map(|w| n.dot(w)).fold(f64::NEG_INFINITY, f64::max);
-                        plane = Some((n, h));
+                        plane = Some(Separating::along(n, &world));
                         best = d;
                         if by_gjk {
                             nearest = Some((index, simplex));
@@ -646,8 +641,8 @@ impl Near {
                 Closest::Beyond => {}
             }
         }
-        if let Some((n, _)) = plane {
-            self.towards = Some(n);
+        if let Some(p) = plane {
+            self.towards = Some(p.normal);
         }
         if let Some((index, simplex)) = nearest {
             self.simplex = Some((index, simplex, *pose));
@@ -660,6 +655,35 @@ impl Near {
 /// nearest one (module doc): the memory serves while the piece moves by less than about half
 /// of that.
 pub const NEAR_WINDOW: f64 = 0.1;
+
+/// The corners of triangle `index` of `mesh`.
+fn triangle_points(mesh: &TriMesh, index: u32) -> [Point3<f64>; 3] {
+    let t = mesh.indices()[index as usize];
+    let v = mesh.vertices();
+    [v[t[0] as usize], v[t[1] as usize], v[t[2] as usize]]
+}
+
+/// A plane `normal · x = height` with a piece in `normal · x ≤ height`: the plane through the
+/// piece's support along the direction to its closest triangle.
+#[derive(Debug, Clone, Copy)]
+struct Separating {
+    normal: Vector3<f64>,
+    height: f64,
+}
+
+impl Separating {
+    /// The plane with unit `normal` touching the points `world` (the piece's vertices).
+    fn along(normal: Vector3<f64>, world: &[Vector3<f64>]) -> Separating {
+        let height = world.iter().map(|w| normal.dot(w)).fold(f64::NEG_INFINITY, f64::max);
+        Separating { normal, height }
+    }
+
+    /// How far beyond the plane the nearest of `pts` lies: a lower bound on the distance from
+    /// the piece to the triangle `pts` when positive.
+    fn beyond(&self, pts: &[Point3<f64>; 3]) -> f64 {
+        pts.iter().map(|p| self.normal.dot(&p.coords)).fold(f64::INFINITY, f64::min) - self.height
+    }
+}
 
 /// How a triangle lies from a piece.
 enum Closest {
@@ -787,21 +811,17 @@ fn traverse(
             k.borrow_mut().push((leaf, lower));
         }
     };
-    // The separating plane of the closest triangle so far, n·x = h with the piece in n·x ≤ h: a
-    // triangle whose vertices all lie at least `best` beyond it is no closer.
-    let plane = std::cell::Cell::new(None::<(Vector3<f64>, f64)>);
-    let vertices = mesh.vertices();
-    let indices = mesh.indices();
+    // The separating plane of the closest triangle so far: a triangle whose vertices all lie at
+    // least `best` beyond it is no closer.
+    let plane = std::cell::Cell::new(None::<Separating>);
     let found = mesh.bvh().find_best(
         max,
         |node: &BvhNode, _| bounds.to_box(&node.mins().coords, &node.maxs().coords) - window,
         |leaf, best| {
-            let t = indices[leaf as usize];
-            let pts = [vertices[t[0] as usize], vertices[t[1] as usize], vertices[t[2] as usize]];
-            if let Some((n, h)) = plane.get() {
-                let beyond = pts.iter().map(|p| n.dot(&p.coords)).fold(f64::INFINITY, f64::min);
-                if beyond - h >= best - PLANE_TIE {
-                    record(leaf, beyond - h);
+            let pts = triangle_points(mesh, leaf);
+            if let Some(beyond) = plane.get().map(|p| p.beyond(&pts)) {
+                if beyond >= best - PLANE_TIE {
+                    record(leaf, beyond);
                     return None;
                 }
             }
@@ -810,7 +830,7 @@ fn traverse(
                 record(leaf, lower);
                 return None;
             }
-            let towards = plane.get().map(|(n, _)| n);
+            let towards = plane.get().map(|p| p.normal);
             let start = GjkStart::Towards(towards, &mut VoronoiSimplex::new());
             let Some((found, _)) = triangle_distance(&pts, &bounds.world, pose, piece, best, start)
             else {
@@ -821,9 +841,7 @@ fn traverse(
                 Closest::Apart(d, n) => {
                     record(leaf, d);
                     if d < best {
-                        let h =
-                            bounds.world.iter().map(|w| n.dot(w)).fold(f64::NEG_INFINITY, f64::max);
-                        plane.set(Some((n, h)));
+                        plane.set(Some(Separating::along(n, &bounds.world)));
                     }
                     Some(d)
                 }
@@ -839,7 +857,7 @@ fn traverse(
         },
     );
     let d = found.map_or(max, |(_, d)| d.min(max));
-    (d, plane.get().map(|(n, _)| n))
+    (d, plane.get().map(|p| p.normal))
 }
 
 #[cfg(test)]
