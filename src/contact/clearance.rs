@@ -489,18 +489,9 @@ impl Bounds {
     /// along the triangle's normal.
     fn to_triangle(&self, t: &[Point3<f64>; 3]) -> f64 {
         let own = self.along_own_axes(t);
-        let n = (t[1] - t[0]).cross(&(t[2] - t[0]));
-        let len = n.norm();
-        if len <= 0.0 {
-            return own;
-        }
-        let n = n / len;
-        let c = n.dot(&t[0].coords);
-        let (lo, hi) = self.world.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), w| {
-            let x = n.dot(w);
-            (lo.min(x), hi.max(x))
-        });
-        own.max(lo - c).max(c - hi)
+        let Some(n) = unit_normal(t) else { return own };
+        let ((lo, _), (hi, _)) = heights_over(t, &n, &self.world);
+        own.max(lo).max(-hi)
     }
 
     /// The separation of the triangle `t` from the piece along the piece's axes.
@@ -759,23 +750,8 @@ enum GjkStart<'s> {
 /// height over the triangle's face (see [`triangle_distance`]), with the direction from the
 /// piece to the triangle.
 fn over_face(pts: &[Point3<f64>; 3], world: &[Vector3<f64>]) -> Option<(f64, Vector3<f64>)> {
-    let normal = (pts[1] - pts[0]).cross(&(pts[2] - pts[0]));
-    let len = normal.norm();
-    if len <= 0.0 {
-        return None;
-    }
-    let n = normal / len;
-    let c = n.dot(&pts[0].coords);
-    let (mut lo, mut hi) = ((f64::INFINITY, 0), (f64::NEG_INFINITY, 0));
-    for (i, w) in world.iter().enumerate() {
-        let h = n.dot(w) - c;
-        if h < lo.0 {
-            lo = (h, i);
-        }
-        if h > hi.0 {
-            hi = (h, i);
-        }
-    }
+    let n = unit_normal(pts)?;
+    let (lo, hi) = heights_over(pts, &n, world);
     let (height, vertex, towards) = if lo.0 > 0.0 {
         (lo.0, lo.1, -n)
     } else if hi.0 < 0.0 {
@@ -789,6 +765,34 @@ fn over_face(pts: &[Point3<f64>; 3], world: &[Vector3<f64>]) -> Option<(f64, Vec
         n.dot(&(b - a).cross(&(foot - a))) >= 0.0
     });
     inside.then_some((height, towards))
+}
+
+/// The unit normal of the triangle `t` (`None` when it is degenerate).
+fn unit_normal(t: &[Point3<f64>; 3]) -> Option<Vector3<f64>> {
+    let normal = (t[1] - t[0]).cross(&(t[2] - t[0]));
+    let len = normal.norm();
+    (len > 0.0).then(|| normal / len)
+}
+
+/// The lowest and the highest of the points `world` over the plane of the triangle `t` (unit
+/// normal `n`): (height, index) each.
+fn heights_over(
+    t: &[Point3<f64>; 3],
+    n: &Vector3<f64>,
+    world: &[Vector3<f64>],
+) -> ((f64, usize), (f64, usize)) {
+    let c = n.dot(&t[0].coords);
+    let (mut lo, mut hi) = ((f64::INFINITY, 0), (f64::NEG_INFINITY, 0));
+    for (i, w) in world.iter().enumerate() {
+        let h = n.dot(w) - c;
+        if h < lo.0 {
+            lo = (h, i);
+        }
+        if h > hi.0 {
+            hi = (h, i);
+        }
+    }
+    (lo, hi)
 }
 
 /// The traversal of [`mesh_distance`]. With `keep = Some((window, kept))` nodes are pruned only
