@@ -15,7 +15,8 @@
 //!    never step through any part of the object, however thin.
 //! 2. **Near contact** (the smallest margin below [`NEAR_MARGIN`]): a secant step on the margin
 //!    (its slope from this call's last two samples, or the earlier stop's slope after a warm
-//!    start), going at most [`MAX_UNCERTIFIED_MOTION`] (0.5 mm of link motion, each link by its
+//!    start) to the [`STOP_GRID`] point at or after the predicted crossing (so that a touching
+//!    sample there already is a grid probe), going at most [`MAX_UNCERTIFIED_MOTION`] (0.5 mm of link motion, each link by its
 //!    own speed bound) beyond where the sample certifies each moving link free; where the margin
 //!    is not falling (a link passing close by an edge) the step goes that far, not the
 //!    certified radius alone, which shrinks with the margin and would crawl past a near miss
@@ -1171,9 +1172,11 @@ impl StageSearch<'_, '_> {
                         let (estimate, slope) = (u + predicted, Some(s));
                         return Coarse::Near { estimate, free: (u, g), touching: None, slope };
                     }
-                    predicted
-                        .min(self.uncertified_reach(u, &margins) - u)
-                        .max(radius * ADVANCE_FRACTION)
+                    let reach = self.uncertified_reach(u, &margins) - u;
+                    // Aim at the grid point at or after the predicted crossing, so that a
+                    // touching sample there is already the grid search's probe.
+                    let aim = ((u + predicted) / STOP_GRID).ceil() * STOP_GRID - u;
+                    aim.min(reach).max(radius * ADVANCE_FRACTION)
                 }
                 None if g < NEAR_MARGIN => {
                     (self.uncertified_reach(u, &margins) - u).max(radius * ADVANCE_FRACTION)
