@@ -14,15 +14,15 @@
 //! 1. **Conservative advancement**: step by [`ADVANCE_FRACTION`] of the certified radius. This can
 //!    never step through any part of the object, however thin.
 //! 2. **Near contact** (the smallest margin below [`NEAR_MARGIN`]): a secant step on the margin
-//!    (its slope from this call's last two samples, or the earlier stop's slope after a warm
-//!    start) to the [`STOP_GRID`] point at or after the predicted crossing (so that a touching
-//!    sample there already is a grid probe), going at most [`MAX_UNCERTIFIED_MOTION`] (0.5 mm of link motion, each link by its
-//!    own speed bound) beyond where the sample certifies each moving link free; where the margin
-//!    is not falling (a link passing close by an edge) the step goes that far, not the
-//!    certified radius alone, which shrinks with the margin and would crawl past a near miss
-//!    (hundreds of samples). Only a part of the object thinner than 0.5 mm across the sweep could
-//!    be crossed unseen, and only near it (GraspIt!'s fixed 0.01 rad steps move a Barrett
-//!    fingertip about 1.5 mm).
+//!    (its slope from this call's last two samples, or the earlier stop's slope after a warm start)
+//!    to the [`STOP_GRID`] point at or after the predicted crossing (so that a touching sample
+//!    there already is a grid probe), going at most [`MAX_UNCERTIFIED_MOTION`] (0.5 mm of link
+//!    motion, each link by its own speed bound) beyond where the sample certifies each moving link
+//!    free; where the margin is not falling (a link passing close by an edge) the step goes that
+//!    far, not the certified radius alone, which shrinks with the margin and would crawl past a
+//!    near miss (hundreds of samples). Only a part of the object thinner than 0.5 mm across the
+//!    sweep could be crossed unseen, and only near it (GraspIt!'s fixed 0.01 rad steps move a
+//!    Barrett fingertip about 1.5 mm).
 //! 3. **Grid**: once a sample brackets the threshold, or the secant step predicts the crossing
 //!    within [`GRID_WINDOW`] steps of the [`STOP_GRID`] (or the margin is within `tolerance`),
 //!    every further probe is a grid point: the first one at or after the regula falsi (Illinois)
@@ -49,25 +49,25 @@
 //! # Warm start
 //! With [`ContactSearch::Warm`], each stage keeps its clearance samples, each with the
 //! configuration it was measured in, for the last [`HISTORY`] calls. The next call draws on the
-//! stage's trace measured nearest its pose (by how far the stage's links can have moved since
-//! that trace's stop): the older ones' samples would be lowered by more, and sorting them in costs
-//! more than the few queries they save. Each of that trace's samples has its margin lowered by
-//! how far any point of each link can have moved since it was measured. A stage's links hang from its frame (the one its first moving joint turns in)
-//! through joints that only `u` drives, so at equal `u` they move as that frame moves: the wrist,
-//! the fixed DOFs before it (the Barrett spread) and the joints breakaway froze (where the
-//! proximal link stopped) together, with no sum of separate bounds. The bound is how far the
-//! frame's change moved the centre of the link's bounding ball at the sample (held in the
-//! frame), plus the rotation's chord 2 sin(angle/2) times the ball's radius, plus what fixed
-//! DOFs after the frame can have moved it (none in the shipped hands); it is computed once per
-//! earlier call and stage. The samples whose lowered certificates
-//! still overlap certify the start of the sweep without a query (only the samples that extend the
-//! certified part are kept), and the lowered margins that stay positive serve as lazy-link
-//! bounds. The search resumes where the certificates end, probing first where the nearest earlier
-//! search stopped, with its slope as the first secant guess, but at most [`MAX_UNCERTIFIED_MOTION`]
-//! beyond the certified part (per link, from the lowered bounds there), as a cold search's
-//! secant step goes. A probe there that is free but does not certify the way back to the
-//! certified part sends the search back to its end: the new pose may touch in between where
-//! the earlier one only came near, and a cold search would stop there.
+//! stage's trace measured nearest its pose (by how far the stage's links can have moved since that
+//! trace's stop): the older ones' samples would be lowered by more, and sorting them in costs more
+//! than the few queries they save. Each of that trace's samples has its margin lowered by how far
+//! any point of each link can have moved since it was measured. A stage's links hang from its frame
+//! (the one its first moving joint turns in) through joints that only `u` drives, so at equal `u`
+//! they move as that frame moves: the wrist, the fixed DOFs before it (the Barrett spread) and the
+//! joints breakaway froze (where the proximal link stopped) together, with no sum of separate
+//! bounds. The bound is how far the frame's change moved the centre of the link's bounding ball at
+//! the sample (held in the frame), plus the rotation's chord 2 sin(angle/2) times the ball's
+//! radius, plus what fixed DOFs after the frame can have moved it (none in the shipped hands); it
+//! is computed once per earlier call and stage. The samples whose lowered certificates still
+//! overlap certify the start of the sweep without a query (only the samples that extend the
+//! certified part are kept), and the lowered margins that stay positive serve as lazy-link bounds.
+//! The search resumes where the certificates end, probing first where the nearest earlier search
+//! stopped, with its slope as the first secant guess, but at most [`MAX_UNCERTIFIED_MOTION`] beyond
+//! the certified part (per link, from the lowered bounds there), as a cold search's secant step
+//! goes. A probe there that is free but does not certify the way back to the certified part sends
+//! the search back to its end: the new pose may touch in between where the earlier one only came
+//! near, and a cold search would stop there.
 //! The certified part is free of contact in the new pose, so the result is the cold search's
 //! result: the first crossing of the threshold.
 //!
@@ -923,8 +923,8 @@ impl StageSearch<'_, '_> {
 
     /// Certifies the start of the sweep with the old samples, lowered by how far the hand can
     /// have moved since each was measured; returns where the search resumes, the slope of the
-    /// nearest old stop (the first secant guess) and the last certifying sample (u, its lowered
-    /// min margin), the free side of a first bracket.
+    /// nearest old stop (the first secant guess), the last certifying sample (u, its lowered
+    /// min margin), the free side of a first bracket, and where the certified part ends.
     fn warm_start(&mut self, old: &[&StageTrace]) -> (f64, Option<f64>, Option<(f64, f64)>, f64) {
         let frame = self.here.frame;
         let mut moved_since: Vec<(Arc<Origin>, MotionBound)> = Vec::with_capacity(2 * HISTORY);
