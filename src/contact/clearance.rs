@@ -582,11 +582,9 @@ impl Near {
         piece: &ConvexPolyhedron,
         max: f64,
     ) -> Option<f64> {
-        let points = piece.points();
-        if points.len() != self.world.len() {
-            return None;
-        }
-        let world: Vec<Vector3<f64>> = points.iter().map(|p| (pose * p).coords).collect();
+        // `piece` is the one this entry was built for (`Memory::of` checks its vertices), so its
+        // vertices pair up with `self.world`.
+        let world: Vec<Vector3<f64>> = piece.points().iter().map(|p| (pose * p).coords).collect();
         let moved = world
             .iter()
             .zip(&self.world)
