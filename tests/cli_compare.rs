@@ -59,28 +59,35 @@ fn compare_json_has_the_table_fields() {
 /// Warm and cold contact search give the same optimiser runs: every located grasp along each
 /// run is the same, or the Nelder–Mead paths part. The DLR hand's fingertips pass close by the
 /// box's and the phone's edges on these paths: a warm start once jumped over such a near miss
-/// that the new pose turned into a contact (a finger closed through to its limit), and a link
-/// crawling past an edge ran out of samples at a point that depended on the search.
+/// that the new pose turned into a contact (a finger closed through to its limit), a link
+/// crawling past an edge ran out of samples at a point that depended on the search, and (the
+/// DLR hand's 6 seeds on the box) a warm step from the certified part jumped over its own first
+/// probe, a near miss ahead that the new pose turned into a graze of the thumb.
 #[test]
 fn warm_and_cold_contact_search_give_the_same_runs() {
-    for object in
-        ["objects/box.toml", "objects/phone.toml", "objects/can.toml", "objects/sphere.toml"]
-    {
+    let dlr_and_barrett = ["hands/dlr.toml", "hands/barrett.toml"];
+    let cases = [
+        ("objects/box.toml", &dlr_and_barrett[..], 8),
+        ("objects/phone.toml", &dlr_and_barrett[..], 8),
+        ("objects/can.toml", &dlr_and_barrett[..], 8),
+        ("objects/sphere.toml", &dlr_and_barrett[..], 8),
+        ("objects/box.toml", &dlr_and_barrett[..1], 6),
+    ];
+    for (object, hands, starts) in cases {
         let runs = |search: &str| {
-            let j = compare_json(&[
-                "--object",
-                object,
-                "--hands",
-                "hands/dlr.toml",
-                "hands/barrett.toml",
+            let starts = starts.to_string();
+            let mut args = vec!["--object", object, "--hands"];
+            args.extend(hands);
+            args.extend([
                 "--starts",
-                "8",
+                &starts,
                 "--max-evaluations",
                 "200",
                 "--contact-search",
                 search,
                 "--json",
             ]);
+            let j = compare_json(&args);
             assert_eq!(j["contact_search"], search);
             let hands = j["hands"].as_array().expect("hands").clone();
             hands
@@ -90,8 +97,8 @@ fn warm_and_cold_contact_search_give_the_same_runs() {
                 .collect::<Vec<_>>()
         };
         let (warm, cold) = (runs("warm"), runs("cold"));
-        assert_eq!(warm.len(), 16);
-        assert_eq!(warm, cold, "{object}");
+        assert_eq!(warm.len(), hands.len() * starts);
+        assert_eq!(warm, cold, "{object}, {starts} seeds");
     }
 }
 

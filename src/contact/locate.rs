@@ -56,18 +56,27 @@
 //! (the one its first moving joint turns in) through joints that only `u` drives, so at equal `u`
 //! they move as that frame moves: the wrist, the fixed DOFs before it (the Barrett spread) and the
 //! joints breakaway froze (where the proximal link stopped) together, with no sum of separate
-//! bounds. The bound is how far the frame's change moved the centre of the link's bounding ball at
-//! the sample (held in the frame), plus the rotation's chord 2 sin(angle/2) times the ball's
-//! radius, plus what fixed DOFs after the frame can have moved it (none in the shipped hands); it
-//! is computed once per earlier call and stage. The samples whose lowered certificates still
-//! overlap certify the start of the sweep without a query (only the samples that extend the
-//! certified part are kept), and the lowered margins that stay positive serve as lazy-link bounds.
-//! The search resumes where the certificates end, probing first where the nearest earlier search
+//! bounds. A point p of the frame moves by `ΔR·p + Δt` (the difference of the frame's two poses
+//! applied to it), whose length is convex in p, so no point of the link's bounding box (held in
+//! the frame where the sample was measured) moves farther than one of its eight corners: the
+//! bound is the largest corner motion, plus what fixed DOFs after the frame can have moved it
+//! (none in the shipped hands). It is exact for a link that is one box, as the Barrett's are; the
+//! frame's change is computed once per earlier call and stage. Each link's lowered margins then
+//! certify the start of its sweep without a query, where consecutive certificates overlap
+//! ([`extend_coverage`]; a link not queried at a sample holds only a bound carried from other
+//! samples, so each link's part is chained on its own, and only the samples that extend some
+//! link's part are kept). The lowered margins that stay positive serve as lazy-link bounds.
+//! The search resumes where the links' parts end, probing first where the nearest earlier search
 //! stopped, with its slope as the first secant guess, but at most [`MAX_UNCERTIFIED_MOTION`] beyond
 //! the certified part (per link, from the lowered bounds there), as a cold search's secant step
 //! goes. A probe there that is free but does not certify the way back to the certified part sends
 //! the search back to its end: the new pose may touch in between where the earlier one only came
-//! near, and a cold search would stop there.
+//! near, and a cold search would stop there. (A gap in the earlier search's own samples, where
+//! its secant steps went beyond a certificate, is not bridged either: such gaps lie where the
+//! earlier pose came nearest, exactly where a small motion makes a new contact.) The search goes
+//! on from the probe, without measuring it again, once a sample there certifies the gap up to
+//! the probe's own certificate, or when a step would reach or pass it: no step jumps over the
+//! probe, whose margin may be small (a near miss that the new pose turns into a graze).
 //! The certified part is free of contact in the new pose, so the result is the cold search's
 //! result: the first crossing of the threshold.
 //!
@@ -202,14 +211,16 @@ pub struct LocatorState {
     pub total_queries: usize,
     /// What the clearance queries of the last call remember (warm searches start from it).
     pub(crate) memory: Memory,
+    /// The motion bounds of the hand's chains, with the address of the hand they were computed
+    /// for: they depend on the hand alone, so they are computed once.
+    reaches: Option<(usize, Arc<[ChainReach]>)>,
 }
 
 #[derive(Debug, Clone)]
 pub(crate) struct Previous {
     /// Clearance margins of the links that do not move while closing (palm first), each with the
-    /// centre of the link's ball ([`link_ball`]) in the palm frame and the configuration it was
-    /// measured in.
-    static_margins: Vec<(f64, Point3<f64>, Arc<Pose>)>,
+    /// link's box placed in the palm frame and the configuration it was measured in.
+    static_margins: Vec<(f64, PlacedBox, Arc<Pose>)>,
     /// Per chain with a closing DOF, the traces of its stages.
     pub(crate) fingers: Vec<Vec<StageTrace>>,
 }
@@ -239,9 +250,9 @@ struct Origin {
 pub(crate) struct Sample {
     pub(crate) u: f64,
     pub(crate) margins: Arc<[f64]>,
-    /// Per moving link, the centre of its ball ([`link_ball`]) in the stage's frame (its points
-    /// lie within the ball's radius of it): where a motion of that frame moves them.
-    centres: Arc<[Point3<f64>]>,
+    /// Per moving link, its box placed in the stage's frame: what a motion of that frame moves
+    /// ([`MotionBound::of_box`]).
+    placed: Arc<[PlacedBox]>,
     origin: Arc<Origin>,
 }
 
@@ -259,14 +270,15 @@ pub(crate) struct StageTrace {
 }
 
 /// Precomputed motion bounds of one chain.
+#[derive(Debug)]
 struct ChainReach {
     /// `reach[j][k]`: an upper bound on the distance from joint j's frame origin to any point of
     /// link k (for joints at or before the link's joint), else 0: the distances between the
     /// joint origins from j to the link's own joint, plus the link's exact largest distance from
     /// its own joint's origin.
     reach: Vec<Vec<f64>>,
-    /// Per link, a ball in its own frame that holds all its points ([`link_ball`]).
-    ball: Vec<(Point3<f64>, f64)>,
+    /// Per link, the box in its own frame that holds all its points.
+    boxes: Vec<LinkBox>,
 }
 
 impl ChainReach {
@@ -312,7 +324,7 @@ impl ChainReach {
                     .collect()
             })
             .collect();
-        ChainReach { reach, ball: chain.links.iter().map(link_ball).collect() }
+        ChainReach { reach, boxes: chain.links.iter().map(LinkBox::of).collect() }
     }
 
     /// How far any point of the `links` can move when each joint j changes by `change(j, joint)`.
@@ -368,18 +380,46 @@ impl ChainReach {
     }
 }
 
-/// A ball holding every point of `link`, in the link's frame: the centre of the points' bounding
-/// box, and the largest distance of a point from it (about half the link's frame-origin radius
-/// for a finger link whose frame sits at one end). A wrist rotation moves the link's points by at
-/// most its chord times this radius, beyond what it moves the centre.
-fn link_ball(link: &Link) -> (Point3<f64>, f64) {
-    let frame = Isometry3::identity();
-    let (mut lo, mut hi) = (Point3::origin(), Point3::origin());
-    for (i, v) in link_points(link, &frame).enumerate() {
-        (lo, hi) = if i == 0 { (v, v) } else { (lo.inf(&v), hi.sup(&v)) };
+/// A box holding every point of a link, in the link's own frame: its points' bounding box.
+#[derive(Debug, Clone, Copy)]
+struct LinkBox {
+    centre: Point3<f64>,
+    half: Vector3<f64>,
+}
+
+impl LinkBox {
+    fn of(link: &Link) -> LinkBox {
+        let frame = Isometry3::identity();
+        let (mut lo, mut hi) = (Point3::origin(), Point3::origin());
+        for (i, v) in link_points(link, &frame).enumerate() {
+            (lo, hi) = if i == 0 { (v, v) } else { (lo.inf(&v), hi.sup(&v)) };
+        }
+        LinkBox { centre: nalgebra::center(&lo, &hi), half: (hi - lo) / 2.0 }
     }
-    let centre = nalgebra::center(&lo, &hi);
-    (centre, link_points(link, &frame).map(|v| (v - centre).norm()).fold(0.0, f64::max))
+
+    /// The box with its link placed at `pose` in some frame.
+    fn placed(&self, pose: &Isometry3<f64>) -> PlacedBox {
+        let axes = pose.rotation.to_rotation_matrix().into_inner();
+        PlacedBox {
+            centre: pose * self.centre,
+            half_axes: std::array::from_fn(|i| axes.column(i) * self.half[i]),
+        }
+    }
+}
+
+/// A link's box ([`LinkBox`]) placed in some frame: its centre, and its three half-axes (its
+/// corners are the centre plus or minus each half-axis).
+#[derive(Debug, Clone, Copy)]
+struct PlacedBox {
+    centre: Point3<f64>,
+    half_axes: [Vector3<f64>; 3],
+}
+
+impl PlacedBox {
+    /// Half the box's diagonal: no point of the box lies farther from its centre.
+    fn radius(&self) -> f64 {
+        self.half_axes.iter().map(|a| a.norm_squared()).sum::<f64>().sqrt()
+    }
 }
 
 /// The vertices of `link`'s pieces, placed at `pose` in some frame.
@@ -414,7 +454,15 @@ pub fn locate(
     if options.search == ContactSearch::Warm {
         clearance.memory = std::mem::take(&mut state.memory);
     }
-    let reaches: Vec<ChainReach> = hand.chains.iter().map(ChainReach::new).collect();
+    let hand_address = std::ptr::from_ref(hand) as usize;
+    let reaches = match &state.reaches {
+        Some((address, reaches)) if *address == hand_address => reaches.clone(),
+        _ => {
+            let reaches: Arc<[ChainReach]> = hand.chains.iter().map(ChainReach::new).collect();
+            state.reaches = Some((hand_address, reaches.clone()));
+            reaches
+        }
+    };
     let previous: Vec<&Previous> = match options.search {
         ContactSearch::Warm => state.history.iter().collect(),
         ContactSearch::Cold => Vec::new(),
@@ -448,12 +496,11 @@ pub fn locate(
         )
         .enumerate()
     {
-        let (ball_centre, radius) = link_ball(link);
-        let centre = config.wrist.inverse() * pose * ball_centre;
+        let placed = LinkBox::of(link).placed(&(config.wrist.inverse() * pose));
         let certified = previous.iter().find_map(|p| {
-            let (margin, centre, origin) = p.static_margins.get(index)?;
-            (margin - motion.since_pose(origin).around(centre, radius) > 0.0)
-                .then(|| (*margin, *centre, origin.clone()))
+            let (margin, placed, origin) = p.static_margins.get(index)?;
+            (motion.since_pose(origin).lowered(*margin, placed) > 0.0)
+                .then(|| (*margin, *placed, origin.clone()))
         });
         let sample = match certified {
             Some(s) => s,
@@ -465,7 +512,7 @@ pub fn locate(
                         link.name
                     ));
                 }
-                (margin(d, options.threshold), centre, here.clone())
+                (margin(d, options.threshold), placed, here.clone())
             }
         };
         static_margins.push(sample);
@@ -606,10 +653,45 @@ impl MotionBound {
         self.shift + self.extra + self.turn * r
     }
 
-    /// The bound for any point within `radius` of the point `centre` of the frame: how far the
-    /// frame's change moved `centre` itself, plus the turn times `radius`.
-    fn around(&self, centre: &Point3<f64>, radius: f64) -> f64 {
-        (self.rotation * centre.coords + self.translation).norm() + self.extra + self.turn * radius
+    /// How far the frame's change moves its point `p`: `rotation · p + translation`.
+    fn moves(&self, p: &Point3<f64>) -> Vector3<f64> {
+        self.rotation * p.coords + self.translation
+    }
+
+    /// The bound for any point of the box `b`, placed in the frame, whose centre the frame's
+    /// change moves by `c`. A point's motion ([`MotionBound::moves`]) has a length convex in the
+    /// point, so no point of the box moves farther than one of its corners: the largest over the
+    /// signs s of |c + Σ sᵢ hᵢ|² = |c|² + Σ |hᵢ|² + 2 Σ sᵢ c·hᵢ + 2 Σ_{i<j} sᵢ sⱼ hᵢ·hⱼ, with hᵢ
+    /// the half-axes' images (flipping every sign flips only the linear part, so four sign
+    /// choices with its absolute value cover all eight corners).
+    fn of_box(&self, b: &PlacedBox, c: &Vector3<f64>) -> f64 {
+        let h = b.half_axes.map(|a| self.rotation * a);
+        let base = c.norm_squared() + h.iter().map(|a| a.norm_squared()).sum::<f64>();
+        let ch = h.map(|a| 2.0 * c.dot(&a));
+        let hh = [2.0 * h[0].dot(&h[1]), 2.0 * h[0].dot(&h[2]), 2.0 * h[1].dot(&h[2])];
+        let corners = |s1: f64, s2: f64| {
+            (ch[0] + s1 * ch[1] + s2 * ch[2]).abs() + s1 * hh[0] + s2 * hh[1] + s1 * s2 * hh[2]
+        };
+        let largest = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+            .map(|(s1, s2)| corners(s1, s2))
+            .into_iter()
+            .fold(f64::NEG_INFINITY, f64::max);
+        (base + largest).max(0.0).sqrt() + self.extra
+    }
+
+    /// The margin `m` of a sample lowered by the bound for its link's box `b`: a lower bound on
+    /// the margin now. By the corners ([`MotionBound::of_box`]) where it may stay positive; where
+    /// even the centre's motion uses the margin up, so that no bound can be positive, by the
+    /// cheaper ball about the centre (its radius the half-diagonal, which the rotation moves by
+    /// at most the chord times it): looser, but a lower bound all the same.
+    fn lowered(&self, m: f64, b: &PlacedBox) -> f64 {
+        let c = self.moves(&b.centre);
+        let centre_motion = c.norm() + self.extra;
+        if m <= centre_motion {
+            m - centre_motion - self.turn * b.radius()
+        } else {
+            m - self.of_box(b, &c)
+        }
     }
 }
 
@@ -798,7 +880,6 @@ impl FingerContext<'_> {
             .collect();
         let speeds: Vec<f64> =
             links.iter().map(|&k| self.reach.speed(self.chain, k, &rates)).collect();
-        let own_radii = links.iter().map(|&k| self.reach.ball[k].1).collect();
         let mut search = StageSearch {
             finger: self,
             moving,
@@ -809,10 +890,10 @@ impl FingerContext<'_> {
             span,
             links,
             speeds,
-            own_radii,
             here: Arc::new(Origin { pose: self.motion.pose.clone(), frame }),
             lowered: Vec::new(),
             samples: Vec::with_capacity(16),
+            own_from: 0,
             evaluations: 0,
         };
         if search.links.is_empty() {
@@ -840,10 +921,9 @@ struct StageSearch<'s, 'a> {
     start_u: f64,
     span: f64,
     /// The moving links (chain indices), with per link the speed bound (how far any of its points
-    /// moves per unit of `u`) and the radius of its ball ([`link_ball`]).
+    /// moves per unit of `u`).
     links: Vec<usize>,
     speeds: Vec<f64>,
-    own_radii: Vec<f64>,
     here: Arc<Origin>,
     /// Old samples where some margin stays positive when lowered by the motion since, as
     /// `u` followed by the lowered margins (one per moving link): lower bounds in this call's
@@ -851,6 +931,8 @@ struct StageSearch<'s, 'a> {
     lowered: Vec<f64>,
     /// Samples in the order taken: the old ones that certify the start first, then this call's.
     samples: Vec<Sample>,
+    /// Where this call's own samples begin in `samples`.
+    own_from: usize,
     evaluations: usize,
 }
 
@@ -961,41 +1043,56 @@ impl StageSearch<'_, '_> {
             .min_by(|a, b| a.0.total_cmp(&b.0));
         let candidates: &[Sample] = nearest_trace.map_or(&[], |(_, t)| &t.samples);
         self.lowered.reserve(candidates.len() * (n + 1));
-        let mut covered = self.start_u;
-        let mut free = None;
+        let mut covered_by = vec![self.start_u; n];
+        let mut kept_u = Vec::new();
         let mut lowered = vec![0.0; n];
         for sample in candidates {
             // The traces come from stages with this one's first moving joint: the same links.
             debug_assert_eq!(sample.margins.len(), n, "an old sample of other links");
             let bound = moved(&sample.origin);
-            let links = sample.margins.iter().zip(sample.centres.iter()).zip(&self.own_radii);
-            for (l, ((m, c), own)) in lowered.iter_mut().zip(links) {
-                *l = m - bound.around(c, *own);
+            let links = sample.margins.iter().zip(sample.placed.iter());
+            for (l, (m, placed)) in lowered.iter_mut().zip(links) {
+                *l = bound.lowered(*m, placed);
             }
-            if lowered.iter().any(|l| *l > 0.0) {
-                self.lowered.push(sample.u);
-                self.lowered.extend_from_slice(&lowered);
-            }
-            let radius = self.radius_of(&lowered);
-            // Keep only samples that extend the certified part: the chain stays short.
-            let reach = (sample.u + radius).min(self.span);
-            if radius <= 0.0 || sample.u - radius > covered || reach <= covered {
+            if lowered.iter().all(|l| *l <= 0.0) {
                 continue;
             }
-            covered = reach;
-            free = Some((sample.u, min_of(&lowered)));
-            self.samples.push(sample.clone());
+            self.lowered.push(sample.u);
+            self.lowered.extend_from_slice(&lowered);
+            // Keep only samples that extend some link's certified part: the chain stays short.
+            if extend_coverage(&mut covered_by, sample.u, &lowered, &self.speeds, self.span) {
+                kept_u.push(sample.u);
+                self.samples.push(sample.clone());
+            }
         }
-        if free.is_none() {
+        self.own_from = self.samples.len();
+        let covered = min_of(&covered_by);
+        // The bracket's free side: the last kept sample in the certified part (at the stage's
+        // start if it lies before).
+        let free = if covered > self.start_u {
+            kept_u.iter().rev().filter(|u| **u <= covered).find_map(|&u| {
+                let u = u.max(self.start_u);
+                let g = min_of(&self.bounds_at(u));
+                (g > 0.0).then_some((u, g))
+            })
+        } else {
+            None
+        };
+        let Some((last_u, _)) = free else {
+            // The start is not certified: the stage searches (and checks the open
+            // configuration) as a cold one does.
             self.lowered.clear();
+            self.samples.clear();
+            self.own_from = 0;
             return (self.start_u, None, None, self.start_u);
-        }
-        // Keep the bounds that can still be positive where the search resumes.
+        };
+        // Keep the bounds that can still be positive beyond the last kept sample (the stop
+        // may lie in its certificate).
         let stride = n + 1;
         let mut kept = 0;
         for i in 0..self.lowered.len() / stride {
             let c = &self.lowered[i * stride..(i + 1) * stride];
-            let behind = (covered - c[0]).max(0.0);
+            let behind = (last_u - c[0]).max(0.0);
             if c[1..].iter().zip(&self.speeds).any(|(m, speed)| m - speed * behind > 0.0) {
                 self.lowered.copy_within(i * stride..(i + 1) * stride, kept * stride);
                 kept += 1;
@@ -1026,7 +1123,7 @@ impl StageSearch<'_, '_> {
     /// lowered old ones give (−∞ where they give none).
     fn bounds_at(&self, u: f64) -> Vec<f64> {
         let mut bounds = vec![f64::NEG_INFINITY; self.links.len()];
-        let here = self.samples.iter().filter(|s| Arc::ptr_eq(&s.origin, &self.here));
+        let here = self.samples[self.own_from..].iter();
         let lowered = self.lowered.chunks_exact(self.links.len() + 1).map(|c| (c[0], &c[1..]));
         for (su, margins) in here.map(|s| (s.u, &s.margins[..])).chain(lowered) {
             for ((b, m), speed) in bounds.iter_mut().zip(margins).zip(&self.speeds) {
@@ -1046,11 +1143,23 @@ impl StageSearch<'_, '_> {
         joints: &mut [f64],
         clearance: &mut Clearance,
     ) -> (Arc<[f64]>, Vec<Isometry3<f64>>) {
+        let bounds = self.bounds_at(u);
+        self.sample_from(u, bounds, joints, clearance)
+    }
+
+    /// [`StageSearch::sample`], given the lower bounds at `u` ([`StageSearch::bounds_at`]).
+    fn sample_from(
+        &mut self,
+        u: f64,
+        bounds: Vec<f64>,
+        joints: &mut [f64],
+        clearance: &mut Clearance,
+    ) -> (Arc<[f64]>, Vec<Isometry3<f64>>) {
         self.evaluations += 1;
         let finger = self.finger;
         finger.set_moving(joints, self.moving, u);
         let poses = kinematics::forward_chain(finger.chain, self.base, joints).links;
-        let mut margins = self.bounds_at(u);
+        let mut margins = bounds;
         let mut queried = vec![false; margins.len()];
         let mut smallest = f64::INFINITY;
         // The link not yet queried with the smallest bound, while it may be the closest.
@@ -1064,13 +1173,13 @@ impl StageSearch<'_, '_> {
             queried[i] = true;
             smallest = smallest.min(margins[i]);
         }
-        let balls = &self.finger.reach.ball;
-        let centres = self.links.iter().map(|&k| self.to_frame * poses[k] * balls[k].0);
+        let boxes = &self.finger.reach.boxes;
+        let placed = self.links.iter().map(|&k| boxes[k].placed(&(self.to_frame * poses[k])));
         let margins: Arc<[f64]> = margins.into();
         self.samples.push(Sample {
             u,
             margins: margins.clone(),
-            centres: centres.collect(),
+            placed: placed.collect(),
             origin: self.here.clone(),
         });
         (margins, poses)
@@ -1119,28 +1228,40 @@ impl StageSearch<'_, '_> {
         // free side is a lowered bound, too low for a slope.
         let mut measured: Option<(f64, f64)> = None;
         let mut gap = (u > covered).then_some(covered);
+        // A warm start's first probe that did not certify the gap back to the certified part:
+        // its u and margins, for the search to go on from once the gap is certified.
+        let mut ahead: Option<(f64, Arc<[f64]>)> = None;
+        // The margins at `u` when they were measured already (the probe ahead).
+        let mut known: Option<Arc<[f64]>> = None;
         loop {
             if self.evaluations >= MAX_STAGE_SAMPLES {
                 let stop = free.map_or(u, |f| f.0);
                 return Coarse::Done(self.finish(stop, None, true, None, None));
             }
             let first = self.evaluations == 0 && !warm;
-            let (margins, poses) = self.sample(u, joints, clearance);
-            let g = min_of(&margins);
-            if check_open && first {
-                let chain = self.finger.chain;
-                let penetrating = self.links.iter().zip(margins.iter()).find(|(&k, m)| {
-                    clearance.penetrates(&chain.links[k], &poses[k], **m + threshold)
-                });
-                if let Some((&k, _)) = penetrating {
-                    return Coarse::Done(self.finish(u, None, false, Some(k), None));
+            let margins = match known.take() {
+                Some(margins) => margins,
+                None => {
+                    let (margins, poses) = self.sample(u, joints, clearance);
+                    if check_open && first {
+                        let chain = self.finger.chain;
+                        let penetrating = self.links.iter().zip(margins.iter()).find(|(&k, m)| {
+                            clearance.penetrates(&chain.links[k], &poses[k], **m + threshold)
+                        });
+                        if let Some((&k, _)) = penetrating {
+                            return Coarse::Done(self.finish(u, None, false, Some(k), None));
+                        }
+                    }
+                    margins
                 }
-            }
+            };
+            let g = min_of(&margins);
             if let Some(c) = gap.take() {
                 if g > 0.0 && u - self.radius_of(&margins) > c {
                     // A warm start's probe beyond the certified part, free but not certifying the
                     // gap back to it: the search goes on from there, as a cold one would (the
                     // gap may hold a contact the earlier pose did not have).
+                    ahead = Some((u, margins));
                     u = c;
                     continue;
                 }
@@ -1185,7 +1306,19 @@ impl StageSearch<'_, '_> {
             };
             free = Some((u, g));
             measured = free;
-            u = (u + step).min(self.span);
+            let next = (u + step).min(self.span);
+            // The search goes on from the probe ahead, without measuring it again, once this
+            // sample certifies the gap up to the probe's own certificate, or when the step would
+            // reach or pass it (a shorter step than the one allowed): a step does not jump over a
+            // free sample whose margin may be small, say at a near miss the new pose turns into
+            // a graze.
+            let resumes = |(probe, probed): &(f64, Arc<[f64]>)| {
+                next >= *probe || u + radius >= probe - self.radius_of(probed)
+            };
+            (u, known) = match ahead.take_if(|a| resumes(a)) {
+                Some((probe, probed)) => (probe, Some(probed)),
+                None => (next, None),
+            };
         }
     }
 
@@ -1242,17 +1375,14 @@ impl StageSearch<'_, '_> {
                 }
             }
             let v = (k as f64 * q).clamp(self.start_u, self.span);
-            let (margins, g) = match self.certified_free(v) {
-                Some(bounds) => {
-                    let g = min_of(&bounds);
-                    (bounds.into(), g)
-                }
-                None => {
-                    let (margins, _) = self.sample(v, joints, clearance);
-                    let g = min_of(&margins);
-                    (margins, g)
-                }
+            // A grid point this call's samples certify free costs no query.
+            let bounds = self.bounds_at(v);
+            let margins: Arc<[f64]> = if min_of(&bounds) > 0.0 {
+                bounds.into()
+            } else {
+                self.sample_from(v, bounds, joints, clearance).0
             };
+            let g = min_of(&margins);
             probed.push((k, g, margins));
             if g > 0.0 {
                 if v >= self.span {
@@ -1301,12 +1431,31 @@ impl StageSearch<'_, '_> {
         }
         self.finish(free.0, None, true, None, None)
     }
+}
 
-    /// The margins' lower bounds at `v` if this call's samples certify it free (all positive).
-    fn certified_free(&self, v: f64) -> Option<Vec<f64>> {
-        let bounds = self.bounds_at(v);
-        (min_of(&bounds) > 0.0).then_some(bounds)
+/// Extends each moving link's certified part (`covered`: where it ends, from the stage's start)
+/// with a warm start's old sample at `u` with these lowered margins, where the sample's
+/// certificate overlaps it; returns whether it extended any. Each link has its own part: a link
+/// not queried at a sample holds only a bound carried from other samples, which the lowering
+/// soon makes useless, while the queried link's margin certifies on.
+fn extend_coverage(
+    covered: &mut [f64],
+    u: f64,
+    lowered: &[f64],
+    speeds: &[f64],
+    span: f64,
+) -> bool {
+    let mut extended = false;
+    for ((end, &m), &speed) in covered.iter_mut().zip(lowered).zip(speeds) {
+        // A link that does not move (speed 0) is certified over the whole sweep.
+        let radius = m / speed;
+        let reach = (u + radius).min(span);
+        if m > 0.0 && u - radius <= *end && reach > *end {
+            *end = reach;
+            extended = true;
+        }
     }
+    extended
 }
 
 /// The smallest of some margins.
@@ -1398,25 +1547,25 @@ mod tests {
                             links.iter().map(|&k| reach.reach[first][k]).fold(0.0, f64::max);
                         for &k in &links {
                             let link = &chain.links[k];
-                            let (centre, radius) = link_ball(link);
-                            let centre = a.frames[first].inverse() * a.links[k] * centre;
-                            let limit = bound.around(&centre, radius);
+                            let placed =
+                                LinkBox::of(link).placed(&(a.frames[first].inverse() * a.links[k]));
                             let points = link_points(link, &a.links[k]);
                             for (p, q) in points.zip(link_points(link, &b.links[k])) {
                                 let moved = (q - p).norm();
-                                assert!(
-                                    moved <= limit * (1.0 + 1e-9) + 1e-15,
-                                    "{name} {}: moved {moved} > bound {limit}",
-                                    link.name
-                                );
+                                for limit in charged(&bound, &placed) {
+                                    assert!(
+                                        moved <= limit * (1.0 + 1e-9) + 1e-15,
+                                        "{name} {}: moved {moved} > bound {limit}",
+                                        link.name
+                                    );
+                                }
                                 let far = bound.at(links_radius);
                                 assert!(
                                     moved <= far * (1.0 + 1e-9) + 1e-15,
                                     "{name} {}: {moved} > {far}",
                                     link.name
                                 );
-                                needed_after +=
-                                    (moved > frame_only.around(&centre, radius)) as usize;
+                                needed_after += (moved > charged(&frame_only, &placed)[1]) as usize;
                             }
                         }
                     }
@@ -1426,12 +1575,19 @@ mod tests {
         assert!(needed_after > 0, "the DOFs after the frame never mattered");
     }
 
+    /// The motion that lowering a margin charges for a box ([`MotionBound::lowered`]): by the ball
+    /// about its centre (a margin the centre's motion uses up) and by its corners (a large one).
+    fn charged(bound: &MotionBound, b: &PlacedBox) -> [f64; 2] {
+        [0.0, 1e3].map(|m| m - bound.lowered(m, b))
+    }
+
     /// The wrist-motion bound of the warm start holds for every link, palm included: over random
     /// configurations of the shipped hands and random wrist motions (small and large), no vertex
-    /// moves farther than the bound for the link's ball.
+    /// moves farther than the bound for the link's box, and a link that is one box moves that far.
     #[test]
     fn wrist_motion_bounds_hold_for_every_link_point() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut boxes = 0;
         for (name, hand) in shipped_hands() {
             for _ in 0..50 {
                 let dofs: Vec<f64> =
@@ -1452,19 +1608,34 @@ mod tests {
                         .flat_map(|(c, p)| c.links.iter().zip(p.links.iter().copied())),
                 );
                 for (link, pose) in links {
-                    let (centre, radius) = link_ball(link);
-                    let limit = bound.around(&(pose * centre), radius);
+                    let limits = charged(&bound, &LinkBox::of(link).placed(&pose));
+                    let mut farthest: f64 = 0.0;
                     for p in link_points(link, &pose) {
                         let moved = (now * p - then * p).norm();
+                        for limit in limits {
+                            assert!(
+                                moved <= limit * (1.0 + 1e-9) + 1e-15,
+                                "{name} {}: moved {moved} > bound {limit}",
+                                link.name
+                            );
+                        }
+                        farthest = farthest.max(moved);
+                    }
+                    let limit = limits[1];
+                    // A link that is one box has its box's corners as vertices: the bound is
+                    // attained.
+                    if link.pieces.len() == 1 && link.pieces[0].shape.points().len() == 8 {
+                        boxes += 1;
                         assert!(
-                            moved <= limit * (1.0 + 1e-9) + 1e-15,
-                            "{name} {}: moved {moved} > bound {limit}",
+                            farthest >= limit * (1.0 - 1e-9),
+                            "{name} {}: the bound {limit} is not attained ({farthest})",
                             link.name
                         );
                     }
                 }
             }
         }
+        assert!(boxes > 0, "no link was a single box");
     }
 
     /// The speed bound of every moving link holds: over random configurations of the shipped
