@@ -245,14 +245,18 @@ struct Origin {
 
 /// One clearance sample of a stage: the closing parameter, a lower bound on the margin
 /// (separation − threshold) of each moving link (exact for the links queried), and where it was
-/// measured.
-#[derive(Debug, Clone)]
-pub(crate) struct Sample {
+/// measured. Shared: a warm start keeps the old samples that certify its start in its own trace,
+/// one reference count each.
+pub(crate) type Sample = Arc<SampleData>;
+
+/// What a [`Sample`] holds.
+#[derive(Debug)]
+pub(crate) struct SampleData {
     pub(crate) u: f64,
-    pub(crate) margins: Arc<[f64]>,
+    pub(crate) margins: Box<[f64]>,
     /// Per moving link, its box placed in the stage's frame: what a motion of that frame moves
     /// ([`MotionBound::of_box`]).
-    placed: Arc<[PlacedBox]>,
+    placed: Box<[PlacedBox]>,
     origin: Arc<Origin>,
 }
 
@@ -1135,14 +1139,14 @@ impl StageSearch<'_, '_> {
 
     /// Samples the moving links at `u`: a clearance query for each link that may have the
     /// smallest margin, and for the others the lower bound this call's samples certify (they
-    /// cannot be the smallest, so the minimum is exact). Returns the margins (exact or lower
-    /// bounds, both valid certificates) and the link poses; records the sample.
+    /// cannot be the smallest, so the minimum is exact). Returns the sample (its margins exact
+    /// or lower bounds, both valid certificates) and the link poses; records the sample.
     fn sample(
         &mut self,
         u: f64,
         joints: &mut [f64],
         clearance: &mut Clearance,
-    ) -> (Arc<[f64]>, Vec<Isometry3<f64>>) {
+    ) -> (Sample, Vec<Isometry3<f64>>) {
         let bounds = self.bounds_at(u);
         self.sample_from(u, bounds, joints, clearance)
     }
@@ -1154,7 +1158,7 @@ impl StageSearch<'_, '_> {
         bounds: Vec<f64>,
         joints: &mut [f64],
         clearance: &mut Clearance,
-    ) -> (Arc<[f64]>, Vec<Isometry3<f64>>) {
+    ) -> (Sample, Vec<Isometry3<f64>>) {
         self.evaluations += 1;
         let finger = self.finger;
         finger.set_moving(joints, self.moving, u);
@@ -1175,14 +1179,14 @@ impl StageSearch<'_, '_> {
         }
         let boxes = &self.finger.reach.boxes;
         let placed = self.links.iter().map(|&k| boxes[k].placed(&(self.to_frame * poses[k])));
-        let margins: Arc<[f64]> = margins.into();
-        self.samples.push(Sample {
+        let sample = Arc::new(SampleData {
             u,
-            margins: margins.clone(),
+            margins: margins.into_boxed_slice(),
             placed: placed.collect(),
             origin: self.here.clone(),
         });
-        (margins, poses)
+        self.samples.push(sample.clone());
+        (sample, poses)
     }
 
     /// Runs the stage from `u` (the sweep is certified free up to `covered`): the coarse phase,
@@ -1230,38 +1234,40 @@ impl StageSearch<'_, '_> {
         let mut gap = (u > covered).then_some(covered);
         // A warm start's first probe that did not certify the gap back to the certified part:
         // its u and margins, for the search to go on from once the gap is certified.
-        let mut ahead: Option<(f64, Arc<[f64]>)> = None;
-        // The margins at `u` when they were measured already (the probe ahead).
-        let mut known: Option<Arc<[f64]>> = None;
+        let mut ahead: Option<Sample> = None;
+        // The sample at `u` when it was measured already (the probe ahead).
+        let mut known: Option<Sample> = None;
         loop {
             if self.evaluations >= MAX_STAGE_SAMPLES {
                 let stop = free.map_or(u, |f| f.0);
                 return Coarse::Done(self.finish(stop, None, true, None, None));
             }
             let first = self.evaluations == 0 && !warm;
-            let margins = match known.take() {
-                Some(margins) => margins,
+            let sample = match known.take() {
+                Some(sample) => sample,
                 None => {
-                    let (margins, poses) = self.sample(u, joints, clearance);
+                    let (sample, poses) = self.sample(u, joints, clearance);
                     if check_open && first {
                         let chain = self.finger.chain;
-                        let penetrating = self.links.iter().zip(margins.iter()).find(|(&k, m)| {
+                        let links = self.links.iter().zip(sample.margins.iter());
+                        let penetrating = links.clone().find(|(&k, m)| {
                             clearance.penetrates(&chain.links[k], &poses[k], **m + threshold)
                         });
                         if let Some((&k, _)) = penetrating {
                             return Coarse::Done(self.finish(u, None, false, Some(k), None));
                         }
                     }
-                    margins
+                    sample
                 }
             };
-            let g = min_of(&margins);
+            let margins = &sample.margins;
+            let g = min_of(margins);
             if let Some(c) = gap.take() {
-                if g > 0.0 && u - self.radius_of(&margins) > c {
+                if g > 0.0 && u - self.radius_of(margins) > c {
                     // A warm start's probe beyond the certified part, free but not certifying the
                     // gap back to it: the search goes on from there, as a cold one would (the
                     // gap may hold a contact the earlier pose did not have).
-                    ahead = Some((u, margins));
+                    ahead = Some(sample);
                     u = c;
                     continue;
                 }
@@ -1276,7 +1282,7 @@ impl StageSearch<'_, '_> {
                     // Already touching where the stage starts (or where the warm start's
                     // certificates end).
                     None => {
-                        let by = self.argmin(&margins);
+                        let by = self.argmin(margins);
                         Coarse::Done(self.finish(u, by, false, None, slope.or(first_slope)))
                     }
                 };
@@ -1284,7 +1290,7 @@ impl StageSearch<'_, '_> {
             if u >= self.span {
                 return Coarse::Done(self.finish(self.span, None, false, None, None));
             }
-            let radius = self.radius_of(&margins);
+            let radius = self.radius_of(margins);
             let guess = slope.or(first_slope.take()).filter(|s| *s < 0.0);
             let step = match guess {
                 Some(s) if g < NEAR_MARGIN => {
@@ -1293,14 +1299,14 @@ impl StageSearch<'_, '_> {
                         let (estimate, slope) = (u + predicted, Some(s));
                         return Coarse::Near { estimate, free: (u, g), touching: None, slope };
                     }
-                    let reach = self.uncertified_reach(u, &margins) - u;
+                    let reach = self.uncertified_reach(u, margins) - u;
                     // Aim at the grid point at or after the predicted crossing, so that a
                     // touching sample there is already the grid search's probe.
                     let aim = ((u + predicted) / STOP_GRID).ceil() * STOP_GRID - u;
                     aim.min(reach).max(radius * ADVANCE_FRACTION)
                 }
                 None if g < NEAR_MARGIN => {
-                    (self.uncertified_reach(u, &margins) - u).max(radius * ADVANCE_FRACTION)
+                    (self.uncertified_reach(u, margins) - u).max(radius * ADVANCE_FRACTION)
                 }
                 _ => radius * ADVANCE_FRACTION,
             };
@@ -1312,11 +1318,11 @@ impl StageSearch<'_, '_> {
             // reach or pass it (a shorter step than the one allowed): a step does not jump over a
             // free sample whose margin may be small, say at a near miss the new pose turns into
             // a graze.
-            let resumes = |(probe, probed): &(f64, Arc<[f64]>)| {
-                next >= *probe || u + radius >= probe - self.radius_of(probed)
+            let resumes = |probe: &Sample| {
+                next >= probe.u || u + radius >= probe.u - self.radius_of(&probe.margins)
             };
             (u, known) = match ahead.take_if(|a| resumes(a)) {
-                Some((probe, probed)) => (probe, Some(probed)),
+                Some(probe) => (probe.u, Some(probe)),
                 None => (next, None),
             };
         }
@@ -1339,7 +1345,7 @@ impl StageSearch<'_, '_> {
         let first_grid = (self.start_u / q).floor() as i64;
         let last_grid = (self.span / q).ceil() as i64;
         // Probed grid points: (index, min margin, margins).
-        let mut probed: Vec<(i64, f64, Arc<[f64]>)> = Vec::with_capacity(8);
+        let mut probed: Vec<(i64, f64, Vec<f64>)> = Vec::with_capacity(8);
         // The bracket's ends that this call sampled on the grid (a warm start's first probe, at
         // an earlier stop, is one) count as probes.
         for end in touching.iter().chain([&free]) {
@@ -1350,7 +1356,7 @@ impl StageSearch<'_, '_> {
                 .rev()
                 .find(|s| s.u == end.0 && k * q == end.0 && Arc::ptr_eq(&s.origin, &self.here));
             if let Some(s) = sampled {
-                probed.push((k as i64, min_of(&s.margins), s.margins.clone()));
+                probed.push((k as i64, min_of(&s.margins), s.margins.to_vec()));
             }
         }
         let mut illinois = 0i8;
@@ -1377,10 +1383,10 @@ impl StageSearch<'_, '_> {
             let v = (k as f64 * q).clamp(self.start_u, self.span);
             // A grid point this call's samples certify free costs no query.
             let bounds = self.bounds_at(v);
-            let margins: Arc<[f64]> = if min_of(&bounds) > 0.0 {
-                bounds.into()
+            let margins = if min_of(&bounds) > 0.0 {
+                bounds
             } else {
-                self.sample_from(v, bounds, joints, clearance).0
+                self.sample_from(v, bounds, joints, clearance).0.margins.to_vec()
             };
             let g = min_of(&margins);
             probed.push((k, g, margins));
