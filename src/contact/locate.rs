@@ -955,15 +955,7 @@ impl StageSearch<'_, '_> {
         margins
             .iter()
             .zip(&self.speeds)
-            .map(|(m, s)| {
-                if *m <= 0.0 {
-                    0.0
-                } else if *s > 0.0 {
-                    m / s
-                } else {
-                    f64::INFINITY
-                }
-            })
+            .map(|(m, s)| certified_radius(*m, *s))
             .fold(f64::INFINITY, f64::min)
     }
 
@@ -1350,11 +1342,8 @@ impl StageSearch<'_, '_> {
         // an earlier stop, is one) count as probes.
         for end in touching.iter().chain([&free]) {
             let k = (end.0 / q).round();
-            let sampled = self
-                .samples
-                .iter()
-                .rev()
-                .find(|s| s.u == end.0 && k * q == end.0 && Arc::ptr_eq(&s.origin, &self.here));
+            let own = &self.samples[self.own_from..];
+            let sampled = own.iter().rev().find(|s| s.u == end.0 && k * q == end.0);
             if let Some(s) = sampled {
                 probed.push((k as i64, min_of(&s.margins), s.margins.to_vec()));
             }
@@ -1453,15 +1442,26 @@ fn extend_coverage(
 ) -> bool {
     let mut extended = false;
     for ((end, &m), &speed) in covered.iter_mut().zip(lowered).zip(speeds) {
-        // A link that does not move (speed 0) is certified over the whole sweep.
-        let radius = m / speed;
+        let radius = certified_radius(m, speed);
         let reach = (u + radius).min(span);
-        if m > 0.0 && u - radius <= *end && reach > *end {
+        if radius > 0.0 && u - radius <= *end && reach > *end {
             *end = reach;
             extended = true;
         }
     }
     extended
+}
+
+/// How far `u` may move from a sample where a link has margin `m` and speed bound `speed`
+/// without that link touching: none for a touching link, everywhere for one that does not move.
+fn certified_radius(m: f64, speed: f64) -> f64 {
+    if m <= 0.0 {
+        0.0
+    } else if speed > 0.0 {
+        m / speed
+    } else {
+        f64::INFINITY
+    }
 }
 
 /// The smallest of some margins.
