@@ -51,8 +51,9 @@
 //!    the combinations of theirs, so the new normal is `b·n_g − a·n_f` normalised, with
 //!    `b = n_f·p − d_f > 0` and `a = n_g·p − d_g ≤ ~0` (a positive combination of two outward
 //!    normals: no cancellation), some 150 flops against some 1 000 for a plane computed from the
-//!    vertices. It is kept only when all six vertices lie within `1e-15·scale` of it (as close
-//!    as a plane computed from the vertices gets them) and it faces away from the centroid;
+//!    vertices (`hull::rotated_plane`, which the full hull's Quickhull uses too). It is kept
+//!    only when all six vertices lie within `1e-15·scale` of it (as close as a plane computed
+//!    from the vertices gets them) and it faces away from the centroid;
 //!    otherwise (under 0.1 % of the facets on the tests' sets) the plane is computed from the
 //!    vertices: a modified Gram–Schmidt of the five edges (done twice) completed by the
 //!    coordinate axis with the largest residual, picked from the rows of the edge basis
@@ -97,6 +98,7 @@ use std::collections::BinaryHeap;
 
 use nalgebra::Vector6;
 
+use super::hull::{rotated_plane, PLANE_TOLERANCE};
 use super::FORCE_CLOSURE_TOLERANCE;
 
 type V6 = Vector6<f64>;
@@ -124,9 +126,6 @@ const ZERO_TOLERANCE: f64 = 1e-13;
 const GJK_RELATIVE_GAP: f64 = 1e-12;
 /// GJK duality-gap floor, relative to scale.
 const GJK_ABSOLUTE_GAP: f64 = 1e-14;
-/// A new facet's plane obtained by rotating a horizon ridge's plane about the ridge is kept when
-/// all six vertices lie within this × scale of it (else it is recomputed from the vertices).
-const PLANE_TOLERANCE: f64 = 1e-15;
 /// [`boundary_distance`]'s per-thread workspace is dropped after a call that needed more facets
 /// than this (about 7 MB of facets), so one huge set does not pin its memory.
 pub const RETAINED_FACETS: usize = 1 << 16;
@@ -768,36 +767,6 @@ fn facet_plane(verts: &[V6], v: &[u32; 6], interior: &V6) -> (V6, f64) {
     (n, d)
 }
 
-/// The hyperplane through the ridge shared by the facets `f` (which sees `p`) and `g` (which
-/// does not) and the point `p`, as the combination of their planes that contains `p`: both
-/// planes contain the ridge, so n = b·n_g − a·n_f with a = n_g·p − d_g ≤ ~0 < b = n_f·p − d_f
-/// does, and for a ≤ 0 it is a positive combination of two outward normals (no cancellation).
-/// `v` are the new facet's vertices. `None` unless the plane fits all six to within `tol` and
-/// faces away from `interior`, i.e. unless it is as good as [`facet_plane`]'s.
-fn rotated_plane(
-    f: &Facet,
-    g: &Facet,
-    p: &V6,
-    verts: &[V6],
-    v: &[u32; 6],
-    interior: &V6,
-    tol: f64,
-) -> Option<(V6, f64)> {
-    let a = g.n.dot(p) - g.d;
-    let b = f.n.dot(p) - f.d;
-    let m = g.n * b - f.n * a;
-    let nm = m.norm();
-    if nm == 0.0 {
-        return None;
-    }
-    let n = m / nm;
-    let t: [f64; 6] = std::array::from_fn(|i| n.dot(&verts[v[i] as usize]));
-    let d = t.iter().sum::<f64>() / 6.0;
-    let fits = t.iter().all(|ti| (ti - d).abs() <= tol);
-    let outward = n.dot(&(interior - verts[v[0] as usize])) <= 0.0;
-    (fits && outward).then_some((n, d))
-}
-
 /// Links the new facets across their shared sub-ridges (4-vertex keys, each of which must occur
 /// exactly twice), through an open-addressing hash table. `false` when the horizon does not
 /// close: a key occurs once or more than twice.
@@ -986,8 +955,10 @@ fn epa(
             });
             let nb: [u32; 6] = std::array::from_fn(|j| if j == 5 { g } else { u32::MAX });
             let (fv, fg) = (&ws.facets[f as usize], &ws.facets[g as usize]);
-            let (fn_, fd) = rotated_plane(fv, fg, &p, &ws.vertices, &v, &interior, plane_tol)
-                .unwrap_or_else(|| facet_plane(&ws.vertices, &v, &interior));
+            let corners = v.map(|k| &ws.vertices[k as usize]);
+            let (fn_, fd) =
+                rotated_plane((&fv.n, fv.d), (&fg.n, fg.d), &p, corners, &interior, plane_tol)
+                    .unwrap_or_else(|| facet_plane(&ws.vertices, &v, &interior));
             // Re-link g to the new facet.
             if let Some(t) = ws.facets[g as usize].nb.iter().position(|&x| x == f) {
                 ws.facets[g as usize].nb[t] = nf;
