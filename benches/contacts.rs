@@ -474,21 +474,16 @@ fn bench_spheres(c: &mut Criterion) {
         let links = located_links(&grasp.hand, &sphere, &grasp.config, grasp.threshold);
         let mesh_ns = query_ns(&sphere, &links, Method::Mesh);
         let bvh_ns = query_ns(&sphere, &links, Method::Bvh);
+        let locate_cold =
+            || locate(&grasp.hand, &sphere, &grasp.config, &cold, &mut LocatorState::default());
         let mut per_grasp = Vec::new();
         for method in [Method::Mesh, Method::Bvh] {
             Method::force(Some(method));
-            let mut state = LocatorState::default();
-            let l = locate(&grasp.hand, &sphere, &grasp.config, &cold, &mut state);
+            let l = locate_cold();
             let start = Instant::now();
             let mut reps = 0;
             while start.elapsed() < Duration::from_millis(500) || reps < 3 {
-                black_box(locate(
-                    &grasp.hand,
-                    &sphere,
-                    &grasp.config,
-                    &cold,
-                    &mut LocatorState::default(),
-                ));
+                black_box(locate_cold());
                 reps += 1;
             }
             per_grasp.push((
@@ -520,17 +515,7 @@ fn bench_spheres(c: &mut Criterion) {
                 })
             });
         }
-        g.bench_function(format!("locate_cold_{n}"), |b| {
-            b.iter(|| {
-                black_box(locate(
-                    &grasp.hand,
-                    &sphere,
-                    &grasp.config,
-                    &cold,
-                    &mut LocatorState::default(),
-                ))
-            })
-        });
+        g.bench_function(format!("locate_cold_{n}"), |b| b.iter(|| black_box(locate_cold())));
     }
     g.finish();
 }

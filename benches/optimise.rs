@@ -1,5 +1,6 @@
 //! A full Nelder–Mead run (`GraspProblem::optimise`) from `starts/paper-barrett-2.toml`, with warm
-//! and with cold contact search. Both must reach the same optimum; it is printed once.
+//! and with cold contact search. Both must reach the same optimum; it is printed once, with the
+//! run's time split into locating contacts (what the search mode changes) and the rest.
 //!
 //! `cargo bench --bench optimise`
 
@@ -28,13 +29,15 @@ fn bench(c: &mut Criterion) {
         let q = &o.optimum.quality;
         println!(
             "{name}: seed ε {:.4} → optimum ε {:.6} v {:.4}, {} evaluations, {} clearance \
-             queries, {:.3} s, x = {:?}",
+             queries, {:.3} s (locating {:.1} ms, analysis and quality {:.1} ms), x = {:?}",
             o.initial.quality.epsilon,
             q.epsilon,
             q.volume,
             o.outcome.evaluations,
             o.clearance_queries,
             times.last().unwrap(),
+            o.locate_time.as_secs_f64() * 1e3,
+            o.quality_time.as_secs_f64() * 1e3,
             o.outcome.best_x.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>()
         );
         optima.push(o);
@@ -42,11 +45,13 @@ fn bench(c: &mut Criterion) {
     let (w, c0) = (&optima[0], &optima[1]);
     let same_x = w.outcome.best_x.iter().zip(&c0.outcome.best_x).all(|(a, b)| (a - b).abs() < 1e-6);
     println!(
-        "same optimum: {} (|Δε| = {:.2e}); one run cold/warm time {:.2}, queries {:.2}",
+        "same optimum: {} (|Δε| = {:.2e}); one run cold/warm time {:.2}, queries {:.2}, \
+         locating alone {:.2}",
         same_x,
         (w.optimum.quality.epsilon - c0.optimum.quality.epsilon).abs(),
         times[1] / times[0],
-        c0.clearance_queries as f64 / w.clearance_queries as f64
+        c0.clearance_queries as f64 / w.clearance_queries as f64,
+        c0.locate_time.as_secs_f64() / w.locate_time.as_secs_f64()
     );
     assert!(same_x, "warm and cold reach different optima");
 

@@ -334,6 +334,7 @@ fn hyperplane<const D: usize>(
 ///
 /// `None` unless the plane holds every vertex of `verts` to within `tol` and has `interior` on
 /// its negative side: then the caller computes the plane from the vertices.
+#[inline]
 pub(crate) fn rotated_plane<const D: usize>(
     visible: (&SVector<f64, D>, f64),
     hidden: (&SVector<f64, D>, f64),
