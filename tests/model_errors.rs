@@ -183,6 +183,16 @@ fn empty_and_degenerate_meshes() {
     write(dir.path(), "huge.obj", "v 0 0 0\nv 1e39 0 0\nv 0 1 0\nf 1 2 3\n");
     let p = write(dir.path(), "f.toml", "mesh = \"huge.obj\"\nmaterial = \"wood\"\nmass = 1\n");
     assert_invalid(&Object::load(&p).unwrap_err(), &p, "mesh", &["huge.obj", "line 2", "1e9"]);
+    // A vertex line that is not three numbers, and a face naming a vertex the file lacks, are
+    // found by their lines too, with what was expected.
+    write(dir.path(), "word.obj", "v 0 0 0\nv 1 0 0\nv 0 one 0\nf 1 2 3\n");
+    let p = write(dir.path(), "w.toml", "mesh = \"word.obj\"\nmaterial = \"wood\"\nmass = 1\n");
+    let expected = ["word.obj", "line 3", "three numbers", "`v 0 one 0`"];
+    assert_invalid(&Object::load(&p).unwrap_err(), &p, "mesh", &expected);
+    write(dir.path(), "face.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 7\n");
+    let p = write(dir.path(), "c.toml", "mesh = \"face.obj\"\nmaterial = \"wood\"\nmass = 1\n");
+    let expected = ["face.obj", "line 5", "from 1 to 3", "`f 1 2 7`"];
+    assert_invalid(&Object::load(&p).unwrap_err(), &p, "mesh", &expected);
     // Faces whose corners are all the same point are degenerate, not missing.
     write(dir.path(), "point.obj", "v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n");
     let p = write(dir.path(), "p.toml", "mesh = \"point.obj\"\nmaterial = \"wood\"\nmass = 1\n");

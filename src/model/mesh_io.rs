@@ -81,33 +81,16 @@ pub fn read_mesh(path: &Path) -> Result<RawMesh> {
 /// Reads a Wavefront OBJ file (all its groups, polygons triangulated).
 pub fn read_obj(path: &Path) -> Result<RawMesh> {
     let text = crate::error::read_text(path)?;
-    // tobj numbers the vertices the faces use, not the file's: find a bad one's line here.
-    for (i, line) in text.lines().enumerate() {
-        let mut words = line.split_whitespace();
-        if words.next() != Some("v") {
-            continue;
-        }
-        for c in words.take(3).filter_map(|w| w.parse::<f64>().ok()) {
-            let problem = if c.is_finite() {
-                within_magnitude(c).err()
-            } else {
-                Some(format!("expected finite coordinates, found `{}`", line.trim()))
-            };
-            if let Some(problem) = problem {
-                return Err(Error::syntax(path, format!("line {}: {problem}", i + 1)));
-            }
-        }
+    // tobj numbers the vertices the faces use, not the file's, and its errors name no line:
+    // the lines it would misread are found here first.
+    if let Some((line, problem)) = obj_problem(&text) {
+        return Err(Error::syntax(path, format!("line {line}: {problem}")));
     }
     let opts = tobj::LoadOptions { triangulate: true, ..Default::default() };
     let mut reader = std::io::BufReader::new(text.as_bytes());
     let loaded = tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed));
-    let models = match loaded {
-        Ok((models, _)) => models,
-        Err(e) => {
-            let hint = obj_bad_line(&text).map(|l| format!("line {l}: ")).unwrap_or_default();
-            return Err(Error::syntax(path, format!("{hint}not a valid OBJ file: {e}")));
-        }
-    };
+    let (models, _) =
+        loaded.map_err(|e| Error::syntax(path, format!("not a valid OBJ file: {e}")))?;
     let mut mesh = RawMesh::default();
     for m in models {
         let base = mesh.vertices.len() as u64;
@@ -127,31 +110,45 @@ pub fn read_obj(path: &Path) -> Result<RawMesh> {
     Ok(mesh)
 }
 
-/// Finds the first `v` or `f` line of an OBJ text that does not parse (for error messages).
-fn obj_bad_line(text: &str) -> Option<usize> {
-    let nv = text.lines().filter(|l| l.split_whitespace().next() == Some("v")).count() as i64;
+/// The first `v` or `f` line of an OBJ text that is wrong, with its number (from 1) and what is
+/// wrong: a vertex without three numbers, with a coordinate that is not finite or is out of
+/// range, or a face with fewer than three vertex numbers or one that is 0, not a number or
+/// beyond the file's vertex count.
+fn obj_problem(text: &str) -> Option<(usize, String)> {
+    let vertices = text.lines().filter(|l| l.split_whitespace().next() == Some("v")).count();
+    let found = |line: &str| format!("found `{}`", line.trim());
     for (i, line) in text.lines().enumerate() {
-        let mut w = line.split_whitespace();
-        match w.next() {
+        let mut words = line.split_whitespace();
+        let problem = match words.next() {
             Some("v") => {
-                let nums: Vec<_> = w.take(3).map(|s| s.parse::<f64>()).collect();
-                if nums.len() < 3 || nums.iter().any(|r| r.is_err()) {
-                    return Some(i + 1);
+                let coords: Option<Vec<f64>> = words.take(3).map(|w| w.parse().ok()).collect();
+                match coords {
+                    Some(c) if c.len() == 3 && c.iter().all(|x| x.is_finite()) => {
+                        c.iter().find_map(|&x| within_magnitude(x).err())
+                    }
+                    Some(c) if c.len() == 3 => {
+                        Some(format!("expected finite coordinates, {}", found(line)))
+                    }
+                    _ => Some(format!("expected `v x y z` with three numbers, {}", found(line))),
                 }
             }
             Some("f") => {
-                let idx: Vec<_> =
-                    w.map(|s| s.split('/').next().unwrap_or("").parse::<i64>()).collect();
-                if idx.len() < 3
-                    || idx.iter().any(|r| match r {
-                        Ok(k) => *k == 0 || k.abs() > nv,
-                        Err(_) => true,
-                    })
-                {
-                    return Some(i + 1);
-                }
+                let corners: Vec<Option<i64>> =
+                    words.map(|w| w.split('/').next().unwrap_or("").parse().ok()).collect();
+                let bad = |k: &Option<i64>| {
+                    k.is_none_or(|k| k == 0 || k.unsigned_abs() as usize > vertices)
+                };
+                (corners.len() < 3 || corners.iter().any(bad)).then(|| {
+                    format!(
+                        "expected a face of three or more vertex numbers from 1 to {vertices}, {}",
+                        found(line)
+                    )
+                })
             }
-            _ => {}
+            _ => None,
+        };
+        if let Some(problem) = problem {
+            return Some((i + 1, problem));
         }
     }
     None
