@@ -2,12 +2,13 @@
 //! retry answers: the result must be the full hull's ε, a support value of the original
 //! wrenches, obtained without building the hull, and the same for a shuffled copy.
 //!
-//! - `epa_folded_polytope.json` (96 wrenches): met by Nelder–Mead from
-//!   `starts/paper-barrett-2.toml` (the path `cargo bench --bench optimise` times). EPA's polytope
-//!   folded: the closest facet's support point was already one of its vertices (bracket
-//!   0.1431–0.2008). Before the retry, the hull answered in 57 ms.
-//! - `epa_open_horizon.json` (80 wrenches): met by `grasp-opt compare` on the shipped box. A
-//!   horizon did not close, also at EPA tolerances 10, 100 and 1000 times coarser.
+//! - `epa_folded_polytope.json` (48 wrenches): met by Nelder–Mead from `starts/barrett-box.toml`.
+//!   EPA's polytope folded: the closest facet's support point was already one of its vertices.
+//! - `epa_open_horizon.json` (88 wrenches): met by Nelder–Mead from `starts/paper-barrett-1.toml`
+//!   (the main job of the README). A horizon did not close.
+//!
+//! Both were found with EPA starting from the pivots of the rank check, as it does now; the
+//! earlier fixtures, met when it started from GJK's last corral, no longer make it give up.
 //!
 //! The files hold the wrenches as written by serde_json (round-trip exact), so the sets do not
 //! move when the contact code changes.

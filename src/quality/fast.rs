@@ -35,9 +35,9 @@
 //!    dimensions) has signed distance 0 and, as worst direction, a unit normal of the span.
 //!    (The rank is taken right after GJK, so an outside answer for a flat set names the flat
 //!    first too, as the hull's does.)
-//! 4. **EPA (origin inside).** Starting from a full-dimensional simplex of wrenches (GJK's final
-//!    7-point corral when it is well shaped, else the 7 pivots of step 3), the inner polytope is
-//!    grown toward its closest facet: take the facet with the smallest offset `d`, query
+//! 4. **EPA (origin inside).** Starting from the 7 pivots of step 3 (the simplex of wrenches
+//!    that spans the most; it need not hold the origin, as a facet with a negative offset is
+//!    simply the first to be pushed out), the inner polytope is grown toward its closest facet: take the facet with the smallest offset `d`, query
 //!    `h = n·s(n)` along its outward normal `n`; if `h − d ≤ max(1e-12·|d|, 1e-13·scale)` the
 //!    facet lies on the hull and the answer is `h` with worst direction `n`. Otherwise the support
 //!    point is added: the facets visible from it (`n·p − d` above the same tolerance, so
@@ -260,11 +260,8 @@ pub fn boundary_distance_with(wrenches: &[V6], ws: &mut FastWorkspace) -> Bounda
         return result(0.0, normal, sup.queries, Some(reason));
     }
 
-    // EPA from GJK's corral when it is a well-shaped full simplex, else from the pivots.
-    let mut start = basis.pivots;
-    if gjk.k == 7 && simplex_is_fat(wrenches, &gjk.idx, scale) {
-        start = gjk.idx;
-    }
+    // EPA from the pivots: the simplex that spans the most.
+    let start = basis.pivots;
     let first = match epa(&mut sup, scale, &start, ws) {
         Ok((answer, _)) => return answer,
         Err(EpaStop::Budget(gave_up)) => return gave_up,
@@ -690,24 +687,6 @@ fn complement(q: &[V6]) -> V6 {
     e[best] = 1.0;
     orthogonalise(&mut e, q);
     e / e.norm()
-}
-
-/// The simplex's centroid is clearly inside every facet (relative to scale).
-fn simplex_is_fat(w: &[V6], idx: &[usize; 7], scale: f64) -> bool {
-    let pts: [V6; 7] = std::array::from_fn(|i| w[idx[i]]);
-    let centroid = pts.iter().sum::<V6>() / 7.0;
-    (0..7).all(|skip| {
-        let mut v = [0u32; 6];
-        let mut c = 0;
-        for i in 0..7 {
-            if i != skip {
-                v[c] = i as u32;
-                c += 1;
-            }
-        }
-        let (nrm, d) = facet_plane(&pts, &v, &centroid);
-        d - nrm.dot(&centroid) > 1e-8 * scale
-    })
 }
 
 // ---------------------------------------------------------------------------------------------
