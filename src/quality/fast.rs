@@ -84,9 +84,9 @@
 //!    the reason.
 //!    Measured on every set met by `grasp-opt compare` on the four shipped objects (three
 //!    hands, 8 seeds, both methods) and by both methods from every shipped start: EPA gave up
-//!    on 156 sets, the first joggle settled 154 and the second the other 2. Against the full
-//!    hull's ε: 137 agree within 1e-12 (relative), one is 8.7e-11 above, and 18 are 1.8e-9 to
-//!    2.2e-8 *below*, where the hull is the one that is off (a support value is never below ε).
+//!    on 108 sets, the first joggle settled 107 and the second the other one. Against the full
+//!    hull's ε: 90 agree within 1e-12 (relative), one is 9.7e-11 above, and 17 are 1.8e-9 to
+//!    3.3e-7 *below*, where the hull is the one that is off (a support value is never below ε).
 //!
 //! Everything lives on the stack or in one [`FastWorkspace`], which may be reused across calls
 //! ([`boundary_distance_with`]; [`boundary_distance`] keeps one per thread); the types are
@@ -997,7 +997,7 @@ pub fn is_epa_failure(b: &BoundaryDistance) -> bool {
 
 /// Measures a contact set by this method: force closure, ε, signed distance and the worst wrench,
 /// without building the hull (so `volume` and `facets` are reported as 0). When EPA gives up on
-/// numerical trouble even on its joggled copies (none of the 156 sets that needed a joggle in
+/// numerical trouble even on its joggled copies (none of the 108 sets that needed a joggle in
 /// the measurement of the module doc), the full hull answers instead.
 pub fn evaluate(set: &crate::contact_set::ContactSet) -> super::Quality {
     if set.contacts.is_empty() {
