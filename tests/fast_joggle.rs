@@ -48,6 +48,8 @@ fn check(name: &str) {
     let reported = evaluate_wrenches(&w);
     assert_eq!(reported.facets, 0, "{name}");
     assert_eq!(reported.epsilon, fast.signed_distance, "{name}");
+    // And it says that a joggled copy answered.
+    assert_eq!(reported.joggle, fast.joggle, "{name}");
 
     // A shuffled copy (reversed, then the even positions before the odd ones) gives the same ε.
     let reversed: Vec<V6> = w.iter().rev().copied().collect();

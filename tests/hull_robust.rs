@@ -3,6 +3,7 @@
 
 use grasp_opt::contact_set::{ContactSet, PointContact};
 use grasp_opt::quality::hull::rank;
+use grasp_opt::quality::metrics::evaluate_wrenches_with;
 use grasp_opt::quality::{evaluate, primitive_wrenches, Hull, HullOptions, QualityOptions};
 use nalgebra::{Point3, SVector, Vector3, Vector6};
 use rand::{Rng, SeedableRng};
@@ -393,6 +394,10 @@ fn forced_joggle_agrees_with_plain() {
         let e1 = plain.nearest_facet(&Vector6::zeros()).unwrap().1;
         let e2 = jog.nearest_facet(&Vector6::zeros()).unwrap().1;
         assert!((e1 - e2).abs() < 1e-10, "{e1} vs {e2}");
+        // The quality measured on that hull says it was joggled, and by how much.
+        let measured = |o: &HullOptions| evaluate_wrenches_with(&w, &QualityOptions::default(), o);
+        assert_eq!(measured(&opt).joggle, jog.joggle());
+        assert_eq!(measured(&HullOptions::default()).joggle, plain.joggle());
     }
 }
 

@@ -76,6 +76,7 @@ pub fn to_json(grasp: &GraspFile, e: &Evaluation) -> serde_json::Value {
         "worst_wrench": e.quality.worst_wrench,
         "facets": e.quality.facets,
         "reason": e.quality.reason,
+        "joggle": e.quality.joggle,
         "clearance_queries": e.located.queries,
         "locate_ms": e.locate_time.as_secs_f64() * 1e3,
         "quality_ms": e.quality_time.as_secs_f64() * 1e3,

@@ -1035,6 +1035,7 @@ impl BoundaryDistance {
             facets: 0,
             wrenches,
             reason: self.reason,
+            joggle: self.joggle,
         }
     }
 }

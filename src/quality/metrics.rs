@@ -44,6 +44,13 @@ pub struct Quality {
     /// Why the grasp is not force closure, or what could not be computed (v past the hull's
     /// facet budget); `None` for an ordinary force-closure result.
     pub reason: Option<String>,
+    /// The joggle, as a fraction of the wrench set's scale, of the perturbed copy the answer
+    /// was built on, when the exact construction gave up on rounding (the hull's
+    /// [`Hull::joggle`], or the fast method's [`super::fast::BoundaryDistance::joggle`]); the
+    /// answer is then re-measured on the original wrenches, but ε is certified only to within
+    /// a small multiple of joggle × scale (√6 × for the fast method), not to rounding. 0 almost
+    /// always.
+    pub joggle: f64,
 }
 
 /// Measures a contact set: its primitive wrenches, then [`evaluate_wrenches`].
@@ -61,6 +68,7 @@ fn not_closure(wrenches: usize, reason: String, signed_distance: f64, worst: [f6
         facets: 0,
         wrenches,
         reason: Some(reason),
+        joggle: 0.0,
     }
 }
 
@@ -138,6 +146,7 @@ fn quality_of_hull(
                     facets,
                     wrenches: n,
                     reason: None,
+                    joggle: hull.joggle(),
                 };
             }
             let (sd, worst, reason) = if d > 0.0 {
@@ -157,6 +166,7 @@ fn quality_of_hull(
                 facets,
                 wrenches: n,
                 reason: Some(reason),
+                joggle: hull.joggle(),
             }
         }
         Err(HullError::RankDeficient { .. }) | Err(HullError::TooFewPoints { .. }) => {
