@@ -37,8 +37,9 @@
 //!    first too, as the hull's does.)
 //! 4. **EPA (origin inside).** Starting from the 7 pivots of step 3 (the simplex of wrenches
 //!    that spans the most; it need not hold the origin, as a facet with a negative offset is
-//!    simply the first to be pushed out), the inner polytope is grown toward its closest facet: take the facet with the smallest offset `d`, query
-//!    `h = n·s(n)` along its outward normal `n`; if `h − d ≤ max(1e-12·|d|, 1e-13·scale)` the
+//!    simply the first to be pushed out), the inner polytope is grown toward its closest
+//!    facet: take the facet with the smallest offset `d`, query `h = n·s(n)` along its outward
+//!    normal `n`; if `h − d ≤ max(1e-12·|d|, 1e-13·scale)` the
 //!    facet lies on the hull and the answer is `h` with worst direction `n`. Otherwise the support
 //!    point is added: the facets visible from it (`n·p − d` above the same tolerance, so
 //!    coplanar points are *not* visible) are found by a breadth-first walk from the closest

@@ -328,9 +328,9 @@ fn hyperplane<const D: usize>(
 /// not), each an outward unit normal and offset. Every plane through the ridge is a combination
 /// of those two, and n = b·n_hidden − a·n_visible with a = n_hidden·p − d_hidden (≤ about 0)
 /// and b = n_visible·p − d_visible > 0 is the one through `p`: a positive combination of two
-/// outward normals, so nothing cancels, some 4·D flops against the D² Gram–Schmidt of
-/// [`hyperplane`]. It also stays well defined when the new facet's vertices are nearly
-/// dependent (a sliver), where [`hyperplane`] gives up.
+/// outward normals, so nothing cancels. In 6-D it costs some 150 flops with the check below,
+/// against some 1 000 for [`hyperplane`]'s Gram–Schmidt, and it stays well defined when the new
+/// facet's vertices are nearly dependent (a sliver), where [`hyperplane`] gives up.
 ///
 /// `None` unless the plane holds every vertex of `verts` to within `tol` and has `interior` on
 /// its negative side: then the caller computes the plane from the vertices.
