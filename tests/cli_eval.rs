@@ -165,3 +165,27 @@ fn an_open_mesh_warns_on_eval_not_only_on_info() {
         assert!(warnings[0].contains(needle), "{needle:?} missing from {warnings:?}");
     }
 }
+
+/// A seed the search cannot leave (grasp 1 with the palm 7 mm into the phone, or 200 mm off it)
+/// ends with a line saying so and what to do; a seed it leaves does not.
+#[test]
+fn a_seed_the_search_cannot_leave_is_explained() {
+    let dir = tempfile::tempdir_in(root().join("starts")).expect("temp dir");
+    let text = std::fs::read_to_string(root().join("starts/paper-barrett-1.toml")).expect("read");
+    let text = text.replace("\"../", "\"../../");
+    for (z, advice) in [("10.0", "out of the object"), ("200.0", "closer to the object")] {
+        let grasp = dir.path().join(format!("z{z}.toml"));
+        let moved = text.replace("17.1832]", &format!("{z}]"));
+        assert_ne!(moved, text, "the seed's z is where the test expects it");
+        std::fs::write(&grasp, moved).expect("write");
+        let out = grasp_opt(&["--start", grasp.to_str().expect("path"), "--max-evaluations", "20"]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let note = stdout.lines().last().expect("output");
+        for needle in ["stayed at the seed", "plus their distance from the seed", advice] {
+            assert!(note.contains(needle), "{needle:?} missing from {note:?}");
+        }
+    }
+    let out = grasp_opt(&["--start", "starts/paper-barrett-2.toml", "--max-evaluations", "20"]);
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("stayed at the seed"));
+}

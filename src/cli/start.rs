@@ -3,7 +3,7 @@
 use crate::cli::eval::{to_json, to_text};
 use crate::contact::locate::{Configuration, ContactSearch};
 use crate::model::grasp::{GraspFile, ObjectiveKind};
-use crate::optimise::objective::{GraspOptimum, GraspProblem};
+use crate::optimise::objective::{GraspOptimum, GraspProblem, INFEASIBLE_COST};
 use crate::optimise::{Method, Settings};
 use crate::{Error, Result};
 use std::io::IsTerminal;
@@ -176,7 +176,29 @@ fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed
         r.initial.quality.volume,
         r.optimum.quality.volume
     );
+    if let Some(note) = stuck_note(r) {
+        let _ = writeln!(out, "{note}");
+    }
     out
+}
+
+/// When the optimum is still infeasible or touches nothing (so is the seed: the optimum is never
+/// worse), why the search could not leave it and what to do: such poses cost
+/// [`INFEASIBLE_COST`] plus their distance from the seed, which is least at the seed itself.
+fn stuck_note(r: &GraspOptimum) -> Option<String> {
+    let e = &r.optimum;
+    let advice = if e.located.infeasible.is_some() {
+        "move the seed out of the object"
+    } else if e.contact_set.contacts.is_empty() {
+        "move the seed closer to the object"
+    } else {
+        return None;
+    };
+    let why = r.initial.quality.reason.as_deref().unwrap_or("no contacts");
+    Some(format!(
+        "no pose the search tried was feasible with contact, so it stayed at the seed ({why}): \
+         such poses cost {INFEASIBLE_COST} plus their distance from the seed; {advice}"
+    ))
 }
 
 /// Writes `config` as a grasp file for `grasp`'s hand and object.
