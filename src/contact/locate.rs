@@ -494,13 +494,13 @@ pub fn locate(
     let statics = static_links(hand);
     let mut static_margins = Vec::with_capacity(statics.len() + 1);
     let mut infeasible = None;
-    for (index, (link, pose)) in std::iter::once((&hand.palm, open_poses.palm))
-        .chain(
-            statics.iter().map(|&(c, k)| (&hand.chains[c].links[k], open_poses.chains[c].links[k])),
-        )
-        .enumerate()
-    {
-        let placed = LinkBox::of(link).placed(&(config.wrist.inverse() * pose));
+    // Their boxes: the palm's, and the chain links' that the chains' bounds hold already.
+    let palm = (&hand.palm, LinkBox::of(&hand.palm), open_poses.palm);
+    let chain_links = statics.iter().map(|&(c, k)| {
+        (&hand.chains[c].links[k], reaches[c].boxes[k], open_poses.chains[c].links[k])
+    });
+    for (index, (link, link_box, pose)) in std::iter::once(palm).chain(chain_links).enumerate() {
+        let placed = link_box.placed(&(config.wrist.inverse() * pose));
         let certified = previous.iter().find_map(|p| {
             let (margin, placed, origin) = p.static_margins.get(index)?;
             (motion.since_pose(origin).lowered(*margin, placed) > 0.0)
@@ -1040,7 +1040,6 @@ impl StageSearch<'_, '_> {
         let candidates: &[Sample] = nearest_trace.map_or(&[], |(_, t)| &t.samples);
         self.lowered.reserve(candidates.len() * (n + 1));
         let mut covered_by = vec![self.start_u; n];
-        let mut kept_u = Vec::new();
         let mut lowered = vec![0.0; n];
         for sample in candidates {
             // The traces come from stages with this one's first moving joint: the same links.
@@ -1057,7 +1056,6 @@ impl StageSearch<'_, '_> {
             self.lowered.extend_from_slice(&lowered);
             // Keep only samples that extend some link's certified part: the chain stays short.
             if extend_coverage(&mut covered_by, sample.u, &lowered, &self.speeds, self.span) {
-                kept_u.push(sample.u);
                 self.samples.push(sample.clone());
             }
         }
@@ -1066,7 +1064,8 @@ impl StageSearch<'_, '_> {
         // The bracket's free side: the last kept sample in the certified part (at the stage's
         // start if it lies before).
         let free = if covered > self.start_u {
-            kept_u.iter().rev().filter(|u| **u <= covered).find_map(|&u| {
+            let kept = self.samples.iter().rev().map(|s| s.u);
+            kept.filter(|u| *u <= covered).find_map(|u| {
                 let u = u.max(self.start_u);
                 let g = min_of(&self.bounds_at(u));
                 (g > 0.0).then_some((u, g))
