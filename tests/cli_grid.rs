@@ -1,8 +1,10 @@
-//! `grasp-opt grid`: skips infeasible points, its best is at least every grid point, CSV rows.
+//! `grasp-opt grid`: skips infeasible points, its best is at least every grid point, CSV rows
+//! that hold the exact values (so a reader of the CSV finds the same best point).
 
 mod common;
 
 use common::cli::{grasp1_grid, grasp_opt};
+use grasp_opt::render::surface::GridTable;
 
 #[test]
 fn grid_skips_infeasible_points_and_its_best_is_the_largest() {
@@ -30,6 +32,19 @@ fn grid_skips_infeasible_points_and_its_best_is_the_largest() {
     let mut lines = text.lines();
     assert_eq!(lines.next(), Some("x,y,feasible,force_closure,epsilon,volume,contacts"));
     assert_eq!(lines.count(), 25);
+    // Every number round-trips: each row is its JSON point to the last bit.
+    let table = GridTable::parse(&text, csv.path()).expect("the CSV parses as a grid");
+    for (row, p) in table.rows.iter().zip(points) {
+        let offset: Vec<f64> =
+            p["offset"].as_array().expect("offset").iter().map(|v| v.as_f64().unwrap()).collect();
+        assert_eq!(row.offset, offset, "{p}");
+        assert_eq!(row.epsilon, p["epsilon"].as_f64().unwrap(), "{p}");
+        assert_eq!(row.volume, p["volume"].as_f64().unwrap(), "{p}");
+    }
+    // So the CSV's best (what `render --grid-csv` marks) is the grid's: grasp 1's row of the
+    // grid ties in ε to 6 decimals at x = −30, 0 and +30 mm, and only the full values rank them.
+    let best_row = &table.rows[table.best().expect("a best row")];
+    assert_eq!(serde_json::json!(best_row.offset), j["best"]["offset"]);
 }
 
 #[test]

@@ -181,16 +181,18 @@ pub fn point_configuration(grasp: &GraspFile, grid: &Grid, point: &GridPoint) ->
     .configuration(&point.offset)
 }
 
-/// The CSV form: a header, then one row per grid point.
+/// The CSV form: a header, then one row per grid point. Numbers are written in full (the
+/// shortest form that reads back to the same value), so a reader ranks the points as `grid`
+/// does: ε of neighbouring points often agree to 6 decimals.
 pub fn to_csv(grid: &Grid) -> String {
     let mut out = grid.vary.join(",");
     out.push_str(",feasible,force_closure,epsilon,volume,contacts\n");
     for p in &grid.points {
         for v in &p.offset {
-            out.push_str(&format!("{v:.6},"));
+            out.push_str(&format!("{v},"));
         }
         out.push_str(&format!(
-            "{},{},{:.6},{:.6},{}\n",
+            "{},{},{},{},{}\n",
             p.feasible, p.force_closure, p.epsilon, p.volume, p.contacts
         ));
     }
