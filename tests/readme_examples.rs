@@ -9,7 +9,8 @@
 //! - in `compare`'s table the last column (time, s) is dropped;
 //! - a line `...` in the documented output stands for any number of lines.
 //!
-//! Output files (`--csv`, `--out`) go to a temporary directory.
+//! Output files (`--csv`, `--out`) go to a temporary directory, whose path is taken out of the
+//! printed output again (`render` prints the files it wrote).
 
 mod common;
 
@@ -187,7 +188,8 @@ fn documented_outputs_are_what_the_commands_print() {
         for t in transcripts(file) {
             let args = arguments(&t.command, dir.path());
             let out = grasp_opt(&args.iter().map(String::as_str).collect::<Vec<_>>());
-            let printed = String::from_utf8_lossy(&out.stdout);
+            let printed = String::from_utf8_lossy(&out.stdout)
+                .replace(&format!("{}/", dir.path().display()), "");
             let actual: Vec<String> = printed.lines().map(str::to_string).collect();
             let problem = if !out.status.success() {
                 Some(format!(

@@ -1,5 +1,6 @@
 //! `grasp-opt render`: pictures of the declared size, not blank, different for different
-//! grasps; the glb and OBJ exports parse; the quality surface from a grid CSV; bad input exits 2.
+//! grasps; the glb and OBJ exports parse; the quality surface from a grid CSV; the same pictures
+//! as SVG; bad input exits 2.
 
 use std::path::Path;
 
@@ -146,6 +147,15 @@ fn surface_from_a_grid_csv() {
         assert_eq!(img.dimensions(), (500, 400), "{name}");
         assert!(colours(&img) > 20, "{name}");
     }
+    // As SVG: the grid's cells as rectangles, the best point in the caption.
+    let svg_dir = dir.path().join("svg");
+    let svg_dir_s = svg_dir.to_str().expect("utf-8");
+    let out = grasp_opt(&["render", "--grid-csv", csv_s, "--out", svg_dir_s, "--format", "svg"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let surface = std::fs::read_to_string(svg_dir.join("surface.svg")).expect("surface.svg");
+    assert!(surface.matches("<rect").count() > 25, "a cell per grid point and the colour bar");
+    assert!(surface.contains("best ε = 0.3390"), "the caption names the best point");
+    assert!(svg_dir.join("surface-3d.svg").exists());
 }
 
 #[test]
@@ -186,4 +196,59 @@ fn an_infeasible_grasp_still_renders_with_its_reason() {
         assert_eq!(picture(&out_dir.join(name)).dimensions(), (320, 240), "{name}");
     }
     assert!(!out_dir.join("scene.glb").exists(), "--composites writes no exports");
+}
+
+/// The files `render` printed, relative to `dir`.
+fn written(out: &std::process::Output, dir: &Path) -> Vec<String> {
+    let printed = String::from_utf8_lossy(&out.stdout);
+    printed
+        .lines()
+        .map(|l| Path::new(l).strip_prefix(dir).expect("inside --out").display().to_string())
+        .collect()
+}
+
+#[test]
+fn svg_pictures_are_the_png_set_with_size_faces_and_captions() {
+    let png = tempfile::tempdir().expect("dir");
+    let svg = tempfile::tempdir().expect("dir");
+    let other = tempfile::tempdir().expect("dir");
+    let run = |grasp: &str, dir: &Path, extra: &[&str]| {
+        let mut args = vec!["render", grasp, "--out", dir.to_str().expect("utf-8")];
+        args.extend_from_slice(&["--size", "400x300"]);
+        args.extend_from_slice(extra);
+        let out = grasp_opt(&args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        written(&out, dir)
+    };
+    let grasp1 = "starts/paper-barrett-1.toml";
+    let as_png = run(grasp1, png.path(), &[]);
+    let as_svg = run(grasp1, svg.path(), &["--format", "svg"]);
+    run("starts/paper-barrett-2.toml", other.path(), &["--format", "svg"]);
+    // The same files, each picture's extension .svg for .png; the exports are unchanged.
+    let renamed: Vec<String> = as_png.iter().map(|f| f.replace(".png", ".svg")).collect();
+    assert_eq!(as_svg, renamed);
+    for export in ["scene.glb", "scene.obj", "slice-tau0.obj"] {
+        let a = std::fs::read(png.path().join(export)).expect("png run's export");
+        assert_eq!(std::fs::read(svg.path().join(export)).expect("svg run's export"), a);
+    }
+    for name in PICTURES {
+        let name = name.replace(".png", ".svg");
+        let read = |dir: &Path| std::fs::read_to_string(dir.join(&name)).expect("svg");
+        let text = read(svg.path());
+        assert!(text.starts_with(r#"<svg width="400" height="300""#), "{name}: {:.80}", text);
+        assert!(text.trim_end().ends_with("</svg>"), "{name}");
+        assert!(text.matches("<polygon").count() > 20, "{name}: too few faces");
+        assert!(text.contains("<text"), "{name}: no text");
+        assert_ne!(text, read(other.path()), "{name}: grasps 1 and 2 give the same picture");
+    }
+    // The captions are text: the hand, the object and grasp 1's quality (`eval`'s ε 0.3390).
+    let views = std::fs::read_to_string(svg.path().join("grasp-views.svg")).expect("svg");
+    let texts: Vec<&str> = views.lines().map(str::trim).collect();
+    for caption in ["front", "side", "Barrett BH8 on phone"] {
+        assert!(texts.contains(&caption), "grasp-views.svg lacks the text {caption:?}");
+    }
+    assert!(
+        texts.iter().any(|t| t.starts_with("ε = 0.3390 ")),
+        "grasp-views.svg lacks grasp 1's quality line"
+    );
 }

@@ -8,13 +8,14 @@ use crate::quality::projection::projections_of;
 use crate::quality::{primitive_wrenches, HullOptions, QualityOptions};
 use crate::render::scene::View;
 use crate::render::surface::{render_surface, render_surface_3d, GridTable};
-use crate::render::{export, grasp as grasp_pic, parse_size, slices, Picture};
+use crate::render::{export, grasp as grasp_pic, parse_size, slices, Drawing, Format};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `grasp-opt render`.
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Writes into DIR (each name after --prefix, if given):\n  \
+#[command(after_help = "Writes into DIR (each name after --prefix, if given; .svg for .png \
+with --format svg):\n  \
 grasp-front.png grasp-side.png grasp-top.png grasp-oblique.png grasp-views.png (2x2)\n  \
 slice-tau0.png slice-f0.png slice-tau-wmin.png slice-f-wmin.png slices.png (2x2)\n  \
 slice-*.obj (the slice polytopes), scene.glb, scene.obj + scene.mtl\n  \
@@ -26,9 +27,12 @@ pub struct RenderArgs {
     /// The output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Picture size in pixels, WIDTHxHEIGHT.
+    /// Picture size in pixels, WIDTHxHEIGHT (an SVG's width and height).
     #[arg(long, default_value = "800x600")]
     pub size: String,
+    /// Picture format: png (pixels) or svg (vectors with text, for papers and editing).
+    #[arg(long, value_enum, default_value_t = Format::Png)]
+    pub format: Format,
     /// Also draw the quality surface from this grid CSV (`grasp-opt grid --csv FILE`).
     #[arg(long, value_name = "FILE")]
     pub grid_csv: Option<PathBuf>,
@@ -76,9 +80,12 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
         Some(p) => args.out.join(format!("{p}-{n}")),
         None => args.out.join(n),
     };
+    let format = args.format;
+    // A picture's file name: `stem` with the format's extension.
+    let picture = |stem: &str| name(&format!("{stem}.{}", format.extension()));
     let mut written = Vec::new();
-    let save = |pic: Picture, path: PathBuf, written: &mut Vec<PathBuf>| -> Result<()> {
-        pic.save_png(&path)?;
+    let save = |pic: Drawing, path: PathBuf, written: &mut Vec<PathBuf>| -> Result<()> {
+        pic.save(&path)?;
         written.push(path);
         Ok(())
     };
@@ -101,26 +108,26 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
         );
         let scene = grasp_pic::grasp_scene(grasp, &grasp.config.wrist, &e);
         let caption = grasp_pic::grasp_caption(grasp, &e);
-        let path = name("grasp-views.png");
-        let pic = grasp_pic::render_views(&scene, &caption, size).map_err(drawn(&path))?;
+        let path = picture("grasp-views");
+        let pic = grasp_pic::render_views(&scene, &caption, size, format).map_err(drawn(&path))?;
         save(pic, path, &mut written)?;
         if !args.composites {
             for view in View::standard() {
-                let path = name(&format!("grasp-{}.png", view.name));
-                let pic =
-                    grasp_pic::render_view(&scene, view, &caption, size).map_err(drawn(&path))?;
+                let path = picture(&format!("grasp-{}", view.name));
+                let pic = grasp_pic::render_view(&scene, view, &caption, size, format)
+                    .map_err(drawn(&path))?;
                 save(pic, path, &mut written)?;
             }
         }
         let proj = projections_of(&wrenches, &hull);
-        let path = name("slices.png");
-        let pic = slices::render_slices(&proj, size).map_err(drawn(&path))?;
+        let path = picture("slices");
+        let pic = slices::render_slices(&proj, size, format).map_err(drawn(&path))?;
         save(pic, path, &mut written)?;
         if !args.composites {
             for s in &proj.slices {
                 let stem = format!("slice-{}", s.kind.file_stem());
-                let path = name(&format!("{stem}.png"));
-                let pic = slices::render_slice(s, size).map_err(drawn(&path))?;
+                let path = picture(&stem);
+                let pic = slices::render_slice(s, size, format).map_err(drawn(&path))?;
                 save(pic, path, &mut written)?;
                 if let Some(p) = &s.polytope {
                     let path = name(&format!("{stem}.obj"));
@@ -146,11 +153,11 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
             "ε over the grid ({})",
             csv.file_name().and_then(|n| n.to_str()).unwrap_or("grid")
         );
-        let pic = render_surface(table, &title, size)?;
-        save(pic, name("surface.png"), &mut written)?;
+        let pic = render_surface(table, &title, size, format)?;
+        save(pic, picture("surface"), &mut written)?;
         if table.coordinates.len() == 2 {
-            if let Ok(pic) = render_surface_3d(table, &title, size) {
-                save(pic, name("surface-3d.png"), &mut written)?;
+            if let Ok(pic) = render_surface_3d(table, &title, size, format) {
+                save(pic, picture("surface-3d"), &mut written)?;
             }
         }
     }

@@ -3,7 +3,7 @@
 //! the worst-case wrench, and axes through the centre of mass.
 
 use super::scene::{render_panels, Label, Marker, Part, Rgba, Scene, Segment, View};
-use super::Picture;
+use super::{Drawing, Format};
 use crate::evaluate::Evaluation;
 use crate::kinematics;
 use crate::model::grasp::GraspFile;
@@ -159,9 +159,10 @@ pub fn render_view(
     view: View,
     caption: &[String],
     size: (u32, u32),
-) -> Result<Picture, String> {
+    format: Format,
+) -> Result<Drawing, String> {
     let title = format!("grasp, {} view", view.name);
-    render_panels(size.0, size.1, 1, &[(scene, view, title, caption.to_vec())])
+    render_panels(size, format, 1, &[(scene, view, title, caption.to_vec())])
 }
 
 /// Draws the four standard views on a 2 × 2 grid (caption under the first).
@@ -169,7 +170,8 @@ pub fn render_views(
     scene: &Scene,
     caption: &[String],
     size: (u32, u32),
-) -> Result<Picture, String> {
+    format: Format,
+) -> Result<Drawing, String> {
     let panels: Vec<_> = View::standard()
         .into_iter()
         .enumerate()
@@ -178,5 +180,5 @@ pub fn render_views(
             (scene, v, v.name.to_string(), cap)
         })
         .collect();
-    render_panels(size.0, size.1, 2, &panels)
+    render_panels(size, format, 2, &panels)
 }

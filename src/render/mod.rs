@@ -1,8 +1,10 @@
 //! Pictures and 3-D exports of grasps, hull slices and quality surfaces.
 //!
-//! Everything is drawn with plotters' bitmap backend into an in-memory RGB buffer and saved as
-//! PNG through the `image` crate; text uses the DejaVu Sans Mono font embedded in the binary
-//! (`assets/fonts/`), so no system font library is needed at build or run time.
+//! Every picture is drawn once, through plotters, in either [`Format`]: PNG (plotters' bitmap
+//! backend into an in-memory RGB buffer, saved through the `image` crate) or SVG (plotters' SVG
+//! backend: polygons, lines and text elements, for figures that scale). The layout's text uses
+//! the DejaVu Sans Mono font embedded in the binary (`assets/fonts/`), so no system font library
+//! is needed at build or run time; an SVG names the font family and leaves it to the viewer.
 //!
 //! - [`scene`]: a small 3-D scene (faces, segments, labels) drawn orthographically with the
 //!   painter's algorithm and Lambert shading;
@@ -19,6 +21,9 @@ pub mod slices;
 pub mod surface;
 
 use crate::{Error, Result};
+use plotters::coord::Shift;
+use plotters::prelude::{BitMapBackend, DrawingArea, DrawingBackend, IntoDrawingArea, SVGBackend};
+use plotters::style::WHITE;
 use std::path::Path;
 use std::sync::Once;
 
@@ -26,7 +31,7 @@ use std::sync::Once;
 pub const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSansMono.ttf");
 
 /// The font family name the pictures use.
-pub const FONT_FAMILY: &str = "sans-serif";
+pub const FONT_FAMILY: &str = "monospace";
 
 /// The largest picture side accepted (pixels).
 pub const MAX_SIDE: u32 = 8192;
@@ -76,6 +81,83 @@ impl Picture {
             image::ImageError::IoError(io) => Error::write(path, io),
             other => Error::write(path, std::io::Error::other(other.to_string())),
         })
+    }
+}
+
+/// The format of the pictures `render` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Format {
+    /// PNG pixels.
+    #[default]
+    Png,
+    /// SVG vectors (scalable, editable; text stays text).
+    Svg,
+}
+
+impl Format {
+    /// The file extension (without the dot).
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Png => "png",
+            Format::Svg => "svg",
+        }
+    }
+}
+
+/// A finished picture in one of the [`Format`]s.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Drawing {
+    /// PNG: the pixels.
+    Png(Picture),
+    /// SVG: the document.
+    Svg(String),
+}
+
+impl Drawing {
+    /// Saves the picture to `path` in its format.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        match self {
+            Drawing::Png(pic) => pic.save_png(path),
+            Drawing::Svg(text) => std::fs::write(path, text).map_err(|e| Error::write(path, e)),
+        }
+    }
+}
+
+/// Something drawn onto a white canvas, whatever the backend (see [`paint`]).
+pub trait Painter {
+    /// Draws onto `root`, which is already white.
+    fn paint<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> std::result::Result<(), String>;
+}
+
+/// Draws `painter` on a white canvas of `size` pixels in `format`.
+pub fn paint(
+    size: (u32, u32),
+    format: Format,
+    painter: &impl Painter,
+) -> std::result::Result<Drawing, String> {
+    fn on<DB: DrawingBackend>(
+        root: DrawingArea<DB, Shift>,
+        painter: &impl Painter,
+    ) -> std::result::Result<(), String> {
+        root.fill(&WHITE).map_err(draw_error)?;
+        painter.paint(&root)?;
+        root.present().map_err(draw_error)
+    }
+    register_font();
+    match format {
+        Format::Png => {
+            let mut pic = Picture::new(size.0, size.1);
+            on(BitMapBackend::with_buffer(&mut pic.rgb, size).into_drawing_area(), painter)?;
+            Ok(Drawing::Png(pic))
+        }
+        Format::Svg => {
+            let mut text = String::new();
+            on(SVGBackend::with_string(&mut text, size).into_drawing_area(), painter)?;
+            Ok(Drawing::Svg(text))
+        }
     }
 }
 

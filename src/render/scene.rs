@@ -1,7 +1,7 @@
 //! A small 3-D scene drawn orthographically: faces sorted back to front (painter's algorithm)
 //! with two-sided Lambert shading, then segments (lines and arrows), markers and labels on top.
 
-use super::{draw_error, register_font, Picture, FONT_FAMILY};
+use super::{draw_error, paint, Drawing, Format, Painter, FONT_FAMILY};
 use nalgebra::{Point3, Vector3};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -146,14 +146,13 @@ impl Scene {
 
     /// Draws the scene into `area` in `view`, with an optional title and caption lines at the
     /// bottom left.
-    pub fn draw(
+    pub fn draw<DB: DrawingBackend>(
         &self,
-        area: &DrawingArea<BitMapBackend<'_>, Shift>,
+        area: &DrawingArea<DB, Shift>,
         view: &View,
         title: &str,
         caption: &[String],
     ) -> Result<(), String> {
-        register_font();
         let (w, h) = area.dim_in_pixel();
         let (r, u, e) = view.basis();
         let title_h = if title.is_empty() { 0.0 } else { 26.0 };
@@ -287,27 +286,36 @@ pub fn wrap(line: &str, max: usize) -> Vec<String> {
     out
 }
 
-/// Draws `panels` (scene, view, title, caption) into one picture: one panel fills it, more
-/// are laid out on a grid of `cols` columns.
-pub fn render_panels(
-    width: u32,
-    height: u32,
+/// One panel of [`render_panels`]: a scene, its view, title and caption lines.
+pub type Panel<'a> = (&'a Scene, View, String, Vec<String>);
+
+/// Panels laid out on a grid of `cols` columns.
+struct Panels<'a, 'b> {
     cols: usize,
-    panels: &[(&Scene, View, String, Vec<String>)],
-) -> Result<Picture, String> {
-    let mut pic = Picture::new(width, height);
-    {
-        let root = BitMapBackend::with_buffer(&mut pic.rgb, (width, height)).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_error)?;
-        let cols = cols.max(1);
-        let rows = panels.len().div_ceil(cols).max(1);
+    panels: &'b [Panel<'a>],
+}
+
+impl Painter for Panels<'_, '_> {
+    fn paint<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let cols = self.cols.max(1);
+        let rows = self.panels.len().div_ceil(cols).max(1);
         let areas = root.split_evenly((rows, cols));
-        for (area, (scene, view, title, caption)) in areas.iter().zip(panels) {
+        for (area, (scene, view, title, caption)) in areas.iter().zip(self.panels) {
             scene.draw(area, view, title, caption)?;
         }
-        root.present().map_err(draw_error)?;
+        Ok(())
     }
-    Ok(pic)
+}
+
+/// Draws `panels` into one `size` picture in `format`: one panel fills it, more are laid out on
+/// a grid of `cols` columns.
+pub fn render_panels(
+    size: (u32, u32),
+    format: Format,
+    cols: usize,
+    panels: &[Panel<'_>],
+) -> Result<Drawing, String> {
+    paint(size, format, &Panels { cols, panels })
 }
 
 /// A triangulated sphere (latitude–longitude), as faces.

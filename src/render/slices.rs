@@ -2,7 +2,7 @@
 //! labelled axes (fx, fy, fz or τx, τy, τz).
 
 use super::scene::{render_panels, sphere_faces, Label, Part, Scene, Segment, View};
-use super::Picture;
+use super::{Drawing, Format};
 use crate::quality::projection::{Projections, Slice};
 use nalgebra::{Point3, Vector3};
 
@@ -80,19 +80,19 @@ pub fn slice_caption(slice: &Slice) -> Vec<String> {
 }
 
 /// Draws one slice.
-pub fn render_slice(slice: &Slice, size: (u32, u32)) -> Result<Picture, String> {
+pub fn render_slice(slice: &Slice, size: (u32, u32), format: Format) -> Result<Drawing, String> {
     let scene = slice_scene(slice);
     let title = format!("wrench space slice {}", slice.kind.title());
-    render_panels(size.0, size.1, 1, &[(&scene, View::oblique(), title, slice_caption(slice))])
+    render_panels(size, format, 1, &[(&scene, View::oblique(), title, slice_caption(slice))])
 }
 
 /// Draws the four slices on a 2 × 2 grid.
-pub fn render_slices(p: &Projections, size: (u32, u32)) -> Result<Picture, String> {
+pub fn render_slices(p: &Projections, size: (u32, u32), format: Format) -> Result<Drawing, String> {
     let scenes: Vec<Scene> = p.slices.iter().map(slice_scene).collect();
     let panels: Vec<_> = scenes
         .iter()
         .zip(&p.slices)
         .map(|(scene, s)| (scene, View::oblique(), s.kind.title().to_string(), slice_caption(s)))
         .collect();
-    render_panels(size.0, size.1, 2, &panels)
+    render_panels(size, format, 2, &panels)
 }

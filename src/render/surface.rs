@@ -3,12 +3,13 @@
 //! (one), with the best grid point marked and infeasible points shown grey.
 
 use super::scene::{render_panels, Label, Part, Scene, Segment, View};
-use super::{draw_error, register_font, Picture, FONT_FAMILY};
+use super::{draw_error, paint, Drawing, Format, Painter, FONT_FAMILY};
 use crate::evaluate::best_grasp;
 use crate::model::grasp::{MAX_GRID_RANGE, POSE_COORDINATES};
 use crate::optimise::objective::{is_rotation, shown_unit, shown_value};
 use crate::{Error, Result};
 use nalgebra::{Point3, Vector3};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -164,7 +165,12 @@ pub fn colour_map(t: f64) -> RGBColor {
 }
 
 /// Draws the quality surface of `table` (one or two varied coordinates).
-pub fn render_surface(table: &GridTable, title: &str, size: (u32, u32)) -> Result<Picture> {
+pub fn render_surface(
+    table: &GridTable,
+    title: &str,
+    size: (u32, u32),
+    format: Format,
+) -> Result<Drawing> {
     match table.coordinates.len() {
         1 | 2 => {}
         n => {
@@ -173,22 +179,25 @@ pub fn render_surface(table: &GridTable, title: &str, size: (u32, u32)) -> Resul
             )))
         }
     }
-    draw_surface(table, title, size).map_err(Error::Usage)
+    paint(size, format, &Surface { table, title }).map_err(Error::Usage)
 }
 
-fn draw_surface(
-    table: &GridTable,
-    title: &str,
-    size: (u32, u32),
-) -> std::result::Result<Picture, String> {
-    register_font();
-    let mut pic = Picture::new(size.0, size.1);
-    let names = &table.coordinates;
-    let best = table.best();
-    let e_max = table.rows.iter().map(|r| r.epsilon).fold(0.0, f64::max);
-    {
-        let root = BitMapBackend::with_buffer(&mut pic.rgb, size).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_error)?;
+/// The colour map or curve of [`render_surface`], with its colour bar and caption.
+struct Surface<'a> {
+    table: &'a GridTable,
+    title: &'a str,
+}
+
+impl Painter for Surface<'_> {
+    fn paint<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> std::result::Result<(), String> {
+        let (table, title) = (self.table, self.title);
+        let size = root.dim_in_pixel();
+        let names = &table.coordinates;
+        let best = table.best();
+        let e_max = table.rows.iter().map(|r| r.epsilon).fold(0.0, f64::max);
         let (upper, footer) = root.split_vertically(size.1.saturating_sub(24));
         let (main, bar) = upper.split_horizontally(size.0.saturating_sub(90));
         let range = |k: usize| {
@@ -326,11 +335,8 @@ fn draw_surface(
             RGBColor(200, 200, 200).filled(),
         ))
         .map_err(draw_error)?;
-        bar.draw(&Text::new("infeasible".to_string(), (4, bottom + 32), small))
-            .map_err(draw_error)?;
-        root.present().map_err(draw_error)?;
+        bar.draw(&Text::new("infeasible".to_string(), (4, bottom + 32), small)).map_err(draw_error)
     }
-    Ok(pic)
 }
 
 /// The quality surface as a 3-D scene (two varied coordinates): ε as height over the grid
@@ -445,13 +451,18 @@ pub fn surface_scene(table: &GridTable) -> Option<Scene> {
 }
 
 /// Draws [`surface_scene`] in an oblique view (the paper's fig. 5).
-pub fn render_surface_3d(table: &GridTable, title: &str, size: (u32, u32)) -> Result<Picture> {
+pub fn render_surface_3d(
+    table: &GridTable,
+    title: &str,
+    size: (u32, u32),
+    format: Format,
+) -> Result<Drawing> {
     let scene = surface_scene(table).ok_or_else(|| {
         Error::Usage("the 3-D surface needs a grid of two coordinates, at least 2 × 2".into())
     })?;
     let view =
         View { name: "surface", eye: Vector3::new(-0.9, -1.4, 1.1).normalize(), up: Vector3::z() };
-    render_panels(size.0, size.1, 1, &[(&scene, view, title.to_string(), Vec::new())])
+    render_panels(size, format, 1, &[(&scene, view, title.to_string(), Vec::new())])
         .map_err(Error::Usage)
 }
 
