@@ -187,5 +187,36 @@ fn a_seed_the_search_cannot_leave_is_explained() {
         }
     }
     let out = grasp_opt(&["--start", "starts/paper-barrett-2.toml", "--max-evaluations", "20"]);
-    assert!(!String::from_utf8_lossy(&out.stdout).contains("stayed at the seed"));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(!stdout.contains("stayed at the seed") && !stdout.contains("without force closure"));
+}
+
+/// A search that touches but ends short of force closure says why: a flat objective (the
+/// gripper's two jaws on the sphere span only 5 of 6 wrench dimensions, so the signed distance
+/// is 0), a local optimum of the signed distance, or the evaluation budget (the DLR hand on the
+/// phone from straight fingers, which reaches force closure with neither budget).
+#[test]
+fn a_search_that_ends_without_force_closure_says_why() {
+    let flat = "span only 5 of 6 dimensions): before force closure the cost is minus the signed \
+                distance, which is 0 there, so the search had no slope to follow; try --method";
+    let local = "): it converged where the origin is nearest the hull";
+    let budget = "): it stopped at its evaluation budget; try more evaluations (--max-evaluations)";
+    let cases = [
+        ("starts/gripper-sphere.toml", "400", [flat, "or another seed"]),
+        ("starts/dlr-phone.toml", "3000", ["origin outside the hull by", local]),
+        ("starts/dlr-phone.toml", "30", ["origin outside the hull by", budget]),
+    ];
+    for (start, budget, needles) in cases {
+        let out = grasp_opt(&["--start", start, "--max-evaluations", budget]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let note = stdout.lines().last().expect("output");
+        assert!(note.starts_with("the search ended without force closure ("), "{note}");
+        for needle in needles {
+            assert!(
+                note.contains(needle),
+                "{start}, {budget} evaluations: {note:?} lacks {needle:?}"
+            );
+        }
+    }
 }

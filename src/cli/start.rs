@@ -176,30 +176,62 @@ fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed
         r.initial.quality.volume,
         r.optimum.quality.volume
     );
-    if let Some(note) = stuck_note(r) {
+    if let Some(note) = ending_note(r) {
         let _ = writeln!(out, "{note}");
     }
     out
 }
 
-/// When the optimum is still infeasible or touches nothing (so is the seed: the optimum is never
-/// worse), why the search could not leave it and what to do: such poses cost
-/// [`INFEASIBLE_COST`] plus their distance from the seed, which is least at the seed itself.
-fn stuck_note(r: &GraspOptimum) -> Option<String> {
+/// When the optimum is not a force-closure grasp, why the search ended there and what to try.
+/// - Still infeasible or touching nothing (so it is the seed: the optimum is never worse): such
+///   poses cost [`INFEASIBLE_COST`] plus their distance from the seed, least at the seed itself.
+/// - Touching but not force closure: the cost is minus the signed distance. Where that is 0 (the
+///   origin on the hull's boundary, or inside a set that spans fewer than 6 dimensions) it is
+///   flat and the search has no slope to follow; elsewhere the search converged short of force
+///   closure or ran out of evaluations.
+fn ending_note(r: &GraspOptimum) -> Option<String> {
     let e = &r.optimum;
-    let advice = if e.located.infeasible.is_some() {
-        "move the seed out of the object"
+    let stuck = if e.located.infeasible.is_some() {
+        Some("move the seed out of the object")
     } else if e.contact_set.contacts.is_empty() {
-        "move the seed closer to the object"
+        Some("move the seed closer to the object")
     } else {
-        return None;
+        None
     };
-    let why = r.initial.quality.reason.as_deref().unwrap_or("no contacts");
+    if let Some(advice) = stuck {
+        let why = r.initial.quality.reason.as_deref().unwrap_or("no contacts");
+        return Some(format!(
+            "no pose the search tried was feasible with contact, so it stayed at the seed ({why}): \
+             such poses cost {INFEASIBLE_COST} plus their distance from the seed; {advice}"
+        ));
+    }
+    let q = &e.quality;
+    if q.force_closure {
+        return None;
+    }
+    let why = q.reason.as_deref().unwrap_or("not force closure");
+    let (ended, more) = if q.signed_distance.abs() <= FLAT_SIGNED_DISTANCE {
+        let flat = "before force closure the cost is minus the signed distance, which is 0 there, \
+                    so the search had no slope to follow";
+        (flat, "")
+    } else if r.outcome.converged {
+        let local = "it converged where the origin is nearest the hull (a local optimum of the \
+                     signed distance)";
+        (local, "")
+    } else {
+        ("it stopped at its evaluation budget", "more evaluations (--max-evaluations), ")
+    };
     Some(format!(
-        "no pose the search tried was feasible with contact, so it stayed at the seed ({why}): \
-         such poses cost {INFEASIBLE_COST} plus their distance from the seed; {advice}"
+        "the search ended without force closure ({why}): {ended}; try {more}--method cma-es (it \
+         samples a wider neighbourhood) or another seed"
     ))
 }
+
+/// A signed distance this small (in the wrench space's units, where each primitive wrench has a
+/// unit normal force) counts as 0 for [`ending_note`]: the quality reports a set whose origin
+/// lies within rounding of the hull's boundary with such values (6.6e-17 for the optimum of
+/// `starts/dlr-box.toml`).
+const FLAT_SIGNED_DISTANCE: f64 = 1e-12;
 
 /// Writes `config` as a grasp file for `grasp`'s hand and object.
 ///
