@@ -35,7 +35,8 @@ pub enum Command {
     Grid(grid::GridArgs),
     /// Compare hands on one object: optimise each from reproducible seeds around it.
     Compare(compare::CompareArgs),
-    /// Draw a grasp (views, hull slices), a grid's quality surface; export the scene (.glb, .obj).
+    /// Draw a grasp (views, hull slices) and a grid's quality surface, as PNG or SVG; export the
+    /// scene (.glb, .obj).
     Render(render::RenderArgs),
 }
 
