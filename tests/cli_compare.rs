@@ -304,3 +304,42 @@ fn seeds_settle_in_bounded_steps_on_a_huge_object() {
     let evaluations = j["hands"][0]["evaluations"].as_u64().expect("evaluations");
     assert!((2..=2 * 600).contains(&evaluations), "{evaluations} evaluations");
 }
+
+/// `--with-dofs` adds each hand's non-closing DOFs to the wrist pose: the Barrett's spread, the
+/// DLR hand's abductions and flexions, none for the gripper (whose runs are then the same as
+/// without it), and the Barrett's runs change.
+#[test]
+fn with_dofs_optimises_each_hands_non_closing_dofs() {
+    let run = |extra: &[&str]| {
+        let mut args = vec!["--object", "objects/box.toml", "--hands", "hands/barrett.toml"];
+        args.extend(["hands/dlr.toml", "hands/gripper.toml", "--starts", "2"]);
+        args.extend(["--max-evaluations", "40", "--json"]);
+        args.extend_from_slice(extra);
+        compare_json(&args)
+    };
+    let (plain, with) = (run(&[]), run(&["--with-dofs"]));
+    assert_eq!(plain["with_dofs"], false);
+    assert_eq!(with["with_dofs"], true);
+    let pose = ["x", "y", "z", "rx", "ry", "rz"];
+    let names = |j: &serde_json::Value, h: usize| -> Vec<String> {
+        let v = j["hands"][h]["variables"].as_array().expect("variables");
+        v.iter().map(|n| n.as_str().expect("name").to_string()).collect()
+    };
+    for h in 0..3 {
+        assert_eq!(names(&plain, h), pose, "hand {h} without --with-dofs");
+    }
+    assert_eq!(names(&with, 0), [&pose[..], &["spread"]].concat());
+    let dlr = names(&with, 1);
+    assert_eq!(dlr.len(), 6 + 8, "{dlr:?}");
+    assert!(dlr.iter().all(|n| !n.ends_with("_curl")), "closing DOFs are not variables: {dlr:?}");
+    assert_eq!(names(&with, 2), pose, "the gripper's one DOF closes it");
+    let runs = |j: &serde_json::Value, h: usize| {
+        let mut r = j["hands"][h]["runs"].clone();
+        for run in r.as_array_mut().expect("runs") {
+            run.as_object_mut().expect("run").remove("elapsed_s");
+        }
+        r
+    };
+    assert_eq!(runs(&with, 2), runs(&plain, 2), "the gripper has nothing more to optimise");
+    assert_ne!(runs(&with, 0), runs(&plain, 0), "the Barrett's spread is optimised too");
+}

@@ -108,3 +108,49 @@ fn a_pose_without_contact_costs_more_than_any_touching_one() {
     assert!(near >= INFEASIBLE_COST && near > seed_cost, "no contact costs {near}");
     assert!(far > near, "farther from the seed must cost more: {far} vs {near}");
 }
+
+/// The spread is a variable like the pose coordinates: from `starts/barrett-can.toml` (spread
+/// 0°, its minimum) the fingers open within their range, and the optimum is never worse than the
+/// seed. With the spread alone as variable the wrist stays at the seed's.
+#[test]
+fn the_spread_is_optimised_with_the_pose() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts/barrett-can.toml");
+    let mut grasp = GraspFile::load(&path).expect("shipped start file loads");
+    assert!(grasp.optimise.variables.iter().any(|v| v == "spread"));
+    let i = grasp.hand.dof_index("spread").expect("the Barrett has a spread");
+    let range = (grasp.hand.dofs[i].min, grasp.hand.dofs[i].max);
+    assert_eq!(grasp.config.dofs[i], range.0, "the seed's spread is 0°");
+    for variables in [None, Some(vec!["spread".to_string()])] {
+        if let Some(v) = variables.clone() {
+            grasp.optimise.variables = v;
+        }
+        let problem = GraspProblem::from_file(&grasp, ContactSearch::Warm);
+        let r = problem.optimise(&problem.file_settings(), |_| {});
+        let spread = r.optimum_config.dofs[i];
+        assert!(spread > range.0 && spread <= range.1, "{variables:?}: spread {spread}");
+        assert_eq!(r.optimum.located.dofs[i], spread, "the spread is held, not closed");
+        assert!(r.optimum.quality.epsilon >= r.initial.quality.epsilon, "{variables:?}");
+        if variables.is_some() {
+            assert_eq!(r.optimum_config.wrist, grasp.config.wrist, "only the spread moves");
+        } else {
+            assert_ne!(r.optimum_config.wrist, grasp.config.wrist);
+        }
+    }
+}
+
+/// A DOF's first step points toward the farther end of its range, so Nelder–Mead's first
+/// simplex (the seed plus each step) stays in range from a seed at one end: the DLR hand's
+/// flexion at its maximum of 70° steps down, at its minimum of −20° up; pose steps are positive.
+#[test]
+fn a_dofs_first_step_points_into_its_range() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts/dlr-can.toml");
+    let mut grasp = GraspFile::load(&path).expect("shipped start file loads");
+    grasp.optimise.variables = ["index_flex", "index_abd", "x"].map(String::from).to_vec();
+    let flex = grasp.hand.dof_index("index_flex").expect("DOF");
+    let (angle, length) = (grasp.optimise.step_angle, grasp.optimise.step_length);
+    for (at, step) in [(grasp.hand.dofs[flex].max, -angle), (grasp.hand.dofs[flex].min, angle)] {
+        grasp.config.dofs[flex] = at;
+        let problem = GraspProblem::from_file(&grasp, ContactSearch::Warm);
+        assert_eq!(problem.steps(), [step, angle, length], "flexion at {at}");
+    }
+}

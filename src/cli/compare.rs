@@ -37,10 +37,15 @@ pub struct CompareArgs {
     /// The object file.
     #[arg(long, value_name = "FILE")]
     pub object: PathBuf,
-    /// The hand files to compare. Each hand is optimised over the wrist pose in its default
-    /// pre-shape: each DOF at the `default` its file gives (0, kept in range, where none).
+    /// The hand files to compare. Each hand is optimised over the wrist pose (and with
+    /// --with-dofs its non-closing DOFs) from its default pre-shape: each DOF at the `default`
+    /// its file gives (0, kept in range, where none).
     #[arg(long, value_name = "FILE", num_args = 1.., required = true)]
     pub hands: Vec<PathBuf>,
+    /// Also optimise each hand's non-closing DOFs (the Barrett's spread, the DLR hand's
+    /// abductions and flexions), starting from the default pre-shape.
+    #[arg(long)]
+    pub with_dofs: bool,
     /// Seeds per hand (the same approach directions for every hand).
     #[arg(long, default_value_t = 8)]
     pub starts: usize,
@@ -101,6 +106,8 @@ pub struct HandRow {
     pub hand: String,
     /// The hand file.
     pub file: PathBuf,
+    /// The variables it was optimised over.
+    pub variables: Vec<String>,
     /// The best ε over the seeds.
     pub best_epsilon: f64,
     /// The median ε over the seeds.
@@ -194,11 +201,24 @@ fn grasp_file(
         optimise: OptimiseSection {
             method: args.method,
             objective: args.objective,
+            variables: variables(hand, args.with_dofs),
             max_evaluations: args.max_evaluations,
             seed: args.seed,
             ..OptimiseSection::default()
         },
     }
+}
+
+/// The variables `hand` is optimised over: the wrist pose, and with `with_dofs` its non-closing
+/// DOFs in file order.
+fn variables(hand: &Hand, with_dofs: bool) -> Vec<String> {
+    let mut names = OptimiseSection::default().variables;
+    if with_dofs {
+        let closing = hand.closing_dofs();
+        let free = hand.dofs.iter().enumerate().filter(|(i, _)| !closing.contains(i));
+        names.extend(free.map(|(_, d)| d.name.clone()));
+    }
+    names
 }
 
 /// Moves a seed along `approach` (in the palm frame) to where the open hand just clears the
@@ -347,7 +367,8 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
         initial_step: Vec::new(),
         seed: args.seed,
     };
-    settings_probe.validate(6)?;
+    let most_variables = hands.iter().map(|h| variables(h, args.with_dofs).len()).max();
+    settings_probe.validate(most_variables.unwrap_or(6))?;
     let runs: Vec<(usize, Run)> = tasks
         .par_iter()
         .map(|&(h, s)| {
@@ -390,6 +411,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
             HandRow {
                 hand: hand.name.clone(),
                 file: args.hands[h].clone(),
+                variables: variables(hand, args.with_dofs),
                 best_epsilon: eps.iter().cloned().fold(0.0, f64::max),
                 median_epsilon: median(eps),
                 best_volume: runs.iter().map(|r| r.volume).fold(0.0, f64::max),
@@ -415,6 +437,7 @@ pub fn run(args: &CompareArgs) -> Result<()> {
             "materials": args.materials,
             "starts": args.starts,
             "method": args.method,
+            "with_dofs": args.with_dofs,
             "objective": args.objective,
             "max_evaluations": args.max_evaluations,
             "contact_search": args.contact_search,
@@ -444,8 +467,9 @@ pub fn run(args: &CompareArgs) -> Result<()> {
             Some(p) => format!(", friction from {}", p.display()),
             None => String::new(),
         };
+        let dofs = if args.with_dofs { " over the wrist pose and non-closing DOFs" } else { "" };
         println!(
-            "{} seeds per hand on {}{friction} ({}, ≤ {} evaluations per seed, plus those that settle the seeds, all counted in `evaluations`); wall time {:.2} s",
+            "{} seeds per hand on {}{friction} ({}{dofs}, ≤ {} evaluations per seed, plus those that settle the seeds, all counted in `evaluations`); wall time {:.2} s",
             args.starts,
             args.object.display(),
             args.method,

@@ -99,17 +99,31 @@ impl GraspProblem<'_> {
         Configuration { wrist: seed.wrist * Isometry3::new(t, r), dofs }
     }
 
-    /// The initial step of each variable.
+    /// The initial step of each variable: the start file's step length or angle. A DOF's step
+    /// points toward the farther end of its range, so Nelder–Mead's first simplex stays in range
+    /// when the seed sits at one end (the DLR hand's default flexion is its maximum).
     pub fn steps(&self) -> Vec<f64> {
         let o = &self.grasp.optimise;
+        let hand = &self.grasp.hand;
         self.variables
             .iter()
             .map(|v| match v.as_str() {
                 "x" | "y" | "z" => o.step_length,
                 "rx" | "ry" | "rz" => o.step_angle,
-                dof => match self.grasp.hand.dof_index(dof).map(|i| self.grasp.hand.dof_kind(i)) {
-                    Some(crate::model::JointKind::Prismatic) => o.step_length,
-                    _ => o.step_angle,
+                dof => match hand.dof_index(dof) {
+                    Some(i) => {
+                        let step = match hand.dof_kind(i) {
+                            crate::model::JointKind::Prismatic => o.step_length,
+                            crate::model::JointKind::Revolute => o.step_angle,
+                        };
+                        let (range, at) = (&hand.dofs[i], self.grasp.config.dofs[i]);
+                        if range.max - at < at - range.min {
+                            -step
+                        } else {
+                            step
+                        }
+                    }
+                    None => o.step_angle,
                 },
             })
             .collect()
