@@ -105,6 +105,16 @@ fn bad_grasp_files_are_clear_errors() {
         &["optimise.variables[1]"],
     );
     assert_error(
+        &eval_text(&format!("{HEAD}[optimise]\nvariables = []\n")),
+        &["optimise.variables", "at least one variable"],
+    );
+    for budget in ["0", "-5", "2.5"] {
+        assert_error(
+            &eval_text(&format!("{HEAD}[optimise]\nmax_evaluations = {budget}\n")),
+            &["optimise.max_evaluations", "expected a whole number ≥ 1", budget],
+        );
+    }
+    assert_error(
         &eval_text(&format!("{HEAD}[contact]\nthreshold_mm = -1\n")),
         &["contact.threshold_mm", "positive"],
     );

@@ -297,3 +297,127 @@ fn a_closing_dof_shared_by_chains_closes_them_all_the_same_way() {
     let p = write("unclosed.toml", unclosed);
     fails(&["info", p.to_str().unwrap()], &["chains[1].joints", "`right slide`", "`grip`"]);
 }
+
+/// Every command reports a standard output it cannot write (a full disk: Linux's `/dev/full`)
+/// as an error with exit status 2, not a panic; a closed pipe (`| head`) ends it quietly.
+#[cfg(target_os = "linux")]
+#[test]
+fn an_unwritable_standard_output_is_an_error_and_a_closed_pipe_is_not() {
+    use std::process::{Command, Stdio};
+    let dir = tempfile::tempdir().unwrap();
+    let pics = dir.path().join("pics");
+    let commands: [&[&str]; 7] = [
+        &["info", "hands/gripper.toml"],
+        &["eval", "starts/gripper-box.toml"],
+        &["eval", "--json", "starts/gripper-box.toml"],
+        &["grid", "--start", "starts/gripper-box.toml", "--vary", "x", "--range", "0.005"],
+        &["--start", "starts/gripper-box.toml", "--max-evaluations", "5"],
+        &[
+            "compare",
+            "--object",
+            "objects/box.toml",
+            "--hands",
+            "hands/gripper.toml",
+            "--starts",
+            "1",
+            "--max-evaluations",
+            "5",
+        ],
+        &[
+            "render",
+            "starts/gripper-box.toml",
+            "--composites",
+            "--size",
+            "64x64",
+            "--out",
+            pics.to_str().unwrap(),
+        ],
+    ];
+    let run = |args: &[&str], stdout: Stdio| {
+        Command::new(env!("CARGO_BIN_EXE_grasp-opt"))
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args(args)
+            .stdout(stdout)
+            .stderr(Stdio::piped())
+            .output()
+            .expect("runs grasp-opt")
+    };
+    for args in commands {
+        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+        let out = run(args, Stdio::from(full));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.starts_with("error: cannot write to standard output"), "{args:?}: {err}");
+        // A pipe whose reader has gone: the write fails with a broken pipe.
+        let mut child = Command::new(env!("CARGO_BIN_EXE_grasp-opt"))
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("runs grasp-opt");
+        drop(child.stdout.take());
+        let out = child.wait_with_output().expect("waits");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+        assert!(err.is_empty() || !err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+/// Output files are checked before the work: one that would replace the start file or its hand
+/// file, two outputs naming one file (however spelled), a missing directory or a directory are
+/// errors (exit 2) that leave the inputs as they were.
+#[test]
+fn outputs_that_would_replace_inputs_or_cannot_be_written_are_refused_first() {
+    let dir = tempfile::tempdir_in(root().join("starts")).unwrap();
+    let start = dir.path().join("copy.toml");
+    let text = std::fs::read_to_string(root().join("starts/gripper-box.toml")).unwrap();
+    std::fs::write(&start, text.replace("\"../", "\"../../")).unwrap();
+    let before = std::fs::read(&start).unwrap();
+    let s = start.to_str().unwrap();
+    let respelled = dir.path().join("../").join(dir.path().file_name().unwrap()).join("copy.toml");
+    let csv = dir.path().join("g.csv");
+    let missing = dir.path().join("no-such-dir/x.toml");
+    let d = dir.path().to_str().unwrap();
+    let cases: [(Vec<&str>, &[&str]); 6] = [
+        (vec!["--start", s, "--out", s], &["--out", "is the start file", "choose another file"]),
+        (vec!["--start", s, "--out", respelled.to_str().unwrap()], &["is the start file"]),
+        (vec!["--start", s, "--out", "hands/gripper.toml"], &["is the hand file"]),
+        (
+            vec![
+                "grid",
+                "--start",
+                s,
+                "--vary",
+                "x",
+                "--csv",
+                csv.to_str().unwrap(),
+                "--out",
+                csv.to_str().unwrap(),
+            ],
+            &["--csv and --out both name"],
+        ),
+        (
+            vec!["grid", "--start", s, "--vary", "x", "--csv", missing.to_str().unwrap()],
+            &["does not exist"],
+        ),
+        (vec!["--start", s, "--out", d], &["is a directory"]),
+    ];
+    for (args, words) in cases {
+        fails(&args, words);
+        assert_eq!(std::fs::read(&start).unwrap(), before, "{args:?} changed the start file");
+        assert!(!csv.exists(), "{args:?} wrote before refusing");
+    }
+}
+
+/// A negative number on the command line reaches its range check (not clap's "unexpected
+/// argument"), which names the flag and the value.
+#[test]
+fn negative_numbers_on_the_command_line_meet_their_range_checks() {
+    let start = "starts/gripper-box.toml";
+    fails(&["grid", "--start", start, "--vary", "x", "--step", "-0.01"], &["--step", "-0.01"]);
+    fails(&["grid", "--start", start, "--vary", "x", "--range", "-1"], &["--range", "found -1"]);
+    fails(&["--start", start, "--tolerance", "-1"], &["--tolerance must be", "found -1"]);
+    let compare = ["compare", "--object", "objects/box.toml", "--hands", "hands/gripper.toml"];
+    fails(&[&compare[..], &["--standoff-mm", "-3"]].concat(), &["--standoff-mm", "found -3"]);
+}

@@ -66,7 +66,7 @@ pub struct CompareArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Extra stand-off along the approach once the open hand is clear of the object (mm).
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     pub standoff_mm: f64,
     /// Print one JSON object instead of the table.
     #[arg(long)]
@@ -431,8 +431,8 @@ pub fn run(args: &CompareArgs) -> Result<()> {
     let start = Instant::now();
     let rows = compare(args)?;
     let elapsed = start.elapsed().as_secs_f64();
-    if args.json {
-        let json = serde_json::json!({
+    let text = if args.json {
+        super::json_text(&serde_json::json!({
             "object": args.object,
             "materials": args.materials,
             "starts": args.starts,
@@ -444,51 +444,61 @@ pub fn run(args: &CompareArgs) -> Result<()> {
             "seed": args.seed,
             "hands": rows,
             "elapsed_s": elapsed,
-        });
-        println!("{}", serde_json::to_string_pretty(&json).unwrap_or_default());
+        }))
     } else {
-        println!(
-            "{:<22} {:>8} {:>9} {:>8} {:>8} {:>11} {:>8}",
-            "hand", "best ε", "median ε", "best v", "closure", "evaluations", "time s"
+        table(args, &rows, elapsed)
+    };
+    super::print_out(&text)
+}
+
+/// The comparison as a table, its footer and a note for each hand that never reached force
+/// closure.
+fn table(args: &CompareArgs, rows: &[HandRow], elapsed: f64) -> String {
+    use std::fmt::Write;
+    let mut out = format!(
+        "{:<22} {:>8} {:>9} {:>8} {:>8} {:>11} {:>8}\n",
+        "hand", "best ε", "median ε", "best v", "closure", "evaluations", "time s"
+    );
+    for r in rows {
+        let _ = writeln!(
+            out,
+            "{:<22} {:>8.4} {:>9.4} {:>8.4} {:>7.0}% {:>11} {:>8.2}",
+            r.hand,
+            r.best_epsilon,
+            r.median_epsilon,
+            r.best_volume,
+            100.0 * r.closure_fraction,
+            r.evaluations,
+            r.time_s
         );
-        for r in &rows {
-            println!(
-                "{:<22} {:>8.4} {:>9.4} {:>8.4} {:>7.0}% {:>11} {:>8.2}",
+    }
+    let friction = match &args.materials {
+        Some(p) => format!(", friction from {}", p.display()),
+        None => String::new(),
+    };
+    let dofs = if args.with_dofs { " over the wrist pose and non-closing DOFs" } else { "" };
+    let _ = writeln!(
+        out,
+        "{} seeds per hand on {}{friction} ({}{dofs}, ≤ {} evaluations per seed, plus those that settle the seeds, all counted in `evaluations`); wall time {:.2} s",
+        args.starts,
+        args.object.display(),
+        args.method,
+        args.max_evaluations,
+        elapsed
+    );
+    for r in rows {
+        if let Some(n) = &r.no_closure {
+            let _ = writeln!(
+                out,
+                "{}: no seed reached force closure; the most common reason ({} of {} optima): {}",
                 r.hand,
-                r.best_epsilon,
-                r.median_epsilon,
-                r.best_volume,
-                100.0 * r.closure_fraction,
-                r.evaluations,
-                r.time_s
+                n.seeds,
+                r.runs.len(),
+                n.reason
             );
         }
-        let friction = match &args.materials {
-            Some(p) => format!(", friction from {}", p.display()),
-            None => String::new(),
-        };
-        let dofs = if args.with_dofs { " over the wrist pose and non-closing DOFs" } else { "" };
-        println!(
-            "{} seeds per hand on {}{friction} ({}{dofs}, ≤ {} evaluations per seed, plus those that settle the seeds, all counted in `evaluations`); wall time {:.2} s",
-            args.starts,
-            args.object.display(),
-            args.method,
-            args.max_evaluations,
-            elapsed
-        );
-        for r in &rows {
-            if let Some(n) = &r.no_closure {
-                println!(
-                    "{}: no seed reached force closure; the most common reason ({} of {} optima): {}",
-                    r.hand,
-                    n.seeds,
-                    r.runs.len(),
-                    n.reason
-                );
-            }
-        }
     }
-    Ok(())
+    out
 }
 
 #[cfg(test)]

@@ -30,12 +30,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         &QualityOptions::default(),
         &mut LocatorState::default(),
     );
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&to_json(&grasp, &e)).unwrap_or_default());
-    } else {
-        print!("{}", to_text(&grasp, &e));
-    }
-    Ok(())
+    let text = if args.json { super::json_text(&to_json(&grasp, &e)) } else { to_text(&grasp, &e) };
+    super::print_out(&text)
 }
 
 /// The JSON form of an evaluation (shared by `eval --json` and the optimiser's report).

@@ -28,10 +28,10 @@ pub struct GridArgs {
     #[arg(long, value_delimiter = ',', required = true)]
     pub vary: Vec<String>,
     /// Grid spacing, in the coordinates' units (m or rad).
-    #[arg(long, default_value_t = 0.015)]
+    #[arg(long, default_value_t = 0.015, allow_negative_numbers = true)]
     pub step: f64,
     /// Half-width of the grid along each varied coordinate, in its units [default: 6 steps].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub range: Option<f64>,
     /// Contact search of the workers (each owns its locator state; cold is order-independent).
     #[arg(long, value_enum, default_value_t = ContactSearch::Cold)]
@@ -204,6 +204,10 @@ pub fn run(args: &GridArgs) -> Result<()> {
     let range = args.range.unwrap_or(6.0 * args.step);
     let offsets = grid_offsets(&args.vary, args.step, range)?;
     let grasp = super::load_grasp(&args.start)?;
+    super::check_outputs(
+        &[("--csv", args.csv.as_deref()), ("--out", args.out.as_deref())],
+        &grasp,
+    )?;
     let start = Instant::now();
     let grid = run_grid(&grasp, &args.vary, &offsets, args.contact_search);
     let elapsed = start.elapsed().as_secs_f64();
@@ -242,9 +246,9 @@ pub fn run(args: &GridArgs) -> Result<()> {
             "best": best,
             "elapsed_s": elapsed,
         });
-        println!("{}", serde_json::to_string_pretty(&json).unwrap_or_default());
+        super::print_out(&super::json_text(&json))?;
     } else {
-        print!("{}", to_text(&grasp, &grid, &args.start, elapsed));
+        super::print_out(&to_text(&grasp, &grid, &args.start, elapsed))?;
     }
     // The table (and CSV) are complete; the grasp file asked for cannot be.
     match (&args.out, &best_config) {

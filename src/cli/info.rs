@@ -46,7 +46,7 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         ModelKind::Hand => {
             let h = Hand::load_with(&args.file, &materials)?;
             if args.json {
-                pretty(&hand_json(&h))
+                super::json_text(&hand_json(&h))
             } else {
                 hand_text(&h)
             }
@@ -54,20 +54,13 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         ModelKind::Object => {
             let o = Object::load_with(&args.file, &materials)?;
             if args.json {
-                pretty(&object_json(&o))
+                super::json_text(&object_json(&o))
             } else {
                 object_text(&o)
             }
         }
     };
-    print!("{out}");
-    Ok(())
-}
-
-fn pretty(v: &Value) -> String {
-    let mut s = serde_json::to_string_pretty(v).unwrap_or_else(|_| v.to_string());
-    s.push('\n');
-    s
+    super::print_out(&out)
 }
 
 fn pose_json(p: &Isometry3<f64>) -> Value {

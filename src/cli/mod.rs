@@ -8,7 +8,9 @@ mod quality;
 mod render;
 mod start;
 
+use crate::Error;
 use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
 
 /// grasp-opt: grasp analysis and local-optimisation grasp synthesis.
 #[derive(Debug, Parser)]
@@ -53,7 +55,7 @@ pub fn main() -> i32 {
         Some(Command::Render(args)) => render::run(&args),
         None => match &cli.start.start {
             Some(path) => start::run(&cli.start, path),
-            None => Err(crate::Error::Usage(
+            None => Err(Error::Usage(
                 "nothing to do: give a subcommand or --start FILE (see --help)".into(),
             )),
         },
@@ -65,6 +67,26 @@ pub fn main() -> i32 {
             2
         }
     }
+}
+
+/// Writes `text` to standard output. A closed pipe (`| head`) ends the output quietly; any other
+/// failure (a full disk) is an error with exit status 2, not a panic.
+pub(crate) fn print_out(text: &str) -> crate::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(Error::Usage(format!("cannot write to standard output: {e}")))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// `v` as pretty-printed JSON text with a final newline.
+pub(crate) fn json_text(v: &serde_json::Value) -> String {
+    let mut s = serde_json::to_string_pretty(v).unwrap_or_else(|_| v.to_string());
+    s.push('\n');
+    s
 }
 
 /// Prints warnings on stderr, one `warning: …` line each (as errors are printed); the command
@@ -102,6 +124,53 @@ fn load_grasp(path: &std::path::Path) -> crate::Result<crate::model::grasp::Gras
     warn(grasp.materials.warnings());
     warn_object(&grasp.object);
     Ok(grasp)
+}
+
+/// Checks, before any work, the files a command will write (`--out`, `--csv`, each with its
+/// flag): each one's directory exists and it is not a directory, it is none of the input files
+/// (the start file, its hand and object files), which it would replace, and no two
+/// name the same file. So a long run does not end on an unwritable path, and a slip of the
+/// keyboard does not overwrite a start file.
+fn check_outputs(
+    outputs: &[(&str, Option<&Path>)],
+    grasp: &crate::model::grasp::GraspFile,
+) -> crate::Result<()> {
+    // A file's identity: its directory resolved (symbolic links, `..`) and its name.
+    let key = |p: &Path| -> Option<PathBuf> {
+        let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        Some(std::fs::canonicalize(dir).ok()?.join(p.file_name()?))
+    };
+    let inputs = [
+        ("start file", grasp.path.as_path()),
+        ("hand file", grasp.hand.path.as_path()),
+        ("object file", grasp.object.path.as_path()),
+    ];
+    let mut seen: Vec<(&str, PathBuf)> = Vec::new();
+    for &(flag, path) in outputs {
+        let Some(path) = path else { continue };
+        let shown = path.display();
+        if path.is_dir() {
+            return Err(Error::Usage(format!("{flag} {shown} is a directory; expected a file")));
+        }
+        let Some(k) = key(path) else {
+            let dir = path.parent().map_or(String::new(), |d| d.display().to_string());
+            return Err(Error::Usage(format!(
+                "{flag} {shown}: the directory `{dir}` does not exist (create it first)"
+            )));
+        };
+        if let Some((what, _)) = inputs.iter().find(|(_, input)| key(input).as_ref() == Some(&k)) {
+            return Err(Error::Usage(format!(
+                "{flag} {shown} is the {what}; writing there would replace it: choose another file"
+            )));
+        }
+        if let Some((other, _)) = seen.iter().find(|(_, seen)| *seen == k) {
+            return Err(Error::Usage(format!(
+                "{other} and {flag} both name {shown}; give them different files"
+            )));
+        }
+        seen.push((flag, k));
+    }
+    Ok(())
 }
 
 /// The parser of an evaluation budget (`--max-evaluations`): a whole number, at least 1.

@@ -55,15 +55,7 @@ pub fn run(args: &QualityArgs) -> Result<()> {
     } else {
         table(&args.contacts, &set, &q)
     };
-    // A closed pipe (`| head`) is not an error worth a panic.
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(crate::Error::Usage(format!("cannot write to standard output: {e}")))
-        }
-        _ => Ok(()),
-    }
+    super::print_out(&text)
 }
 
 fn table(path: &std::path::Path, set: &ContactSet, q: &Quality) -> String {

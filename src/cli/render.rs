@@ -166,8 +166,7 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
 
 /// Runs `grasp-opt render` and prints the files written.
 pub fn run(args: &RenderArgs) -> Result<()> {
-    for p in render(args)? {
-        println!("{}", p.display());
-    }
-    Ok(())
+    let written = render(args)?;
+    let lines: String = written.iter().map(|p| format!("{}\n", p.display())).collect();
+    super::print_out(&lines)
 }

@@ -31,7 +31,7 @@ pub struct StartArgs {
     pub max_evaluations: Option<usize>,
     /// Stopping tolerance: Nelder–Mead's spread of simplex costs; CMA-ES's search width in
     /// initial steps [default: the start file's, else 1e-5].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub tolerance: Option<f64>,
     /// Random seed (CMA-ES) [default: the start file's, else 1].
     #[arg(long)]
@@ -53,6 +53,7 @@ pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
         )));
     }
     let grasp = super::load_grasp(path)?;
+    super::check_outputs(&[("--out", args.out.as_deref())], &grasp)?;
     let section = &grasp.optimise;
     let problem = GraspProblem {
         grasp: &grasp,
@@ -110,11 +111,10 @@ pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
             "locate_s": result.locate_time.as_secs_f64(),
             "quality_s": result.quality_time.as_secs_f64(),
         });
-        println!("{}", serde_json::to_string_pretty(&json).unwrap_or_default());
+        super::print_out(&super::json_text(&json))
     } else {
-        print!("{}", report_text(&grasp, &result, &settings, elapsed));
+        super::print_out(&report_text(&grasp, &result, &settings, elapsed))
     }
-    Ok(())
 }
 
 /// A pose as translation (m) and rotation vector (rad).

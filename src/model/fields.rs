@@ -183,19 +183,22 @@ impl<'a> Tab<'a> {
         self.num_opt(key)?.ok_or_else(|| self.err(key, "missing; expected a number"))
     }
 
-    /// An optional whole number ≥ 0 (an integer, or a float with no fraction below 2⁵³; not
+    /// An optional whole number ≥ `min` (an integer, or a float with no fraction below 2⁵³; not
     /// subject to [`MAX_MAGNITUDE`], as it counts or seeds rather than measures).
-    pub fn whole_opt(&self, key: &str) -> Result<Option<u64>> {
-        let expected = |v: &Value| self.err(key, format!("expected a whole number ≥ 0, found {v}"));
-        match self.t.get(key) {
-            None => Ok(None),
-            Some(Value::Integer(i)) => {
-                u64::try_from(*i).map(Some).map_err(|_| expected(&Value::Integer(*i)))
-            }
+    pub fn whole_opt(&self, key: &str, min: u64) -> Result<Option<u64>> {
+        let expected =
+            |v: &Value| self.err(key, format!("expected a whole number ≥ {min}, found {v}"));
+        let whole = match self.t.get(key) {
+            None => return Ok(None),
+            Some(Value::Integer(i)) => u64::try_from(*i).ok(),
             Some(Value::Float(f)) if *f >= 0.0 && f.fract() == 0.0 && *f < 9007199254740992.0 => {
-                Ok(Some(*f as u64))
+                Some(*f as u64)
             }
-            Some(v) => Err(expected(v)),
+            Some(_) => None,
+        };
+        match whole {
+            Some(w) if w >= min => Ok(Some(w)),
+            _ => Err(expected(&self.t[key])),
         }
     }
 

@@ -255,7 +255,7 @@ impl GraspFile {
             if let Some(v) = c.num_opt("merge_mm")? {
                 merge_distance = positive(&c, "merge_mm", v)? * 1e-3;
             }
-            if let Some(v) = c.whole_opt("cone_edges")? {
+            if let Some(v) = c.whole_opt("cone_edges", 0)? {
                 if !(3..=MAX_CONE_EDGES as u64).contains(&v) {
                     return Err(c.err(
                         "cone_edges",
@@ -365,6 +365,13 @@ fn read_optimise(o: &Tab, hand: &Hand) -> Result<OptimiseSection> {
             }
             s.variables.push(name.to_string());
         }
+        if s.variables.is_empty() {
+            return Err(Error::invalid(
+                o.path,
+                &field,
+                "expected at least one variable (x, y, z, rx, ry, rz or a non-closing DOF)",
+            ));
+        }
     }
     // A local search's first steps: within a hand's neighbourhood and one turn.
     let at_most = |key: &str, v: f64, max: f64, unit: &str| {
@@ -385,16 +392,13 @@ fn read_optimise(o: &Tab, hand: &Hand) -> Result<OptimiseSection> {
         s.step_angle =
             at_most("step_deg", positive(o, "step_deg", v)?, 360.0, "degrees")?.to_radians();
     }
-    if let Some(v) = o.whole_opt("max_evaluations")? {
-        if v == 0 {
-            return Err(o.err("max_evaluations", "expected a positive whole number, found 0"));
-        }
+    if let Some(v) = o.whole_opt("max_evaluations", 1)? {
         s.max_evaluations = usize::try_from(v).unwrap_or(usize::MAX);
     }
     if let Some(v) = o.num_opt("tolerance")? {
         s.tolerance = positive(o, "tolerance", v)?;
     }
-    if let Some(v) = o.whole_opt("seed")? {
+    if let Some(v) = o.whole_opt("seed", 0)? {
         s.seed = v;
     }
     Ok(s)
