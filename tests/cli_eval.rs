@@ -146,6 +146,38 @@ fn an_implausible_mu_in_the_materials_file_warns() {
     }
 }
 
+/// A pair of the materials file that names an unknown material (a misspelling; names are
+/// case-sensitive) changes nothing, and says so; a pair of built-in materials this grasp does
+/// not use (rubber on wood, for the Barrett on the plastic phone) does not warn.
+#[test]
+fn a_misspelt_material_in_the_materials_file_warns() {
+    let dir = tempfile::tempdir_in(root().join("starts")).expect("temp dir");
+    let materials = dir.path().join("typo.toml");
+    let pairs = [("rubber", "wood", 0.4), ("Rubber", "plastic", 0.1), ("rubber", "plastik", 0.2)];
+    let text: String = pairs
+        .iter()
+        .map(|(a, b, mu)| format!("[[pair]]\na = \"{a}\"\nb = \"{b}\"\nmu = {mu}\n"))
+        .collect();
+    std::fs::write(&materials, text).expect("write");
+    let grasp = dir.path().join("grasp.toml");
+    let text = std::fs::read_to_string(root().join("starts/paper-barrett-1.toml")).expect("read");
+    let text = text.replace("\"../", "\"../../");
+    std::fs::write(&grasp, format!("materials = \"typo.toml\"\n{text}")).expect("write");
+    let out = grasp_opt(&["eval", grasp.to_str().expect("path"), "--json"]);
+    let j = json(&out);
+    let mu_as_built_in = j["contacts"].as_array().expect("contacts").iter().all(|c| c["mu"] == 1.0);
+    assert!(mu_as_built_in, "rubber on plastic keeps its built-in μ: {j}");
+    let warnings = common::cli::warnings(&out);
+    assert_eq!(warnings.len(), 2, "{warnings:?}");
+    for (w, (field, name)) in
+        warnings.iter().zip([("pair[1]", "`Rubber`"), ("pair[2]", "`plastik`")])
+    {
+        for needle in ["typo.toml", field, name, "changes nothing", "case-sensitive"] {
+            assert!(w.contains(needle), "{needle:?} missing from {w:?}");
+        }
+    }
+}
+
 #[test]
 fn an_open_mesh_warns_on_eval_not_only_on_info() {
     let dir = tempfile::tempdir_in(root().join("starts")).expect("temp dir");

@@ -146,6 +146,13 @@ fn min_greater_than_max() {
     assert_invalid(&e, &p, "chains[1].joints[1].min_deg", &["min > max"]);
 }
 
+/// Range messages give the values in degrees (a revolute DOF) whatever the file wrote them in.
+#[test]
+fn a_default_outside_its_range_is_shown_in_degrees() {
+    let (p, e) = barrett_error("default_deg = 0", "default_deg = 500");
+    assert_invalid(&e, &p, "dofs[0].default_deg", &["default 500.0000°", "[0.0000°, 180.0000°]"]);
+}
+
 #[test]
 fn nan_and_infinity() {
     let (p, e) = barrett_error("a = 55\ndof = \"f3\"", "a = nan\ndof = \"f3\"");

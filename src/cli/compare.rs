@@ -8,6 +8,7 @@ use crate::evaluate::{evaluate, Evaluation};
 use crate::model::grasp::{
     missing_friction_pair, GraspFile, ObjectiveKind, OptimiseSection, MAX_LOCAL_REACH,
 };
+use crate::model::material::used_materials;
 use crate::model::{Hand, MaterialTable, Object};
 use crate::optimise::objective::GraspProblem;
 use crate::optimise::seed::{grasp_frame, hand_seed_poses, SeedOptions};
@@ -354,6 +355,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
     {
         return Err(Error::Usage(missing));
     }
+    super::warn(&materials.unused_overrides(&used_materials(&hands, &object)));
     let options = SeedOptions { standoff: args.standoff_mm * 1e-3, seed: args.seed };
     let poses: Vec<Vec<Isometry3<f64>>> =
         hands.iter().map(|hand| hand_seed_poses(&object, hand, args.starts, &options)).collect();

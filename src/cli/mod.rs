@@ -118,10 +118,13 @@ fn warn_object(object: &crate::model::Object) {
     warn(&named);
 }
 
-/// Loads a grasp or start file and prints its friction table's and its object's warnings.
+/// Loads a grasp or start file and prints its friction table's warnings (and its override pairs
+/// that name an unknown material) and its object's.
 fn load_grasp(path: &std::path::Path) -> crate::Result<crate::model::grasp::GraspFile> {
     let grasp = crate::model::grasp::GraspFile::load(path)?;
     warn(grasp.materials.warnings());
+    let used = crate::model::material::used_materials([&grasp.hand], &grasp.object);
+    warn(&grasp.materials.unused_overrides(&used));
     warn_object(&grasp.object);
     Ok(grasp)
 }

@@ -585,19 +585,34 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
                 format!("the range of DOF `{name}` is not finite ([{min}, {max}]); check its joints' limits and ratios"),
             ));
         }
+        // Values in messages: degrees for a revolute DOF, millimetres for a prismatic one.
+        let shown = |v: f64| match kind {
+            JointKind::Revolute => format!("{:.4}°", v.to_degrees()),
+            JointKind::Prismatic => format!("{:.4} mm", v * 1e3),
+        };
         if min > max + 1e-12 {
             return Err(d.err(
                 "name",
-                format!("the limits of the joints driven by DOF `{name}` leave no common range ({min} > {max})"),
+                format!(
+                    "the limits of the joints driven by DOF `{name}` leave no common range ({} > {})",
+                    shown(min),
+                    shown(max)
+                ),
             ));
         }
         let max = max.max(min);
         let default = match read_limit(&d, "default", kind, scale)? {
             Some(v) if v < min - 1e-12 || v > max + 1e-12 => {
                 let key = if d.has("default_deg") { "default_deg" } else { "default" };
-                return Err(
-                    d.err(key, format!("default {v} is outside the DOF's range [{min}, {max}]"))
-                );
+                return Err(d.err(
+                    key,
+                    format!(
+                        "default {} is outside the DOF's range [{}, {}]",
+                        shown(v),
+                        shown(min),
+                        shown(max)
+                    ),
+                ));
             }
             Some(v) => v.clamp(min, max),
             None => 0.0_f64.clamp(min, max),

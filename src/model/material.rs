@@ -14,7 +14,7 @@
 //! `frictionless` is special: μ = 0 against every material.
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use super::fields::{self, Tab};
 use crate::{Error, Result};
@@ -63,6 +63,21 @@ pub fn implausible_mu(path: &Path, field: &str, mu: f64) -> Option<String> {
     })
 }
 
+/// The materials of `hands`' links and of `object`, sorted, each once.
+pub fn used_materials<'a>(
+    hands: impl IntoIterator<Item = &'a super::Hand>,
+    object: &super::Object,
+) -> Vec<String> {
+    let mut names: Vec<String> = hands
+        .into_iter()
+        .flat_map(|h| h.links().map(|(_, _, link)| link.material.clone()))
+        .chain([object.material.clone()])
+        .collect();
+    names.sort();
+    names.dedup();
+    names
+}
+
 /// A symmetric table of friction coefficients between named materials.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MaterialTable {
@@ -70,6 +85,8 @@ pub struct MaterialTable {
     pairs: BTreeMap<(String, String), f64>,
     /// Warnings from the override file (μ above [`MAX_PLAUSIBLE_MU`]).
     warnings: Vec<String>,
+    /// The override file's pairs: the file, each pair's field (`pair[0]`) and key.
+    overrides: Vec<(PathBuf, String, (String, String))>,
 }
 
 fn key(a: &str, b: &str) -> (String, String) {
@@ -83,7 +100,8 @@ fn key(a: &str, b: &str) -> (String, String) {
 impl MaterialTable {
     /// The built-in table of REFERENCE.md (plus `frictionless`).
     pub fn builtin() -> MaterialTable {
-        let mut t = MaterialTable { pairs: BTreeMap::new(), warnings: Vec::new() };
+        let mut t =
+            MaterialTable { pairs: BTreeMap::new(), warnings: Vec::new(), overrides: Vec::new() };
         for &(a, b, mu) in BUILTIN_FRICTION {
             t.set(a, b, mu);
         }
@@ -132,6 +150,7 @@ impl MaterialTable {
                 ));
             }
             given.push(key(a, b));
+            table.overrides.push((path.to_path_buf(), p.at.to_string(), key(a, b)));
             table.warnings.extend(implausible_mu(p.path, &p.field("mu"), mu));
             table.set(a, b, mu);
         }
@@ -142,6 +161,28 @@ impl MaterialTable {
     /// [`MAX_PLAUSIBLE_MU`], with the file and the field (none for the built-in table).
     pub fn warnings(&self) -> &[String] {
         &self.warnings
+    }
+
+    /// A warning for each pair of the override file that names a material that is neither
+    /// built in nor one of `used` (the materials of the links and objects at hand, from
+    /// [`used_materials`]): such a pair changes nothing, most often because the name is
+    /// misspelt (names are case-sensitive). A pair of known materials that the grasp at hand
+    /// does not use is fine: one friction file may serve several hands and objects.
+    pub fn unused_overrides(&self, used: &[String]) -> Vec<String> {
+        let builtin = MaterialTable::builtin();
+        let unknown = |m: &String| !builtin.contains(m) && !used.contains(m);
+        self.overrides
+            .iter()
+            .filter_map(|(path, field, (a, b))| {
+                let name = [a, b].into_iter().find(|m| unknown(m))?;
+                let message = format!(
+                    "`{name}` is neither a built-in material nor one of the materials here ({}), \
+                     so the pair ({a}, {b}) changes nothing (names are case-sensitive)",
+                    used.join(", ")
+                );
+                Some(Error::invalid(path, field.as_str(), message).to_string())
+            })
+            .collect()
     }
 
     /// μ between materials `a` and `b` (symmetric); `None` if the pair is not in the table.
