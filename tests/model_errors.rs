@@ -221,6 +221,50 @@ fn empty_and_degenerate_meshes() {
     assert_invalid(&e, &p, "palm.points", &["flat"]);
 }
 
+/// An OBJ line that starts with no OBJ statement is skipped with a warning naming the mesh and
+/// the line; when the skipped line was a misspelt vertex, the error it leads to says so too.
+#[test]
+fn obj_lines_that_are_no_statement_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let tetra = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n";
+    let comments = "# a comment\n\no tetra\ns off\n";
+    write(dir.path(), "ok.obj", &format!("{comments}{tetra}"));
+    let p = write(dir.path(), "ok.toml", "mesh = \"ok.obj\"\nmaterial = \"wood\"\nmass = 1\n");
+    assert_eq!(Object::load(&p).unwrap().warnings, Vec::<String>::new(), "known statements");
+    write(dir.path(), "extra.obj", &format!("{tetra}hello world\nvv 1 1 1\n"));
+    let p = write(dir.path(), "e.toml", "mesh = \"extra.obj\"\nmaterial = \"wood\"\nmass = 1\n");
+    let o = Object::load(&p).unwrap();
+    assert_eq!(o.warnings.len(), 1, "{:?}", o.warnings);
+    for w in ["extra.obj", "line 9", "`hello world`", "skipped", "1 more"] {
+        assert!(o.warnings[0].contains(w), "{w:?} missing from {:?}", o.warnings);
+    }
+    write(dir.path(), "typo.obj", &tetra.replacen("v 0 0 1", "vv 0 0 1", 1));
+    let p = write(dir.path(), "t.toml", "mesh = \"typo.obj\"\nmaterial = \"wood\"\nmass = 1\n");
+    let expected = ["typo.obj", "line 6", "from 1 to 3", "note: line 4: `vv 0 0 1`"];
+    assert_invalid(&Object::load(&p).unwrap_err(), &p, "mesh", &expected);
+}
+
+/// A malformed `vertex` line of an ASCII STL is named by its number.
+#[test]
+fn ascii_stl_vertex_lines_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let facet = |v: &str| {
+        format!(
+            "facet normal 0 0 1\nouter loop\nvertex 0 0 0\n{v}\nvertex 0 1 0\nendloop\nendfacet\n"
+        )
+    };
+    for (bad, line) in [("vertex 1 0", "vertex 1 0"), ("vertex nan 0 0", "vertex nan 0 0")] {
+        write(
+            dir.path(),
+            "bad.stl",
+            &format!("solid s\n{}{}endsolid s\n", facet("vertex 1 0 0"), facet(bad)),
+        );
+        let p = write(dir.path(), "s.toml", "mesh = \"bad.stl\"\nmaterial = \"wood\"\nmass = 1\n");
+        let expected = ["bad.stl", "line 12", "three finite numbers", line];
+        assert_invalid(&Object::load(&p).unwrap_err(), &p, "mesh", &expected);
+    }
+}
+
 #[test]
 fn other_field_errors() {
     let (p, e) = barrett_error("length_unit = \"mm\"", "length_unit = \"furlong\"");

@@ -255,3 +255,47 @@ proptest! {
         prop_assert!((a.max_radius - b.max_radius).abs() <= 1e-9 * (1.0 + d.norm()));
     }
 }
+
+/// The four faces of the tetrahedron (0,0,0), (1,0,0), (0,1,0), (0,0,1), outward.
+const TETRA: [[[f32; 3]; 3]; 4] = [
+    [[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]],
+    [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+    [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]],
+];
+
+/// A binary STL whose 80-byte header starts with `solid` (as some exporters write) is read as
+/// binary, and gives the same mesh as the ASCII file of the same facets.
+#[test]
+fn binary_stl_with_a_solid_header_reads_like_its_ascii_twin() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut binary = b"solid tetra, binary".to_vec();
+    binary.resize(80, 0);
+    binary.extend((TETRA.len() as u32).to_le_bytes());
+    let mut ascii = String::from("solid tetra\n");
+    for face in TETRA {
+        binary.extend([0u8; 12]); // the normal
+        ascii += "facet normal 0 0 0\nouter loop\n";
+        for corner in face {
+            binary.extend(corner.iter().flat_map(|c| c.to_le_bytes()));
+            ascii += &format!("vertex {} {} {}\n", corner[0], corner[1], corner[2]);
+        }
+        binary.extend([0u8; 2]); // the attribute count
+        ascii += "endloop\nendfacet\n";
+    }
+    ascii += "endsolid tetra\n";
+    let (b, a) = (dir.path().join("b.stl"), dir.path().join("a.stl"));
+    std::fs::write(&b, &binary).unwrap();
+    std::fs::write(&a, ascii).unwrap();
+    let (mb, ma) = (read_mesh(&b).unwrap(), read_mesh(&a).unwrap());
+    assert_eq!(mb.triangles.len(), 4);
+    assert_eq!(mb.vertices.len(), 4, "corners welded");
+    let analysed = analyse_mesh(&mb.vertices, mb.triangles.clone()).unwrap();
+    assert!(near(analysed.volume, 1.0 / 6.0, 1e-12), "{}", analysed.volume);
+    assert!(analysed.closed);
+    let sorted = |mut v: Vec<Point3<f64>>| {
+        v.sort_by(|p, q| p.coords.as_slice().partial_cmp(q.coords.as_slice()).unwrap());
+        v
+    };
+    assert_eq!(sorted(mb.vertices), sorted(ma.vertices));
+}

@@ -1,6 +1,8 @@
-//! Reading triangle meshes: Wavefront OBJ (via `tobj`), STL ASCII and binary (via `stl_io`) and
-//! OFF (our own parser). All give vertices and triangle indices in the file's own units;
-//! polygons are fan-triangulated and exactly coincident vertices are welded.
+//! Reading triangle meshes: Wavefront OBJ (via `tobj`, after our own scan that names bad lines
+//! and warns of lines it would skip), STL ASCII (via `stl_io`, after a scan of its `vertex`
+//! lines) and binary (our own reader), and OFF (our own parser). All give vertices and triangle
+//! indices in the file's own units; polygons are fan-triangulated and exactly coincident
+//! vertices are welded.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -17,6 +19,8 @@ pub struct RawMesh {
     pub vertices: Vec<Point3<f64>>,
     /// Triangles as indices into `vertices`.
     pub triangles: Vec<[u32; 3]>,
+    /// Things the reader skipped that the user should know (an OBJ line it does not know).
+    pub warnings: Vec<String>,
 }
 
 impl RawMesh {
@@ -83,15 +87,17 @@ pub fn read_obj(path: &Path) -> Result<RawMesh> {
     let text = crate::error::read_text(path)?;
     // tobj numbers the vertices the faces use, not the file's, and its errors name no line:
     // the lines it would misread are found here first.
+    let skipped = obj_unknown_lines(&text);
     if let Some((line, problem)) = obj_problem(&text) {
-        return Err(Error::syntax(path, format!("line {line}: {problem}")));
+        let note = skipped.first().map_or(String::new(), |w| format!(" (note: {w})"));
+        return Err(Error::syntax(path, format!("line {line}: {problem}{note}")));
     }
     let opts = tobj::LoadOptions { triangulate: true, ..Default::default() };
     let mut reader = std::io::BufReader::new(text.as_bytes());
     let loaded = tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed));
     let (models, _) =
         loaded.map_err(|e| Error::syntax(path, format!("not a valid OBJ file: {e}")))?;
-    let mut mesh = RawMesh::default();
+    let mut mesh = RawMesh { warnings: skipped, ..RawMesh::default() };
     for m in models {
         let base = mesh.vertices.len() as u64;
         let pos = &m.mesh.positions;
@@ -154,29 +160,136 @@ fn obj_problem(text: &str) -> Option<(usize, String)> {
     None
 }
 
-/// Reads an STL file, ASCII or binary.
+/// The statements of the OBJ format (vertex data, elements, grouping, display and free-form
+/// geometry): a line that starts with anything else is skipped by the reader.
+const OBJ_STATEMENTS: [&str; 37] = [
+    "v",
+    "vt",
+    "vn",
+    "vp",
+    "f",
+    "l",
+    "p",
+    "o",
+    "g",
+    "s",
+    "mg",
+    "usemtl",
+    "mtllib",
+    "cstype",
+    "deg",
+    "bmat",
+    "step",
+    "curv",
+    "curv2",
+    "surf",
+    "parm",
+    "trim",
+    "hole",
+    "scrv",
+    "sp",
+    "end",
+    "con",
+    "bevel",
+    "c_interp",
+    "d_interp",
+    "lod",
+    "usemap",
+    "maplib",
+    "shadow_obj",
+    "trace_obj",
+    "ctech",
+    "stech",
+];
+
+/// A warning for the lines of an OBJ text that start with no OBJ statement (a typo such as `vv`
+/// loses a vertex without one): how many, and the first, with its number (from 1).
+fn obj_unknown_lines(text: &str) -> Vec<String> {
+    let unknown: Vec<(usize, &str)> = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| {
+            let word = l.split_whitespace().next().unwrap_or("#");
+            !word.starts_with('#') && !OBJ_STATEMENTS.contains(&word)
+        })
+        .collect();
+    let Some(&(first, line)) = unknown.first() else { return Vec::new() };
+    let more = match unknown.len() {
+        1 => String::new(),
+        n => format!(" (and {} more such lines)", n - 1),
+    };
+    vec![format!(
+        "line {}: `{}` is not an OBJ statement; the line was skipped{more}",
+        first + 1,
+        line.trim()
+    )]
+}
+
+/// Reads an STL file, ASCII or binary. A file is binary when it is not plain ASCII text that
+/// starts with `solid`: some binary headers start with `solid` too, so those are told by their
+/// bytes. Binary files are read here (an 80-byte header, a triangle count, 50 bytes per
+/// triangle); ASCII ones by `stl_io`, after a scan that names the first malformed `vertex` line.
 pub fn read_stl(path: &Path) -> Result<RawMesh> {
     let bytes = crate::error::read_bytes(path)?;
-    // A binary STL: an 80-byte header, a triangle count, 50 bytes per triangle. (An ASCII one
-    // starts with `solid`, and so do some binary headers: those are left to the parser.)
-    if !bytes.starts_with(b"solid") {
-        if bytes.len() < 84 {
-            return Err(Error::syntax(
-                path,
-                format!(
-                    "not a valid STL file: {} bytes, without a `solid` line and shorter than a binary STL's 84-byte header",
-                    bytes.len()
-                ),
-            ));
+    let ascii = bytes.starts_with(b"solid")
+        && bytes.iter().all(|&b| b.is_ascii() && (b >= b' ' || b.is_ascii_whitespace()));
+    if ascii {
+        return read_ascii_stl(path, &bytes);
+    }
+    if bytes.len() < 84 {
+        return Err(Error::syntax(
+            path,
+            format!(
+                "not a valid STL file: {} bytes, neither ASCII text starting with `solid` nor as long as a binary STL's 84-byte header",
+                bytes.len()
+            ),
+        ));
+    }
+    let count = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
+    let needed = 84 + 50 * count;
+    if (bytes.len() as u64) < needed {
+        return Err(Error::syntax(
+            path,
+            format!(
+                "not a valid STL file: as a binary STL its header declares {count} triangles ({needed} bytes), but the file has {} bytes",
+                bytes.len()
+            ),
+        ));
+    }
+    let mut mesh = RawMesh::default();
+    for facet in bytes[84..needed as usize].chunks_exact(50) {
+        // Skip the normal (12 bytes); three corners of three little-endian f32s each.
+        let float = |k: usize| {
+            let at = 12 + 4 * k;
+            f32::from_le_bytes([facet[at], facet[at + 1], facet[at + 2], facet[at + 3]]) as f64
+        };
+        let first = mesh.vertices.len() as u32;
+        for corner in 0..3 {
+            let k = 3 * corner;
+            mesh.vertices.push(Point3::new(float(k), float(k + 1), float(k + 2)));
         }
-        let count = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
-        let needed = 84 + 50 * count;
-        if (bytes.len() as u64) < needed {
+        mesh.triangles.push([first, first + 1, first + 2]);
+    }
+    Ok(mesh)
+}
+
+/// Reads an ASCII STL text: its first malformed `vertex` line (not three finite numbers) is an
+/// error naming the line; the rest of the format is checked by `stl_io`.
+fn read_ascii_stl(path: &Path, bytes: &[u8]) -> Result<RawMesh> {
+    let text = String::from_utf8_lossy(bytes);
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        if words.next() != Some("vertex") {
+            continue;
+        }
+        let coords: Option<Vec<f64>> = words.map(|w| w.parse().ok()).collect();
+        if !coords.is_some_and(|c| c.len() == 3 && c.iter().all(|x| x.is_finite())) {
             return Err(Error::syntax(
                 path,
                 format!(
-                    "not a valid STL file: as a binary STL its header declares {count} triangles ({needed} bytes), but the file has {} bytes",
-                    bytes.len()
+                    "line {}: expected `vertex x y z` with three finite numbers, found `{}`",
+                    i + 1,
+                    line.trim()
                 ),
             ));
         }
@@ -194,7 +307,7 @@ pub fn read_stl(path: &Path) -> Result<RawMesh> {
         }
         triangles.push([f.vertices[0] as u32, f.vertices[1] as u32, f.vertices[2] as u32]);
     }
-    Ok(RawMesh { vertices, triangles })
+    Ok(RawMesh { vertices, triangles, warnings: Vec::new() })
 }
 
 /// Reads an OFF file: `OFF`, then `nv nf ne`, `nv` vertex lines `x y z`, `nf` face lines
@@ -340,6 +453,7 @@ mod tests {
                 Point3::new(-0.0, 0.0, 0.0),
             ],
             triangles: vec![[0, 1, 2]],
+            warnings: Vec::new(),
         };
         m.weld();
         assert_eq!(m.vertices.len(), 2);

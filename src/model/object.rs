@@ -96,8 +96,17 @@ impl Object {
         let raw = mesh_io::read_mesh(&mesh_path).map_err(|e| e.referred_from(path, "mesh"))?;
         let vertices: Vec<Point3<f64>> =
             raw.vertices.iter().map(|p| Point3::from(p.coords * scale)).collect();
-        let a = analyse_mesh(&vertices, raw.triangles)
-            .map_err(|m| Error::invalid(path, "mesh", format!("{}: {m}", mesh_path.display())))?;
+        // What the reader skipped, named with the mesh file: a warning, and a hint in an error
+        // about the mesh's shape (a skipped vertex line can leave it flat or open).
+        let skipped: Vec<String> =
+            raw.warnings.iter().map(|w| format!("{}: {w}", mesh_path.display())).collect();
+        let hint = |m: String| match skipped.first() {
+            Some(w) => format!("{m} (note: {w})"),
+            None => m,
+        };
+        let a = analyse_mesh(&vertices, raw.triangles).map_err(|m| {
+            Error::invalid(path, "mesh", hint(format!("{}: {m}", mesh_path.display())))
+        })?;
         if a.max_radius < MIN_OBJECT_RADIUS {
             return Err(Error::invalid(
                 path,
@@ -110,15 +119,17 @@ impl Object {
                 ),
             ));
         }
-        let mass =
-            match (mass, density) {
-                (Some(m), _) => m,
-                (None, Some(d)) if a.volume > 0.0 => d * a.volume,
-                _ => return Err(tab.err(
-                    "density",
-                    "cannot derive the mass from a density: the mesh has no volume; give `mass`",
-                )),
-            };
+        let mass = match (mass, density) {
+            (Some(m), _) => m,
+            (None, Some(d)) if a.volume > 0.0 => d * a.volume,
+            _ => return Err(tab.err(
+                "density",
+                hint(
+                    "cannot derive the mass from a density: the mesh has no volume; give `mass`"
+                        .into(),
+                ),
+            )),
+        };
         // A closed mesh gets pseudo-normals, so the contact locator can tell a link inside it.
         let flags = if a.closed { TriMeshFlags::ORIENTED } else { TriMeshFlags::empty() };
         let mesh = TriMesh::with_flags(vertices, a.triangles.clone(), flags)
@@ -139,7 +150,7 @@ impl Object {
             max_radius: a.max_radius,
             closed: a.closed,
             hull,
-            warnings: a.warnings,
+            warnings: skipped.into_iter().chain(a.warnings).collect(),
         })
     }
 
