@@ -115,6 +115,14 @@ fn bad_grasp_files_are_clear_errors() {
         );
     }
     assert_error(
+        &eval_text(&format!("{HEAD}[contact]\nthreshold_mm = 1e8\n")),
+        &["contact.threshold_mm", "at most 10 mm", "count as touching"],
+    );
+    assert_error(
+        &eval_text(&format!("{HEAD}[contact]\nmerge_mm = 1e8\n")),
+        &["contact.merge_mm", "at most 100 mm", "merge into one"],
+    );
+    assert_error(
         &eval_text(&format!("{HEAD}[contact]\nthreshold_mm = -1\n")),
         &["contact.threshold_mm", "positive"],
     );

@@ -146,6 +146,36 @@ fn min_greater_than_max() {
     assert_invalid(&e, &p, "chains[1].joints[1].min_deg", &["min > max"]);
 }
 
+/// A prismatic joint's limit given in degrees is named as such, not as an unknown key.
+#[test]
+fn a_prismatic_joint_limit_in_degrees_says_it_takes_a_length() {
+    let text = std::fs::read_to_string(root().join("hands/gripper.toml")).unwrap();
+    let from = "min = -45";
+    assert_eq!(text.matches(from).count(), 1, "fixture `{from}` must occur once");
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "g.toml", &text.replacen(from, "min_deg = -45", 1));
+    let e = Hand::load(&p).unwrap_err();
+    assert_invalid(
+        &e,
+        &p,
+        "chains[0].joints[0].min_deg",
+        &["prismatic", "takes a length", "`min`"],
+    );
+}
+
+/// A chain must have a link: without one it can never touch the object.
+#[test]
+fn a_chain_without_links_is_an_error() {
+    let text = std::fs::read_to_string(root().join("hands/gripper.toml")).unwrap();
+    let link = "[[chains.links]]\nname = \"left pad\"";
+    let start = text.find(link).expect("the left pad");
+    let end = start + text[start..].find("\n\n").expect("the entry's end");
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "g.toml", &format!("{}{}", &text[..start], &text[end..]));
+    let e = Hand::load(&p).unwrap_err();
+    assert_invalid(&e, &p, "chains[0].links", &["at least one", "never touches"]);
+}
+
 /// Range messages give the values in degrees (a revolute DOF) whatever the file wrote them in.
 #[test]
 fn a_default_outside_its_range_is_shown_in_degrees() {

@@ -102,6 +102,12 @@ impl Default for OptimiseSection {
     }
 }
 
+/// The largest contact threshold a grasp file may set (mm).
+pub const MAX_THRESHOLD_MM: f64 = 10.0;
+
+/// The largest contact merge distance a grasp file may set (mm).
+pub const MAX_MERGE_MM: f64 = 100.0;
+
 /// A loaded grasp or start file, with its hand and object.
 #[derive(Debug)]
 pub struct GraspFile {
@@ -249,11 +255,26 @@ impl GraspFile {
         if let Some(t) = tab.table_opt("contact")? {
             let c = Tab { t, at: "contact", path };
             c.check_keys(&["threshold_mm", "cone_edges", "merge_mm"])?;
+            let at_most = |key: &str, v: f64, max: f64, what: &str| {
+                if v > max {
+                    Err(c.err(key, format!("expected at most {max} mm ({what}), found {v}")))
+                } else {
+                    Ok(v * 1e-3)
+                }
+            };
             if let Some(v) = c.num_opt("threshold_mm")? {
-                threshold = positive(&c, "threshold_mm", v)? * 1e-3;
+                let what = "a link that far from the object would count as touching it";
+                threshold = at_most(
+                    "threshold_mm",
+                    positive(&c, "threshold_mm", v)?,
+                    MAX_THRESHOLD_MM,
+                    what,
+                )?;
             }
             if let Some(v) = c.num_opt("merge_mm")? {
-                merge_distance = positive(&c, "merge_mm", v)? * 1e-3;
+                let what = "contacts that far apart would merge into one";
+                merge_distance =
+                    at_most("merge_mm", positive(&c, "merge_mm", v)?, MAX_MERGE_MM, what)?;
             }
             if let Some(v) = c.whole_opt("cone_edges", 0)? {
                 if !(3..=MAX_CONE_EDGES as u64).contains(&v) {

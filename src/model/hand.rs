@@ -366,7 +366,10 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
                 JointKind::Revolute => {
                     allowed.extend(["offset", "offset_deg", "min", "min_deg", "max", "max_deg"])
                 }
-                JointKind::Prismatic => allowed.extend(["offset", "min", "max"]),
+                // The `_deg` forms are read only to say that a prismatic joint takes lengths.
+                JointKind::Prismatic => {
+                    allowed.extend(["offset", "offset_deg", "min", "min_deg", "max", "max_deg"])
+                }
             }
             j.check_keys(&allowed)?;
             let jname = j.name_opt("name")?.map_or(format!("{cname}.joint{ji}"), str::to_string);
@@ -489,6 +492,13 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
                 ));
             }
             links.push(link);
+        }
+        if links.is_empty() {
+            return Err(c.err(
+                "links",
+                "missing; expected at least one [[chains.links]] entry (a chain without links \
+                 never touches the object)",
+            ));
         }
         let closing = match c.table_opt("closing")? {
             None => None,
