@@ -104,6 +104,12 @@ fn bad_grasp_files_are_clear_errors() {
         &eval_text(&format!("{HEAD}[optimise]\nvariables = [\"x\", \"f1\"]\n")),
         &["optimise.variables[1]"],
     );
+    for key in ["step_mm", "step_deg"] {
+        assert_error(
+            &eval_text(&format!("{HEAD}[optimise]\n{key} = 1e-300\n")),
+            &[&format!("optimise.{key}"), "expected at least 1e-6", "1e-300"],
+        );
+    }
     assert_error(
         &eval_text(&format!("{HEAD}[optimise]\nvariables = []\n")),
         &["optimise.variables", "at least one variable"],

@@ -102,6 +102,10 @@ impl Default for OptimiseSection {
     }
 }
 
+/// The smallest first step of the optimiser a start file may set (in mm for `step_mm`, in
+/// degrees for `step_deg`).
+pub const MIN_STEP: f64 = 1e-6;
+
 /// The largest contact threshold a grasp file may set (mm).
 pub const MAX_THRESHOLD_MM: f64 = 10.0;
 
@@ -394,12 +398,22 @@ fn read_optimise(o: &Tab, hand: &Hand) -> Result<OptimiseSection> {
             ));
         }
     }
-    // A local search's first steps: within a hand's neighbourhood and one turn.
+    // A local search's first steps: within a hand's neighbourhood and one turn, and at least a
+    // nanometre or a microdegree (below that the first simplex's costs are all alike).
     let at_most = |key: &str, v: f64, max: f64, unit: &str| {
         if v > max {
             Err(o.err(
                 key,
                 format!("expected at most {max} {unit} (a local search's first step), found {v}"),
+            ))
+        } else if v < MIN_STEP {
+            Err(o.err(
+                key,
+                format!(
+                    "expected at least {MIN_STEP:e} {unit} (a smaller first step moves nothing \
+                     the locator can tell), found {}",
+                    crate::error::shown(v)
+                ),
             ))
         } else {
             Ok(v)

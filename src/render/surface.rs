@@ -86,23 +86,23 @@ impl GridTable {
             if f.len() != cols.len() {
                 return Err(at(&format!("expected {} fields, found {}", cols.len(), f.len())));
             }
-            let num = |s: &str| -> Result<f64> {
+            let num = |column: &str, s: &str| -> Result<f64> {
                 s.parse::<f64>()
                     .ok()
                     .filter(|v| v.is_finite())
-                    .ok_or_else(|| at(&format!("`{s}` is not a number")))
+                    .ok_or_else(|| at(&format!("{column}: `{s}` is not a number")))
             };
-            let flag = |s: &str| -> Result<bool> {
+            let flag = |column: &str, s: &str| -> Result<bool> {
                 match s {
                     "true" | "1" => Ok(true),
                     "false" | "0" => Ok(false),
-                    _ => Err(at(&format!("`{s}` is not true or false"))),
+                    _ => Err(at(&format!("{column}: `{s}` is not true or false"))),
                 }
             };
             let (max_length, max_angle) = MAX_GRID_RANGE;
             let mut offset = Vec::with_capacity(nc);
             for (name, s) in coordinates.iter().zip(&f[..nc]) {
-                let v = num(s)?;
+                let v = num(name, s)?;
                 let (limit, unit) =
                     if is_rotation(name) { (max_angle, "rad") } else { (max_length, "m") };
                 if v.abs() > limit * (1.0 + 1e-9) {
@@ -112,23 +112,25 @@ impl GridTable {
                 }
                 offset.push(v);
             }
-            let quality = |s: &str| -> Result<f64> {
-                let v = num(s)?;
-                if v.abs() > MAX_QUALITY {
-                    return Err(at(&format!("`{s}` is beyond ±{MAX_QUALITY:e} for ε or v")));
+            let quality = |column: &str, s: &str| -> Result<f64> {
+                let v = num(column, s)?;
+                if !(0.0..=MAX_QUALITY).contains(&v) {
+                    return Err(at(&format!(
+                        "{column}: expected 0 to {MAX_QUALITY:e}, found `{s}`"
+                    )));
                 }
                 Ok(v)
             };
             let contacts = f[nc + 4];
             if contacts.parse::<usize>().is_err() {
-                return Err(at(&format!("`{contacts}` is not a contact count")));
+                return Err(at(&format!("contacts: `{contacts}` is not a contact count")));
             }
             rows.push(GridRow {
                 offset,
-                feasible: flag(f[nc])?,
-                force_closure: flag(f[nc + 1])?,
-                epsilon: quality(f[nc + 2])?,
-                volume: quality(f[nc + 3])?,
+                feasible: flag("feasible", f[nc])?,
+                force_closure: flag("force_closure", f[nc + 1])?,
+                epsilon: quality("epsilon", f[nc + 2])?,
+                volume: quality("volume", f[nc + 3])?,
             });
         }
         if rows.is_empty() {
@@ -495,8 +497,11 @@ mod tests {
         for (row, words) in [
             ("1.7e308,0,true,true,0.5,1,2", "x = 1.7e308 is beyond"),
             ("0,7,true,true,0.5,1,2", "rz = 7 is beyond"),
-            ("0,0,true,true,1e308,1,2", "`1e308` is beyond"),
-            ("0,0,true,true,0.5,-2e12,2", "`-2e12` is beyond"),
+            ("0,0,true,true,1e308,1,2", "epsilon: expected 0 to 1e12, found `1e308`"),
+            ("0,0,true,true,0.5,-2e12,2", "volume: expected 0 to 1e12, found `-2e12`"),
+            ("0,0,true,true,-0.1,1,2", "epsilon: expected 0 to 1e12, found `-0.1`"),
+            ("0,0,true,true,NaN,1,2", "epsilon: `NaN` is not a number"),
+            ("0,0,yes,true,0.5,1,2", "feasible: `yes` is not true or false"),
         ] {
             let e = GridTable::parse(&format!("{head}{row}\n"), p).unwrap_err().to_string();
             assert!(e.contains("line 2") && e.contains(words), "{row}: {e}");
