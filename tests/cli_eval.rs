@@ -139,18 +139,27 @@ fn bad_grasp_files_are_clear_errors() {
     assert_error(&eval_text(&format!("{HEAD}[wrist\n")), &["bad.toml"]);
 }
 
+/// `eval --json` of grasp 1 with a materials file `name` of `pairs` (a, b, μ).
+fn eval_grasp1_with_materials(name: &str, pairs: &[(&str, &str, f64)]) -> Output {
+    let dir = tempfile::tempdir_in(root().join("starts")).expect("temp dir");
+    let text: String = pairs
+        .iter()
+        .map(|(a, b, mu)| format!("[[pair]]\na = \"{a}\"\nb = \"{b}\"\nmu = {mu}\n"))
+        .collect();
+    std::fs::write(dir.path().join(name), text).expect("write");
+    let grasp = dir.path().join("grasp.toml");
+    let text = std::fs::read_to_string(root().join("starts/paper-barrett-1.toml")).expect("read");
+    let text = text.replace("\"../", "\"../../");
+    std::fs::write(&grasp, format!("materials = \"{name}\"\n{text}")).expect("write");
+    grasp_opt(&["eval", grasp.to_str().expect("path"), "--json"])
+}
+
 /// A friction-table override with μ far outside the physical range (> 10) is used as given, with
 /// a warning on stderr naming the materials file and the pair's field.
 #[test]
 fn an_implausible_mu_in_the_materials_file_warns() {
-    let dir = tempfile::tempdir_in(root().join("starts")).expect("temp dir");
-    let materials = dir.path().join("sticky.toml");
-    std::fs::write(&materials, "[[pair]]\na = \"rubber\"\nb = \"wood\"\nmu = 1.5\n[[pair]]\na = \"rubber\"\nb = \"plastic\"\nmu = 50\n").expect("write");
-    let grasp = dir.path().join("grasp.toml");
-    let text = std::fs::read_to_string(root().join("starts/paper-barrett-1.toml")).expect("read");
-    let text = text.replace("\"../", "\"../../");
-    std::fs::write(&grasp, format!("materials = \"sticky.toml\"\n{text}")).expect("write");
-    let out = grasp_opt(&["eval", grasp.to_str().expect("path"), "--json"]);
+    let pairs = [("rubber", "wood", 1.5), ("rubber", "plastic", 50.0)];
+    let out = eval_grasp1_with_materials("sticky.toml", &pairs);
     let j = json(&out);
     assert!(j["contacts"].as_array().expect("contacts").iter().all(|c| c["mu"] == 50.0), "{j}");
     let warnings = common::cli::warnings(&out);
@@ -165,19 +174,8 @@ fn an_implausible_mu_in_the_materials_file_warns() {
 /// not use (rubber on wood, for the Barrett on the plastic phone) does not warn.
 #[test]
 fn a_misspelt_material_in_the_materials_file_warns() {
-    let dir = tempfile::tempdir_in(root().join("starts")).expect("temp dir");
-    let materials = dir.path().join("typo.toml");
     let pairs = [("rubber", "wood", 0.4), ("Rubber", "plastic", 0.1), ("rubber", "plastik", 0.2)];
-    let text: String = pairs
-        .iter()
-        .map(|(a, b, mu)| format!("[[pair]]\na = \"{a}\"\nb = \"{b}\"\nmu = {mu}\n"))
-        .collect();
-    std::fs::write(&materials, text).expect("write");
-    let grasp = dir.path().join("grasp.toml");
-    let text = std::fs::read_to_string(root().join("starts/paper-barrett-1.toml")).expect("read");
-    let text = text.replace("\"../", "\"../../");
-    std::fs::write(&grasp, format!("materials = \"typo.toml\"\n{text}")).expect("write");
-    let out = grasp_opt(&["eval", grasp.to_str().expect("path"), "--json"]);
+    let out = eval_grasp1_with_materials("typo.toml", &pairs);
     let j = json(&out);
     let mu_as_built_in = j["contacts"].as_array().expect("contacts").iter().all(|c| c["mu"] == 1.0);
     assert!(mu_as_built_in, "rubber on plastic keeps its built-in μ: {j}");
