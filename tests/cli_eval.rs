@@ -54,17 +54,47 @@ fn start_json_has_the_report_fields() {
 }
 
 /// `--out` writes the optimum so that `eval` of the file reproduces it: the same ε to 1e-12
-/// (its numbers are written in full; with 6 decimals the DLR on the sphere was off by 5e-9).
+/// (its numbers are written in full; with 6 decimals the DLR on the sphere was off by 5e-9),
+/// also for a start file with its own friction table and contact settings, which the written
+/// file carries (without them the same pose measures differently).
 #[test]
 fn the_written_optimum_evaluates_to_the_same_epsilon() {
-    let dir = tempfile::tempdir().expect("dir");
-    let out = dir.path().join("optimum.toml");
-    let args = ["--start", "starts/dlr-sphere.toml", "--max-evaluations", "50", "--json", "--out"];
-    let run = json(&grasp_opt(&[&args[..], &[out.to_str().expect("utf-8")]].concat()));
-    let again = json(&grasp_opt(&["eval", out.to_str().expect("utf-8"), "--json"]));
-    let (a, b) = (run["optimum"]["epsilon"].as_f64(), again["epsilon"].as_f64());
-    let (a, b) = (a.expect("run ε"), b.expect("eval ε"));
-    assert!(a > 0.0 && (a - b).abs() <= 1e-12, "run {a}, eval of the written file {b}");
+    let dir = tempfile::tempdir_in(root().join("starts")).expect("dir");
+    let shipped = std::fs::read_to_string(root().join("starts/dlr-sphere.toml")).expect("read");
+    std::fs::write(
+        dir.path().join("mu.toml"),
+        "[[pair]]\na = \"rubber\"\nb = \"plastic\"\nmu = 0.8\n",
+    )
+    .expect("write");
+    let own = format!(
+        "materials = \"mu.toml\"\n{}\n[contact]\ncone_edges = 6\nthreshold_mm = 0.2\n",
+        shipped.replace("\"../", "\"../../")
+    );
+    let start = dir.path().join("own.toml");
+    std::fs::write(&start, own).expect("write");
+    for (k, start) in ["starts/dlr-sphere.toml", start.to_str().expect("utf-8")].iter().enumerate()
+    {
+        let out = dir.path().join(format!("optimum{k}.toml"));
+        let args = ["--start", start, "--max-evaluations", "50", "--json", "--out"];
+        let run = json(&grasp_opt(&[&args[..], &[out.to_str().expect("utf-8")]].concat()));
+        let again = json(&grasp_opt(&["eval", out.to_str().expect("utf-8"), "--json"]));
+        let (a, b) = (run["optimum"]["epsilon"].as_f64(), again["epsilon"].as_f64());
+        let (a, b) = (a.expect("run ε"), b.expect("eval ε"));
+        assert!(a > 0.0 && (a - b).abs() <= 1e-12, "{start}: run {a}, eval of the file {b}");
+        if k == 1 {
+            let written = std::fs::read_to_string(&out).expect("written");
+            assert!(written.contains("mu.toml\"") && written.contains("cone_edges = 6"));
+            let bare: String = written
+                .lines()
+                .filter(|l| !l.starts_with("materials") && !l.starts_with("cone_edges"))
+                .map(|l| format!("{l}\n"))
+                .collect();
+            let plain = dir.path().join("plain.toml");
+            std::fs::write(&plain, bare).expect("write");
+            let other = json(&grasp_opt(&["eval", plain.to_str().expect("utf-8"), "--json"]));
+            assert_ne!(other["epsilon"].as_f64(), Some(b), "the settings change the measure");
+        }
+    }
 }
 
 /// Writes a grasp file next to the shipped hands and objects and evaluates it.
@@ -169,22 +199,27 @@ fn an_implausible_mu_in_the_materials_file_warns() {
     }
 }
 
-/// A pair of the materials file that names an unknown material (a misspelling; names are
-/// case-sensitive) changes nothing, and says so; a pair of built-in materials this grasp does
-/// not use (rubber on wood, for the Barrett on the plastic phone) does not warn.
+/// A pair of the materials file that names an unknown material close to a known one (a
+/// misspelling; names are case-sensitive) changes nothing, and says so; a pair of built-in
+/// materials this grasp does not use (rubber on wood, for the Barrett on the plastic phone) and
+/// a new material (ice) do not warn.
 #[test]
 fn a_misspelt_material_in_the_materials_file_warns() {
-    let pairs = [("rubber", "wood", 0.4), ("Rubber", "plastic", 0.1), ("rubber", "plastik", 0.2)];
+    let pairs = [
+        ("rubber", "wood", 0.4),
+        ("Rubber", "plastic", 0.1),
+        ("rubber", "plastik", 0.2),
+        ("rubber", "ice", 0.05),
+    ];
     let out = eval_grasp1_with_materials("typo.toml", &pairs);
     let j = json(&out);
     let mu_as_built_in = j["contacts"].as_array().expect("contacts").iter().all(|c| c["mu"] == 1.0);
     assert!(mu_as_built_in, "rubber on plastic keeps its built-in μ: {j}");
     let warnings = common::cli::warnings(&out);
     assert_eq!(warnings.len(), 2, "{warnings:?}");
-    for (w, (field, name)) in
-        warnings.iter().zip([("pair[1]", "`Rubber`"), ("pair[2]", "`plastik`")])
-    {
-        for needle in ["typo.toml", field, name, "changes nothing", "case-sensitive"] {
+    let expected = [("pair[1]", "`Rubber`", "`rubber`?"), ("pair[2]", "`plastik`", "`plastic`?")];
+    for (w, (field, name, meant)) in warnings.iter().zip(expected) {
+        for needle in ["typo.toml", field, name, "did you mean", meant, "changes nothing"] {
             assert!(w.contains(needle), "{needle:?} missing from {w:?}");
         }
     }

@@ -191,6 +191,7 @@ fn render_writes_only_inside_its_directory() {
     let out_s = out.to_str().unwrap();
     let grasp = "starts/paper-barrett-1.toml";
     fails(&["render", grasp, "--out", out_s, "--prefix", "../escape"], &["--prefix"]);
+    fails(&["render", grasp, "--out", out_s, "--prefix", ""], &["--prefix is empty"]);
     let file = dir.path().join("a-file");
     std::fs::write(&file, "").unwrap();
     fails(&["render", grasp, "--out", file.to_str().unwrap()], &["is a file"]);
@@ -360,29 +361,49 @@ fn an_unwritable_standard_output_is_an_error_and_a_closed_pipe_is_not() {
         let out = child.wait_with_output().expect("waits");
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
-        assert!(err.is_empty() || !err.contains("panicked"), "{args:?}: {err}");
+        assert!(err.is_empty(), "{args:?}: {err}");
     }
 }
 
-/// Output files are checked before the work: one that would replace the start file or its hand
-/// file, two outputs naming one file (however spelled), a missing directory or a directory are
-/// errors (exit 2) that leave the inputs as they were.
+/// Output files are checked before the work: one that would replace the start file, its hand,
+/// object or mesh file (also through a symbolic link), two outputs naming one file (however
+/// spelled), a missing directory, a parent that is a file, a directory or a trailing separator
+/// are errors (exit 2) that leave the inputs as they were.
+#[cfg(unix)]
 #[test]
 fn outputs_that_would_replace_inputs_or_cannot_be_written_are_refused_first() {
     let dir = tempfile::tempdir_in(root().join("starts")).unwrap();
-    let start = dir.path().join("copy.toml");
-    let text = std::fs::read_to_string(root().join("starts/gripper-box.toml")).unwrap();
-    std::fs::write(&start, text.replace("\"../", "\"../../")).unwrap();
-    let before = std::fs::read(&start).unwrap();
+    let copy = |from: &str, to: &str, edit: &dyn Fn(String) -> String| {
+        let text = std::fs::read_to_string(root().join(from)).unwrap();
+        std::fs::write(dir.path().join(to), edit(text)).unwrap();
+        dir.path().join(to)
+    };
+    // The start file, its object and its mesh are copies in `dir`: a check that failed could
+    // only overwrite those.
+    let mesh = copy("objects/box.obj", "box.obj", &|t| t);
+    let object = copy("objects/box.toml", "box.toml", &|t| t);
+    let start = copy("starts/gripper-box.toml", "copy.toml", &|t| {
+        t.replace("\"../hands/", "\"../../hands/")
+            .replace("\"../objects/box.toml\"", "\"box.toml\"")
+    });
+    let link = dir.path().join("link.toml");
+    std::os::unix::fs::symlink(&start, &link).unwrap();
+    let inputs = [&start, &object, &mesh];
+    let before: Vec<Vec<u8>> = inputs.iter().map(|p| std::fs::read(p).unwrap()).collect();
     let s = start.to_str().unwrap();
     let respelled = dir.path().join("../").join(dir.path().file_name().unwrap()).join("copy.toml");
     let csv = dir.path().join("g.csv");
     let missing = dir.path().join("no-such-dir/x.toml");
+    let under_a_file = start.join("x.toml");
+    let trailing = format!("{}/", dir.path().join("new-dir").display());
     let d = dir.path().to_str().unwrap();
-    let cases: [(Vec<&str>, &[&str]); 6] = [
+    let cases: [(Vec<&str>, &[&str]); 11] = [
         (vec!["--start", s, "--out", s], &["--out", "is the start file", "choose another file"]),
         (vec!["--start", s, "--out", respelled.to_str().unwrap()], &["is the start file"]),
+        (vec!["--start", s, "--out", link.to_str().unwrap()], &["is the start file"]),
+        (vec!["--start", link.to_str().unwrap(), "--out", s], &["is the start file"]),
         (vec!["--start", s, "--out", "hands/gripper.toml"], &["is the hand file"]),
+        (vec!["--start", s, "--out", mesh.to_str().unwrap()], &["is the object's mesh file"]),
         (
             vec![
                 "grid",
@@ -401,11 +422,15 @@ fn outputs_that_would_replace_inputs_or_cannot_be_written_are_refused_first() {
             vec!["grid", "--start", s, "--vary", "x", "--csv", missing.to_str().unwrap()],
             &["does not exist"],
         ),
+        (vec!["--start", s, "--out", under_a_file.to_str().unwrap()], &["is not a directory"]),
         (vec!["--start", s, "--out", d], &["is a directory"]),
+        (vec!["--start", s, "--out", &trailing], &["ends in a path separator"]),
     ];
     for (args, words) in cases {
         fails(&args, words);
-        assert_eq!(std::fs::read(&start).unwrap(), before, "{args:?} changed the start file");
+        for (p, b) in inputs.iter().zip(&before) {
+            assert_eq!(&std::fs::read(p).unwrap(), b, "{args:?} changed {}", p.display());
+        }
         assert!(!csv.exists(), "{args:?} wrote before refusing");
     }
 }

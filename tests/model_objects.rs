@@ -265,14 +265,15 @@ const TETRA: [[[f32; 3]; 3]; 4] = [
 ];
 
 /// A binary STL whose 80-byte header starts with `solid` (as some exporters write) is read as
-/// binary, and gives the same mesh as the ASCII file of the same facets.
+/// binary, and gives the same mesh as the ASCII file of the same facets (whose name is not
+/// ASCII: it is still text).
 #[test]
 fn binary_stl_with_a_solid_header_reads_like_its_ascii_twin() {
     let dir = tempfile::tempdir().unwrap();
     let mut binary = b"solid tetra, binary".to_vec();
     binary.resize(80, 0);
     binary.extend((TETRA.len() as u32).to_le_bytes());
-    let mut ascii = String::from("solid tetra\n");
+    let mut ascii = String::from("solid tétraèdre\n");
     for face in TETRA {
         binary.extend([0u8; 12]); // the normal
         ascii += "facet normal 0 0 0\nouter loop\n";

@@ -369,8 +369,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
         initial_step: Vec::new(),
         seed: args.seed,
     };
-    let most_variables = hands.iter().map(|h| variables(h, args.with_dofs).len()).max();
-    settings_probe.validate(most_variables.unwrap_or(6))?;
+    settings_probe.validate(6)?;
     let runs: Vec<(usize, Run)> = tasks
         .par_iter()
         .map(|&(h, s)| {
@@ -478,7 +477,8 @@ fn table(args: &CompareArgs, rows: &[HandRow], elapsed: f64) -> String {
         Some(p) => format!(", friction from {}", p.display()),
         None => String::new(),
     };
-    let dofs = if args.with_dofs { " over the wrist pose and non-closing DOFs" } else { "" };
+    let dofs =
+        if args.with_dofs { " over the wrist pose and each hand's non-closing DOFs" } else { "" };
     let _ = writeln!(
         out,
         "{} seeds per hand on {}{friction} ({}{dofs}, ≤ {} evaluations per seed, plus those that settle the seeds, all counted in `evaluations`); wall time {:.2} s",

@@ -216,7 +216,7 @@ pub fn run(args: &GridArgs) -> Result<()> {
     }
     let best_config = grid.best.map(|b| point_configuration(&grasp, &grid, &grid.points[b]));
     if let (Some(out), Some(config)) = (&args.out, &best_config) {
-        crate::cli::start::write_grasp(&grasp, config, out)?;
+        crate::cli::start::write_grasp(&grasp, config, "the best grid point", out)?;
     }
     let feasible = grid.points.iter().filter(|p| p.feasible).count();
     let closure = grid.points.iter().filter(|p| p.force_closure).count();

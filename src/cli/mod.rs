@@ -10,6 +10,7 @@ mod start;
 
 use crate::Error;
 use clap::{Parser, Subcommand};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// grasp-opt: grasp analysis and local-optimisation grasp synthesis.
@@ -63,7 +64,8 @@ pub fn main() -> i32 {
     match result {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("error: {e}");
+            // Not eprintln!: that panics when stderr cannot be written.
+            let _ = writeln!(std::io::stderr(), "error: {e}");
             2
         }
     }
@@ -72,7 +74,6 @@ pub fn main() -> i32 {
 /// Writes `text` to standard output. A closed pipe (`| head`) ends the output quietly; any other
 /// failure (a full disk) is an error with exit status 2, not a panic.
 pub(crate) fn print_out(text: &str) -> crate::Result<()> {
-    use std::io::Write;
     let mut out = std::io::stdout().lock();
     match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
@@ -93,7 +94,7 @@ pub(crate) fn json_text(v: &serde_json::Value) -> String {
 /// goes on.
 fn warn(warnings: &[String]) {
     for w in warnings {
-        eprintln!("warning: {w}");
+        let _ = writeln!(std::io::stderr(), "warning: {w}");
     }
 }
 
@@ -130,48 +131,68 @@ fn load_grasp(path: &std::path::Path) -> crate::Result<crate::model::grasp::Gras
 }
 
 /// Checks, before any work, the files a command will write (`--out`, `--csv`, each with its
-/// flag): each one's directory exists and it is not a directory, it is none of the input files
-/// (the start file, its hand and object files), which it would replace, and no two
-/// name the same file. So a long run does not end on an unwritable path, and a slip of the
-/// keyboard does not overwrite a start file.
+/// flag): each names a file (not a directory, not ending in a separator) in a directory that
+/// exists; it is none of the input files (the start file, its hand, object and mesh files, its
+/// materials file), which it would replace, even through a symbolic link; and no two name the
+/// same file. So a long run does not end on an unwritable path, and a slip of the keyboard does
+/// not overwrite a start file.
 fn check_outputs(
     outputs: &[(&str, Option<&Path>)],
     grasp: &crate::model::grasp::GraspFile,
 ) -> crate::Result<()> {
-    // A file's identity: its directory resolved (symbolic links, `..`) and its name.
-    let key = |p: &Path| -> Option<PathBuf> {
+    // A file's identity: the whole path resolved when it exists (symbolic links, `..`), else
+    // its directory resolved and its name.
+    let identity = |p: &Path| -> Option<PathBuf> {
+        if let Ok(full) = std::fs::canonicalize(p) {
+            return Some(full);
+        }
         let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
         Some(std::fs::canonicalize(dir).ok()?.join(p.file_name()?))
     };
-    let inputs = [
+    let mut inputs = vec![
         ("start file", grasp.path.as_path()),
         ("hand file", grasp.hand.path.as_path()),
         ("object file", grasp.object.path.as_path()),
+        ("object's mesh file", grasp.object.mesh_path.as_path()),
     ];
+    inputs.extend(grasp.materials.source().map(|m| ("materials file", m)));
     let mut seen: Vec<(&str, PathBuf)> = Vec::new();
     for &(flag, path) in outputs {
         let Some(path) = path else { continue };
         let shown = path.display();
+        let text = path.as_os_str().to_string_lossy();
         if path.is_dir() {
             return Err(Error::Usage(format!("{flag} {shown} is a directory; expected a file")));
         }
-        let Some(k) = key(path) else {
-            let dir = path.parent().map_or(String::new(), |d| d.display().to_string());
+        if text.ends_with(std::path::is_separator) {
             return Err(Error::Usage(format!(
-                "{flag} {shown}: the directory `{dir}` does not exist (create it first)"
+                "{flag} {shown} ends in a path separator; expected a file name"
             )));
+        }
+        let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        if !dir.is_dir() {
+            let problem = if dir.exists() { "is not a directory" } else { "does not exist" };
+            return Err(Error::Usage(format!(
+                "{flag} {shown}: `{}` {problem} (the file's directory must exist)",
+                dir.display()
+            )));
+        }
+        let Some(key) = identity(path) else {
+            return Err(Error::Usage(format!("{flag} {shown} names no file")));
         };
-        if let Some((what, _)) = inputs.iter().find(|(_, input)| key(input).as_ref() == Some(&k)) {
+        if let Some((what, _)) =
+            inputs.iter().find(|(_, input)| identity(input) == Some(key.clone()))
+        {
             return Err(Error::Usage(format!(
                 "{flag} {shown} is the {what}; writing there would replace it: choose another file"
             )));
         }
-        if let Some((other, _)) = seen.iter().find(|(_, seen)| *seen == k) {
+        if let Some((other, _)) = seen.iter().find(|(_, seen)| *seen == key) {
             return Err(Error::Usage(format!(
                 "{other} and {flag} both name {shown}; give them different files"
             )));
         }
-        seen.push((flag, k));
+        seen.push((flag, key));
     }
     Ok(())
 }

@@ -69,6 +69,9 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
             "--prefix `{p}` names a path; it only prefixes the file names inside --out"
         )));
     }
+    if args.prefix.as_deref().is_some_and(|p| p.trim().is_empty()) {
+        return Err(Error::Usage("--prefix is empty; give a name or leave it out".into()));
+    }
     if args.out.exists() && !args.out.is_dir() {
         return Err(Error::Usage(format!(
             "--out {} is a file; expected a directory (it is created if missing)",

@@ -4,7 +4,7 @@ use crate::cli::eval::{to_json, to_text};
 use crate::contact::locate::{Configuration, ContactSearch};
 use crate::model::grasp::{GraspFile, ObjectiveKind};
 use crate::optimise::objective::{GraspOptimum, GraspProblem, INFEASIBLE_COST};
-use crate::optimise::{Method, Settings};
+use crate::optimise::{Method, Settings, MAX_EVALUATIONS_REACHED};
 use crate::{Error, Result};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -91,7 +91,7 @@ pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
         bar.finish_and_clear();
     }
     if let Some(out) = &args.out {
-        write_grasp(&grasp, &result.optimum_config, out)?;
+        write_grasp(&grasp, &result.optimum_config, "the optimum", out)?;
     }
     if args.json {
         let json = serde_json::json!({
@@ -213,13 +213,18 @@ fn ending_note(r: &GraspOptimum) -> Option<String> {
     let (ended, more) = if q.signed_distance.abs() <= FLAT_SIGNED_DISTANCE {
         let flat = "before force closure the cost is minus the signed distance, which is 0 there, \
                     so the search had no slope to follow";
-        (flat, "")
+        (flat.to_string(), "")
     } else if r.outcome.converged {
         let local = "it converged where the origin is nearest the hull (a local optimum of the \
                      signed distance)";
-        (local, "")
+        (local.to_string(), "")
+    } else if r.outcome.termination == MAX_EVALUATIONS_REACHED {
+        (
+            "it stopped at its evaluation budget".to_string(),
+            "more evaluations (--max-evaluations), ",
+        )
     } else {
-        ("it stopped at its evaluation budget", "more evaluations (--max-evaluations), ")
+        (format!("the solver stopped ({})", r.outcome.termination), "")
     };
     Some(format!(
         "the search ended without force closure ({why}): {ended}; try {more}--method cma-es (it \
@@ -233,20 +238,36 @@ fn ending_note(r: &GraspOptimum) -> Option<String> {
 /// `starts/dlr-box.toml`).
 const FLAT_SIGNED_DISTANCE: f64 = 1e-12;
 
-/// Writes `config` as a grasp file for `grasp`'s hand and object.
+/// Writes `config` as a grasp file for `grasp`'s hand and object, with its materials file and
+/// contact settings, so `eval` of it measures what the run measured; `what` says what it is
+/// (for its first comment line).
 ///
 /// Numbers are written in full (Rust's shortest form that reads back as the same `f64`), so
 /// `eval` of the file reproduces the run's pose to the last bit of its millimetres and degrees.
-pub(crate) fn write_grasp(grasp: &GraspFile, config: &Configuration, out: &Path) -> Result<()> {
-    let absolute = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+pub(crate) fn write_grasp(
+    grasp: &GraspFile,
+    config: &Configuration,
+    what: &str,
+    out: &Path,
+) -> Result<()> {
+    let absolute = |p: &Path| {
+        std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf()).display().to_string()
+    };
     let t = config.wrist.translation.vector * 1e3;
     let r = config.wrist.rotation.scaled_axis().map(f64::to_degrees);
+    let materials = match grasp.materials.source() {
+        Some(m) => format!("materials = {:?}\n", absolute(m)),
+        None => String::new(),
+    };
     let mut text = format!(
-        "# Written by grasp-opt --start {} --out\nhand = {:?}\nobject = {:?}\nlength_unit = \"mm\"\n\n[wrist]\ntranslation = [{}, {}, {}]\nrotate_deg = [[{}, {}, {}]]\n\n[dofs]\n",
+        "# Written by grasp-opt: {what} of {}\nhand = {:?}\nobject = {:?}\n{materials}length_unit = \"mm\"\n\n[wrist]\ntranslation = [{}, {}, {}]\nrotate_deg = [[{}, {}, {}]]\n\n[contact]\nthreshold_mm = {}\ncone_edges = {}\nmerge_mm = {}\n\n[dofs]\n",
         grasp.path.display(),
-        absolute(&grasp.hand.path).display().to_string(),
-        absolute(&grasp.object.path).display().to_string(),
-        t.x, t.y, t.z, r.x, r.y, r.z
+        absolute(&grasp.hand.path),
+        absolute(&grasp.object.path),
+        t.x, t.y, t.z, r.x, r.y, r.z,
+        grasp.threshold * 1e3,
+        grasp.cone_edges,
+        grasp.merge_distance * 1e3,
     );
     let closing = grasp.hand.closing_dofs();
     for (i, (d, v)) in grasp.hand.dofs.iter().zip(&config.dofs).enumerate() {

@@ -29,6 +29,7 @@ pub fn box_object(min: [f64; 3], max: [f64; 3]) -> Object {
     Object {
         name: "box".into(),
         path: "box.toml".into(),
+        mesh_path: "box.obj".into(),
         hull: crate::model::object::hull_of(&mesh, volume),
         mesh,
         material: "plastic".into(),

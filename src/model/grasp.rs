@@ -280,8 +280,8 @@ impl GraspFile {
                 merge_distance =
                     at_most("merge_mm", positive(&c, "merge_mm", v)?, MAX_MERGE_MM, what)?;
             }
-            if let Some(v) = c.whole_opt("cone_edges", 0)? {
-                if !(3..=MAX_CONE_EDGES as u64).contains(&v) {
+            if let Some(v) = c.whole_opt("cone_edges", 3)? {
+                if v > MAX_CONE_EDGES as u64 {
                     return Err(c.err(
                         "cone_edges",
                         format!("expected a whole number from 3 to {MAX_CONE_EDGES}, found {v}"),

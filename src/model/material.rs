@@ -63,6 +63,23 @@ pub fn implausible_mu(path: &Path, field: &str, mu: f64) -> Option<String> {
     })
 }
 
+/// The number of single-character insertions, deletions and substitutions that turn `a` into
+/// `b` (Levenshtein), for telling a misspelt material name.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let above = row[j + 1];
+            row[j + 1] = (diagonal + usize::from(ca != *cb)).min(above + 1).min(row[j] + 1);
+            diagonal = above;
+        }
+    }
+    row[b.len()]
+}
+
 /// The materials of `hands`' links and of `object`, sorted, each once.
 pub fn used_materials<'a>(
     hands: impl IntoIterator<Item = &'a super::Hand>,
@@ -85,8 +102,10 @@ pub struct MaterialTable {
     pairs: BTreeMap<(String, String), f64>,
     /// Warnings from the override file (μ above [`MAX_PLAUSIBLE_MU`]).
     warnings: Vec<String>,
-    /// The override file's pairs: the file, each pair's field (`pair[0]`) and key.
-    overrides: Vec<(PathBuf, String, (String, String))>,
+    /// The override file the table was merged from, if any.
+    source: Option<PathBuf>,
+    /// The override file's pairs, as written: each one's field (`pair[0]`) and its two names.
+    overrides: Vec<(String, String, String)>,
 }
 
 fn key(a: &str, b: &str) -> (String, String) {
@@ -100,8 +119,12 @@ fn key(a: &str, b: &str) -> (String, String) {
 impl MaterialTable {
     /// The built-in table of REFERENCE.md (plus `frictionless`).
     pub fn builtin() -> MaterialTable {
-        let mut t =
-            MaterialTable { pairs: BTreeMap::new(), warnings: Vec::new(), overrides: Vec::new() };
+        let mut t = MaterialTable {
+            pairs: BTreeMap::new(),
+            warnings: Vec::new(),
+            source: None,
+            overrides: Vec::new(),
+        };
         for &(a, b, mu) in BUILTIN_FRICTION {
             t.set(a, b, mu);
         }
@@ -120,7 +143,7 @@ impl MaterialTable {
         let tab = Tab { t: &root, at: "", path };
         tab.check_keys(&["pair"])?;
         let mut table = MaterialTable::builtin();
-        let mut given: Vec<(String, String)> = Vec::new();
+        table.source = Some(path.to_path_buf());
         for p in tab.tables("pair")? {
             let p = p.tab();
             p.check_keys(&["a", "b", "mu"])?;
@@ -140,7 +163,7 @@ impl MaterialTable {
             if mu < 0.0 {
                 return Err(p.err("mu", format!("expected a friction coefficient ≥ 0, found {mu}")));
             }
-            if given.contains(&key(a, b)) {
+            if table.overrides.iter().any(|(_, x, y)| key(x, y) == key(a, b)) {
                 return Err(Error::invalid(
                     p.path,
                     p.at,
@@ -149,8 +172,7 @@ impl MaterialTable {
                     ),
                 ));
             }
-            given.push(key(a, b));
-            table.overrides.push((path.to_path_buf(), p.at.to_string(), key(a, b)));
+            table.overrides.push((p.at.to_string(), a.to_string(), b.to_string()));
             table.warnings.extend(implausible_mu(p.path, &p.field("mu"), mu));
             table.set(a, b, mu);
         }
@@ -163,22 +185,33 @@ impl MaterialTable {
         &self.warnings
     }
 
-    /// A warning for each pair of the override file that names a material that is neither
-    /// built in nor one of `used` (the materials of the links and objects at hand, from
-    /// [`used_materials`]): such a pair changes nothing, most often because the name is
-    /// misspelt (names are case-sensitive). A pair of known materials that the grasp at hand
-    /// does not use is fine: one friction file may serve several hands and objects.
+    /// The override file the table was merged from (`None` for the built-in table).
+    pub fn source(&self) -> Option<&Path> {
+        self.source.as_deref()
+    }
+
+    /// A warning for each pair of the override file that names a material that is neither built
+    /// in nor one of `used` (the materials of the links and objects at hand, from
+    /// [`used_materials`]) but is close to one of those (the same but for case, or one or two
+    /// letters apart): most likely a misspelling, which makes the pair change nothing. A new
+    /// material (`ice`) or a known pair this grasp does not use is fine: one friction file may
+    /// serve several hands and objects.
     pub fn unused_overrides(&self, used: &[String]) -> Vec<String> {
-        let builtin = MaterialTable::builtin();
-        let unknown = |m: &String| !builtin.contains(m) && !used.contains(m);
+        let mut known = MaterialTable::builtin().names();
+        known.extend(used.iter().cloned());
+        let (Some(path), false) = (&self.source, self.overrides.is_empty()) else {
+            return Vec::new();
+        };
         self.overrides
             .iter()
-            .filter_map(|(path, field, (a, b))| {
-                let name = [a, b].into_iter().find(|m| unknown(m))?;
+            .filter_map(|(field, a, b)| {
+                let (name, meant) = [a, b].into_iter().find_map(|m| {
+                    let near = |k: &&String| k.eq_ignore_ascii_case(m) || edit_distance(k, m) <= 2;
+                    (!known.contains(m)).then(|| known.iter().find(near).map(|k| (m, k)))?
+                })?;
                 let message = format!(
-                    "`{name}` is neither a built-in material nor one of the materials here ({}), \
-                     so the pair ({a}, {b}) changes nothing (names are case-sensitive)",
-                    used.join(", ")
+                    "`{name}` is not a material here; did you mean `{meant}`? The pair ({a}, {b}) \
+                     changes nothing (names are case-sensitive)"
                 );
                 Some(Error::invalid(path, field.as_str(), message).to_string())
             })
@@ -224,6 +257,21 @@ impl Default for MaterialTable {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn edit_distance_counts_single_character_edits() {
+        for (a, b, d) in [
+            ("rubber", "rubber", 0),
+            ("rubbr", "rubber", 1),
+            ("plastik", "plastic", 1),
+            ("wodo", "wood", 2),
+            ("ice", "wood", 4),
+            ("", "metal", 5),
+        ] {
+            assert_eq!(edit_distance(a, b), d, "{a} → {b}");
+            assert_eq!(edit_distance(b, a), d, "{b} → {a}");
+        }
+    }
 
     #[test]
     fn builtin_is_symmetric_and_complete() {

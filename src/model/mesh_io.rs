@@ -205,6 +205,8 @@ const OBJ_STATEMENTS: [&str; 37] = [
 /// A warning for the lines of an OBJ text that start with no OBJ statement (a typo such as `vv`
 /// loses a vertex without one): how many, and the first, with its number (from 1).
 fn obj_unknown_lines(text: &str) -> Vec<String> {
+    // A byte-order mark is not part of the first line.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let unknown: Vec<(usize, &str)> = text
         .lines()
         .enumerate()
@@ -225,22 +227,26 @@ fn obj_unknown_lines(text: &str) -> Vec<String> {
     )]
 }
 
-/// Reads an STL file, ASCII or binary. A file is binary when it is not plain ASCII text that
-/// starts with `solid`: some binary headers start with `solid` too, so those are told by their
-/// bytes. Binary files are read here (an 80-byte header, a triangle count, 50 bytes per
-/// triangle); ASCII ones by `stl_io`, after a scan that names the first malformed `vertex` line.
+/// Reads an STL file, ASCII or binary. A file that starts with `solid` is ASCII, unless it has
+/// exactly a binary STL's length for the triangle count in its bytes 80 to 83 and holds bytes
+/// that are not text (some exporters start a binary header with `solid`). Binary files are read
+/// here (an 80-byte header, a triangle count, 50 bytes per triangle); ASCII ones by `stl_io`,
+/// after a scan that names the first malformed `vertex` line.
 pub fn read_stl(path: &Path) -> Result<RawMesh> {
     let bytes = crate::error::read_bytes(path)?;
-    let ascii = bytes.starts_with(b"solid")
-        && bytes.iter().all(|&b| b.is_ascii() && (b >= b' ' || b.is_ascii_whitespace()));
-    if ascii {
+    let binary_length = bytes.len() >= 84 && {
+        let count = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
+        bytes.len() as u64 == 84 + 50 * count
+    };
+    let text = !bytes.iter().any(|&b| b < b' ' && !b.is_ascii_whitespace());
+    if bytes.starts_with(b"solid") && (text || !binary_length) {
         return read_ascii_stl(path, &bytes);
     }
     if bytes.len() < 84 {
         return Err(Error::syntax(
             path,
             format!(
-                "not a valid STL file: {} bytes, neither ASCII text starting with `solid` nor as long as a binary STL's 84-byte header",
+                "not a valid STL file: {} bytes, without a `solid` line and shorter than a binary STL's 84-byte header",
                 bytes.len()
             ),
         ));

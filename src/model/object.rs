@@ -27,6 +27,8 @@ pub struct Object {
     pub name: String,
     /// The object file it was loaded from.
     pub path: PathBuf,
+    /// The mesh file that object file names.
+    pub mesh_path: PathBuf,
     /// The mesh in metres; the object frame is the world frame, coordinates as in the mesh file
     /// (after unit conversion, not recentred); outward-facing triangles.
     pub mesh: TriMesh,
@@ -142,6 +144,7 @@ impl Object {
         Ok(Object {
             name,
             path: path.to_path_buf(),
+            mesh_path,
             mesh,
             material,
             volume: a.volume,

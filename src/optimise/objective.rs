@@ -101,7 +101,8 @@ impl GraspProblem<'_> {
 
     /// The initial step of each variable: the start file's step length or angle. A DOF's step
     /// points toward the farther end of its range, so Nelder–Mead's first simplex stays in range
-    /// when the seed sits at one end (the DLR hand's default flexion is its maximum).
+    /// when the seed sits at one end (the DLR hand's default flexion is its maximum) and the
+    /// step fits in the range.
     pub fn steps(&self) -> Vec<f64> {
         let o = &self.grasp.optimise;
         let hand = &self.grasp.hand;

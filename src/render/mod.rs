@@ -41,8 +41,8 @@ pub const MIN_SIDE: u32 = 64;
 
 static FONT_ONCE: Once = Once::new();
 
-/// Registers the embedded font with plotters (once per process).
-pub fn register_font() {
+/// Registers the embedded font with plotters (once per process; [`paint`] does it).
+fn register_font() {
     FONT_ONCE.call_once(|| {
         // The font is embedded and known to parse; a failure would only lose the text.
         let _ =

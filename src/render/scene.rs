@@ -145,8 +145,8 @@ impl Scene {
     }
 
     /// Draws the scene into `area` in `view`, with an optional title and caption lines at the
-    /// bottom left.
-    pub fn draw<DB: DrawingBackend>(
+    /// bottom left (on a canvas of [`paint`], which provides the font).
+    fn draw<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,
         view: &View,

@@ -39,7 +39,8 @@ pub struct GridRow {
 
 const TAIL: [&str; 5] = ["feasible", "force_closure", "epsilon", "volume", "contacts"];
 
-/// The largest |ε| or |v| a grid CSV may hold, so that the plot's ranges stay finite.
+/// The largest ε or v a grid CSV may hold (both are at least 0), so that the plot's ranges stay
+/// finite.
 const MAX_QUALITY: f64 = 1e12;
 
 impl GridTable {
@@ -491,7 +492,7 @@ mod tests {
 
     /// Values no grid writes, whose plot ranges overflowed (a panic in plotters, or a hang).
     #[test]
-    fn rejects_values_beyond_a_grids_reach() {
+    fn rejects_values_beyond_a_grids_reach_and_bad_fields() {
         let p = Path::new("g.csv");
         let head = "x,rz,feasible,force_closure,epsilon,volume,contacts\n";
         for (row, words) in [
