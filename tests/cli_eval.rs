@@ -278,6 +278,14 @@ fn a_seed_the_search_cannot_leave_is_explained() {
     let out = grasp_opt(&["--start", "starts/paper-barrett-2.toml", "--max-evaluations", "20"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(!stdout.contains("stayed at the seed") && !stdout.contains("without force closure"));
+    let j = json(&grasp_opt(&[
+        "--start",
+        "starts/paper-barrett-2.toml",
+        "--max-evaluations",
+        "20",
+        "--json",
+    ]));
+    assert!(j["note"].is_null(), "{}", j["note"]);
 }
 
 /// A search that touches but ends short of force closure says why: a flat objective (the
@@ -301,6 +309,8 @@ fn a_search_that_ends_without_force_closure_says_why() {
         let stdout = String::from_utf8_lossy(&out.stdout);
         let note = stdout.lines().last().expect("output");
         assert!(note.starts_with("the search ended without force closure ("), "{note}");
+        let j = json(&grasp_opt(&["--start", start, "--max-evaluations", budget, "--json"]));
+        assert_eq!(j["note"].as_str(), Some(note), "--json carries the same note");
         for needle in needles {
             assert!(
                 note.contains(needle),

@@ -110,6 +110,7 @@ pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
             "elapsed_s": elapsed,
             "locate_s": result.locate_time.as_secs_f64(),
             "quality_s": result.quality_time.as_secs_f64(),
+            "note": ending_note(&result),
         });
         super::print_out(&super::json_text(&json))
     } else {
