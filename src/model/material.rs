@@ -199,9 +199,7 @@ impl MaterialTable {
     pub fn unused_overrides(&self, used: &[String]) -> Vec<String> {
         let mut known = MaterialTable::builtin().names();
         known.extend(used.iter().cloned());
-        let (Some(path), false) = (&self.source, self.overrides.is_empty()) else {
-            return Vec::new();
-        };
+        let Some(path) = &self.source else { return Vec::new() };
         self.overrides
             .iter()
             .filter_map(|(field, a, b)| {
