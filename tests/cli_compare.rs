@@ -342,4 +342,12 @@ fn with_dofs_optimises_each_hands_non_closing_dofs() {
     };
     assert_eq!(runs(&with, 2), runs(&plain, 2), "the gripper has nothing more to optimise");
     assert_ne!(runs(&with, 0), runs(&plain, 0), "the Barrett's spread is optimised too");
+    // Each run gives its optimum's DOFs: the spread stays at its default 0 without --with-dofs.
+    let spread =
+        |j: &serde_json::Value, s: usize| j["hands"][0]["runs"][s]["dofs"]["spread"].as_f64();
+    for s in 0..2 {
+        assert_eq!(spread(&plain, s), Some(0.0));
+        assert!(spread(&with, s).is_some_and(|v| (0.0..=std::f64::consts::PI).contains(&v)));
+    }
+    assert!((0..2).any(|s| spread(&with, s) != Some(0.0)), "the search moved the spread");
 }

@@ -91,6 +91,9 @@ pub struct Run {
     pub epsilon: f64,
     /// v at the optimum.
     pub volume: f64,
+    /// Every DOF's value at the optimum (rad or m, as `eval --json` gives them), by name: the
+    /// pre-shape `--with-dofs` chose, and where the closing DOFs stopped.
+    pub dofs: std::collections::BTreeMap<String, f64>,
     /// Why the optimum is not force closure, in the evaluator's words without its measures
     /// ([`no_closure_reason`]); `None` with force closure.
     pub reason: Option<String>,
@@ -395,6 +398,12 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
                     force_closure: feasible && q.force_closure,
                     epsilon: if feasible { q.epsilon } else { 0.0 },
                     volume: if feasible { q.volume } else { 0.0 },
+                    dofs: hands[h]
+                        .dofs
+                        .iter()
+                        .zip(&r.optimum.located.dofs)
+                        .map(|(d, v)| (d.name.clone(), *v))
+                        .collect(),
                     reason: no_closure_reason(&r.optimum),
                     evaluations: r.outcome.evaluations + settle_evaluations,
                     elapsed_s: start.elapsed().as_secs_f64(),
