@@ -1,6 +1,7 @@
 //! `grasp-opt compare`: optimise each hand from the same reproducible seeds around one object
 //! and tabulate how well each does.
 
+use crate::cli::eval::dofs_by_name;
 use crate::contact::analyse::DEFAULT_MERGE_DISTANCE;
 use crate::contact::locate::{Configuration, ContactSearch, LocatorState, DEFAULT_THRESHOLD};
 use crate::contact_set::DEFAULT_CONE_EDGES;
@@ -17,6 +18,7 @@ use crate::quality::QualityOptions;
 use crate::{Error, Result};
 use nalgebra::{Isometry3, Translation3, Unit, Vector3};
 use rayon::prelude::*;
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -93,7 +95,7 @@ pub struct Run {
     pub volume: f64,
     /// Every DOF's value at the optimum (rad or m, as `eval --json` gives them), by name: the
     /// pre-shape `--with-dofs` chose, and where the closing DOFs stopped.
-    pub dofs: std::collections::BTreeMap<String, f64>,
+    pub dofs: BTreeMap<String, f64>,
     /// Why the optimum is not force closure, in the evaluator's words without its measures
     /// ([`no_closure_reason`]); `None` with force closure.
     pub reason: Option<String>,
@@ -398,12 +400,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
                     force_closure: feasible && q.force_closure,
                     epsilon: if feasible { q.epsilon } else { 0.0 },
                     volume: if feasible { q.volume } else { 0.0 },
-                    dofs: hands[h]
-                        .dofs
-                        .iter()
-                        .zip(&r.optimum.located.dofs)
-                        .map(|(d, v)| (d.name.clone(), *v))
-                        .collect(),
+                    dofs: dofs_by_name(&hands[h], &r.optimum.located.dofs),
                     reason: no_closure_reason(&r.optimum),
                     evaluations: r.outcome.evaluations + settle_evaluations,
                     elapsed_s: start.elapsed().as_secs_f64(),

@@ -5,6 +5,7 @@ use crate::evaluate::{evaluate, Evaluation};
 use crate::model::grasp::GraspFile;
 use crate::quality::QualityOptions;
 use crate::Result;
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 /// Arguments of `grasp-opt eval`.
@@ -34,15 +35,14 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     super::print_out(&text)
 }
 
+/// Each DOF's value (rad or m) by name: `values` are `hand`'s DOFs in file order.
+pub fn dofs_by_name(hand: &crate::model::Hand, values: &[f64]) -> BTreeMap<String, f64> {
+    hand.dofs.iter().zip(values).map(|(d, v)| (d.name.clone(), *v)).collect()
+}
+
 /// The JSON form of an evaluation (shared by `eval --json` and the optimiser's report).
 pub fn to_json(grasp: &GraspFile, e: &Evaluation) -> serde_json::Value {
-    let dofs: serde_json::Map<String, serde_json::Value> = grasp
-        .hand
-        .dofs
-        .iter()
-        .zip(&e.located.dofs)
-        .map(|(d, v)| (d.name.clone(), (*v).into()))
-        .collect();
+    let dofs = dofs_by_name(&grasp.hand, &e.located.dofs);
     let contacts: Vec<serde_json::Value> = e
         .analysis
         .contacts

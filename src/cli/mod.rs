@@ -140,14 +140,17 @@ fn check_outputs(
     outputs: &[(&str, Option<&Path>)],
     grasp: &crate::model::grasp::GraspFile,
 ) -> crate::Result<()> {
+    /// The directory a path names its file in (`.` for a bare file name).
+    fn directory_of(p: &Path) -> &Path {
+        p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."))
+    }
     // A file's identity: the whole path resolved when it exists (symbolic links, `..`), else
     // its directory resolved and its name.
     let identity = |p: &Path| -> Option<PathBuf> {
         if let Ok(full) = std::fs::canonicalize(p) {
             return Some(full);
         }
-        let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        Some(std::fs::canonicalize(dir).ok()?.join(p.file_name()?))
+        Some(std::fs::canonicalize(directory_of(p)).ok()?.join(p.file_name()?))
     };
     let mut inputs = vec![
         ("start file", grasp.path.as_path()),
@@ -156,6 +159,8 @@ fn check_outputs(
         ("object's mesh file", grasp.object.mesh_path.as_path()),
     ];
     inputs.extend(grasp.materials.source().map(|m| ("materials file", m)));
+    let inputs: Vec<(&str, Option<PathBuf>)> =
+        inputs.into_iter().map(|(what, p)| (what, identity(p))).collect();
     let mut seen: Vec<(&str, PathBuf)> = Vec::new();
     for &(flag, path) in outputs {
         let Some(path) = path else { continue };
@@ -169,7 +174,7 @@ fn check_outputs(
                 "{flag} {shown} ends in a path separator; expected a file name"
             )));
         }
-        let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let dir = directory_of(path);
         if !dir.is_dir() {
             let problem = if dir.exists() { "is not a directory" } else { "does not exist" };
             return Err(Error::Usage(format!(
@@ -180,9 +185,7 @@ fn check_outputs(
         let Some(key) = identity(path) else {
             return Err(Error::Usage(format!("{flag} {shown} names no file")));
         };
-        if let Some((what, _)) =
-            inputs.iter().find(|(_, input)| identity(input) == Some(key.clone()))
-        {
+        if let Some((what, _)) = inputs.iter().find(|(_, input)| input.as_ref() == Some(&key)) {
             return Err(Error::Usage(format!(
                 "{flag} {shown} is the {what}; writing there would replace it: choose another file"
             )));

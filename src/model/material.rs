@@ -197,9 +197,9 @@ impl MaterialTable {
     /// material (`ice`) or a known pair this grasp does not use is fine: one friction file may
     /// serve several hands and objects.
     pub fn unused_overrides(&self, used: &[String]) -> Vec<String> {
+        let Some(path) = &self.source else { return Vec::new() };
         let mut known = MaterialTable::builtin().names();
         known.extend(used.iter().cloned());
-        let Some(path) = &self.source else { return Vec::new() };
         self.overrides
             .iter()
             .filter_map(|(field, a, b)| {

@@ -234,15 +234,15 @@ fn obj_unknown_lines(text: &str) -> Vec<String> {
 /// after a scan that names the first malformed `vertex` line.
 pub fn read_stl(path: &Path) -> Result<RawMesh> {
     let bytes = crate::error::read_bytes(path)?;
-    let binary_length = bytes.len() >= 84 && {
-        let count = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
-        bytes.len() as u64 == 84 + 50 * count
-    };
+    // The triangle count a binary header declares (none in a file shorter than the header).
+    let count = (bytes.len() >= 84)
+        .then(|| u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64);
+    let binary_length = count.is_some_and(|n| bytes.len() as u64 == 84 + 50 * n);
     let text = !bytes.iter().any(|&b| b < b' ' && !b.is_ascii_whitespace());
     if bytes.starts_with(b"solid") && (text || !binary_length) {
         return read_ascii_stl(path, &bytes);
     }
-    if bytes.len() < 84 {
+    let Some(count) = count else {
         return Err(Error::syntax(
             path,
             format!(
@@ -250,8 +250,7 @@ pub fn read_stl(path: &Path) -> Result<RawMesh> {
                 bytes.len()
             ),
         ));
-    }
-    let count = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
+    };
     let needed = 84 + 50 * count;
     if (bytes.len() as u64) < needed {
         return Err(Error::syntax(
