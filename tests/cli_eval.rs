@@ -56,7 +56,7 @@ fn start_json_has_the_report_fields() {
 /// `--out` writes the optimum so that `eval` of the file reproduces it: the same ε to 1e-12
 /// (its numbers are written in full; with 6 decimals the DLR on the sphere was off by 5e-9),
 /// also for a start file with its own friction table and contact settings, which the written
-/// file carries (without them the same pose measures differently).
+/// file carries (without them the same pose measures differently), with paths relative to it.
 #[test]
 fn the_written_optimum_evaluates_to_the_same_epsilon() {
     let dir = tempfile::tempdir_in(root().join("starts")).expect("dir");
@@ -67,7 +67,7 @@ fn the_written_optimum_evaluates_to_the_same_epsilon() {
     )
     .expect("write");
     let own = format!(
-        "materials = \"mu.toml\"\n{}\n[contact]\ncone_edges = 6\nthreshold_mm = 0.2\n",
+        "materials = \"mu.toml\"\n{}\n[contact]\ncone_edges = 6\nthreshold_mm = 0.12\n",
         shipped.replace("\"../", "\"../../")
     );
     let start = dir.path().join("own.toml");
@@ -83,7 +83,16 @@ fn the_written_optimum_evaluates_to_the_same_epsilon() {
         assert!(a > 0.0 && (a - b).abs() <= 1e-12, "{start}: run {a}, eval of the file {b}");
         if k == 1 {
             let written = std::fs::read_to_string(&out).expect("written");
-            assert!(written.contains("mu.toml\"") && written.contains("cone_edges = 6"));
+            assert!(written.contains("cone_edges = 6"), "{written}");
+            // Paths are relative to the written file (which moves with its inputs), and the
+            // threshold reads back to the same bits (0.12 mm, not 0.12000000000000001).
+            for line in [
+                "hand = \"../../hands/dlr.toml\"",
+                "materials = \"mu.toml\"",
+                "threshold_mm = 0.12\n",
+            ] {
+                assert!(written.contains(line), "{line:?} not in {written}");
+            }
             let bare: String = written
                 .lines()
                 .filter(|l| !l.starts_with("materials") && !l.starts_with("cone_edges"))

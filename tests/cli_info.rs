@@ -189,3 +189,47 @@ fn a_small_object_shows_its_mass() {
     // 1 mm³ of density 1000 kg/m³: 1e-6 kg, not "0.0000 kg".
     assert!(s.contains("mass            1.0000e-6 kg"), "{s}");
 }
+
+/// A line a link mesh's reader skipped (a typo such as `vv`) is a warning of the hand: `info`
+/// shows it (text and JSON), naming the field and the mesh file, and commands that load the hand
+/// print it on stderr.
+#[test]
+fn hand_mesh_warnings_are_shown() {
+    let dir = tempfile::tempdir().unwrap();
+    let gripper = std::fs::read_to_string(root().join("hands/gripper.toml")).unwrap();
+    let palm = "box = [120, 30, 20]\ncenter = [0, 0, -10]";
+    assert!(gripper.contains(palm));
+    let hand = write(dir.path(), "hand.toml", &gripper.replace(palm, "mesh = \"palm.obj\""));
+    let corners: String = (0..8)
+        .map(|i| {
+            let c = |bit: u32, half: f64| if i & (1 << bit) == 0 { -half } else { half };
+            format!("v {} {} {}\n", c(0, 60.0), c(1, 15.0), c(2, 10.0) - 10.0)
+        })
+        .collect();
+    let faces = "f 1 3 7 5\nf 2 6 8 4\nf 1 5 6 2\nf 3 4 8 7\nf 1 2 4 3\nf 5 7 8 6\n";
+    write(dir.path(), "palm.obj", &format!("{corners}{faces}vv 0 0 100\n"));
+    let o = run(&["info", hand.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let expected = ["warning: palm.mesh", "palm.obj", "line 15: `vv 0 0 100`", "skipped"];
+    for w in expected {
+        assert!(text.contains(w), "{w:?} missing from {text}");
+    }
+    let v = json(&["info", hand.to_str().unwrap(), "--json"]);
+    let warnings = v["warnings"].as_array().unwrap();
+    assert_eq!(warnings.len(), 1, "{v}");
+    assert!(warnings[0].as_str().unwrap().contains("line 15"), "{v}");
+    let v = json(&["info", "hands/gripper.toml", "--json"]);
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 0, "{v}");
+
+    let start = std::fs::read_to_string(root().join("starts/gripper-box.toml")).unwrap();
+    let start = start
+        .replace("../hands/gripper.toml", hand.to_str().unwrap())
+        .replace("../objects/", &format!("{}/objects/", root().display()));
+    let start = write(dir.path(), "start.toml", &start);
+    let o = run(&["eval", start.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let named = format!("warning: {}: palm.mesh", hand.display());
+    assert!(err.contains(&named) && err.contains("line 15"), "{err}");
+}

@@ -112,6 +112,12 @@ fn compare_and_the_main_job_refuse_runaway_settings() {
         grasp_file(dir.path(), "seed.toml", WRIST, "", "[optimise]\nseed = 4000000000\n");
     let out = grasp_opt(&["eval", big_seed.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // A float too large to be exact says so, not that it is no whole number.
+    let float_seed = grasp_file(dir.path(), "f.toml", WRIST, "", "[optimise]\nseed = 1e20\n");
+    fails(
+        &["eval", float_seed.to_str().unwrap()],
+        &["optimise.seed", "1e20", "not exact", "write it as an integer"],
+    );
 }
 
 #[test]

@@ -274,6 +274,30 @@ fn obj_lines_that_are_no_statement_are_named() {
     assert_invalid(&Object::load(&p).unwrap_err(), &p, "mesh", &expected);
 }
 
+/// A comment may follow a statement on its line (`f 1 3 2 # base`, as some exporters write):
+/// the mesh is the one without the comments, and line numbers in errors still count them.
+#[test]
+fn obj_comments_after_statements_are_ignored() {
+    let dir = tempfile::tempdir().unwrap();
+    let tetra = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n";
+    let commented: String =
+        tetra.lines().enumerate().map(|(i, l)| format!("{l} # line {}\n", i + 1)).collect();
+    let load = |name: &str, text: &str| {
+        write(dir.path(), name, text);
+        let toml = format!("mesh = \"{name}\"\nmaterial = \"wood\"\nmass = 1\n");
+        Object::load(&write(dir.path(), &format!("{name}.toml"), &toml))
+    };
+    let plain = load("plain.obj", tetra).unwrap();
+    let with_comments = load("commented.obj", &commented).unwrap();
+    assert_eq!(with_comments.warnings, Vec::<String>::new());
+    assert_eq!(with_comments.mesh.vertices(), plain.mesh.vertices());
+    assert_eq!(with_comments.mesh.indices(), plain.mesh.indices());
+    let bad = commented.replacen("f 2 3 4 # line 7", "f 2 3 9 # line 7", 1);
+    let p = dir.path().join("bad.obj.toml");
+    let e = load("bad.obj", &bad).unwrap_err();
+    assert_invalid(&e, &p, "mesh", &["bad.obj", "line 7", "`f 2 3 9`"]);
+}
+
 /// A malformed `vertex` line of an ASCII STL is named by its number.
 #[test]
 fn ascii_stl_vertex_lines_are_named() {

@@ -356,6 +356,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
     super::warn_object(&object);
     let hands: Vec<Hand> =
         args.hands.iter().map(|p| Hand::load_with(p, &materials)).collect::<Result<_>>()?;
+    hands.iter().for_each(super::warn_hand);
     if let Some(missing) = hands.iter().find_map(|h| missing_friction_pair(&materials, h, &object))
     {
         return Err(Error::Usage(missing));

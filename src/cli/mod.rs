@@ -111,12 +111,21 @@ fn load_materials(path: Option<&std::path::Path>) -> crate::Result<crate::model:
     }
 }
 
+/// Prints the warnings of the file at `path`, each naming it.
+fn warn_file(path: &Path, warnings: &[String]) {
+    let named: Vec<String> = warnings.iter().map(|w| format!("{}: {w}", path.display())).collect();
+    warn(&named);
+}
+
 /// Prints an object's mesh warnings (an open or non-manifold mesh and the fallback used, …),
 /// each naming the object file.
 fn warn_object(object: &crate::model::Object) {
-    let named: Vec<String> =
-        object.warnings.iter().map(|w| format!("{}: {w}", object.path.display())).collect();
-    warn(&named);
+    warn_file(&object.path, &object.warnings);
+}
+
+/// Prints a hand's warnings (a line its link meshes' reader skipped), each naming the hand file.
+fn warn_hand(hand: &crate::model::Hand) {
+    warn_file(&hand.path, &hand.warnings);
 }
 
 /// Loads a grasp or start file and prints its friction table's warnings (and its override pairs
@@ -126,6 +135,7 @@ fn load_grasp(path: &std::path::Path) -> crate::Result<crate::model::grasp::Gras
     warn(grasp.materials.warnings());
     let used = crate::model::material::used_materials([&grasp.hand], &grasp.object);
     warn(&grasp.materials.unused_overrides(&used));
+    warn_hand(&grasp.hand);
     warn_object(&grasp.object);
     Ok(grasp)
 }

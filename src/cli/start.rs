@@ -251,24 +251,23 @@ pub(crate) fn write_grasp(
     what: &str,
     out: &Path,
 ) -> Result<()> {
-    let absolute = |p: &Path| {
-        std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf()).display().to_string()
-    };
-    let t = config.wrist.translation.vector * 1e3;
+    let out_dir = out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let named = |p: &Path| path_from(out_dir, p).display().to_string();
+    let t = config.wrist.translation.vector.map(exact_mm);
     let r = config.wrist.rotation.scaled_axis().map(f64::to_degrees);
     let materials = match grasp.materials.source() {
-        Some(m) => format!("materials = {:?}\n", absolute(m)),
+        Some(m) => format!("materials = {:?}\n", named(m)),
         None => String::new(),
     };
     let mut text = format!(
         "# Written by grasp-opt: {what} of {}\nhand = {:?}\nobject = {:?}\n{materials}length_unit = \"mm\"\n\n[wrist]\ntranslation = [{}, {}, {}]\nrotate_deg = [[{}, {}, {}]]\n\n[contact]\nthreshold_mm = {}\ncone_edges = {}\nmerge_mm = {}\n\n[dofs]\n",
         grasp.path.display(),
-        absolute(&grasp.hand.path),
-        absolute(&grasp.object.path),
+        named(&grasp.hand.path),
+        named(&grasp.object.path),
         t.x, t.y, t.z, r.x, r.y, r.z,
-        grasp.threshold * 1e3,
+        exact_mm(grasp.threshold),
         grasp.cone_edges,
-        grasp.merge_distance * 1e3,
+        exact_mm(grasp.merge_distance),
     );
     let closing = grasp.hand.closing_dofs();
     for (i, (d, v)) in grasp.hand.dofs.iter().zip(&config.dofs).enumerate() {
@@ -280,9 +279,31 @@ pub(crate) fn write_grasp(
                 text.push_str(&format!("{}_deg = {}\n", d.name, v.to_degrees()))
             }
             crate::model::JointKind::Prismatic => {
-                text.push_str(&format!("{}_mm = {}\n", d.name, v * 1e3))
+                text.push_str(&format!("{}_mm = {}\n", d.name, exact_mm(*v)))
             }
         }
     }
     std::fs::write(out, text).map_err(|e| Error::write(out, e))
+}
+
+/// `file` as a path from the directory `dir`, as a file written in `dir` names it (its paths are
+/// read relative to its own directory): relative (`../hands/barrett.toml`), so a written grasp
+/// file and the files it names can move together; absolute when either path cannot be resolved.
+fn path_from(dir: &Path, file: &Path) -> PathBuf {
+    let (Ok(dir), Ok(file)) = (std::fs::canonicalize(dir), std::fs::canonicalize(file)) else {
+        return std::path::absolute(file).unwrap_or_else(|_| file.to_path_buf());
+    };
+    let common = dir.components().zip(file.components()).take_while(|(a, b)| a == b).count();
+    let up = dir.components().skip(common).map(|_| std::path::Component::ParentDir);
+    up.chain(file.components().skip(common)).collect()
+}
+
+/// A length in metres as the mm value that a file in mm reads back (× 0.001) as exactly that
+/// length, where one of the doubles next to `metres × 1000` does (the plain product may be one
+/// unit in the last place off: a start file's `threshold_mm = 0.3` would not round-trip).
+fn exact_mm(metres: f64) -> f64 {
+    let mm = metres * 1e3;
+    let bits = mm.to_bits();
+    let neighbours = [bits, bits.wrapping_add(1), bits.wrapping_sub(1)].map(f64::from_bits);
+    neighbours.into_iter().find(|c| c * 0.001 == metres).unwrap_or(mm)
 }

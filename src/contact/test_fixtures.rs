@@ -89,6 +89,7 @@ pub fn hand(dofs: Vec<Dof>, chains: Vec<Chain>) -> Hand {
             material: "metal".into(),
         },
         chains,
+        warnings: Vec::new(),
     }
 }
 

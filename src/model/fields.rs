@@ -194,6 +194,16 @@ impl<'a> Tab<'a> {
             Some(Value::Float(f)) if *f >= 0.0 && f.fract() == 0.0 && *f < 9007199254740992.0 => {
                 Some(*f as u64)
             }
+            Some(Value::Float(f)) if f.is_finite() && f.fract() == 0.0 => {
+                return Err(self.err(
+                    key,
+                    format!(
+                        "expected a whole number ≥ {min}, found {f:e}: a float beyond 2⁵³ is not \
+                         exact; write it as an integer (at most {})",
+                        i64::MAX
+                    ),
+                ))
+            }
             Some(_) => None,
         };
         match whole {

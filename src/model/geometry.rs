@@ -141,11 +141,24 @@ fn positive(tab: &Tab, key: &str, x: f64) -> Result<f64> {
     }
 }
 
+/// Where a hand file's pieces come from: its length unit (metres per file unit) and directory
+/// (mesh paths are relative to it), and the warnings of the mesh files the pieces name (an OBJ
+/// line the reader skipped), each naming the field and the mesh file.
+pub(crate) struct PieceSource<'a> {
+    /// Metres per unit of the hand file.
+    pub scale: f64,
+    /// The hand file's directory.
+    pub dir: &'a Path,
+    /// The mesh files' warnings so far.
+    pub warnings: Vec<String>,
+}
+
 /// Reads one convex piece: exactly one shape key (`box = [x, y, z]`, `sphere = r`,
 /// `cylinder = [r, length]`, `capsule = [r, length]` (both along x), `mesh = "file"` (its convex
 /// hull, in the hand file's length unit), `points = [[x, y, z], …]` (their convex hull)), plus an
 /// optional pose and `segments` (facets around a round shape).
-pub(crate) fn read_piece(tab: &Tab, scale: f64, dir: &Path) -> Result<ConvexPiece> {
+pub(crate) fn read_piece(tab: &Tab, source: &mut PieceSource) -> Result<ConvexPiece> {
+    let scale = source.scale;
     let mut allowed: Vec<&str> = SHAPE_KEYS.to_vec();
     allowed.extend_from_slice(POSE_KEYS);
     allowed.push("segments");
@@ -197,9 +210,11 @@ pub(crate) fn read_piece(tab: &Tab, scale: f64, dir: &Path) -> Result<ConvexPiec
             }
         }
         "mesh" => {
-            let file = dir.join(tab.str_req("mesh")?);
+            let file = source.dir.join(tab.str_req("mesh")?);
             let m = super::mesh_io::read_mesh(&file)
                 .map_err(|e| e.referred_from(tab.path, tab.field("mesh")))?;
+            let (field, shown) = (tab.field("mesh"), file.display());
+            source.warnings.extend(m.warnings.iter().map(|w| format!("{field}: {shown}: {w}")));
             m.vertices.iter().map(|p| Point3::from(p.coords * scale)).collect()
         }
         _ => {

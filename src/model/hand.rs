@@ -9,7 +9,7 @@ use parry3d_f64::shape::ConvexPolyhedron;
 use toml::Value;
 
 use super::fields::{self, Tab};
-use super::geometry::{self, POSE_KEYS, SHAPE_KEYS};
+use super::geometry::{self, PieceSource, POSE_KEYS, SHAPE_KEYS};
 use super::material::MaterialTable;
 use crate::Result;
 
@@ -26,6 +26,9 @@ pub struct Hand {
     pub palm: Link,
     /// The fingers.
     pub chains: Vec<Chain>,
+    /// What the user should know about the file that did not stop it loading (a line its link
+    /// meshes' reader skipped), each naming the field.
+    pub warnings: Vec<String>,
 }
 
 /// A degree of freedom: one value that drives one or more joints.
@@ -203,8 +206,7 @@ fn read_link(
     default_name: &str,
     default_material: Option<&str>,
     joint: Option<usize>,
-    scale: f64,
-    dir: &Path,
+    source: &mut PieceSource,
     materials: &MaterialTable,
 ) -> Result<Link> {
     let mut allowed: Vec<&str> = LINK_KEYS.to_vec();
@@ -227,7 +229,7 @@ fn read_link(
             return Err(tab.err("pieces", "give either `pieces` or one inline shape, not both"));
         }
         for p in tab.tables("pieces")? {
-            pieces.push(geometry::read_piece(&p.tab(), scale, dir)?);
+            pieces.push(geometry::read_piece(&p.tab(), source)?);
         }
         if pieces.is_empty() {
             return Err(tab.err("pieces", "expected at least one piece"));
@@ -241,7 +243,7 @@ fn read_link(
             }
         }
         let ptab = Tab { t: &piece, at: tab.at, path: tab.path };
-        pieces.push(geometry::read_piece(&ptab, scale, dir)?);
+        pieces.push(geometry::read_piece(&ptab, source)?);
     }
     Ok(Link { name, joint, pieces, material })
 }
@@ -308,7 +310,8 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
     if palm_tab.has("joint") {
         return Err(palm_tab.err("joint", "the palm is not attached to a joint"));
     }
-    let palm = read_link(&palm_tab, "palm", default_material, None, scale, dir, materials)?;
+    let mut source = PieceSource { scale, dir, warnings: Vec::new() };
+    let palm = read_link(&palm_tab, "palm", default_material, None, &mut source, materials)?;
 
     let mut chains = Vec::new();
     // Per DOF: its kind (from the first joint that uses it), and the range its joints allow.
@@ -477,8 +480,14 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
                 }
             };
             let default_name = format!("{cname}.link{li}");
-            let link =
-                read_link(&l, &default_name, default_material, Some(joint), scale, dir, materials)?;
+            let link = read_link(
+                &l,
+                &default_name,
+                default_material,
+                Some(joint),
+                &mut source,
+                materials,
+            )?;
             let mut earlier = std::iter::once(&palm)
                 .chain(chains.iter().flat_map(|c: &Chain| &c.links))
                 .chain(&links);
@@ -635,7 +644,7 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
             breakaway: d.bool_opt("breakaway")?.unwrap_or(false),
         });
     }
-    Ok(Hand { name, path: path.to_path_buf(), dofs, palm, chains })
+    Ok(Hand { name, path: path.to_path_buf(), dofs, palm, chains, warnings: source.warnings })
 }
 
 /// A number field rendered for messages ("?" when absent).

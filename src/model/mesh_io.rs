@@ -84,7 +84,7 @@ pub fn read_mesh(path: &Path) -> Result<RawMesh> {
 
 /// Reads a Wavefront OBJ file (all its groups, polygons triangulated).
 pub fn read_obj(path: &Path) -> Result<RawMesh> {
-    let text = crate::error::read_text(path)?;
+    let text = without_comments(&crate::error::read_text(path)?);
     // tobj numbers the vertices the faces use, not the file's, and its errors name no line:
     // the lines it would misread are found here first.
     let skipped = obj_unknown_lines(&text);
@@ -114,6 +114,14 @@ pub fn read_obj(path: &Path) -> Result<RawMesh> {
         }
     }
     Ok(mesh)
+}
+
+/// An OBJ text with each line cut at its `#` (a comment may follow a statement, as in
+/// `f 1 2 3 # lid`, which tobj would read as a face with a bad vertex number) and without a
+/// byte-order mark. Line numbers are unchanged.
+fn without_comments(text: &str) -> String {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    text.lines().map(|line| line.split('#').next().unwrap_or("")).collect::<Vec<_>>().join("\n")
 }
 
 /// The first `v` or `f` line of an OBJ text that is wrong, with its number (from 1) and what is
@@ -205,14 +213,11 @@ const OBJ_STATEMENTS: [&str; 37] = [
 /// A warning for the lines of an OBJ text that start with no OBJ statement (a typo such as `vv`
 /// loses a vertex without one): how many, and the first, with its number (from 1).
 fn obj_unknown_lines(text: &str) -> Vec<String> {
-    // A byte-order mark is not part of the first line.
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let unknown: Vec<(usize, &str)> = text
         .lines()
         .enumerate()
         .filter(|(_, l)| {
-            let word = l.split_whitespace().next().unwrap_or("#");
-            !word.starts_with('#') && !OBJ_STATEMENTS.contains(&word)
+            l.split_whitespace().next().is_some_and(|word| !OBJ_STATEMENTS.contains(&word))
         })
         .collect();
     let Some(&(first, line)) = unknown.first() else { return Vec::new() };
