@@ -55,6 +55,73 @@ const CONTACT_KEYS: [&str; 4] = ["position", "normal", "mu", "tangent"];
 /// torque origin.
 pub const MIN_TORQUE_RADIUS_RATIO: f64 = 1e-9;
 
+/// Parses JSON text like `serde_json::from_str::<Value>`, except that an object giving one key
+/// twice is an error (serde_json keeps the last, so `"mu": 0.5, "mu": 0` silently measured with
+/// μ = 0); the error gives the line and column.
+fn parse_without_duplicate_keys(text: &str) -> serde_json::Result<Value> {
+    use serde::de::{self, Deserialize, Deserializer, MapAccess, SeqAccess, Visitor};
+
+    /// A JSON value whose objects have distinct keys.
+    struct Strict(Value);
+
+    impl<'de> Deserialize<'de> for Strict {
+        fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+            d.deserialize_any(StrictVisitor)
+        }
+    }
+
+    struct StrictVisitor;
+
+    impl<'de> Visitor<'de> for StrictVisitor {
+        type Value = Strict;
+
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a JSON value")
+        }
+        fn visit_bool<E>(self, b: bool) -> std::result::Result<Strict, E> {
+            Ok(Strict(Value::Bool(b)))
+        }
+        fn visit_i64<E>(self, i: i64) -> std::result::Result<Strict, E> {
+            Ok(Strict(Value::from(i)))
+        }
+        fn visit_u64<E>(self, u: u64) -> std::result::Result<Strict, E> {
+            Ok(Strict(Value::from(u)))
+        }
+        fn visit_f64<E>(self, x: f64) -> std::result::Result<Strict, E> {
+            Ok(Strict(Value::from(x)))
+        }
+        fn visit_str<E>(self, s: &str) -> std::result::Result<Strict, E> {
+            Ok(Strict(Value::String(s.to_string())))
+        }
+        fn visit_unit<E>(self) -> std::result::Result<Strict, E> {
+            Ok(Strict(Value::Null))
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> std::result::Result<Strict, A::Error> {
+            let mut items = Vec::new();
+            while let Some(Strict(v)) = seq.next_element()? {
+                items.push(v);
+            }
+            Ok(Strict(Value::Array(items)))
+        }
+        fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> std::result::Result<Strict, A::Error> {
+            let mut object = Map::new();
+            while let Some(key) = map.next_key::<String>()? {
+                let Strict(v) = map.next_value()?;
+                if object.contains_key(&key) {
+                    return Err(de::Error::custom(format!("the key `{key}` is given twice")));
+                }
+                object.insert(key, v);
+            }
+            Ok(Strict(Value::Object(object)))
+        }
+    }
+
+    let mut d = serde_json::Deserializer::from_str(text);
+    let Strict(v) = Strict::deserialize(&mut d)?;
+    d.end()?;
+    Ok(v)
+}
+
 fn number(path: &Path, field: &str, v: &Value) -> Result<f64> {
     let x = v
         .as_f64()
@@ -99,10 +166,20 @@ impl ContactSet {
     /// `tangent` (DESIGN.md's recipe). Normals are normalised; a given tangent is projected onto
     /// the contact plane and normalised. Unknown fields are errors (they are usually typos).
     pub fn from_json_str(text: &str, path: &Path) -> Result<ContactSet> {
-        let root: Value = serde_json::from_str(text).map_err(|e| {
+        let root = parse_without_duplicate_keys(text).map_err(|e| {
             Error::syntax(
                 path,
-                format!("invalid JSON at line {}, column {}: {e}", e.line(), e.column()),
+                // serde_json's message ends with the position, which comes first here.
+                format!(
+                    "invalid JSON at line {}, column {}: {}",
+                    e.line(),
+                    e.column(),
+                    e.to_string().trim_end_matches(&format!(
+                        " at line {} column {}",
+                        e.line(),
+                        e.column()
+                    ))
+                ),
             )
         })?;
         let obj = root

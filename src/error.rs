@@ -74,11 +74,17 @@ impl Error {
 /// The crate's result type.
 pub type Result<T> = std::result::Result<T, Error>;
 
-/// Reads a whole text file, mapping the failure to [`Error::Io`].
+/// Reads a whole UTF-8 text file (without a leading byte-order mark), mapping the failure to
+/// [`Error::Io`].
 pub fn read_text(path: &Path) -> Result<String> {
-    String::from_utf8(read_bytes(path)?).map_err(|_| {
+    let text = String::from_utf8(read_bytes(path)?).map_err(|_| {
         let invalid = std::io::Error::new(std::io::ErrorKind::InvalidData, "not UTF-8 text");
         Error::read(path, invalid)
+    })?;
+    // A byte-order mark (some Windows editors write one) is not part of the first line.
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_string(),
+        None => text,
     })
 }
 

@@ -328,3 +328,33 @@ fn a_search_that_ends_without_force_closure_says_why() {
         }
     }
 }
+
+/// `eval --json` tells how each finger's closing ended (the links that stopped it, its limit,
+/// an unconverged search), and the text notes a search that ran out of samples: a gripper whose
+/// jaws travel ±1e9 mm cannot cross that travel in 200 samples.
+#[test]
+fn eval_reports_how_each_finger_ended() {
+    let v = json(&grasp_opt(&["eval", "starts/paper-barrett-1.toml", "--json"]));
+    let fingers = v["fingers"].as_array().expect("fingers");
+    assert_eq!(fingers.len(), 3, "{v}");
+    for f in fingers {
+        assert_eq!(f["unconverged"], false, "{f}");
+        assert!(f["stopped_by"][0].as_str().is_some_and(|l| l.starts_with('F')), "{f}");
+    }
+
+    let dir = tempfile::tempdir_in(root().join("starts")).expect("dir");
+    let gripper = std::fs::read_to_string(root().join("hands/gripper.toml")).expect("read");
+    let long = gripper.replace("min = -45\n", "min = -1e9\n").replace("max = 45\n", "max = 1e9\n");
+    assert_ne!(long, gripper);
+    std::fs::write(dir.path().join("long.toml"), long).expect("write");
+    let start = dir.path().join("start.toml");
+    let text = "hand = \"long.toml\"\nobject = \"../../objects/box.toml\"\nlength_unit = \"mm\"\n\
+                [wrist]\ntranslation = [0, 0, 65]\nrotate_deg = [[180, 0, 0]]\n";
+    std::fs::write(&start, text).expect("write");
+    let out = grasp_opt(&["eval", start.to_str().expect("utf-8")]);
+    let shown = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(shown.contains("note: left jaw's search took its 200 clearance samples"), "{shown}");
+    let v = json(&grasp_opt(&["eval", start.to_str().expect("utf-8"), "--json"]));
+    assert_eq!(v["fingers"][0]["unconverged"], true, "{v}");
+}

@@ -192,7 +192,7 @@ fn a_small_object_shows_its_mass() {
 
 /// A line a link mesh's reader skipped (a typo such as `vv`) is a warning of the hand: `info`
 /// shows it (text and JSON), naming the field and the mesh file, and commands that load the hand
-/// print it on stderr.
+/// print it on stderr. A link mesh may be a point cloud.
 #[test]
 fn hand_mesh_warnings_are_shown() {
     let dir = tempfile::tempdir().unwrap();
@@ -207,6 +207,10 @@ fn hand_mesh_warnings_are_shown() {
         })
         .collect();
     let faces = "f 1 3 7 5\nf 2 6 8 4\nf 1 5 6 2\nf 3 4 8 7\nf 1 2 4 3\nf 5 7 8 6\n";
+    // A piece is the convex hull of the mesh's vertices: a point cloud (no faces) will do.
+    write(dir.path(), "palm.obj", &corners);
+    let cloud = json(&["info", hand.to_str().unwrap(), "--json"]);
+    assert_eq!(cloud["palm"]["vertices"], 8, "{cloud}");
     write(dir.path(), "palm.obj", &format!("{corners}{faces}vv 0 0 100\n"));
     let o = run(&["info", hand.to_str().unwrap()]);
     let text = String::from_utf8_lossy(&o.stdout);

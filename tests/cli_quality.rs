@@ -180,3 +180,26 @@ fn a_torque_radius_far_below_the_contacts_reach_is_an_error() {
     let (code, _, err) = run(&["quality", "--contacts", small.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
 }
+
+/// A key given twice in one object is an error at its line (serde_json alone keeps the last:
+/// `"mu": 0.5, "mu": 0` measured with μ = 0); a byte-order mark before the JSON is not.
+#[test]
+fn a_key_given_twice_is_an_error() {
+    let text = std::fs::read_to_string(example()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let twice = text.replacen("\"mu\": 0.5", "\"mu\": 0.5, \"mu\": 0", 1);
+    assert_ne!(twice, text, "the example has a μ of 0.5");
+    let p = write(dir.path(), "twice.json", &twice);
+    let (code, _, err) = run(&["quality", "--contacts", p.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    for w in ["twice.json", "invalid JSON at line", "the key `mu` is given twice"] {
+        assert!(err.contains(w), "{w:?} missing from {err}");
+    }
+    let top = text.replacen('{', "{\"cone_edges\": 3, \"cone_edges\": 8,", 1);
+    let p = write(dir.path(), "top.json", &top);
+    let (code, _, err) = run(&["quality", "--contacts", p.to_str().unwrap()]);
+    assert!(code == 2 && err.contains("`cone_edges` is given twice"), "{err}");
+    let p = write(dir.path(), "bom.json", &format!("\u{feff}{text}"));
+    let (code, out, err) = run(&["quality", "--contacts", p.to_str().unwrap()]);
+    assert!(code == 0 && out.contains("epsilon          0.275925"), "{err}");
+}

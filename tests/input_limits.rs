@@ -452,3 +452,29 @@ fn negative_numbers_on_the_command_line_meet_their_range_checks() {
     let compare = ["compare", "--object", "objects/box.toml", "--hands", "hands/gripper.toml"];
     fails(&[&compare[..], &["--standoff-mm", "-3"]].concat(), &["--standoff-mm", "found -3"]);
 }
+
+/// Rotations: radians above one turn are most likely degrees (`rotate = [[180, 0, 0]]`), and an
+/// empty list of rotation vectors is no rotation given; both are errors naming the key to use.
+/// A half turn in radians is fine.
+#[test]
+fn rotations_in_the_wrong_unit_or_empty_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    for (wrist, words) in [
+        ("rotate = [[180, 0, 0]]", vec!["wrist.rotate[0]", "180 rad", "rotate_deg"]),
+        ("rpy = [0, 0, 90]", vec!["wrist.rpy", "90 rad", "rpy_deg"]),
+        ("rotate_deg = []", vec!["wrist.rotate_deg", "at least one rotation vector"]),
+    ] {
+        let g =
+            grasp_file(dir.path(), "r.toml", &format!("translation = [0, 0, 52]\n{wrist}"), "", "");
+        fails(&["eval", g.to_str().unwrap()], &words);
+    }
+    let half = grasp_file(
+        dir.path(),
+        "h.toml",
+        "translation = [0, 0, 52]\nrotate = [[3.14159, 0, 0]]",
+        "",
+        "",
+    );
+    let out = grasp_opt(&["eval", half.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}

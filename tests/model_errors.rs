@@ -298,6 +298,54 @@ fn obj_comments_after_statements_are_ignored() {
     assert_invalid(&e, &p, "mesh", &["bad.obj", "line 7", "`f 2 3 9`"]);
 }
 
+/// What the OBJ reader takes and what it names: colour columns load; a vertex line of another
+/// length and a negative face number beyond the vertices so far are errors at their line;
+/// `l` and `p` elements are skipped with a warning (they are no surface); a vertex no face uses
+/// is dropped from an object with a warning (it would widen the bounds); a byte-order mark is
+/// not part of the first line.
+#[test]
+fn obj_reader_cases() {
+    let dir = tempfile::tempdir().unwrap();
+    let load = |name: &str, text: &str| {
+        write(dir.path(), name, text);
+        let toml = format!("mesh = \"{name}\"\nmaterial = \"wood\"\nmass = 1\n");
+        let p = write(dir.path(), &format!("{name}.toml"), &toml);
+        (Object::load(&p), p)
+    };
+    let tetra = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n";
+    let plain = load("plain.obj", tetra).0.unwrap();
+    let same = |o: &Object| {
+        assert_eq!(o.mesh.vertices(), plain.mesh.vertices());
+        assert_eq!(o.mesh.indices(), plain.mesh.indices());
+    };
+    let coloured = tetra.replace("v 0 0 1\n", "v 0 0 1 1.0 0.5 0.0\n");
+    let o = load("colour.obj", &coloured).0.unwrap();
+    same(&o);
+    assert!(o.warnings.is_empty(), "{:?}", o.warnings);
+    let relative = tetra.replace("f 2 3 4", "f -3 -2 -1");
+    same(&load("relative.obj", &relative).0.unwrap());
+    same(&load("bom.obj", &format!("\u{feff}{tetra}")).0.unwrap());
+
+    let (e, p) = load("five.obj", &tetra.replace("v 1 0 0", "v 1 0 0 7 8"));
+    assert_invalid(&e.unwrap_err(), &p, "mesh", &["five.obj", "line 2", "`v 1 0 0 7 8`"]);
+    let (e, p) = load("early.obj", &format!("f -1 -2 -3\n{tetra}"));
+    assert_invalid(&e.unwrap_err(), &p, "mesh", &["early.obj", "line 1", "from 1 to 4,"]);
+    let (e, p) = load("back.obj", &tetra.replace("f 2 3 4", "f -1 -2 -5"));
+    assert_invalid(&e.unwrap_err(), &p, "mesh", &["line 7", "from −1 back to −4", "`f -1 -2 -5`"]);
+
+    let o = load("lines.obj", &format!("{tetra}l 1 2 3 4\np 1\n")).0.unwrap();
+    same(&o);
+    assert_eq!(o.warnings.len(), 1, "{:?}", o.warnings);
+    assert!(o.warnings[0].contains("2 line or point elements"), "{:?}", o.warnings);
+    let o = load("stray.obj", &format!("{tetra}v 9 9 9\n")).0.unwrap();
+    same(&o);
+    assert!(
+        o.warnings.iter().any(|w| w.contains("1 vertex that no face uses")),
+        "{:?}",
+        o.warnings
+    );
+}
+
 /// A malformed `vertex` line of an ASCII STL is named by its number.
 #[test]
 fn ascii_stl_vertex_lines_are_named() {
@@ -333,11 +381,34 @@ fn other_field_errors() {
     let (p, e) =
         barrett_error("name = \"f2\"\nbreakaway = true", "name = \"f1\"\nbreakaway = true");
     assert_invalid(&e, &p, "dofs[2].name", &["twice"]);
+    // Limits that span more than a turn load, with a warning naming the joint.
+    let text = barrett_text();
+    let spread = "min_deg = 0\nmax_deg = 180\n\n[[chains.joints]]\nname = \"F1 proximal\"";
+    assert_eq!(text.matches(spread).count(), 1);
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "turns.toml", &text.replace(spread, &spread.replace("180", "3600")));
+    let h = Hand::load(&p).unwrap();
+    assert_eq!(h.warnings.len(), 1, "{:?}", h.warnings);
+    for w in ["chains[0].joints[0].min_deg", "3600°", "more than a turn"] {
+        assert!(h.warnings[0].contains(w), "{w:?} missing from {:?}", h.warnings);
+    }
+    assert!(Hand::load(&write(dir.path(), "b.toml", &text)).unwrap().warnings.is_empty());
+    // A coupling ratio of 1e-300 gave the DOF a 300-digit range.
+    let text = barrett_text();
+    let at = text.find("ratio = 0.3333333333333333").expect("a ratio");
+    let field = "chains[0].joints[2].ratio";
+    for bad in ["1e-300", "-1e-5", "20000"] {
+        let edited = format!("{}ratio = {bad}{}", &text[..at], &text[at + 26..]);
+        let dir = tempfile::tempdir().unwrap();
+        let p = write(dir.path(), "h.toml", &edited);
+        let e = Hand::load(&p).unwrap_err();
+        assert_invalid(&e, &p, field, &["0.0001 to 10000", bad]);
+    }
     let (p, e) = barrett_error(
         "ratio = 0.3333333333333333\nmin_deg = 0\nmax_deg = 48\n\n[[chains.links]]\nname = \"F3",
         "ratio = 0\nmin_deg = 0\nmax_deg = 48\n\n[[chains.links]]\nname = \"F3",
     );
-    assert_invalid(&e, &p, "chains[2].joints[1].ratio", &["non-zero"]);
+    assert_invalid(&e, &p, "chains[2].joints[1].ratio", &["0.0001 to 10000", "found 0"]);
 }
 
 #[test]

@@ -42,6 +42,49 @@ fn unit_cube_volume_and_com() {
     assert!(near(a.max_radius, 0.75f64.sqrt(), 1e-12));
 }
 
+/// Two cubes in one closed mesh: `small` (scaled by 0.5 about `centre`) inside out, with the
+/// unit cube.
+fn cube_and_inverted_cube(centre: [f64; 3]) -> (Vec<Point3<f64>>, Vec<[u32; 3]>) {
+    let (mut v, mut t) = unit_cube();
+    let (small, faces) = unit_cube();
+    let c = Vector3::from(centre);
+    v.extend(small.iter().map(|p| Point3::from((p.coords - Vector3::repeat(0.5)) * 0.5 + c)));
+    t.extend(faces.iter().map(|f| [f[0] + 8, f[2] + 8, f[1] + 8]));
+    (v, t)
+}
+
+/// A part of a closed mesh that is inside out beside the others had its faces reversed: it is
+/// flipped, with a warning. Inside another part it is a cavity: it stays, and is subtracted.
+#[test]
+fn an_inside_out_part_is_flipped_unless_it_is_a_cavity() {
+    let (v, t) = cube_and_inverted_cube([3.0, 0.5, 0.5]);
+    let a = analyse_mesh(&v, t).unwrap();
+    assert!(near(a.volume, 1.125, 1e-12), "{}", a.volume);
+    assert_eq!(a.warnings.len(), 1, "{:?}", a.warnings);
+    assert!(a.warnings[0].contains("1 of the mesh's 2 separate parts were inside out"));
+    let (v, t) = cube_and_inverted_cube([0.5, 0.5, 0.5]);
+    let a = analyse_mesh(&v, t).unwrap();
+    assert!(near(a.volume, 0.875, 1e-12), "{}", a.volume);
+    assert!(a.warnings.is_empty(), "{:?}", a.warnings);
+}
+
+/// A mesh in mm read as metres (the box, 100 m tall) loads with a warning naming the unit.
+#[test]
+fn a_huge_object_warns_of_its_unit() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = objects().join("box.obj");
+    let text = format!("mesh = {:?}\nlength_unit = \"m\"\nmaterial = \"wood\"\nmass = 1\n", mesh);
+    let p = dir.path().join("huge.toml");
+    std::fs::write(&p, text).unwrap();
+    let o = Object::load(&p).unwrap();
+    assert!(
+        o.warnings.iter().any(|w| w.contains("61.6 m") && w.contains("length_unit")),
+        "{:?}",
+        o.warnings
+    );
+    assert!(load("box.toml").warnings.is_empty());
+}
+
 #[test]
 fn box_object() {
     // objects/box.obj: 60 × 40 × 100 mm centred at the origin; wood, density 700 kg/m³.
@@ -299,4 +342,95 @@ fn binary_stl_with_a_solid_header_reads_like_its_ascii_twin() {
         v
     };
     assert_eq!(sorted(mb.vertices), sorted(ma.vertices));
+}
+
+/// The ASCII STL of `TETRA`, with `solid_line` as its first line, keywords cased by `case`, and
+/// each facet's lines from `facet`.
+fn ascii_tetra(solid_line: &str, case: fn(&str) -> String) -> String {
+    let mut text = format!("{solid_line}\n");
+    for face in TETRA {
+        text += &case("facet normal 0 0 0\n  outer loop\n");
+        for c in face {
+            text += &format!("    {} {} {} {}\n", case("vertex"), c[0], c[1], c[2]);
+        }
+        text += &case("  endloop\nendfacet\n");
+    }
+    text + &case("endsolid\n")
+}
+
+/// ASCII STL as exporters write it: a bare `solid` line (no name), upper-case keywords, tabs,
+/// CRLF line ends, several solids in one file (all read); and its errors, each at its line.
+#[test]
+fn ascii_stl_variants_and_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let read = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        read_mesh(&p)
+    };
+    let plain = read("plain.stl", &ascii_tetra("solid t", str::to_string)).unwrap();
+    assert_eq!((plain.vertices.len(), plain.triangles.len()), (4, 4));
+    let upper = |s: &str| s.to_uppercase();
+    for (name, text) in [
+        ("bare.stl", ascii_tetra("solid", str::to_string)),
+        ("upper.stl", ascii_tetra("SOLID T", upper)),
+        ("tabs.stl", ascii_tetra("solid\tt", |s| s.replace("  ", "\t"))),
+        ("crlf.stl", ascii_tetra("solid", str::to_string).replace('\n', "\r\n")),
+    ] {
+        assert_eq!(read(name, &text).unwrap(), plain, "{name}");
+    }
+    let moved: String = ascii_tetra("solid second", str::to_string)
+        .lines()
+        .map(|l| match l.trim().strip_prefix("vertex ") {
+            Some(xyz) => {
+                let c: Vec<f32> = xyz.split(' ').map(|w| w.parse().unwrap()).collect();
+                format!("vertex {} {} {}\n", c[0] + 5.0, c[1], c[2])
+            }
+            None => format!("{l}\n"),
+        })
+        .collect();
+    let two = read("two.stl", &(ascii_tetra("solid first", str::to_string) + &moved)).unwrap();
+    assert_eq!((two.vertices.len(), two.triangles.len()), (8, 8), "both solids are read");
+
+    let tetra = ascii_tetra("solid t", str::to_string);
+    for (name, text, words) in [
+        (
+            "four.stl",
+            tetra.replacen("endloop", "vertex 1 1 1\nendloop", 1),
+            vec!["line 7", "a fourth vertex", "line 2"],
+        ),
+        ("two.stl", tetra.replacen("vertex 0 1 0\n", "", 1), vec!["line 7", "2 vertices"]),
+        ("big.stl", tetra.replacen("vertex 0 0 0", "vertex 1e39 0 0", 1), vec!["line 4", "1e39"]),
+        ("word.stl", tetra.replacen("endloop", "colour 1\nendloop", 1), vec!["line 7", "colour 1"]),
+        (
+            "open.stl",
+            tetra.replace("endsolid\n", "facet normal 0 0 1\n"),
+            vec!["line 30", "expected `endfacet`"],
+        ),
+    ] {
+        let e = read(name, &text).unwrap_err().to_string();
+        for w in words.iter().chain(&[name]) {
+            assert!(e.contains(w), "{name}: {w:?} missing from {e}");
+        }
+    }
+}
+
+/// A binary STL longer than its header's triangle count says: the declared triangles are read and
+/// the rest is named in a warning.
+#[test]
+fn binary_stl_bytes_beyond_the_count_are_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut binary = vec![0u8; 80];
+    binary.extend(3u32.to_le_bytes());
+    for face in TETRA {
+        binary.extend([0u8; 12]);
+        binary.extend(face.iter().flatten().flat_map(|c| c.to_le_bytes()));
+        binary.extend([0u8; 2]);
+    }
+    let p = dir.path().join("short.stl");
+    std::fs::write(&p, &binary).unwrap();
+    let m = read_mesh(&p).unwrap();
+    assert_eq!(m.triangles.len(), 3);
+    assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
+    assert!(m.warnings[0].contains("50 bytes after the 3 triangles"), "{:?}", m.warnings);
 }

@@ -1,6 +1,6 @@
 //! `grasp-opt eval`: evaluate one grasp.
 
-use crate::contact::locate::{ContactSearch, LocatorState};
+use crate::contact::locate::{ContactSearch, LocatorState, MAX_STAGE_SAMPLES};
 use crate::evaluate::{evaluate, Evaluation};
 use crate::model::grasp::GraspFile;
 use crate::quality::QualityOptions;
@@ -57,12 +57,27 @@ pub fn to_json(grasp: &GraspFile, e: &Evaluation) -> serde_json::Value {
             })
         })
         .collect();
+    let fingers: Vec<serde_json::Value> = e
+        .located
+        .fingers
+        .iter()
+        .map(|f| {
+            let chain = &grasp.hand.chains[f.chain];
+            serde_json::json!({
+                "chain": chain.name,
+                "stopped_by": f.stopped_by.iter().map(|&k| &chain.links[k].name).collect::<Vec<_>>(),
+                "reached_limit": f.reached_limit,
+                "unconverged": f.unconverged,
+            })
+        })
+        .collect();
     serde_json::json!({
         "hand": grasp.hand.name,
         "object": grasp.object.name,
         "feasible": e.located.infeasible.is_none(),
         "dofs": dofs,
         "joints": e.located.joints,
+        "fingers": fingers,
         "contacts": contacts,
         "contact_set": e.contact_set.to_json(),
         "force_closure": e.quality.force_closure,
@@ -97,6 +112,14 @@ pub fn to_text(grasp: &GraspFile, e: &Evaluation) -> String {
                 writeln!(out, "  {:<12} {:>9.3} mm", d.name, v * 1e3)
             }
         };
+    }
+    for f in e.located.fingers.iter().filter(|f| f.unconverged) {
+        let _ = writeln!(
+            out,
+            "  note: {}'s search took its {MAX_STAGE_SAMPLES} clearance samples without \
+             converging; its stop is where they ended",
+            grasp.hand.chains[f.chain].name
+        );
     }
     let _ = writeln!(
         out,

@@ -14,7 +14,7 @@ use parry3d_f64::shape::ConvexPolyhedron;
 
 use super::fields::{numbers, Tab};
 use super::hand::ConvexPiece;
-use crate::Result;
+use crate::{Error, Result};
 
 /// Default number of facets around a round primitive.
 pub const DEFAULT_SEGMENTS: usize = 16;
@@ -55,19 +55,53 @@ pub(crate) fn read_pose(tab: &Tab, scale: f64) -> Result<Isometry3<f64>> {
                     )
                 }
             };
+            if list.is_empty() {
+                return Err(tab.err(
+                    k,
+                    "expected at least one rotation vector, e.g. [[0, 180, 0]] (leave the key \
+                     out for no rotation)",
+                ));
+            }
             for (i, v) in list.iter().enumerate() {
-                let x = numbers(tab.path, &format!("{field}[{i}]"), v, Some(3))?;
-                r *= UnitQuaternion::from_scaled_axis(Vector3::new(x[0], x[1], x[2]) * f);
+                let at = format!("{field}[{i}]");
+                let x = numbers(tab.path, &at, v, Some(3))?;
+                let axis = Vector3::new(x[0], x[1], x[2]);
+                if k == "rotate" {
+                    radians(tab.path, &at, axis.norm(), "rotate_deg")?;
+                }
+                r *= UnitQuaternion::from_scaled_axis(axis * f);
             }
         }
         Some(k @ ("rpy_deg" | "rpy")) => {
             let f = if k == "rpy_deg" { PI / 180.0 } else { 1.0 };
             let x = tab.nums_opt(k, 3)?.unwrap_or_default();
+            if k == "rpy" {
+                let largest = x.iter().fold(0.0, |m: f64, a| m.max(a.abs()));
+                radians(tab.path, &tab.field(k), largest, "rpy_deg")?;
+            }
             r = UnitQuaternion::from_euler_angles(x[0] * f, x[1] * f, x[2] * f);
         }
         _ => {}
     }
     Ok(Isometry3::from_parts(Translation3::from(t), r))
+}
+
+/// Checks an angle given in radians (`angle`, its size): above one turn (2π) it is most likely
+/// degrees, for which `degrees_key` is meant; a turn and more is never needed to give a pose.
+fn radians(path: &Path, field: &str, angle: f64, degrees_key: &str) -> Result<()> {
+    if angle > 2.0 * PI {
+        return Err(Error::invalid(
+            path,
+            field,
+            format!(
+                "an angle of {} rad ({:.0}°) is more than a turn: angles here are radians; for \
+                 degrees use `{degrees_key}`",
+                crate::error::shown(angle),
+                angle.to_degrees()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The 8 corners of a box of size `s`, centred at the origin.

@@ -197,6 +197,12 @@ impl Hand {
     }
 }
 
+/// The smallest size of a coupling ratio (a joint that barely follows its DOF would give the DOF
+/// a range thousands of times the joint's; 1e-300 made it a 300-digit number of mm).
+pub const MIN_RATIO: f64 = 1e-4;
+/// The largest size of a coupling ratio.
+pub const MAX_RATIO: f64 = 1e4;
+
 const LINK_KEYS: &[&str] = &["name", "joint", "material", "pieces"];
 
 /// Reads a link: `name`, `material`, `joint` (chains only) and either `pieces = [{…}, …]` or the
@@ -404,8 +410,15 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
                 _ => {}
             }
             let ratio = j.num_opt("ratio")?.unwrap_or(1.0);
-            if ratio == 0.0 {
-                return Err(j.err("ratio", "expected a non-zero coupling ratio"));
+            if !(MIN_RATIO..=MAX_RATIO).contains(&ratio.abs()) {
+                return Err(j.err(
+                    "ratio",
+                    format!(
+                        "expected a coupling ratio of size {MIN_RATIO} to {MAX_RATIO} (either \
+                         sign), found {}: the DOF's range is the joint's divided by it",
+                        crate::error::shown(ratio)
+                    ),
+                ));
             }
             let offset = read_limit(&j, "offset", kind, scale)?.unwrap_or(0.0);
             let min = read_limit(&j, "min", kind, scale)?.ok_or_else(|| {
@@ -429,6 +442,15 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
                         num(j.t, key),
                         num(j.t, if key == "min" { "max" } else { "max_deg" })
                     ),
+                ));
+            }
+            if kind == JointKind::Revolute && max - min > 2.0 * std::f64::consts::PI {
+                let key = if j.has("min_deg") { "min_deg" } else { "min" };
+                source.warnings.push(format!(
+                    "{}: joint `{jname}` turns through {:.0}° (more than a turn; are the limits \
+                     in the right unit?)",
+                    j.field(key),
+                    (max - min).to_degrees()
                 ));
             }
             let (mut lo, mut hi) = ((min - offset) / ratio, (max - offset) / ratio);

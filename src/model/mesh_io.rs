@@ -1,8 +1,8 @@
-//! Reading triangle meshes: Wavefront OBJ (via `tobj`, after our own scan that names bad lines
-//! and warns of lines it would skip), STL ASCII (via `stl_io`, after a scan of its `vertex`
-//! lines) and binary (our own reader), and OFF (our own parser). All give vertices and triangle
-//! indices in the file's own units; polygons are fan-triangulated and exactly coincident
-//! vertices are welded.
+//! Reading triangle meshes: Wavefront OBJ, OFF and STL (ASCII and binary), by our own readers,
+//! whose errors name the line. All give every vertex of the file (a link piece is the convex
+//! hull of them all, so a point cloud will do) and triangle indices, in the file's own units;
+//! polygons are fan-triangulated and exactly coincident vertices are welded. An object drops the
+//! vertices no triangle uses ([`RawMesh::drop_unused_vertices`]).
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -24,6 +24,29 @@ pub struct RawMesh {
 }
 
 impl RawMesh {
+    /// Removes the vertices that no triangle uses, keeping the others' order, and returns how
+    /// many there were: an object is its surface, and a stray vertex would widen its bounds.
+    pub fn drop_unused_vertices(&mut self) -> usize {
+        let mut used = vec![false; self.vertices.len()];
+        for &i in self.triangles.iter().flatten() {
+            used[i as usize] = true;
+        }
+        let mut remap = vec![0; self.vertices.len()];
+        let mut kept = Vec::with_capacity(self.vertices.len());
+        for (i, p) in self.vertices.iter().enumerate() {
+            if used[i] {
+                remap[i] = kept.len() as u32;
+                kept.push(*p);
+            }
+        }
+        for i in self.triangles.iter_mut().flatten() {
+            *i = remap[*i as usize];
+        }
+        let dropped = self.vertices.len() - kept.len();
+        self.vertices = kept;
+        dropped
+    }
+
     /// Merges vertices with identical coordinates (as STL files and multi-group OBJ files
     /// repeat them), keeping the first occurrence's order.
     pub fn weld(&mut self) {
@@ -82,90 +105,112 @@ pub fn read_mesh(path: &Path) -> Result<RawMesh> {
     Ok(mesh)
 }
 
-/// Reads a Wavefront OBJ file (all its groups, polygons triangulated).
+/// Reads a Wavefront OBJ file (see [`parse_obj`]).
 pub fn read_obj(path: &Path) -> Result<RawMesh> {
-    let text = without_comments(&crate::error::read_text(path)?);
-    // tobj numbers the vertices the faces use, not the file's, and its errors name no line:
-    // the lines it would misread are found here first.
-    let skipped = obj_unknown_lines(&text);
-    if let Some((line, problem)) = obj_problem(&text) {
-        let note = skipped.first().map_or(String::new(), |w| format!(" (note: {w})"));
-        return Err(Error::syntax(path, format!("line {line}: {problem}{note}")));
-    }
-    let opts = tobj::LoadOptions { triangulate: true, ..Default::default() };
-    let mut reader = std::io::BufReader::new(text.as_bytes());
-    let loaded = tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed));
-    let (models, _) =
-        loaded.map_err(|e| Error::syntax(path, format!("not a valid OBJ file: {e}")))?;
-    let mut mesh = RawMesh { warnings: skipped, ..RawMesh::default() };
-    for m in models {
-        let base = mesh.vertices.len() as u64;
-        let pos = &m.mesh.positions;
-        for c in pos.chunks_exact(3) {
-            mesh.vertices.push(Point3::new(c[0], c[1], c[2]));
-        }
-        let n = (pos.len() / 3) as u64;
-        for t in m.mesh.indices.chunks_exact(3) {
-            if t.iter().any(|&i| i as u64 >= n) {
-                return Err(Error::syntax(path, "a face refers to a vertex that does not exist"));
-            }
-            let ix = |i: u32| (base + i as u64) as u32;
-            mesh.triangles.push([ix(t[0]), ix(t[1]), ix(t[2])]);
-        }
-    }
-    Ok(mesh)
+    parse_obj(path, &crate::error::read_text(path)?)
 }
 
-/// An OBJ text with each line cut at its `#` (a comment may follow a statement, as in
-/// `f 1 2 3 # lid`, which tobj would read as a face with a bad vertex number) and without a
-/// byte-order mark. Line numbers are unchanged.
-fn without_comments(text: &str) -> String {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    text.lines().map(|line| line.split('#').next().unwrap_or("")).collect::<Vec<_>>().join("\n")
-}
-
-/// The first `v` or `f` line of an OBJ text that is wrong, with its number (from 1) and what is
-/// wrong: a vertex without three numbers, with a coordinate that is not finite or is out of
-/// range, or a face with fewer than three vertex numbers or one that is 0, not a number or
-/// beyond the file's vertex count.
-fn obj_problem(text: &str) -> Option<(usize, String)> {
-    let vertices = text.lines().filter(|l| l.split_whitespace().next() == Some("v")).count();
-    let found = |line: &str| format!("found `{}`", line.trim());
+/// Parses OBJ text: every `v` line is a vertex (`v x y z`, with an optional `w` or colour
+/// `r g b`), in the file's order, and every `f` line a polygon of vertex numbers (1 for the
+/// first `v` line; negative ones count back from the last vertex defined before the face;
+/// `v/vt/vn` corners use their first number), fan-triangulated. A `#` starts a comment, also
+/// after a statement (`f 1 2 3 # lid`). The other OBJ statements (normals, texture
+/// coordinates, groups, materials, …) are skipped; `l` and `p` elements (lines and points) with
+/// a warning, as they add no surface; a line that starts with no OBJ statement (a typo such as
+/// `vv`) with a warning naming it. Errors name `path` and the line.
+pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
+    let total = text.lines().filter(|l| l.split_whitespace().next() == Some("v")).count();
+    let mut mesh = RawMesh::default();
+    let mut unknown: Vec<(usize, &str)> = Vec::new();
+    let mut elements = 0;
+    // A bad line's error notes the first line skipped before it (a misspelt `v` shifts the
+    // vertex numbers after it).
+    let err = |line: usize, msg: String, unknown: &[(usize, &str)]| {
+        let note = match unknown.first() {
+            Some((l, skipped)) => format!(" (note: line {l}: `{skipped}` was skipped)"),
+            None => String::new(),
+        };
+        Error::syntax(path, format!("line {line}: {msg}{note}"))
+    };
     for (i, line) in text.lines().enumerate() {
-        let mut words = line.split_whitespace();
-        let problem = match words.next() {
+        let statement = line.split('#').next().unwrap_or("");
+        let mut words = statement.split_whitespace();
+        let found = || format!("found `{}`", statement.trim());
+        match words.next() {
+            None => {}
             Some("v") => {
-                let coords: Option<Vec<f64>> = words.take(3).map(|w| w.parse().ok()).collect();
-                match coords {
-                    Some(c) if c.len() == 3 && c.iter().all(|x| x.is_finite()) => {
-                        c.iter().find_map(|&x| within_magnitude(x).err())
+                let coords: Option<Vec<f64>> = words.map(|w| w.parse().ok()).collect();
+                let c = match coords {
+                    Some(c) if [3, 4, 6, 7].contains(&c.len()) => c,
+                    _ => {
+                        let expected = "expected `v x y z`: three numbers (then an optional `w` \
+                                        or colour `r g b`)";
+                        return Err(err(i + 1, format!("{expected}, {}", found()), &unknown));
                     }
-                    Some(c) if c.len() == 3 => {
-                        Some(format!("expected finite coordinates, {}", found(line)))
-                    }
-                    _ => Some(format!("expected `v x y z` with three numbers, {}", found(line))),
+                };
+                if !c.iter().all(|x| x.is_finite()) {
+                    return Err(err(
+                        i + 1,
+                        format!("expected finite numbers, {}", found()),
+                        &unknown,
+                    ));
                 }
+                if let Some(m) = c[..3].iter().find_map(|&x| within_magnitude(x).err()) {
+                    return Err(err(i + 1, m, &unknown));
+                }
+                mesh.vertices.push(Point3::new(c[0], c[1], c[2]));
             }
             Some("f") => {
-                let corners: Vec<Option<i64>> =
-                    words.map(|w| w.split('/').next().unwrap_or("").parse().ok()).collect();
-                let bad = |k: &Option<i64>| {
-                    k.is_none_or(|k| k == 0 || k.unsigned_abs() as usize > vertices)
-                };
-                (corners.len() < 3 || corners.iter().any(bad)).then(|| {
-                    format!(
-                        "expected a face of three or more vertex numbers from 1 to {vertices}, {}",
-                        found(line)
-                    )
-                })
+                let so_far = mesh.vertices.len() as i64;
+                let corners: Option<Vec<u32>> = words
+                    .map(|w| {
+                        let k: i64 = w.split('/').next()?.parse().ok()?;
+                        let index = if k < 0 { so_far + k } else { k - 1 };
+                        (k != 0 && index >= 0 && (index as usize) < total).then_some(index as u32)
+                    })
+                    .collect();
+                match corners {
+                    Some(c) if c.len() >= 3 => {
+                        mesh.triangles.extend((1..c.len() - 1).map(|j| [c[0], c[j], c[j + 1]]))
+                    }
+                    _ => {
+                        return Err(err(
+                            i + 1,
+                            format!(
+                                "expected a face of three or more vertex numbers from 1 to \
+                                 {total}{}, {}",
+                                match so_far {
+                                    0 => String::new(),
+                                    n => format!(" (or from −1 back to −{n})"),
+                                },
+                                found()
+                            ),
+                            &unknown,
+                        ))
+                    }
+                }
             }
-            _ => None,
-        };
-        if let Some(problem) = problem {
-            return Some((i + 1, problem));
+            Some("l" | "p") => elements += 1,
+            Some(word) if OBJ_STATEMENTS.contains(&word) => {}
+            Some(_) => unknown.push((i + 1, statement.trim())),
         }
     }
-    None
+    if elements > 0 {
+        mesh.warnings.push(format!(
+            "{elements} line or point elements (`l`, `p`) were skipped: only faces (`f`) make \
+             the surface"
+        ));
+    }
+    if let Some(&(first, line)) = unknown.first() {
+        let more = match unknown.len() {
+            1 => String::new(),
+            n => format!(" (and {} more such lines)", n - 1),
+        };
+        mesh.warnings.push(format!(
+            "line {first}: `{line}` is not an OBJ statement; the line was skipped{more}"
+        ));
+    }
+    Ok(mesh)
 }
 
 /// The statements of the OBJ format (vertex data, elements, grouping, display and free-form
@@ -210,33 +255,11 @@ const OBJ_STATEMENTS: [&str; 37] = [
     "stech",
 ];
 
-/// A warning for the lines of an OBJ text that start with no OBJ statement (a typo such as `vv`
-/// loses a vertex without one): how many, and the first, with its number (from 1).
-fn obj_unknown_lines(text: &str) -> Vec<String> {
-    let unknown: Vec<(usize, &str)> = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| {
-            l.split_whitespace().next().is_some_and(|word| !OBJ_STATEMENTS.contains(&word))
-        })
-        .collect();
-    let Some(&(first, line)) = unknown.first() else { return Vec::new() };
-    let more = match unknown.len() {
-        1 => String::new(),
-        n => format!(" (and {} more such lines)", n - 1),
-    };
-    vec![format!(
-        "line {}: `{}` is not an OBJ statement; the line was skipped{more}",
-        first + 1,
-        line.trim()
-    )]
-}
-
-/// Reads an STL file, ASCII or binary. A file that starts with `solid` is ASCII, unless it has
+/// Reads an STL file, ASCII or binary. A file that starts with `solid` (any case) is ASCII, unless it has
 /// exactly a binary STL's length for the triangle count in its bytes 80 to 83 and holds bytes
 /// that are not text (some exporters start a binary header with `solid`). Binary files are read
-/// here (an 80-byte header, a triangle count, 50 bytes per triangle); ASCII ones by `stl_io`,
-/// after a scan that names the first malformed `vertex` line.
+/// here (an 80-byte header, a triangle count, 50 bytes per triangle; bytes after the declared
+/// triangles are ignored with a warning), ASCII ones by [`read_ascii_stl`].
 pub fn read_stl(path: &Path) -> Result<RawMesh> {
     let bytes = crate::error::read_bytes(path)?;
     // The triangle count a binary header declares (none in a file shorter than the header).
@@ -244,7 +267,8 @@ pub fn read_stl(path: &Path) -> Result<RawMesh> {
         .then(|| u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64);
     let binary_length = count.is_some_and(|n| bytes.len() as u64 == 84 + 50 * n);
     let text = !bytes.iter().any(|&b| b < b' ' && !b.is_ascii_whitespace());
-    if bytes.starts_with(b"solid") && (text || !binary_length) {
+    let solid = bytes.get(..5).is_some_and(|b| b.eq_ignore_ascii_case(b"solid"));
+    if solid && (text || !binary_length) {
         return read_ascii_stl(path, &bytes);
     }
     let Some(count) = count else {
@@ -280,44 +304,93 @@ pub fn read_stl(path: &Path) -> Result<RawMesh> {
         }
         mesh.triangles.push([first, first + 1, first + 2]);
     }
+    if bytes.len() as u64 > needed {
+        mesh.warnings.push(format!(
+            "{} bytes after the {count} triangles the binary header declares were ignored (is \
+             the count in bytes 80 to 83 right?)",
+            bytes.len() as u64 - needed
+        ));
+    }
     Ok(mesh)
 }
 
-/// Reads an ASCII STL text: its first malformed `vertex` line (not three finite numbers) is an
-/// error naming the line; the rest of the format is checked by `stl_io`.
+/// Reads an ASCII STL text: `solid [name]`, then facets (`facet normal …`, `outer loop`, three
+/// `vertex x y z` lines, `endloop`, `endfacet`), then `endsolid [name]`; keywords in any case,
+/// and any number of solids (all are read). Coordinates are single-precision numbers, as STL
+/// defines them (and as the binary form stores them); the facet normals are not used (the
+/// triangles' winding orients them). Errors name the line.
 fn read_ascii_stl(path: &Path, bytes: &[u8]) -> Result<RawMesh> {
     let text = String::from_utf8_lossy(bytes);
+    let err = |line: usize, msg: String| Error::syntax(path, format!("line {line}: {msg}"));
+    let mut mesh = RawMesh::default();
+    // The open facet: its first line and the corners read so far.
+    let mut facet: Option<(usize, Vec<Point3<f64>>)> = None;
     for (i, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
-        if words.next() != Some("vertex") {
-            continue;
-        }
-        let coords: Option<Vec<f64>> = words.map(|w| w.parse().ok()).collect();
-        if !coords.is_some_and(|c| c.len() == 3 && c.iter().all(|x| x.is_finite())) {
-            return Err(Error::syntax(
-                path,
-                format!(
-                    "line {}: expected `vertex x y z` with three finite numbers, found `{}`",
+        let Some(keyword) = words.next() else { continue };
+        let found = || format!("found `{}`", line.trim());
+        match (keyword.to_ascii_lowercase().as_str(), &mut facet) {
+            ("facet", None) => facet = Some((i + 1, Vec::new())),
+            ("vertex", Some((start, corners))) if corners.len() == 3 => {
+                let msg = format!("a fourth vertex in the facet that starts at line {start}");
+                return Err(err(i + 1, format!("{msg}; expected 3 (a triangle), {}", found())));
+            }
+            ("vertex", Some((_, corners))) => {
+                let coords: Option<Vec<f32>> = words.map(|w| w.parse().ok()).collect();
+                match coords {
+                    Some(c) if c.len() == 3 && c.iter().all(|x| x.is_finite()) => {
+                        corners.push(Point3::new(c[0] as f64, c[1] as f64, c[2] as f64))
+                    }
+                    _ => {
+                        return Err(err(
+                            i + 1,
+                            format!(
+                                "expected `vertex x y z` with three finite numbers (single \
+                                 precision, below about 3.4e38), {}",
+                                found()
+                            ),
+                        ))
+                    }
+                }
+            }
+            ("outer" | "endloop", Some(_)) => {}
+            ("endfacet", Some((start, corners))) => {
+                if corners.len() != 3 {
+                    let n = corners.len();
+                    let msg = format!("the facet that starts at line {start} has {n} vertices");
+                    return Err(err(i + 1, format!("{msg}; expected 3")));
+                }
+                let first = mesh.vertices.len() as u32;
+                mesh.vertices.append(corners);
+                mesh.triangles.push([first, first + 1, first + 2]);
+                facet = None;
+            }
+            ("solid" | "endsolid", None) => {}
+            (_, Some((start, _))) => {
+                return Err(err(
                     i + 1,
-                    line.trim()
-                ),
-            ));
+                    format!(
+                        "expected `outer loop`, `vertex x y z`, `endloop` or `endfacet` in the \
+                         facet that starts at line {start}, {}",
+                        found()
+                    ),
+                ))
+            }
+            (_, None) => {
+                return Err(err(
+                    i + 1,
+                    format!("expected `facet normal …`, `solid` or `endsolid`, {}", found()),
+                ))
+            }
         }
     }
-    let mut cursor = std::io::Cursor::new(bytes);
-    let stl = stl_io::read_stl(&mut cursor)
-        .map_err(|e| Error::syntax(path, format!("not a valid STL file: {e}")))?;
-    let vertices =
-        stl.vertices.iter().map(|v| Point3::new(v[0] as f64, v[1] as f64, v[2] as f64)).collect();
-    let n = stl.vertices.len();
-    let mut triangles = Vec::with_capacity(stl.faces.len());
-    for f in &stl.faces {
-        if f.vertices.iter().any(|&i| i >= n) {
-            return Err(Error::syntax(path, "a facet refers to a vertex that does not exist"));
-        }
-        triangles.push([f.vertices[0] as u32, f.vertices[1] as u32, f.vertices[2] as u32]);
+    if let Some((start, _)) = facet {
+        return Err(Error::syntax(
+            path,
+            format!("the file ends in the facet that starts at line {start}; expected `endfacet`"),
+        ));
     }
-    Ok(RawMesh { vertices, triangles, warnings: Vec::new() })
+    Ok(mesh)
 }
 
 /// Reads an OFF file: `OFF`, then `nv nf ne`, `nv` vertex lines `x y z`, `nf` face lines
@@ -419,6 +492,15 @@ pub fn parse_off(path: &Path, text: &str) -> Result<RawMesh> {
             mesh.triangles.push([idx[0], idx[j], idx[j + 1]]);
         }
     }
+    if let Some((l, s)) = lines.next() {
+        return Err(err(
+            l,
+            format!(
+                "the header counts {nv} vertices and {nf} faces, but more lines follow \
+                 (found `{s}`); are the counts right?"
+            ),
+        ));
+    }
     Ok(mesh)
 }
 
@@ -436,14 +518,18 @@ mod tests {
         assert!(e.contains("t.off") && e.contains("line 4"), "{e}");
         let e = parse_off(p, "OFF 3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n").unwrap_err().to_string();
         assert!(e.contains("line 5") && e.contains("out of range"), "{e}");
+        // Lines beyond the counts: a second part the header leaves out.
+        let more = "OFF 3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 2 1 0\n";
+        let e = parse_off(p, more).unwrap_err().to_string();
+        assert!(e.contains("line 6") && e.contains("counts 3 vertices and 1 faces"), "{e}");
         // A vertex count whose `n + 1` overflows (found by fuzzing; it once panicked).
         let huge = format!("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n{} 0 1 2\n", usize::MAX);
         let e = parse_off(p, &huge).unwrap_err().to_string();
         assert!(e.contains("line 6") && e.contains("at least 3 vertex indices"), "{e}");
     }
 
-    /// OBJ coordinates keep f64 precision (tobj's `use_f64`; with f32, 1e20 read back as
-    /// 1.0000000200408773e20 and a 0.1 mm part lost its last nanometres).
+    /// OBJ coordinates keep f64 precision (with f32, 1e20 read back as 1.0000000200408773e20
+    /// and a 0.1 mm part lost its last nanometres).
     #[test]
     fn obj_coordinates_keep_double_precision() {
         let dir = tempfile::tempdir().unwrap();

@@ -7,7 +7,9 @@
 //! is the area-weighted centroid of the surface and the volume is that of the vertices' convex
 //! hull. A closed mesh whose triangles are inconsistently oriented is re-oriented, and a mesh
 //! that is inside out (negative volume) is flipped, both with a warning. A mesh with no
-//! triangles, or whose triangles all have zero area, or closed with zero volume, is an error.
+//! triangles, or whose triangles all have zero area, or closed with zero volume, is an error. A
+//! closed mesh's separate part that is inside out beside the others is flipped with a warning
+//! (one inside another part is a cavity, and stays).
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -56,6 +58,11 @@ pub struct Object {
 /// a micrometre. Anything smaller is a unit mistake, and far below the contact threshold.
 pub const MIN_OBJECT_RADIUS: f64 = 1e-6;
 
+/// An object whose farthest point lies more than this (m) from its centre of mass loads with a
+/// warning: robot hands hold objects of centimetres to a metre, so this is most likely a mesh in
+/// mm read as m.
+pub const LARGE_OBJECT_RADIUS: f64 = 10.0;
+
 impl Object {
     /// Loads an object file with the built-in material table.
     pub fn load(path: &Path) -> Result<Object> {
@@ -95,7 +102,12 @@ impl Object {
         let mesh_name = tab.str_req("mesh")?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let mesh_path = dir.join(mesh_name);
-        let raw = mesh_io::read_mesh(&mesh_path).map_err(|e| e.referred_from(path, "mesh"))?;
+        let mut raw = mesh_io::read_mesh(&mesh_path).map_err(|e| e.referred_from(path, "mesh"))?;
+        match raw.drop_unused_vertices() {
+            0 => {}
+            1 => raw.warnings.push("1 vertex that no face uses was ignored".into()),
+            n => raw.warnings.push(format!("{n} vertices that no face uses were ignored")),
+        }
         let vertices: Vec<Point3<f64>> =
             raw.vertices.iter().map(|p| Point3::from(p.coords * scale)).collect();
         // What the reader skipped, named with the mesh file: a warning, and a hint in an error
@@ -119,6 +131,14 @@ impl Object {
                     mesh_path.display(),
                     crate::error::shown(a.max_radius)
                 ),
+            ));
+        }
+        let mut warnings: Vec<String> = skipped.iter().cloned().chain(a.warnings).collect();
+        if a.max_radius > LARGE_OBJECT_RADIUS {
+            warnings.push(format!(
+                "the object reaches {:.1} m from its centre of mass, more than a hand can hold \
+                 (is `length_unit` right?)",
+                a.max_radius
             ));
         }
         let mass = match (mass, density) {
@@ -153,7 +173,7 @@ impl Object {
             max_radius: a.max_radius,
             closed: a.closed,
             hull,
-            warnings: skipped.into_iter().chain(a.warnings).collect(),
+            warnings,
         })
     }
 
@@ -319,6 +339,48 @@ fn signed_volume(v: &[Point3<f64>], tris: &[[u32; 3]], r: &Point3<f64>) -> (f64,
     (vol, moment)
 }
 
+/// Flips the parts (connected components, each consistently oriented) of a closed mesh that
+/// are inside out while another part is not: a part with negative volume is a cavity only
+/// inside a part with positive volume (its bounding box within that part's), so one beside the
+/// others had its faces reversed. Returns how many were flipped. (A mesh whose parts are all
+/// inside out is flipped whole by the caller.)
+fn flip_inverted_parts(
+    vertices: &[Point3<f64>],
+    tris: &mut [[u32; 3]],
+    components: &[(Vec<usize>, bool)],
+    reference: &Point3<f64>,
+) -> usize {
+    let parts: Vec<(f64, Point3<f64>, Point3<f64>)> = components
+        .iter()
+        .map(|(comp, _)| {
+            let sub: Vec<[u32; 3]> = comp.iter().map(|&t| tris[t]).collect();
+            let corners = sub.iter().flatten().map(|&i| vertices[i as usize]);
+            let (mut lo, mut hi) = (vertices[sub[0][0] as usize], vertices[sub[0][0] as usize]);
+            for p in corners {
+                lo = lo.inf(&p);
+                hi = hi.sup(&p);
+            }
+            (signed_volume(vertices, &sub, reference).0, lo, hi)
+        })
+        .collect();
+    let mut flipped = 0;
+    for ((comp, _), (volume, lo, hi)) in components.iter().zip(&parts) {
+        let cavity = parts.iter().any(|(v, olo, ohi)| {
+            *v > 0.0
+                && (lo.coords - olo.coords).min() >= 0.0
+                && (ohi.coords - hi.coords).min() >= 0.0
+        });
+        let any_outward = parts.iter().any(|(v, _, _)| *v > 0.0);
+        if *volume < 0.0 && any_outward && !cavity {
+            for &t in comp {
+                tris[t].swap(1, 2);
+            }
+            flipped += 1;
+        }
+    }
+    flipped
+}
+
 /// Checks a triangle mesh and computes its volume, centre of mass and ρ (see the module
 /// documentation for the rules). Vertex indices must be in range. Returns an error message for
 /// an empty or degenerate mesh.
@@ -462,6 +524,14 @@ pub fn analyse_mesh(
             if reoriented > 0 {
                 warnings.push(format!(
                     "{reoriented} triangles were inconsistently oriented and have been re-oriented"
+                ));
+            }
+            let flipped = flip_inverted_parts(vertices, &mut tris, &components, &reference);
+            if flipped > 0 {
+                warnings.push(format!(
+                    "{flipped} of the mesh's {} separate parts were inside out (negative volume, \
+                     and not inside another part, as a cavity is); they have been flipped",
+                    components.len()
                 ));
             }
         }
