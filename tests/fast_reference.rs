@@ -1,4 +1,4 @@
-//! REFERENCE.md's "Values for tests" through the fast boundary distance.
+//! docs/REFERENCE.md's "Values for tests" through the fast boundary distance.
 
 mod common;
 

@@ -1,4 +1,4 @@
-//! Forward kinematics against the Barrett fixtures of REFERENCE.md and hand-computed DLR and
+//! Forward kinematics against the Barrett fixtures of docs/REFERENCE.md and hand-computed DLR and
 //! gripper values.
 
 use std::path::PathBuf;

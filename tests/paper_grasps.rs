@@ -1,4 +1,4 @@
-//! The paper's grasps on the phone (Miller & Allen 1999, REFERENCE.md): their qualitative results.
+//! The paper's grasps on the phone (Miller & Allen 1999, docs/REFERENCE.md): their qualitative results.
 //!
 //! Paper: grasp 1 ε 0.258 v 0.849, grasp 2 ε 0.197 v 0.113, grasp 4 (DLR) ε 0.0966 v 0.0783; both
 //! measures rank 1 > 2 > 4; the fig. 3 grasp is not force closure.

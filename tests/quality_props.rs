@@ -1,4 +1,4 @@
-//! Property tests: invariances (REFERENCE.md), the support-function check of ε and the worst
+//! Property tests: invariances (docs/REFERENCE.md), the support-function check of ε and the worst
 //! wrench, and the signed distance outside the hull against a second method.
 
 use grasp_opt::contact_set::{ContactSet, PointContact};

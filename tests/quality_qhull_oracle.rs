@@ -66,7 +66,7 @@ fn native_matches_qhull_on_random_wrench_sets() {
 
 /// Palm-flat grasps of a phone-like box (4 coplanar co-normal palm contacts, 2–3 fingers, some
 /// line pairs): the native hull must succeed on all; Qhull is compared where it succeeds and its
-/// failures are counted (REFERENCE.md: plain Qhull fails on many such sets).
+/// failures are counted (docs/REFERENCE.md: plain Qhull fails on many such sets).
 #[test]
 fn palm_grasps_against_qhull() {
     use nalgebra::{Point3, Vector3};

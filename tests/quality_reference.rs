@@ -1,4 +1,4 @@
-//! REFERENCE.md "Values for tests", to 1e-6.
+//! docs/REFERENCE.md "Values for tests", to 1e-6.
 
 mod common;
 

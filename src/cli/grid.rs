@@ -27,13 +27,17 @@ pub struct GridArgs {
     /// (palm-frame rotation vector, rad).
     #[arg(long, value_delimiter = ',', required = true)]
     pub vary: Vec<String>,
-    /// Grid spacing, in the coordinates' units (m or rad).
+    /// Grid spacing, in the coordinates' SI units: metres for x, y, z and radians for rx, ry,
+    /// rz (one value for every varied coordinate: --vary x,rz --step 0.01 steps 10 mm and 0.57°).
     #[arg(long, default_value_t = 0.015, allow_negative_numbers = true)]
     pub step: f64,
     /// Half-width of the grid along each varied coordinate, in its units [default: 6 steps].
     #[arg(long, allow_negative_numbers = true)]
     pub range: Option<f64>,
-    /// Contact search of the workers (each owns its locator state; cold is order-independent).
+    /// Contact search of the workers. Cold (the default) gives every point the result it has
+    /// alone, whichever worker takes it in whatever order; warm (each worker reuses its own last
+    /// points) takes fewer clearance queries and gives the same joints except, rarely, at a
+    /// tangential graze (README, Known limitations).
     #[arg(long, value_enum, default_value_t = ContactSearch::Cold)]
     pub contact_search: ContactSearch,
     /// Write every grid point as CSV (coordinates in m / rad).

@@ -14,16 +14,16 @@ use crate::Result;
 /// Loads FILE (a hand file such as hands/barrett.toml, or an object file such as
 /// objects/phone.toml; the kind is told from its keys) and prints a summary. Hands: DOFs with
 /// their ranges (degrees for revolute DOFs, mm for prismatic ones), chains with their joints,
-/// links with their materials, and any warnings about their mesh files. Objects: volume, mass,
-/// centre of mass, ρ (largest distance from the centre of mass to a vertex), triangle count and
-/// any warnings about the mesh.
+/// links with their materials, and the hand's warnings (a skipped line of a link mesh, joint
+/// limits wider than a turn). Objects: volume, mass, centre of mass, ρ (largest distance from
+/// the centre of mass to a vertex), triangle count and any warnings about the mesh.
 /// With --json all values are in SI units (m, rad, kg, m³).
 #[derive(Debug, clap::Args)]
 #[command(
     after_help = "FILE is a hand file (with `chains`, `dofs`, `palm`, e.g. hands/barrett.toml) or an \
 object file (with `mesh`, e.g. objects/phone.toml).\n\
 Hands: DOFs with ranges (degrees for revolute, mm for prismatic), chains with their joints, links \
-with their materials, and warnings about their mesh files.\n\
+with their materials, and warnings (a skipped line of a link mesh, limits wider than a turn).\n\
 Objects: volume, mass, centre of mass, max radius (rho: largest distance from the centre of mass \
 to a vertex), triangle count, and warnings about the mesh.\n\
 --json prints SI units (m, rad, kg, m^3); keys include `dofs` and `chains` (hands) or `volume`, \

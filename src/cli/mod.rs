@@ -123,7 +123,7 @@ fn warn_object(object: &crate::model::Object) {
     warn_file(&object.path, &object.warnings);
 }
 
-/// Prints a hand's warnings (a line its link meshes' reader skipped), each naming the hand file.
+/// Prints a hand's warnings ([`crate::model::Hand::warnings`]), each naming the hand file.
 fn warn_hand(hand: &crate::model::Hand) {
     warn_file(&hand.path, &hand.warnings);
 }

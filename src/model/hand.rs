@@ -27,7 +27,7 @@ pub struct Hand {
     /// The fingers.
     pub chains: Vec<Chain>,
     /// What the user should know about the file that did not stop it loading (a line its link
-    /// meshes' reader skipped), each naming the field.
+    /// meshes' reader skipped, joint limits wider than a turn), each naming the field.
     pub warnings: Vec<String>,
 }
 

@@ -1,6 +1,6 @@
 //! Materials and their static friction coefficients.
 //!
-//! The built-in table ([`BUILTIN_FRICTION`]) is REFERENCE.md's table; it is defined here and
+//! The built-in table ([`BUILTIN_FRICTION`]) is docs/REFERENCE.md's table; it is defined here and
 //! nowhere else. A user TOML file can add materials and override pairs:
 //!
 //! ```toml
@@ -22,7 +22,7 @@ use crate::{Error, Result};
 /// The name of the material that has μ = 0 against everything.
 pub const FRICTIONLESS: &str = "frictionless";
 
-/// The built-in static friction coefficients (REFERENCE.md), each unordered pair once.
+/// The built-in static friction coefficients (docs/REFERENCE.md), each unordered pair once.
 pub const BUILTIN_FRICTION: &[(&str, &str, f64)] = &[
     ("glass", "glass", 0.2),
     ("glass", "metal", 0.2),
@@ -117,7 +117,7 @@ fn key(a: &str, b: &str) -> (String, String) {
 }
 
 impl MaterialTable {
-    /// The built-in table of REFERENCE.md (plus `frictionless`).
+    /// The built-in table of docs/REFERENCE.md (plus `frictionless`).
     pub fn builtin() -> MaterialTable {
         let mut t = MaterialTable {
             pairs: BTreeMap::new(),
