@@ -245,8 +245,8 @@ impl ContactSet {
             }
             let normal = normal / len;
             let mu = number(path, &field("mu"), get("mu")?)?;
-            if mu < 0.0 {
-                return Err(Error::invalid(path, field("mu"), format!("must be >= 0, found {mu}")));
+            if let Some(problem) = crate::model::material::mu_problem(mu) {
+                return Err(Error::invalid(path, field("mu"), problem));
             }
             let tangent = match co.get("tangent") {
                 None | Some(Value::Null) => None,

@@ -132,6 +132,11 @@ fn errors_exit_2_naming_file_and_field() {
         r#"{"contacts": [{"position": [1,0,0], "normal": [-1,0,0], "mu": -0.1}]}"#,
         &["contacts[0].mu"],
     );
+    expect_error(
+        "huge.json",
+        r#"{"contacts": [{"position": [1,0,0], "normal": [-1,0,0], "mu": 1e7}]}"#,
+        &["contacts[0].mu", "from 0 to 1e6"],
+    );
     expect_error("none.json", r#"{"contacts": []}"#, &["contacts", "no contacts"]);
     expect_error("missing.json", r#"{"torque_radius": 1}"#, &["contacts"]);
     expect_error(

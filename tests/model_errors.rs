@@ -422,7 +422,11 @@ fn material_override_file() {
     assert_eq!(t.mu("ice", "frictionless"), Some(0.0));
     assert!(t.contains("ice"));
     let p = write(dir.path(), "bad.toml", "[[pair]]\na = \"rubber\"\nb = \"ice\"\nmu = -1\n");
-    assert_invalid(&MaterialTable::load(&p).unwrap_err(), &p, "pair[0].mu", &["≥ 0"]);
+    assert_invalid(&MaterialTable::load(&p).unwrap_err(), &p, "pair[0].mu", &["from 0 to 1e6"]);
+    // Above 1e6 the hull loses its precision (μ = 1e9 failed as flat where 1e8 closed).
+    let p = write(dir.path(), "huge.toml", "[[pair]]\na = \"rubber\"\nb = \"ice\"\nmu = 1e9\n");
+    let e = MaterialTable::load(&p).unwrap_err();
+    assert_invalid(&e, &p, "pair[0].mu", &["from 0 to 1e6", "found 1e9"]);
     let p = write(dir.path(), "nan.toml", "[[pair]]\na = \"rubber\"\nb = \"ice\"\nmu = nan\n");
     assert_invalid(&MaterialTable::load(&p).unwrap_err(), &p, "pair[0].mu", &["finite"]);
     // A hand may use a material from the override table.

@@ -51,6 +51,22 @@ pub const BUILTIN_FRICTION: &[(&str, &str, f64)] = &[
 /// largest is 2): a file that gives one loads with a warning, and the computation uses it as is.
 pub const MAX_PLAUSIBLE_MU: f64 = 10.0;
 
+/// The largest friction coefficient accepted. Above it a pyramid's edges are more than a million
+/// times its normal force, and the hull of such wrenches loses its precision (μ = 1e9 made the
+/// hull fail as flat while 1e8 gave force closure); μ = 1e6 already stands for a grasp that
+/// cannot slip.
+pub const MAX_MU: f64 = 1e6;
+
+/// Why `mu` is no friction coefficient (below 0, or above [`MAX_MU`]); `None` when it is one.
+pub fn mu_problem(mu: f64) -> Option<String> {
+    (!(0.0..=MAX_MU).contains(&mu)).then(|| {
+        format!(
+            "expected a friction coefficient from 0 to {MAX_MU:e}, found {}",
+            crate::error::shown(mu)
+        )
+    })
+}
+
 /// The warning for μ = `mu` given at `field` of `path` (naming both, as an error would), when it
 /// is above [`MAX_PLAUSIBLE_MU`]; `None` otherwise.
 pub fn implausible_mu(path: &Path, field: &str, mu: f64) -> Option<String> {
@@ -160,8 +176,8 @@ impl MaterialTable {
                 }
             }
             let mu = p.num_req("mu")?;
-            if mu < 0.0 {
-                return Err(p.err("mu", format!("expected a friction coefficient ≥ 0, found {mu}")));
+            if let Some(problem) = mu_problem(mu) {
+                return Err(p.err("mu", problem));
             }
             if table.overrides.iter().any(|(_, x, y)| key(x, y) == key(a, b)) {
                 return Err(Error::invalid(
