@@ -249,6 +249,12 @@ fn empty_and_degenerate_meshes() {
         "points = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]]",
     );
     assert_invalid(&e, &p, "palm.points", &["flat"]);
+    // A piece a nanometre across: a unit mistake.
+    let (p, e) = barrett_error(
+        "box = [89, 89, 40]",
+        "points = [[0, 0, 0], [1e-6, 0, 0], [0, 1e-6, 0], [0, 0, 1e-6]]",
+    );
+    assert_invalid(&e, &p, "palm.points", &["1e-9 m across", "length_unit"]);
 }
 
 /// An OBJ line that starts with no OBJ statement is skipped with a warning naming the mesh and

@@ -175,6 +175,11 @@ fn positive(tab: &Tab, key: &str, x: f64) -> Result<f64> {
     }
 }
 
+/// The smallest link piece accepted: at least this (m, a micrometre) across along some axis, as
+/// an object must reach that far from its centre; anything smaller is a unit mistake, far below
+/// the contact threshold.
+pub const MIN_PIECE_SIZE: f64 = 1e-6;
+
 /// Where a hand file's pieces come from: its length unit (metres per file unit) and directory
 /// (mesh paths are relative to it), and the warnings of the mesh files the pieces name (an OBJ
 /// line the reader skipped), each naming the field and the mesh file.
@@ -269,6 +274,18 @@ pub(crate) fn read_piece(tab: &Tab, source: &mut PieceSource) -> Result<ConvexPi
     let shape = solid_hull(&points).ok_or_else(|| {
         tab.err(key, "the points do not span a solid (their convex hull is flat or empty)")
     })?;
+    let aabb = shape.local_aabb();
+    let across = (aabb.maxs - aabb.mins).max();
+    if across < MIN_PIECE_SIZE {
+        return Err(tab.err(
+            key,
+            format!(
+                "the piece is {} m across, less than {MIN_PIECE_SIZE:e} m (is `length_unit` \
+                 right?)",
+                crate::error::shown(across)
+            ),
+        ));
+    }
     Ok(ConvexPiece { local, shape })
 }
 
