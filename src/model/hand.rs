@@ -317,6 +317,7 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         return Err(palm_tab.err("joint", "the palm is not attached to a joint"));
     }
     let mut source = PieceSource { scale, dir, warnings: Vec::new() };
+    let mut warnings = Vec::new();
     let palm = read_link(&palm_tab, "palm", default_material, None, &mut source, materials)?;
 
     let mut chains = Vec::new();
@@ -446,7 +447,7 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
             }
             if kind == JointKind::Revolute && max - min > 2.0 * std::f64::consts::PI {
                 let key = if j.has("min_deg") { "min_deg" } else { "min" };
-                source.warnings.push(format!(
+                warnings.push(format!(
                     "{}: joint `{jname}` turns through {:.0}° (more than a turn; are the limits \
                      in the right unit?)",
                     j.field(key),
@@ -666,7 +667,8 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
             breakaway: d.bool_opt("breakaway")?.unwrap_or(false),
         });
     }
-    Ok(Hand { name, path: path.to_path_buf(), dofs, palm, chains, warnings: source.warnings })
+    warnings.extend(source.warnings);
+    Ok(Hand { name, path: path.to_path_buf(), dofs, palm, chains, warnings })
 }
 
 /// A number field rendered for messages ("?" when absent).
