@@ -42,7 +42,8 @@ pub struct CompareArgs {
     pub object: PathBuf,
     /// The hand files to compare. Each hand is optimised over the wrist pose (and with
     /// --with-dofs its non-closing DOFs) from its default pre-shape: each DOF at the `default`
-    /// its file gives (0, kept in range, where none).
+    /// its file gives, or where it gives none at 0 (or the nearer end of the DOF's range when 0
+    /// lies outside it).
     #[arg(long, value_name = "FILE", num_args = 1.., required = true)]
     pub hands: Vec<PathBuf>,
     /// Also optimise each hand's non-closing DOFs (the Barrett's spread, the DLR hand's
