@@ -54,7 +54,8 @@ fn cube_and_inverted_cube(centre: [f64; 3]) -> (Vec<Point3<f64>>, Vec<[u32; 3]>)
 }
 
 /// A part of a closed mesh that is inside out beside the others had its faces reversed: it is
-/// flipped, with a warning. Inside another part it is a cavity: it stays, and is subtracted.
+/// flipped, with a warning. Inside another part it is a cavity: it stays, and is subtracted, also
+/// when the whole mesh or one of the cavity's triangles was reversed.
 #[test]
 fn an_inside_out_part_is_flipped_unless_it_is_a_cavity() {
     let (v, t) = cube_and_inverted_cube([3.0, 0.5, 0.5]);
@@ -63,9 +64,25 @@ fn an_inside_out_part_is_flipped_unless_it_is_a_cavity() {
     assert_eq!(a.warnings.len(), 1, "{:?}", a.warnings);
     assert!(a.warnings[0].contains("1 of the mesh's 2 separate parts were inside out"));
     let (v, t) = cube_and_inverted_cube([0.5, 0.5, 0.5]);
-    let a = analyse_mesh(&v, t).unwrap();
+    let a = analyse_mesh(&v, t.clone()).unwrap();
     assert!(near(a.volume, 0.875, 1e-12), "{}", a.volume);
     assert!(a.warnings.is_empty(), "{:?}", a.warnings);
+    // The hollow cube with every face reversed: flipped whole, the cavity still a cavity.
+    let reversed: Vec<[u32; 3]> = t.iter().map(|f| [f[0], f[2], f[1]]).collect();
+    let a = analyse_mesh(&v, reversed).unwrap();
+    assert!(near(a.volume, 0.875, 1e-12), "{}", a.volume);
+    assert_eq!(a.warnings.len(), 1, "{:?}", a.warnings);
+    assert!(a.warnings[0].contains("inside out (negative volume); all"), "{:?}", a.warnings);
+    // One triangle of the cavity reversed (its first, where the orientation search starts): it
+    // alone is re-oriented, and the cavity stays one.
+    let mut one = t.clone();
+    one[12].swap(1, 2);
+    let a = analyse_mesh(&v, one).unwrap();
+    assert!(near(a.volume, 0.875, 1e-12), "{}", a.volume);
+    assert_eq!(
+        a.warnings,
+        vec!["1 triangles were inconsistently oriented and have been re-oriented"]
+    );
 }
 
 /// A mesh in mm read as metres (the box, 100 m tall) loads with a warning naming the unit.

@@ -8,8 +8,8 @@
 //! hull. A closed mesh whose triangles are inconsistently oriented is re-oriented, and a mesh
 //! that is inside out (negative volume) is flipped, both with a warning. A mesh with no
 //! triangles, or whose triangles all have zero area, or closed with zero volume, is an error. A
-//! closed mesh's separate part that is inside out beside the others is flipped with a warning
-//! (one inside another part is a cavity, and stays).
+//! closed mesh's separate parts are oriented by their nesting ([`orient_parts`]): a cavity faces
+//! inward, any other part outward; a part that did not is flipped with a warning.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -339,39 +339,70 @@ fn signed_volume(v: &[Point3<f64>], tris: &[[u32; 3]], r: &Point3<f64>) -> (f64,
     (vol, moment)
 }
 
-/// Flips the parts (connected components, each consistently oriented) of a closed mesh that
-/// are inside out while another part is not: a part with negative volume is a cavity only
-/// inside a part with positive volume (its bounding box within that part's), so one beside the
-/// others had its faces reversed. Returns how many were flipped. (A mesh whose parts are all
-/// inside out is flipped whole by the caller.)
-fn flip_inverted_parts(
+/// The warning for a closed mesh whose every part faced inward.
+const INSIDE_OUT: &str =
+    "the mesh was inside out (negative volume); all triangles have been flipped";
+
+/// The most separate parts of a closed mesh whose nesting [`orient_parts`] works out (each part
+/// against every other whose bounding box holds its own); a mesh of more parts has each part
+/// made solid.
+pub const MAX_NESTED_PARTS: usize = 1000;
+
+/// Orients each part (connected component, already consistently oriented) of a closed mesh by
+/// how deep it lies: a part inside an even number of others (none, for an ordinary solid) must
+/// enclose positive volume, one inside an odd number (a cavity) negative. "Inside" is the winding
+/// number of the other part at a point of this one (the centre of its largest triangle). Flips
+/// the parts that disagree and returns how many there were.
+fn orient_parts(
     vertices: &[Point3<f64>],
     tris: &mut [[u32; 3]],
     components: &[(Vec<usize>, bool)],
     reference: &Point3<f64>,
 ) -> usize {
-    let parts: Vec<(f64, Point3<f64>, Point3<f64>)> = components
+    struct Part {
+        volume: f64,
+        lo: Vector3<f64>,
+        hi: Vector3<f64>,
+        probe: Point3<f64>,
+    }
+    let parts: Vec<Part> = components
         .iter()
         .map(|(comp, _)| {
             let sub: Vec<[u32; 3]> = comp.iter().map(|&t| tris[t]).collect();
-            let corners = sub.iter().flatten().map(|&i| vertices[i as usize]);
-            let (mut lo, mut hi) = (vertices[sub[0][0] as usize], vertices[sub[0][0] as usize]);
-            for p in corners {
-                lo = lo.inf(&p);
-                hi = hi.sup(&p);
+            let (mut lo, mut hi) =
+                (Vector3::repeat(f64::INFINITY), Vector3::repeat(-f64::INFINITY));
+            let mut largest = (f64::NEG_INFINITY, Point3::origin());
+            for t in &sub {
+                let [a, b, c] = tri_pts(vertices, t);
+                for p in [a, b, c] {
+                    lo = lo.inf(&p.coords);
+                    hi = hi.sup(&p.coords);
+                }
+                let area = (b - a).cross(&(c - a)).norm();
+                if area > largest.0 {
+                    largest = (area, Point3::from((a.coords + b.coords + c.coords) / 3.0));
+                }
             }
-            (signed_volume(vertices, &sub, reference).0, lo, hi)
+            Part { volume: signed_volume(vertices, &sub, reference).0, lo, hi, probe: largest.1 }
         })
         .collect();
+    let nested = parts.len() <= MAX_NESTED_PARTS;
     let mut flipped = 0;
-    for ((comp, _), (volume, lo, hi)) in components.iter().zip(&parts) {
-        let cavity = parts.iter().any(|(v, olo, ohi)| {
-            *v > 0.0
-                && (lo.coords - olo.coords).min() >= 0.0
-                && (ohi.coords - hi.coords).min() >= 0.0
-        });
-        let any_outward = parts.iter().any(|(v, _, _)| *v > 0.0);
-        if *volume < 0.0 && any_outward && !cavity {
+    for (i, ((comp, _), part)) in components.iter().zip(&parts).enumerate() {
+        let depth = if nested {
+            let holds = |other: &Part| {
+                (part.lo - other.lo).min() >= 0.0 && (other.hi - part.hi).min() >= 0.0
+            };
+            (0..parts.len())
+                .filter(|&j| j != i && holds(&parts[j]))
+                .filter(|&j| {
+                    winding_number(vertices, tris, &components[j].0, &part.probe).abs() > 0.5
+                })
+                .count()
+        } else {
+            0
+        };
+        if (part.volume > 0.0) != (depth % 2 == 0) {
             for &t in comp {
                 tris[t].swap(1, 2);
             }
@@ -379,6 +410,28 @@ fn flip_inverted_parts(
         }
     }
     flipped
+}
+
+/// The winding number of the closed surface `part` (triangle indices into `tris`) about `p`:
+/// ±1 inside, 0 outside (the sum of the triangles' solid angles over 4π, Van Oosterom and
+/// Strackee's formula).
+fn winding_number(
+    vertices: &[Point3<f64>],
+    tris: &[[u32; 3]],
+    part: &[usize],
+    p: &Point3<f64>,
+) -> f64 {
+    let solid_angle: f64 = part
+        .iter()
+        .map(|&t| {
+            let [a, b, c] = tri_pts(vertices, &tris[t]).map(|q| q - p);
+            let (la, lb, lc) = (a.norm(), b.norm(), c.norm());
+            let det = a.dot(&b.cross(&c));
+            let den = la * lb * lc + a.dot(&b) * lc + a.dot(&c) * lb + b.dot(&c) * la;
+            2.0 * det.atan2(den)
+        })
+        .sum();
+    solid_angle / (4.0 * std::f64::consts::PI)
 }
 
 /// Checks a triangle mesh and computes its volume, centre of mass and ρ (see the module
@@ -507,17 +560,14 @@ pub fn analyse_mesh(
                 if !changed {
                     continue;
                 }
+                // The search started from the part's first triangle as the file has it; when
+                // that one was the odd one out, flip the fewer (the same surface).
+                let flips = comp.iter().filter(|&&t| flip[t] == Some(true)).count();
+                let odd_out = Some(2 * flips <= comp.len());
                 for &t in comp {
-                    if flip[t] == Some(true) {
+                    if flip[t] == odd_out {
                         tris[t].swap(1, 2);
                         reoriented += 1;
-                    }
-                }
-                // A re-oriented component's sign was chosen arbitrarily: make it outward.
-                let sub: Vec<[u32; 3]> = comp.iter().map(|&t| tris[t]).collect();
-                if signed_volume(vertices, &sub, &reference).0 < 0.0 {
-                    for &t in comp {
-                        tris[t].swap(1, 2);
                     }
                 }
             }
@@ -526,11 +576,21 @@ pub fn analyse_mesh(
                     "{reoriented} triangles were inconsistently oriented and have been re-oriented"
                 ));
             }
-            let flipped = flip_inverted_parts(vertices, &mut tris, &components, &reference);
-            if flipped > 0 {
+            let flipped = orient_parts(vertices, &mut tris, &components, &reference);
+            if flipped == components.len() {
+                warnings.push(INSIDE_OUT.into());
+            } else if flipped > 0 {
+                let unnested = if components.len() > MAX_NESTED_PARTS {
+                    format!(
+                        " (with more than {MAX_NESTED_PARTS} parts, every part counts as solid)"
+                    )
+                } else {
+                    String::new()
+                };
                 warnings.push(format!(
-                    "{flipped} of the mesh's {} separate parts were inside out (negative volume, \
-                     and not inside another part, as a cavity is); they have been flipped",
+                    "{flipped} of the mesh's {} separate parts were inside out (a part inside an \
+                     odd number of others is a cavity and faces inward, any other outward); they \
+                     have been flipped{unnested}",
                     components.len()
                 ));
             }
@@ -545,9 +605,7 @@ pub fn analyse_mesh(
             }
             vol = -vol;
             moment = -moment;
-            warnings.push(
-                "the mesh was inside out (negative volume); all triangles have been flipped".into(),
-            );
+            warnings.push(INSIDE_OUT.into());
         }
         if vol <= 1e-12 * diag * diag * diag {
             return Err(format!(
