@@ -108,6 +108,7 @@ fn parse_without_duplicate_keys(text: &str) -> serde_json::Result<Value> {
             while let Some(key) = map.next_key::<String>()? {
                 let Strict(v) = map.next_value()?;
                 if object.contains_key(&key) {
+                    let key = crate::error::quoted(&key);
                     return Err(de::Error::custom(format!("the key `{key}` is given twice")));
                 }
                 object.insert(key, v);

@@ -74,19 +74,48 @@ impl Error {
 /// The crate's result type.
 pub type Result<T> = std::result::Result<T, Error>;
 
-/// Reads a whole UTF-8 text file (without a leading byte-order mark), mapping the failure to
-/// [`Error::Io`].
+/// Reads a whole UTF-8 text file as [`lines_of`] gives it, mapping the failure to [`Error::Io`].
 pub fn read_text(path: &Path) -> Result<String> {
     let text = String::from_utf8(read_bytes(path)?).map_err(|_| {
         let invalid = std::io::Error::new(std::io::ErrorKind::InvalidData, "not UTF-8 text");
         Error::read(path, invalid)
     })?;
-    // A byte-order mark (some Windows editors write one) is not part of the first line.
-    Ok(match text.strip_prefix('\u{feff}') {
-        Some(rest) => rest.to_string(),
-        None => text,
-    })
+    Ok(lines_of(&text))
 }
+
+/// Text as `str::lines` should read it: without a leading byte-order mark (some Windows editors
+/// write one; it is not part of the first line), and with every line end `\n`, also the lone
+/// `\r` of old Mac files (which `lines` would take for one line, the whole file).
+pub fn lines_of(text: &str) -> String {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    if text.contains('\r') {
+        text.replace("\r\n", "\n").replace('\r', "\n")
+    } else {
+        text.to_string()
+    }
+}
+
+/// A line of a file as a message quotes it: trimmed, control characters escaped (a quoted line
+/// must not clear the terminal), and cut after [`QUOTED_CHARS`] characters.
+pub fn quoted(line: &str) -> String {
+    let line = line.trim();
+    let mut out = String::new();
+    for (i, c) in line.chars().enumerate() {
+        if i == QUOTED_CHARS {
+            out.push('…');
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// The most characters of a line that a message quotes ([`quoted`]).
+pub const QUOTED_CHARS: usize = 80;
 
 /// The contents of the regular file `path`. Anything else (a directory, a FIFO, a device) is an
 /// error: reading a FIFO would wait for a writer forever.

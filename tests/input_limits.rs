@@ -50,7 +50,7 @@ fn huge_numbers_in_files_are_errors_not_panics() {
     std::fs::write(dir.path().join("huge.off"), lines.join("\n")).unwrap();
     let object = dir.path().join("huge.toml");
     std::fs::write(&object, "mesh = \"huge.off\"\nmaterial = \"plastic\"\nmass = 0.5\n").unwrap();
-    fails(&["info", object.to_str().unwrap()], &["huge.off", "vertex", "1e9"]);
+    fails(&["info", object.to_str().unwrap()], &["huge.off", "line 4", "at most 1e9", "1e200"]);
 
     let contacts = dir.path().join("c.json");
     std::fs::write(
@@ -275,7 +275,7 @@ fn broken_mesh_files_say_what_is_wrong() {
     fails(&["info", p.to_str().unwrap()], &["short.stl", "declares 1000 triangles", "134 bytes"]);
     std::fs::write(dir.path().join("empty.stl"), b"").unwrap();
     let p = object("empty.stl");
-    fails(&["info", p.to_str().unwrap()], &["empty.stl", "0 bytes", "84-byte header"]);
+    fails(&["info", p.to_str().unwrap()], &["empty.stl", "empty file"]);
     std::fs::write(dir.path().join("mesh"), b"").unwrap();
     let p = object("mesh");
     fails(&["info", p.to_str().unwrap()], &["no extension", ".obj, .stl or .off"]);

@@ -249,6 +249,17 @@ fn empty_and_degenerate_meshes() {
         "points = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]]",
     );
     assert_invalid(&e, &p, "palm.points", &["flat"]);
+    // A DH angle in radians above a turn is most likely degrees.
+    let (p, e) =
+        barrett_error("name = \"F1 distal\"\ntheta_deg = 40", "name = \"F1 distal\"\ntheta = 90");
+    assert_invalid(&e, &p, "chains[0].joints[2].theta", &["90 rad", "theta_deg"]);
+    // A link mesh of two points names the mesh and its vertex count.
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "two.obj", "v 0 0 0\nv 1 1 1\n");
+    let hand = barrett_text().replacen("box = [89, 89, 40]", "mesh = \"two.obj\"", 1);
+    let p = write(dir.path(), "h.toml", &hand);
+    let e = Hand::load(&p).unwrap_err();
+    assert_invalid(&e, &p, "palm.mesh", &["two.obj: its 2 vertices do not span a solid"]);
     // A piece a nanometre across: a unit mistake.
     let (p, e) = barrett_error(
         "box = [89, 89, 40]",
@@ -339,10 +350,31 @@ fn obj_reader_cases() {
     let (e, p) = load("back.obj", &tetra.replace("f 2 3 4", "f -1 -2 -5"));
     assert_invalid(&e.unwrap_err(), &p, "mesh", &["line 7", "from −1 back to −4", "`f -1 -2 -5`"]);
 
-    let o = load("lines.obj", &format!("{tetra}l 1 2 3 4\np 1\n")).0.unwrap();
+    let o = load("lines.obj", &format!("{tetra}l 1 2 3 4\np 1\nsurf 0 1 0 1 1 2 3 4\n")).0.unwrap();
     same(&o);
     assert_eq!(o.warnings.len(), 1, "{:?}", o.warnings);
-    assert!(o.warnings[0].contains("2 line or point elements"), "{:?}", o.warnings);
+    assert!(o.warnings[0].contains("3 line, point, curve or surface elements"), "{:?}", o.warnings);
+    let (e, p) = load("slashes.obj", &tetra.replace("f 2 3 4", "f 2/1/1/1 3 4"));
+    assert_invalid(&e.unwrap_err(), &p, "mesh", &["line 7", "`f 2/1/1/1 3 4`"]);
+    let (e, p) = load("nov.obj", &tetra.replace("v ", "V "));
+    assert_invalid(&e.unwrap_err(), &p, "mesh", &["line 5", "no `v` lines", "note: line 1"]);
+    // Old Mac line ends (a lone CR), and a Latin-1 byte in a comment, are read as lines.
+    same(&load("cr.obj", &tetra.replace('\n', "\r")).0.unwrap());
+    std::fs::write(
+        dir.path().join("latin1.obj"),
+        [b"# caf\xe9\n".as_slice(), tetra.as_bytes()].concat(),
+    )
+    .unwrap();
+    let toml = "mesh = \"latin1.obj\"\nmaterial = \"wood\"\nmass = 1\n";
+    same(&Object::load(&write(dir.path(), "latin1.toml", toml)).unwrap());
+    // A quoted line is cut and its control characters escaped.
+    let o = load("long.obj", &format!("{tetra}zz \x1b[2J{}\n", "x".repeat(10_000))).0.unwrap();
+    assert!(
+        o.warnings[0].contains("`zz \\u{1b}[2Jxxx") && o.warnings[0].contains("x…`"),
+        "{:?}",
+        o.warnings
+    );
+    assert!(o.warnings[0].len() < 300, "{}", o.warnings[0].len());
     let o = load("stray.obj", &format!("{tetra}v 9 9 9\n")).0.unwrap();
     same(&o);
     assert!(

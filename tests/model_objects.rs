@@ -376,7 +376,8 @@ fn ascii_tetra(solid_line: &str, case: fn(&str) -> String) -> String {
 }
 
 /// ASCII STL as exporters write it: a bare `solid` line (no name), upper-case keywords, tabs,
-/// CRLF line ends, several solids in one file (all read); and its errors, each at its line.
+/// CRLF or CR line ends, a byte-order mark, blank space before `solid`, facets without a `solid`
+/// line, several solids in one file (all read); and its errors, each at its line.
 #[test]
 fn ascii_stl_variants_and_errors() {
     let dir = tempfile::tempdir().unwrap();
@@ -393,6 +394,10 @@ fn ascii_stl_variants_and_errors() {
         ("upper.stl", ascii_tetra("SOLID T", upper)),
         ("tabs.stl", ascii_tetra("solid\tt", |s| s.replace("  ", "\t"))),
         ("crlf.stl", ascii_tetra("solid", str::to_string).replace('\n', "\r\n")),
+        ("cr.stl", ascii_tetra("solid", str::to_string).replace('\n', "\r")),
+        ("bom.stl", format!("\u{feff}{}", ascii_tetra("solid t", str::to_string))),
+        ("indented.stl", format!("\n  {}", ascii_tetra("solid t", str::to_string))),
+        ("facets.stl", ascii_tetra("", str::to_string).replace("endsolid\n", "")),
     ] {
         assert_eq!(read(name, &text).unwrap(), plain, "{name}");
     }
@@ -418,6 +423,11 @@ fn ascii_stl_variants_and_errors() {
         ),
         ("two.stl", tetra.replacen("vertex 0 1 0\n", "", 1), vec!["line 7", "2 vertices"]),
         ("big.stl", tetra.replacen("vertex 0 0 0", "vertex 1e39 0 0", 1), vec!["line 4", "1e39"]),
+        (
+            "far.stl",
+            tetra.replacen("vertex 0 0 0", "vertex 1e10 0 0", 1),
+            vec!["line 4", "at most 1e9", "`vertex 1e10 0 0`"],
+        ),
         ("word.stl", tetra.replacen("endloop", "colour 1\nendloop", 1), vec!["line 7", "colour 1"]),
         (
             "open.stl",
@@ -432,8 +442,8 @@ fn ascii_stl_variants_and_errors() {
     }
 }
 
-/// A binary STL longer than its header's triangle count says: the declared triangles are read and
-/// the rest is named in a warning.
+/// A binary STL longer than its header's triangle count says (also one whose header starts with
+/// `solid`): the declared triangles are read and the rest is named in a warning.
 #[test]
 fn binary_stl_bytes_beyond_the_count_are_a_warning() {
     let dir = tempfile::tempdir().unwrap();
@@ -444,10 +454,19 @@ fn binary_stl_bytes_beyond_the_count_are_a_warning() {
         binary.extend(face.iter().flatten().flat_map(|c| c.to_le_bytes()));
         binary.extend([0u8; 2]);
     }
-    let p = dir.path().join("short.stl");
+    for (name, header) in [("short.stl", b"binary".as_slice()), ("solid.stl", b"solid header")] {
+        binary[..header.len()].copy_from_slice(header);
+        let p = dir.path().join(name);
+        std::fs::write(&p, &binary).unwrap();
+        let m = read_mesh(&p).unwrap();
+        assert_eq!(m.triangles.len(), 3, "{name}");
+        assert_eq!(m.warnings.len(), 1, "{name}: {:?}", m.warnings);
+        assert!(m.warnings[0].contains("50 bytes after the 3 triangles"), "{:?}", m.warnings);
+    }
+    // A coordinate that is not finite names its triangle.
+    binary[84 + 50 + 12..84 + 50 + 16].copy_from_slice(&f32::NAN.to_le_bytes());
+    let p = dir.path().join("nan.stl");
     std::fs::write(&p, &binary).unwrap();
-    let m = read_mesh(&p).unwrap();
-    assert_eq!(m.triangles.len(), 3);
-    assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
-    assert!(m.warnings[0].contains("50 bytes after the 3 triangles"), "{:?}", m.warnings);
+    let e = read_mesh(&p).unwrap_err().to_string();
+    assert!(e.contains("triangle 2 (of 3), corner 1") && e.contains("NaN"), "{e}");
 }

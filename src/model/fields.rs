@@ -78,6 +78,25 @@ pub(crate) fn within_magnitude(x: f64) -> std::result::Result<f64, String> {
     }
 }
 
+/// Checks an angle given in radians (`angle`, its size): above one turn (2π) it is most likely
+/// degrees, for which `degrees_key` is meant (a pose, a DH parameter or a joint limit of more
+/// than a turn in radians is a unit slip; limits that wide in degrees load with a warning).
+pub(crate) fn within_a_turn(path: &Path, field: &str, angle: f64, degrees_key: &str) -> Result<()> {
+    if angle > 2.0 * std::f64::consts::PI {
+        return Err(Error::invalid(
+            path,
+            field,
+            format!(
+                "an angle of {} rad ({:.0}°) is more than a turn: angles here are radians; for \
+                 degrees use `{degrees_key}`",
+                crate::error::shown(angle),
+                angle.to_degrees()
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Converts a TOML value to a finite number of magnitude at most [`MAX_MAGNITUDE`].
 pub(crate) fn finite(path: &Path, field: &str, v: &Value) -> Result<f64> {
     let x = match v {
@@ -218,7 +237,10 @@ impl<'a> Tab<'a> {
         match (self.num_opt(key)?, self.num_opt(&deg)?) {
             (Some(_), Some(_)) => Err(self
                 .err(key, format!("give either `{key}` (radians) or `{deg}` (degrees), not both"))),
-            (Some(r), None) => Ok(Some(r)),
+            (Some(r), None) => {
+                within_a_turn(self.path, &self.field(key), r.abs(), &deg)?;
+                Ok(Some(r))
+            }
             (None, Some(d)) => Ok(Some(d.to_radians())),
             (None, None) => Ok(None),
         }

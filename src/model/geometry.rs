@@ -12,9 +12,9 @@ use std::path::Path;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::shape::ConvexPolyhedron;
 
-use super::fields::{numbers, Tab};
+use super::fields::{numbers, within_a_turn, Tab};
 use super::hand::ConvexPiece;
-use crate::{Error, Result};
+use crate::Result;
 
 /// Default number of facets around a round primitive.
 pub const DEFAULT_SEGMENTS: usize = 16;
@@ -67,7 +67,7 @@ pub(crate) fn read_pose(tab: &Tab, scale: f64) -> Result<Isometry3<f64>> {
                 let x = numbers(tab.path, &at, v, Some(3))?;
                 let axis = Vector3::new(x[0], x[1], x[2]);
                 if k == "rotate" {
-                    radians(tab.path, &at, axis.norm(), "rotate_deg")?;
+                    within_a_turn(tab.path, &at, axis.norm(), "rotate_deg")?;
                 }
                 r *= UnitQuaternion::from_scaled_axis(axis * f);
             }
@@ -77,31 +77,13 @@ pub(crate) fn read_pose(tab: &Tab, scale: f64) -> Result<Isometry3<f64>> {
             let x = tab.nums_opt(k, 3)?.unwrap_or_default();
             if k == "rpy" {
                 let largest = x.iter().fold(0.0, |m: f64, a| m.max(a.abs()));
-                radians(tab.path, &tab.field(k), largest, "rpy_deg")?;
+                within_a_turn(tab.path, &tab.field(k), largest, "rpy_deg")?;
             }
             r = UnitQuaternion::from_euler_angles(x[0] * f, x[1] * f, x[2] * f);
         }
         _ => {}
     }
     Ok(Isometry3::from_parts(Translation3::from(t), r))
-}
-
-/// Checks an angle given in radians (`angle`, its size): above one turn (2π) it is most likely
-/// degrees, for which `degrees_key` is meant; a turn and more is never needed to give a pose.
-fn radians(path: &Path, field: &str, angle: f64, degrees_key: &str) -> Result<()> {
-    if angle > 2.0 * PI {
-        return Err(Error::invalid(
-            path,
-            field,
-            format!(
-                "an angle of {} rad ({:.0}°) is more than a turn: angles here are radians; for \
-                 degrees use `{degrees_key}`",
-                crate::error::shown(angle),
-                angle.to_degrees()
-            ),
-        ));
-    }
-    Ok(())
 }
 
 /// The 8 corners of a box of size `s`, centred at the origin.
@@ -180,6 +162,11 @@ fn positive(tab: &Tab, key: &str, x: f64) -> Result<f64> {
 /// the contact threshold.
 pub const MIN_PIECE_SIZE: f64 = 1e-6;
 
+/// The most vertices a link piece's mesh may have: the piece is their convex hull, whose
+/// construction grows faster than the count (90 000 points take about 1 s, a million over 2
+/// minutes), and a link needs far fewer.
+pub const MAX_PIECE_POINTS: usize = 100_000;
+
 /// Where a hand file's pieces come from: its length unit (metres per file unit) and directory
 /// (mesh paths are relative to it), and the warnings of the mesh files the pieces name (an OBJ
 /// line the reader skipped), each naming the field and the mesh file.
@@ -224,6 +211,8 @@ pub(crate) fn read_piece(tab: &Tab, source: &mut PieceSource) -> Result<ConvexPi
             )
         }
     };
+    // What the points are, for an error: a mesh's vertices are named with the file.
+    let mut points_are = "the points".to_string();
     let points: Vec<Point3<f64>> = match key {
         "box" => {
             let s = tab.nums_opt("box", 3)?.unwrap_or_default();
@@ -253,6 +242,17 @@ pub(crate) fn read_piece(tab: &Tab, source: &mut PieceSource) -> Result<ConvexPi
             let m = super::mesh_io::read_mesh(&file)
                 .map_err(|e| e.referred_from(tab.path, tab.field("mesh")))?;
             let (field, shown) = (tab.field("mesh"), file.display());
+            if m.vertices.len() > MAX_PIECE_POINTS {
+                return Err(tab.err(
+                    "mesh",
+                    format!(
+                        "{shown}: {} vertices; a link piece is their convex hull, so give at most \
+                         {MAX_PIECE_POINTS} (its hull, or a decimated mesh)",
+                        m.vertices.len()
+                    ),
+                ));
+            }
+            points_are = format!("{shown}: its {} vertices", m.vertices.len());
             source.warnings.extend(m.warnings.iter().map(|w| format!("{field}: {shown}: {w}")));
             m.vertices.iter().map(|p| Point3::from(p.coords * scale)).collect()
         }
@@ -272,7 +272,10 @@ pub(crate) fn read_piece(tab: &Tab, source: &mut PieceSource) -> Result<ConvexPi
     };
     let local = read_pose(tab, scale)?;
     let shape = solid_hull(&points).ok_or_else(|| {
-        tab.err(key, "the points do not span a solid (their convex hull is flat or empty)")
+        tab.err(
+            key,
+            format!("{points_are} do not span a solid (their convex hull is flat or empty)"),
+        )
     })?;
     let aabb = shape.local_aabb();
     let across = (aabb.maxs - aabb.mins).max();

@@ -9,7 +9,8 @@ use std::path::Path;
 
 use nalgebra::Point3;
 
-use crate::model::fields::within_magnitude;
+use crate::error::quoted;
+use crate::model::fields::{within_magnitude, MAX_MAGNITUDE};
 use crate::{Error, Result};
 
 /// A triangle mesh as read from a file, in the file's units.
@@ -105,9 +106,15 @@ pub fn read_mesh(path: &Path) -> Result<RawMesh> {
     Ok(mesh)
 }
 
+/// The text of a mesh file as [`crate::error::lines_of`] gives it. Its statements are ASCII, so
+/// a byte that is not UTF-8 (a Latin-1 `é` in a comment or a group name) is read as `�`.
+fn mesh_text(path: &Path) -> Result<String> {
+    Ok(crate::error::lines_of(&String::from_utf8_lossy(&crate::error::read_bytes(path)?)))
+}
+
 /// Reads a Wavefront OBJ file (see [`parse_obj`]).
 pub fn read_obj(path: &Path) -> Result<RawMesh> {
-    parse_obj(path, &crate::error::read_text(path)?)
+    parse_obj(path, &mesh_text(path)?)
 }
 
 /// Parses OBJ text: every `v` line is a vertex (`v x y z`, with an optional `w` or colour
@@ -115,9 +122,10 @@ pub fn read_obj(path: &Path) -> Result<RawMesh> {
 /// first `v` line; negative ones count back from the last vertex defined before the face;
 /// `v/vt/vn` corners use their first number), fan-triangulated. A `#` starts a comment, also
 /// after a statement (`f 1 2 3 # lid`). The other OBJ statements (normals, texture
-/// coordinates, groups, materials, …) are skipped; `l` and `p` elements (lines and points) with
-/// a warning, as they add no surface; a line that starts with no OBJ statement (a typo such as
-/// `vv`) with a warning naming it. Errors name `path` and the line.
+/// coordinates, groups, materials, …) are skipped; line, point and free-form elements (`l`, `p`,
+/// `curv`, `curv2`, `surf`) with a warning, as they add no triangles; a line that starts with
+/// no OBJ statement (a typo such as `vv`) with a warning naming it. Errors name `path` and the
+/// line.
 pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
     let total = text.lines().filter(|l| l.split_whitespace().next() == Some("v")).count();
     let mut mesh = RawMesh::default();
@@ -127,7 +135,7 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
     // vertex numbers after it).
     let err = |line: usize, msg: String, unknown: &[(usize, &str)]| {
         let note = match unknown.first() {
-            Some((l, skipped)) => format!(" (note: line {l}: `{skipped}` was skipped)"),
+            Some((l, skipped)) => format!(" (note: line {l}: `{}` was skipped)", quoted(skipped)),
             None => String::new(),
         };
         Error::syntax(path, format!("line {line}: {msg}{note}"))
@@ -135,7 +143,7 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
     for (i, line) in text.lines().enumerate() {
         let statement = line.split('#').next().unwrap_or("");
         let mut words = statement.split_whitespace();
-        let found = || format!("found `{}`", statement.trim());
+        let found = || format!("found `{}`", quoted(statement));
         match words.next() {
             None => {}
             Some("v") => {
@@ -164,6 +172,10 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
                 let so_far = mesh.vertices.len() as i64;
                 let corners: Option<Vec<u32>> = words
                     .map(|w| {
+                        // `v`, `v/vt`, `v//vn` or `v/vt/vn`.
+                        if w.split('/').count() > 3 {
+                            return None;
+                        }
                         let k: i64 = w.split('/').next()?.parse().ok()?;
                         let index = if k < 0 { so_far + k } else { k - 1 };
                         (k != 0 && index >= 0 && (index as usize) < total).then_some(index as u32)
@@ -172,6 +184,10 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
                 match corners {
                     Some(c) if c.len() >= 3 => {
                         mesh.triangles.extend((1..c.len() - 1).map(|j| [c[0], c[j], c[j + 1]]))
+                    }
+                    _ if total == 0 => {
+                        let msg = format!("a face, but the file has no `v` lines, {}", found());
+                        return Err(err(i + 1, msg, &unknown));
                     }
                     _ => {
                         return Err(err(
@@ -190,15 +206,15 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
                     }
                 }
             }
-            Some("l" | "p") => elements += 1,
+            Some("l" | "p" | "curv" | "curv2" | "surf") => elements += 1,
             Some(word) if OBJ_STATEMENTS.contains(&word) => {}
-            Some(_) => unknown.push((i + 1, statement.trim())),
+            Some(_) => unknown.push((i + 1, statement)),
         }
     }
     if elements > 0 {
         mesh.warnings.push(format!(
-            "{elements} line or point elements (`l`, `p`) were skipped: only faces (`f`) make \
-             the surface"
+            "{elements} line, point, curve or surface elements (`l`, `p`, `curv`, `curv2`, \
+             `surf`) were skipped: only faces (`f`) make the surface"
         ));
     }
     if let Some(&(first, line)) = unknown.first() {
@@ -207,7 +223,8 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
             n => format!(" (and {} more such lines)", n - 1),
         };
         mesh.warnings.push(format!(
-            "line {first}: `{line}` is not an OBJ statement; the line was skipped{more}"
+            "line {first}: `{}` is not an OBJ statement; the line was skipped{more}",
+            quoted(line)
         ));
     }
     Ok(mesh)
@@ -255,27 +272,29 @@ const OBJ_STATEMENTS: [&str; 37] = [
     "stech",
 ];
 
-/// Reads an STL file, ASCII or binary. A file that starts with `solid` (any case) is ASCII, unless it has
-/// exactly a binary STL's length for the triangle count in its bytes 80 to 83 and holds bytes
-/// that are not text (some exporters start a binary header with `solid`). Binary files are read
-/// here (an 80-byte header, a triangle count, 50 bytes per triangle; bytes after the declared
-/// triangles are ignored with a warning), ASCII ones by [`read_ascii_stl`].
+/// Reads an STL file, ASCII or binary. A file of text (no control bytes but whitespace, after a
+/// byte-order mark) is ASCII, whatever its first word; any other is binary (some exporters start
+/// a binary header with `solid`, and a binary STL's triangle count and attribute bytes are not
+/// text). Binary files are read here (an 80-byte header, a triangle count, 50 bytes per
+/// triangle; bytes after the declared triangles are ignored with a warning), ASCII ones by
+/// [`read_ascii_stl`].
 pub fn read_stl(path: &Path) -> Result<RawMesh> {
     let bytes = crate::error::read_bytes(path)?;
+    let body = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&bytes);
+    if body.is_empty() {
+        return Err(Error::syntax(path, "empty file; expected an ASCII or binary STL mesh"));
+    }
+    if !body.iter().any(|&b| b < b' ' && !b.is_ascii_whitespace()) {
+        return read_ascii_stl(path, body);
+    }
     // The triangle count a binary header declares (none in a file shorter than the header).
     let count = (bytes.len() >= 84)
         .then(|| u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64);
-    let binary_length = count.is_some_and(|n| bytes.len() as u64 == 84 + 50 * n);
-    let text = !bytes.iter().any(|&b| b < b' ' && !b.is_ascii_whitespace());
-    let solid = bytes.get(..5).is_some_and(|b| b.eq_ignore_ascii_case(b"solid"));
-    if solid && (text || !binary_length) {
-        return read_ascii_stl(path, &bytes);
-    }
     let Some(count) = count else {
         return Err(Error::syntax(
             path,
             format!(
-                "not a valid STL file: {} bytes, without a `solid` line and shorter than a binary STL's 84-byte header",
+                "not a valid STL file: {} bytes, not text and shorter than a binary STL's 84-byte header",
                 bytes.len()
             ),
         ));
@@ -291,7 +310,7 @@ pub fn read_stl(path: &Path) -> Result<RawMesh> {
         ));
     }
     let mut mesh = RawMesh::default();
-    for facet in bytes[84..needed as usize].chunks_exact(50) {
+    for (k, facet) in bytes[84..needed as usize].chunks_exact(50).enumerate() {
         // Skip the normal (12 bytes); three corners of three little-endian f32s each.
         let float = |k: usize| {
             let at = 12 + 4 * k;
@@ -299,8 +318,21 @@ pub fn read_stl(path: &Path) -> Result<RawMesh> {
         };
         let first = mesh.vertices.len() as u32;
         for corner in 0..3 {
-            let k = 3 * corner;
-            mesh.vertices.push(Point3::new(float(k), float(k + 1), float(k + 2)));
+            let at = 3 * corner;
+            let p = Point3::new(float(at), float(at + 1), float(at + 2));
+            if let Some(m) = p.iter().find_map(|&x| {
+                if x.is_finite() {
+                    within_magnitude(x).err()
+                } else {
+                    Some(format!("expected a finite coordinate, found {x}"))
+                }
+            }) {
+                return Err(Error::syntax(
+                    path,
+                    format!("triangle {} (of {count}), corner {}: {m}", k + 1, corner + 1),
+                ));
+            }
+            mesh.vertices.push(p);
         }
         mesh.triangles.push([first, first + 1, first + 2]);
     }
@@ -320,7 +352,7 @@ pub fn read_stl(path: &Path) -> Result<RawMesh> {
 /// defines them (and as the binary form stores them); the facet normals are not used (the
 /// triangles' winding orients them). Errors name the line.
 fn read_ascii_stl(path: &Path, bytes: &[u8]) -> Result<RawMesh> {
-    let text = String::from_utf8_lossy(bytes);
+    let text = crate::error::lines_of(&String::from_utf8_lossy(bytes));
     let err = |line: usize, msg: String| Error::syntax(path, format!("line {line}: {msg}"));
     let mut mesh = RawMesh::default();
     // The open facet: its first line and the corners read so far.
@@ -328,7 +360,7 @@ fn read_ascii_stl(path: &Path, bytes: &[u8]) -> Result<RawMesh> {
     for (i, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
         let Some(keyword) = words.next() else { continue };
-        let found = || format!("found `{}`", line.trim());
+        let found = || format!("found `{}`", quoted(line));
         match (keyword.to_ascii_lowercase().as_str(), &mut facet) {
             ("facet", None) => facet = Some((i + 1, Vec::new())),
             ("vertex", Some((start, corners))) if corners.len() == 3 => {
@@ -339,6 +371,15 @@ fn read_ascii_stl(path: &Path, bytes: &[u8]) -> Result<RawMesh> {
                 let coords: Option<Vec<f32>> = words.map(|w| w.parse().ok()).collect();
                 match coords {
                     Some(c) if c.len() == 3 && c.iter().all(|x| x.is_finite()) => {
+                        if c.iter().any(|&x| within_magnitude(x as f64).is_err()) {
+                            return Err(err(
+                                i + 1,
+                                format!(
+                                    "expected coordinates of magnitude at most {MAX_MAGNITUDE:e}, {}",
+                                    found()
+                                ),
+                            ));
+                        }
                         corners.push(Point3::new(c[0] as f64, c[1] as f64, c[2] as f64))
                     }
                     _ => {
@@ -397,8 +438,7 @@ fn read_ascii_stl(path: &Path, bytes: &[u8]) -> Result<RawMesh> {
 /// `n i1 … in` (polygons are fan-triangulated). `#` starts a comment; extra colour columns are
 /// ignored.
 pub fn read_off(path: &Path) -> Result<RawMesh> {
-    let text = crate::error::read_text(path)?;
-    parse_off(path, &text)
+    parse_off(path, &mesh_text(path)?)
 }
 
 /// Parses OFF text (see [`read_off`]); errors name `path` and the line.
@@ -416,7 +456,7 @@ pub fn parse_off(path: &Path, text: &str) -> Result<RawMesh> {
     let mut words = header.split_whitespace();
     let magic = words.next().unwrap_or("");
     if !magic.ends_with("OFF") {
-        return Err(err(hl, format!("expected the `OFF` header, found `{magic}`")));
+        return Err(err(hl, format!("expected the `OFF` header, found `{}`", quoted(magic))));
     }
     if magic != "OFF" {
         return Err(err(hl, format!("`{magic}` files are not supported; expected plain `OFF`")));
@@ -431,12 +471,13 @@ pub fn parse_off(path: &Path, text: &str) -> Result<RawMesh> {
     } else {
         (hl, rest)
     };
-    if counts.len() < 2 {
-        return Err(err(cl, "expected the counts `vertices faces edges`".into()));
+    if counts.len() < 2 || counts.len() > 3 {
+        let found = format!("found `{}`", quoted(&counts.join(" ")));
+        return Err(err(cl, format!("expected the counts `vertices faces edges`, {found}")));
     }
     let parse_count = |s: &str| {
         s.parse::<usize>()
-            .map_err(|_| err(cl, format!("expected a vertex or face count, found `{s}`")))
+            .map_err(|_| err(cl, format!("expected a vertex or face count, found `{}`", quoted(s))))
     };
     let nv = parse_count(counts[0])?;
     let nf = parse_count(counts[1])?;
@@ -447,16 +488,23 @@ pub fn parse_off(path: &Path, text: &str) -> Result<RawMesh> {
         };
         let xs: Vec<&str> = s.split_whitespace().collect();
         if xs.len() < 3 {
-            return Err(err(l, format!("expected three coordinates `x y z`, found `{s}`")));
+            return Err(err(
+                l,
+                format!("expected three coordinates `x y z`, found `{}`", quoted(s)),
+            ));
         }
         let mut c = [0.0; 3];
         for j in 0..3 {
             c[j] = xs[j]
                 .parse::<f64>()
-                .map_err(|_| err(l, format!("expected a number, found `{}`", xs[j])))?;
+                .map_err(|_| err(l, format!("expected a number, found `{}`", quoted(xs[j]))))?;
             if !c[j].is_finite() {
-                return Err(err(l, format!("expected a finite coordinate, found `{}`", xs[j])));
+                return Err(err(
+                    l,
+                    format!("expected a finite coordinate, found `{}`", quoted(xs[j])),
+                ));
             }
+            within_magnitude(c[j]).map_err(|m| err(l, m))?;
         }
         mesh.vertices.push(Point3::new(c[0], c[1], c[2]));
     }
@@ -468,18 +516,18 @@ pub fn parse_off(path: &Path, text: &str) -> Result<RawMesh> {
         let n = xs
             .first()
             .and_then(|w| w.parse::<usize>().ok())
-            .ok_or_else(|| err(l, format!("expected a face `n i1 … in`, found `{s}`")))?;
+            .ok_or_else(|| err(l, format!("expected a face `n i1 … in`, found `{}`", quoted(s))))?;
         if n < 3 || xs.len() - 1 < n {
             return Err(err(
                 l,
-                format!("expected a face of at least 3 vertex indices, found `{s}`"),
+                format!("expected a face of at least 3 vertex indices, found `{}`", quoted(s)),
             ));
         }
         let mut idx = Vec::with_capacity(n);
         for w in &xs[1..=n] {
             let i = w
                 .parse::<usize>()
-                .map_err(|_| err(l, format!("expected a vertex index, found `{w}`")))?;
+                .map_err(|_| err(l, format!("expected a vertex index, found `{}`", quoted(w))))?;
             if i >= nv {
                 return Err(err(
                     l,
@@ -497,7 +545,8 @@ pub fn parse_off(path: &Path, text: &str) -> Result<RawMesh> {
             l,
             format!(
                 "the header counts {nv} vertices and {nf} faces, but more lines follow \
-                 (found `{s}`); are the counts right?"
+                 (found `{}`); are the counts right?",
+                quoted(s)
             ),
         ));
     }
@@ -518,6 +567,11 @@ mod tests {
         assert!(e.contains("t.off") && e.contains("line 4"), "{e}");
         let e = parse_off(p, "OFF 3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n").unwrap_err().to_string();
         assert!(e.contains("line 5") && e.contains("out of range"), "{e}");
+        // Counts followed by something else, and a coordinate beyond 1e9, at their lines.
+        let e = parse_off(p, "OFF\n3 1 0 junk\n").unwrap_err().to_string();
+        assert!(e.contains("line 2") && e.contains("`3 1 0 junk`"), "{e}");
+        let e = parse_off(p, "OFF\n3 1 0\n0 0 0\n1e10 0 0\n0 1 0\n3 0 1 2\n").unwrap_err();
+        assert!(e.to_string().contains("line 4") && e.to_string().contains("1e10"), "{e}");
         // Lines beyond the counts: a second part the header leaves out.
         let more = "OFF 3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 2 1 0\n";
         let e = parse_off(p, more).unwrap_err().to_string();
