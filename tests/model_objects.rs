@@ -398,6 +398,7 @@ fn ascii_stl_variants_and_errors() {
         ("bom.stl", format!("\u{feff}{}", ascii_tetra("solid t", str::to_string))),
         ("indented.stl", format!("\n  {}", ascii_tetra("solid t", str::to_string))),
         ("facets.stl", ascii_tetra("", str::to_string).replace("endsolid\n", "")),
+        ("dos.stl", ascii_tetra("solid t", str::to_string) + "\x1a"),
     ] {
         assert_eq!(read(name, &text).unwrap(), plain, "{name}");
     }

@@ -273,11 +273,12 @@ const OBJ_STATEMENTS: [&str; 37] = [
 ];
 
 /// Reads an STL file, ASCII or binary. A file of text (no control bytes but whitespace, after a
-/// byte-order mark) is ASCII, whatever its first word; any other is binary (some exporters start
-/// a binary header with `solid`, and a binary STL's triangle count and attribute bytes are not
-/// text). Binary files are read here (an 80-byte header, a triangle count, 50 bytes per
-/// triangle; bytes after the declared triangles are ignored with a warning), ASCII ones by
-/// [`read_ascii_stl`].
+/// byte-order mark) is ASCII, whatever its first word. Any other is binary when it is long
+/// enough for the triangle count in its bytes 80 to 83 (some exporters start a binary header
+/// with `solid`; a binary STL's count and attribute bytes are not text), else ASCII if it starts
+/// with `solid` (text with a stray control byte, such as a DOS end-of-file mark). Binary files
+/// are read here (an 80-byte header, a triangle count, 50 bytes per triangle; bytes after the
+/// declared triangles are ignored with a warning), ASCII ones by [`read_ascii_stl`].
 pub fn read_stl(path: &Path) -> Result<RawMesh> {
     let bytes = crate::error::read_bytes(path)?;
     let body = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&bytes);
@@ -290,6 +291,10 @@ pub fn read_stl(path: &Path) -> Result<RawMesh> {
     // The triangle count a binary header declares (none in a file shorter than the header).
     let count = (bytes.len() >= 84)
         .then(|| u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64);
+    let fits = count.is_some_and(|n| bytes.len() as u64 >= 84 + 50 * n);
+    if !fits && body.get(..5).is_some_and(|b| b.eq_ignore_ascii_case(b"solid")) {
+        return read_ascii_stl(path, body);
+    }
     let Some(count) = count else {
         return Err(Error::syntax(
             path,
@@ -358,6 +363,8 @@ fn read_ascii_stl(path: &Path, bytes: &[u8]) -> Result<RawMesh> {
     // The open facet: its first line and the corners read so far.
     let mut facet: Option<(usize, Vec<Point3<f64>>)> = None;
     for (i, line) in text.lines().enumerate() {
+        // A line of control bytes alone (a DOS end-of-file mark, padding) is blank.
+        let line = line.trim_matches(|c: char| c.is_whitespace() || c.is_control());
         let mut words = line.split_whitespace();
         let Some(keyword) = words.next() else { continue };
         let found = || format!("found `{}`", quoted(line));
