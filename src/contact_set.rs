@@ -106,11 +106,12 @@ fn parse_without_duplicate_keys(text: &str) -> serde_json::Result<Value> {
         fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> std::result::Result<Strict, A::Error> {
             let mut object = Map::new();
             while let Some(key) = map.next_key::<String>()? {
-                let Strict(v) = map.next_value()?;
+                // Checked before the value is read, so the error's position is the key's.
                 if object.contains_key(&key) {
                     let key = crate::error::quoted(&key);
                     return Err(de::Error::custom(format!("the key `{key}` is given twice")));
                 }
+                let Strict(v) = map.next_value()?;
                 object.insert(key, v);
             }
             Ok(Strict(Value::Object(object)))

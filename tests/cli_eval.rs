@@ -358,3 +358,18 @@ fn eval_reports_how_each_finger_ended() {
     let v = json(&grasp_opt(&["eval", start.to_str().expect("utf-8"), "--json"]));
     assert_eq!(v["fingers"][0]["unconverged"], true, "{v}");
 }
+
+/// A written optimum's DOFs read back to the same bits: the spread `barrett-can` optimises is
+/// written in radians (its degrees in a comment; not every angle in radians is some double in
+/// degrees times π/180, 0.45732657007263744 is not).
+#[test]
+fn a_written_optimums_dofs_read_back_exactly() {
+    let dir = tempfile::tempdir_in(root().join("starts")).expect("dir");
+    let out = dir.path().join("optimum.toml");
+    let args = ["--start", "starts/barrett-can.toml", "--max-evaluations", "40", "--json"];
+    let run = json(&grasp_opt(&[&args[..], &["--out", out.to_str().expect("utf-8")]].concat()));
+    let again = json(&grasp_opt(&["eval", out.to_str().expect("utf-8"), "--json"]));
+    let spread = run["optimum"]["dofs"]["spread"].as_f64().expect("spread");
+    assert_ne!(spread, 0.0, "the search moved the spread");
+    assert_eq!(again["dofs"]["spread"].as_f64(), Some(spread), "{}", again["dofs"]);
+}

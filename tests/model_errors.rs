@@ -253,6 +253,18 @@ fn empty_and_degenerate_meshes() {
     let (p, e) =
         barrett_error("name = \"F1 distal\"\ntheta_deg = 40", "name = \"F1 distal\"\ntheta = 90");
     assert_invalid(&e, &p, "chains[0].joints[2].theta", &["90 rad", "theta_deg"]);
+    // A joint limit in radians above a turn is refused; a DOF's value is not checked (a geared
+    // DOF's range is the joint's divided by its ratio), so a default of 8 rad loads (clamped).
+    let (p, e) = barrett_error(
+        "min_deg = 0\nmax_deg = 180\n\n[[chains.joints]]\nname = \"F1 proximal\"",
+        "min_deg = 0\nmax = 7\n\n[[chains.joints]]\nname = \"F1 proximal\"",
+    );
+    assert_invalid(&e, &p, "chains[0].joints[0].max", &["7 rad", "max_deg"]);
+    let dir = tempfile::tempdir().unwrap();
+    let geared = barrett_text()
+        .replacen("default_deg = 0\n", "default = 8\n", 1)
+        .replace("dof = \"spread\"\n", "dof = \"spread\"\nratio = 0.25\n");
+    assert!(Hand::load(&write(dir.path(), "geared.toml", &geared)).is_ok());
     // A link mesh of two points names the mesh and its vertex count.
     let dir = tempfile::tempdir().unwrap();
     write(dir.path(), "two.obj", "v 0 0 0\nv 1 1 1\n");
@@ -343,8 +355,16 @@ fn obj_reader_cases() {
     same(&load("relative.obj", &relative).0.unwrap());
     same(&load("bom.obj", &format!("\u{feff}{tetra}")).0.unwrap());
 
-    let (e, p) = load("five.obj", &tetra.replace("v 1 0 0", "v 1 0 0 7 8"));
-    assert_invalid(&e.unwrap_err(), &p, "mesh", &["five.obj", "line 2", "`v 1 0 0 7 8`"]);
+    // Numbers beyond `x y z w` or a colour are read past, with a warning (as tobj did).
+    let o = load("five.obj", &tetra.replace("v 1 0 0", "v 1 0 0 7 8")).0.unwrap();
+    same(&o);
+    assert!(
+        o.warnings.iter().any(|w| w.contains("line 2: a vertex with more")),
+        "{:?}",
+        o.warnings
+    );
+    let (e, p) = load("word.obj", &tetra.replace("v 1 0 0", "v 1 zero 0"));
+    assert_invalid(&e.unwrap_err(), &p, "mesh", &["word.obj", "line 2", "`v 1 zero 0`"]);
     let (e, p) = load("early.obj", &format!("f -1 -2 -3\n{tetra}"));
     assert_invalid(&e.unwrap_err(), &p, "mesh", &["early.obj", "line 1", "from 1 to 4,"]);
     let (e, p) = load("back.obj", &tetra.replace("f 2 3 4", "f -1 -2 -5"));

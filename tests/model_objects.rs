@@ -102,6 +102,31 @@ fn a_huge_object_warns_of_its_unit() {
     assert!(load("box.toml").warnings.is_empty());
 }
 
+/// Beyond 1000 parts the nesting is not worked out: a correct hollow cube among 1000 small cubes
+/// keeps its cavity (the parts keep the file's orientation). A part that encloses no volume (a
+/// two-sided triangle) is not reported as inside out.
+#[test]
+fn many_parts_keep_their_orientation_and_a_sheet_is_not_inside_out() {
+    let (mut v, mut t) = cube_and_inverted_cube([0.5, 0.5, 0.5]);
+    let (cube, faces) = unit_cube();
+    for k in 0..1000u32 {
+        let base = v.len() as u32;
+        let at = Vector3::new(3.0 + 2.0 * (k % 40) as f64, 2.0 * (k / 40) as f64, 0.0);
+        v.extend(cube.iter().map(|p| Point3::from(p.coords * 0.5 + at)));
+        t.extend(faces.iter().map(|f| f.map(|i| i + base)));
+    }
+    let a = analyse_mesh(&v, t).unwrap();
+    assert!(near(a.volume, 0.875 + 1000.0 * 0.125, 1e-9), "{}", a.volume);
+    assert!(a.warnings.is_empty(), "{:?}", a.warnings);
+
+    let (mut v, mut t) = unit_cube();
+    v.extend([Point3::new(5.0, 0.0, 0.0), Point3::new(6.0, 0.0, 0.0), Point3::new(5.0, 1.0, 0.0)]);
+    t.extend([[8, 9, 10], [8, 10, 9]]);
+    let a = analyse_mesh(&v, t).unwrap();
+    assert!(near(a.volume, 1.0, 1e-12), "{}", a.volume);
+    assert!(a.warnings.iter().all(|w| !w.contains("inside out")), "{:?}", a.warnings);
+}
+
 #[test]
 fn box_object() {
     // objects/box.obj: 60 × 40 × 100 mm centred at the origin; wood, density 700 kg/m³.

@@ -276,7 +276,9 @@ pub(crate) fn write_grasp(
         }
         match grasp.hand.dof_kind(i) {
             crate::model::JointKind::Revolute => {
-                text.push_str(&format!("{}_deg = {}\n", d.name, v.to_degrees()))
+                // In radians (SI), which read back to the same bits (not every angle in radians
+                // is some double in degrees times π/180); the degrees for people.
+                text.push_str(&format!("{} = {v}  # {}°\n", d.name, v.to_degrees()))
             }
             crate::model::JointKind::Prismatic => {
                 text.push_str(&format!("{}_mm = {}\n", d.name, exact_mm(*v)))
@@ -294,6 +296,10 @@ fn path_from(dir: &Path, file: &Path) -> PathBuf {
         return std::path::absolute(file).unwrap_or_else(|_| file.to_path_buf());
     };
     let common = dir.components().zip(file.components()).take_while(|(a, b)| a == b).count();
+    if common == 0 {
+        // No common root (another drive): only the absolute path names the file.
+        return file;
+    }
     let up = dir.components().skip(common).map(|_| std::path::Component::ParentDir);
     up.chain(file.components().skip(common)).collect()
 }

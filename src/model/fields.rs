@@ -78,11 +78,13 @@ pub(crate) fn within_magnitude(x: f64) -> std::result::Result<f64, String> {
     }
 }
 
-/// Checks an angle given in radians (`angle`, its size): above one turn (2π) it is most likely
-/// degrees, for which `degrees_key` is meant (a pose, a DH parameter or a joint limit of more
-/// than a turn in radians is a unit slip; limits that wide in degrees load with a warning).
+/// Checks an angle given in radians (`angle`; its size counts): above one turn (2π) it is most
+/// likely degrees, for which `degrees_key` is meant. A pose's rotation, a DH angle or a joint's
+/// limit or offset of more than a turn in radians is a unit slip (joint limits that wide in
+/// degrees load with a warning); a DOF's values are not checked, as a geared DOF's range is the
+/// joint's divided by its ratio.
 pub(crate) fn within_a_turn(path: &Path, field: &str, angle: f64, degrees_key: &str) -> Result<()> {
-    if angle > 2.0 * std::f64::consts::PI {
+    if angle.abs() > 2.0 * std::f64::consts::PI {
         return Err(Error::invalid(
             path,
             field,
@@ -213,7 +215,7 @@ impl<'a> Tab<'a> {
             Some(Value::Float(f)) if *f >= 0.0 && f.fract() == 0.0 && *f < 9007199254740992.0 => {
                 Some(*f as u64)
             }
-            Some(Value::Float(f)) if f.is_finite() && f.fract() == 0.0 => {
+            Some(Value::Float(f)) if *f >= 9007199254740992.0 && f.is_finite() => {
                 return Err(self.err(
                     key,
                     format!(
@@ -237,13 +239,20 @@ impl<'a> Tab<'a> {
         match (self.num_opt(key)?, self.num_opt(&deg)?) {
             (Some(_), Some(_)) => Err(self
                 .err(key, format!("give either `{key}` (radians) or `{deg}` (degrees), not both"))),
-            (Some(r), None) => {
-                within_a_turn(self.path, &self.field(key), r.abs(), &deg)?;
-                Ok(Some(r))
-            }
+            (Some(r), None) => Ok(Some(r)),
             (None, Some(d)) => Ok(Some(d.to_radians())),
             (None, None) => Ok(None),
         }
+    }
+
+    /// [`Tab::angle_opt`] for a joint's angle (a DH angle, a limit, an offset): given in
+    /// radians, it must lie within a turn ([`within_a_turn`]).
+    pub fn joint_angle_opt(&self, key: &str) -> Result<Option<f64>> {
+        let angle = self.angle_opt(key)?;
+        if let (Some(r), true) = (angle, self.has(key)) {
+            within_a_turn(self.path, &self.field(key), r, &format!("{key}_deg"))?;
+        }
+        Ok(angle)
     }
 
     /// An array of exactly `n` finite numbers.

@@ -157,9 +157,9 @@ fn positive(tab: &Tab, key: &str, x: f64) -> Result<f64> {
     }
 }
 
-/// The smallest link piece accepted: at least this (m, a micrometre) across along some axis, as
-/// an object must reach that far from its centre; anything smaller is a unit mistake, far below
-/// the contact threshold.
+/// The smallest link piece accepted: its bounding box at least this (m, a micrometre) long along
+/// some axis. Anything smaller is a unit mistake, far below the contact threshold (objects have
+/// the like limit, [`super::object::MIN_OBJECT_RADIUS`]).
 pub const MIN_PIECE_SIZE: f64 = 1e-6;
 
 /// The most vertices a link piece's mesh may have: the piece is their convex hull, whose

@@ -254,7 +254,17 @@ fn read_link(
     Ok(Link { name, joint, pieces, material })
 }
 
-/// Reads a range limit pair for a joint or DOF of the given kind.
+/// [`read_limit`] for a joint: a revolute joint's limit or offset given in radians must lie
+/// within a turn (a DOF's need not: its range is the joint's divided by the ratio).
+fn read_joint_limit(tab: &Tab, key: &str, kind: JointKind, scale: f64) -> Result<Option<f64>> {
+    match kind {
+        JointKind::Revolute => tab.joint_angle_opt(key),
+        JointKind::Prismatic => read_limit(tab, key, kind, scale),
+    }
+}
+
+/// Reads a limit (or an offset or default) of a joint or DOF of the given kind: an angle
+/// (`key` in radians or `key_deg`) or a length (`key`, in the file's unit).
 fn read_limit(tab: &Tab, key: &str, kind: JointKind, scale: f64) -> Result<Option<f64>> {
     match kind {
         JointKind::Revolute => tab.angle_opt(key),
@@ -421,14 +431,14 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
                     ),
                 ));
             }
-            let offset = read_limit(&j, "offset", kind, scale)?.unwrap_or(0.0);
-            let min = read_limit(&j, "min", kind, scale)?.ok_or_else(|| {
+            let offset = read_joint_limit(&j, "offset", kind, scale)?.unwrap_or(0.0);
+            let min = read_joint_limit(&j, "min", kind, scale)?.ok_or_else(|| {
                 j.err(
                     "min",
                     "missing; every joint needs limits (`min`/`max`, or `min_deg`/`max_deg`)",
                 )
             })?;
-            let max = read_limit(&j, "max", kind, scale)?.ok_or_else(|| {
+            let max = read_joint_limit(&j, "max", kind, scale)?.ok_or_else(|| {
                 j.err(
                     "max",
                     "missing; every joint needs limits (`min`/`max`, or `min_deg`/`max_deg`)",
@@ -463,10 +473,10 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
             joints.push(Joint {
                 name: jname,
                 kind,
-                theta: j.angle_opt("theta")?.unwrap_or(0.0),
+                theta: j.joint_angle_opt("theta")?.unwrap_or(0.0),
                 d: j.num_opt("d")?.unwrap_or(0.0) * scale,
                 a: j.num_opt("a")?.unwrap_or(0.0) * scale,
-                alpha: j.angle_opt("alpha")?.unwrap_or(0.0),
+                alpha: j.joint_angle_opt("alpha")?.unwrap_or(0.0),
                 dof,
                 ratio,
                 offset,

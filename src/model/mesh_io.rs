@@ -10,7 +10,7 @@ use std::path::Path;
 use nalgebra::Point3;
 
 use crate::error::quoted;
-use crate::model::fields::{within_magnitude, MAX_MAGNITUDE};
+use crate::model::fields::within_magnitude;
 use crate::{Error, Result};
 
 /// A triangle mesh as read from a file, in the file's units.
@@ -20,7 +20,8 @@ pub struct RawMesh {
     pub vertices: Vec<Point3<f64>>,
     /// Triangles as indices into `vertices`.
     pub triangles: Vec<[u32; 3]>,
-    /// Things the reader skipped that the user should know (an OBJ line it does not know).
+    /// Things the reader skipped that the user should know (an OBJ line it does not know, the
+    /// bytes after a binary STL's declared triangles, …).
     pub warnings: Vec<String>,
 }
 
@@ -92,16 +93,7 @@ pub fn read_mesh(path: &Path) -> Result<RawMesh> {
             ))
         }
     };
-    // (The readers number vertices differently from the file, so no number is given here.)
-    for p in &mesh.vertices {
-        let shown = crate::error::shown;
-        let at = || format!("({}, {}, {})", shown(p.x), shown(p.y), shown(p.z));
-        if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
-            return Err(Error::syntax(path, format!("a vertex is not finite: {}", at())));
-        }
-        within_magnitude(p.coords.amax())
-            .map_err(|m| Error::syntax(path, format!("vertex {}: coordinates {m}", at())))?;
-    }
+    // Every reader has checked each coordinate (finite, at most 1e9) at its line or triangle.
     mesh.weld();
     Ok(mesh)
 }
@@ -131,6 +123,8 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
     let mut mesh = RawMesh::default();
     let mut unknown: Vec<(usize, &str)> = Vec::new();
     let mut elements = 0;
+    // The first vertex line with more than a vertex's numbers (read as its first three).
+    let mut extra: Option<usize> = None;
     // A bad line's error notes the first line skipped before it (a misspelt `v` shifts the
     // vertex numbers after it).
     let err = |line: usize, msg: String, unknown: &[(usize, &str)]| {
@@ -147,15 +141,21 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
         match words.next() {
             None => {}
             Some("v") => {
-                let coords: Option<Vec<f64>> = words.map(|w| w.parse().ok()).collect();
-                let c = match coords {
-                    Some(c) if [3, 4, 6, 7].contains(&c.len()) => c,
+                let numbers: Vec<&str> = words.collect();
+                let c: Option<Vec<f64>> = numbers.iter().take(3).map(|w| w.parse().ok()).collect();
+                let c = match c {
+                    Some(c) if c.len() == 3 => c,
                     _ => {
                         let expected = "expected `v x y z`: three numbers (then an optional `w` \
                                         or colour `r g b`)";
                         return Err(err(i + 1, format!("{expected}, {}", found()), &unknown));
                     }
                 };
+                // What may follow: `w`, or a colour `r g b` (some exporters add an alpha).
+                let rest_is_numbers = numbers[3..].iter().all(|w| w.parse::<f64>().is_ok());
+                if !(rest_is_numbers && [0, 1, 3, 4].contains(&(numbers.len() - 3))) {
+                    extra.get_or_insert(i + 1);
+                }
                 if !c.iter().all(|x| x.is_finite()) {
                     return Err(err(
                         i + 1,
@@ -163,7 +163,7 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
                         &unknown,
                     ));
                 }
-                if let Some(m) = c[..3].iter().find_map(|&x| within_magnitude(x).err()) {
+                if let Some(m) = c.iter().find_map(|&x| within_magnitude(x).err()) {
                     return Err(err(i + 1, m, &unknown));
                 }
                 mesh.vertices.push(Point3::new(c[0], c[1], c[2]));
@@ -215,6 +215,12 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
         mesh.warnings.push(format!(
             "{elements} line, point, curve or surface elements (`l`, `p`, `curv`, `curv2`, \
              `surf`) were skipped: only faces (`f`) make the surface"
+        ));
+    }
+    if let Some(line) = extra {
+        mesh.warnings.push(format!(
+            "line {line}: a vertex with more than `x y z` and an optional `w` or colour `r g b`; \
+             its first three numbers were read (and so on other such lines)"
         ));
     }
     if let Some(&(first, line)) = unknown.first() {
@@ -378,14 +384,8 @@ fn read_ascii_stl(path: &Path, bytes: &[u8]) -> Result<RawMesh> {
                 let coords: Option<Vec<f32>> = words.map(|w| w.parse().ok()).collect();
                 match coords {
                     Some(c) if c.len() == 3 && c.iter().all(|x| x.is_finite()) => {
-                        if c.iter().any(|&x| within_magnitude(x as f64).is_err()) {
-                            return Err(err(
-                                i + 1,
-                                format!(
-                                    "expected coordinates of magnitude at most {MAX_MAGNITUDE:e}, {}",
-                                    found()
-                                ),
-                            ));
+                        if let Some(m) = c.iter().find_map(|&x| within_magnitude(x as f64).err()) {
+                            return Err(err(i + 1, format!("{m}, in `{}`", quoted(line))));
                         }
                         corners.push(Point3::new(c[0] as f64, c[1] as f64, c[2] as f64))
                     }
@@ -455,7 +455,11 @@ pub fn parse_off(path: &Path, text: &str) -> Result<RawMesh> {
     let mut lines = text
         .lines()
         .enumerate()
-        .map(|(i, l)| (i + 1, l.split('#').next().unwrap_or("").trim()))
+        // A line of control bytes alone (a DOS end-of-file mark) is blank.
+        .map(|(i, l)| {
+            let statement = l.split('#').next().unwrap_or("");
+            (i + 1, statement.trim_matches(|c: char| c.is_whitespace() || c.is_control()))
+        })
         .filter(|(_, l)| !l.is_empty());
     let Some((hl, header)) = lines.next() else {
         return Err(Error::syntax(path, "empty file; expected an `OFF` header"));
@@ -466,7 +470,8 @@ pub fn parse_off(path: &Path, text: &str) -> Result<RawMesh> {
         return Err(err(hl, format!("expected the `OFF` header, found `{}`", quoted(magic))));
     }
     if magic != "OFF" {
-        return Err(err(hl, format!("`{magic}` files are not supported; expected plain `OFF`")));
+        let msg = format!("`{}` files are not supported; expected plain `OFF`", quoted(magic));
+        return Err(err(hl, msg));
     }
     // The counts may follow the header on the same line.
     let rest: Vec<&str> = words.collect();

@@ -344,26 +344,35 @@ const INSIDE_OUT: &str =
     "the mesh was inside out (negative volume); all triangles have been flipped";
 
 /// The most separate parts of a closed mesh whose nesting [`orient_parts`] works out (each part
-/// against every other whose bounding box holds its own); a mesh of more parts has each part
-/// made solid.
+/// against every other whose bounding box holds its own).
 pub const MAX_NESTED_PARTS: usize = 1000;
+
+/// The most triangle terms of winding numbers [`orient_parts`] sums (about half a second):
+/// beyond it, as beyond [`MAX_NESTED_PARTS`], a mesh keeps its parts as the file orients them.
+pub const MAX_NESTING_WORK: usize = 20_000_000;
 
 /// Orients each part (connected component, already consistently oriented) of a closed mesh by
 /// how deep it lies: a part inside an even number of others (none, for an ordinary solid) must
 /// enclose positive volume, one inside an odd number (a cavity) negative. "Inside" is the winding
-/// number of the other part at a point of this one (the centre of its largest triangle). Flips
-/// the parts that disagree and returns how many there were.
+/// number of the other part at a point of this one (the centre of its largest triangle), for
+/// the parts whose bounding box holds this one's. Flips the parts that disagree (not one that
+/// encloses no volume, such as a two-sided sheet) and returns how many there were; `None`, with
+/// nothing flipped, when the nesting would take too long to work out ([`MAX_NESTED_PARTS`],
+/// [`MAX_NESTING_WORK`]).
 fn orient_parts(
     vertices: &[Point3<f64>],
     tris: &mut [[u32; 3]],
     components: &[(Vec<usize>, bool)],
     reference: &Point3<f64>,
-) -> usize {
+) -> Option<usize> {
     struct Part {
         volume: f64,
         lo: Vector3<f64>,
         hi: Vector3<f64>,
         probe: Point3<f64>,
+    }
+    if components.len() > MAX_NESTED_PARTS {
+        return None;
     }
     let parts: Vec<Part> = components
         .iter()
@@ -386,30 +395,36 @@ fn orient_parts(
             Part { volume: signed_volume(vertices, &sub, reference).0, lo, hi, probe: largest.1 }
         })
         .collect();
-    let nested = parts.len() <= MAX_NESTED_PARTS;
-    let mut flipped = 0;
-    for (i, ((comp, _), part)) in components.iter().zip(&parts).enumerate() {
-        let depth = if nested {
+    // For each part, the parts whose bounding box holds its own.
+    let holders: Vec<Vec<usize>> = parts
+        .iter()
+        .enumerate()
+        .map(|(i, part)| {
             let holds = |other: &Part| {
                 (part.lo - other.lo).min() >= 0.0 && (other.hi - part.hi).min() >= 0.0
             };
-            (0..parts.len())
-                .filter(|&j| j != i && holds(&parts[j]))
-                .filter(|&j| {
-                    winding_number(vertices, tris, &components[j].0, &part.probe).abs() > 0.5
-                })
-                .count()
-        } else {
-            0
-        };
-        if (part.volume > 0.0) != (depth % 2 == 0) {
+            (0..parts.len()).filter(|&j| j != i && holds(&parts[j])).collect()
+        })
+        .collect();
+    let work: usize = holders.iter().flatten().map(|&j| components[j].0.len()).sum();
+    if work > MAX_NESTING_WORK {
+        return None;
+    }
+    let mut flipped = 0;
+    for ((comp, _), (part, holders)) in components.iter().zip(parts.iter().zip(&holders)) {
+        let depth = holders
+            .iter()
+            .filter(|&&j| winding_number(vertices, tris, &components[j].0, &part.probe).abs() > 0.5)
+            .count();
+        let flat = part.volume.abs() <= 1e-12 * (part.hi - part.lo).norm().powi(3);
+        if !flat && (part.volume > 0.0) != (depth % 2 == 0) {
             for &t in comp {
                 tris[t].swap(1, 2);
             }
             flipped += 1;
         }
     }
-    flipped
+    Some(flipped)
 }
 
 /// The winding number of the closed surface `part` (triangle indices into `tris`) about `p`:
@@ -576,23 +591,17 @@ pub fn analyse_mesh(
                     "{reoriented} triangles were inconsistently oriented and have been re-oriented"
                 ));
             }
-            let flipped = orient_parts(vertices, &mut tris, &components, &reference);
-            if flipped == components.len() {
-                warnings.push(INSIDE_OUT.into());
-            } else if flipped > 0 {
-                let unnested = if components.len() > MAX_NESTED_PARTS {
-                    format!(
-                        " (with more than {MAX_NESTED_PARTS} parts, every part counts as solid)"
-                    )
-                } else {
-                    String::new()
-                };
-                warnings.push(format!(
-                    "{flipped} of the mesh's {} separate parts were inside out (a part inside an \
-                     odd number of others is a cavity and faces inward, any other outward); they \
-                     have been flipped{unnested}",
+            match orient_parts(vertices, &mut tris, &components, &reference) {
+                Some(n) if n == components.len() => warnings.push(INSIDE_OUT.into()),
+                Some(n) if n > 0 => warnings.push(format!(
+                    "{n} of the mesh's {} separate parts were inside out (a part inside an odd \
+                     number of others is a cavity and faces inward, any other outward); they \
+                     have been flipped",
                     components.len()
-                ));
+                )),
+                // Nothing to flip, or too many parts to tell: the whole mesh is flipped below
+                // if it is inside out.
+                _ => {}
             }
         }
     }
