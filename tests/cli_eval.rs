@@ -330,8 +330,9 @@ fn a_search_that_ends_without_force_closure_says_why() {
 }
 
 /// `eval --json` tells how each finger's closing ended (the links that stopped it, its limit,
-/// an unconverged search), and the text notes a search that ran out of samples: a gripper whose
-/// jaws travel ±1e9 mm cannot cross that travel in 200 samples.
+/// an unconverged search), and the text notes a search that ran out of samples (a gripper whose
+/// jaws travel ±1e9 mm cannot cross that travel in 200 samples) and a finger that closed to its
+/// limit without touching.
 #[test]
 fn eval_reports_how_each_finger_ended() {
     let v = json(&grasp_opt(&["eval", "starts/paper-barrett-1.toml", "--json"]));
@@ -357,6 +358,19 @@ fn eval_reports_how_each_finger_ended() {
     assert!(shown.contains("note: left jaw's search took its 200 clearance samples"), "{shown}");
     let v = json(&grasp_opt(&["eval", start.to_str().expect("utf-8"), "--json"]));
     assert_eq!(v["fingers"][0]["unconverged"], true, "{v}");
+
+    // The DLR hand's thumb misses the box from the shipped seed: JSON and a note say so.
+    let out = grasp_opt(&["eval", "starts/dlr-box.toml"]);
+    let shown = String::from_utf8_lossy(&out.stdout);
+    assert!(shown.contains("note: thumb closed to its limit without touching"), "{shown}");
+    let v = json(&grasp_opt(&["eval", "starts/dlr-box.toml", "--json"]));
+    let fingers = v["fingers"].as_array().expect("fingers");
+    let thumb = fingers.iter().find(|f| f["chain"] == "thumb").expect("thumb");
+    assert_eq!(
+        (&thumb["reached_limit"], &thumb["stopped_by"]),
+        (&true.into(), &serde_json::json!([]))
+    );
+    assert!(fingers.iter().any(|f| f["reached_limit"] == false), "{v}");
 }
 
 /// A written optimum's DOFs read back to the same bits: the spread `barrett-can` optimises is

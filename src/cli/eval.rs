@@ -113,13 +113,26 @@ pub fn to_text(grasp: &GraspFile, e: &Evaluation) -> String {
             }
         };
     }
-    for f in e.located.fingers.iter().filter(|f| f.unconverged) {
-        let _ = writeln!(
-            out,
-            "  note: {}'s search took its {MAX_STAGE_SAMPLES} clearance samples without \
-             converging; its stop is where they ended",
-            grasp.hand.chains[f.chain].name
-        );
+    for f in &e.located.fingers {
+        let chain = &grasp.hand.chains[f.chain].name;
+        if f.unconverged {
+            let _ = writeln!(
+                out,
+                "  note: {chain}'s search took its {MAX_STAGE_SAMPLES} clearance samples without \
+                 converging; its stop is where they ended"
+            );
+        } else if f.reached_limit && e.located.infeasible.is_none() {
+            let links = &grasp.hand.chains[f.chain].links;
+            let _ = match f.stopped_by.last() {
+                None => writeln!(out, "  note: {chain} closed to its limit without touching"),
+                Some(&k) => writeln!(
+                    out,
+                    "  note: {chain}'s later joints closed to their limit without touching, after \
+                     `{}` touched",
+                    links[k].name
+                ),
+            };
+        }
     }
     let _ = writeln!(
         out,
