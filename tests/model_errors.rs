@@ -452,15 +452,11 @@ fn other_field_errors() {
     }
     assert!(Hand::load(&write(dir.path(), "b.toml", &text)).unwrap().warnings.is_empty());
     // A coupling ratio of 1e-300 gave the DOF a 300-digit range.
-    let text = barrett_text();
-    let at = text.find("ratio = 0.3333333333333333").expect("a ratio");
-    let field = "chains[0].joints[2].ratio";
+    let f1_distal = "name = \"F1 distal\"\ntheta_deg = 40\na = 55\ndof = \"f1\"\nratio = ";
     for bad in ["1e-300", "-1e-5", "20000"] {
-        let edited = format!("{}ratio = {bad}{}", &text[..at], &text[at + 26..]);
-        let dir = tempfile::tempdir().unwrap();
-        let p = write(dir.path(), "h.toml", &edited);
-        let e = Hand::load(&p).unwrap_err();
-        assert_invalid(&e, &p, field, &["0.0001 to 10000", bad]);
+        let (p, e) =
+            barrett_error(&format!("{f1_distal}0.3333333333333333"), &format!("{f1_distal}{bad}"));
+        assert_invalid(&e, &p, "chains[0].joints[2].ratio", &["0.0001 to 10000", bad]);
     }
     let (p, e) = barrett_error(
         "ratio = 0.3333333333333333\nmin_deg = 0\nmax_deg = 48\n\n[[chains.links]]\nname = \"F3",

@@ -140,6 +140,11 @@ fn load_grasp(path: &std::path::Path) -> crate::Result<crate::model::grasp::Gras
     Ok(grasp)
 }
 
+/// The directory a path names its file in (`.` for a bare file name).
+pub(crate) fn directory_of(p: &Path) -> &Path {
+    p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."))
+}
+
 /// Checks, before any work, the files a command will write (`--out`, `--csv`, each with its
 /// flag): each names a file (not a directory, not ending in a separator) in a directory that
 /// exists; it is none of the input files (the start file, its hand, object and mesh files, its
@@ -150,10 +155,6 @@ fn check_outputs(
     outputs: &[(&str, Option<&Path>)],
     grasp: &crate::model::grasp::GraspFile,
 ) -> crate::Result<()> {
-    /// The directory a path names its file in (`.` for a bare file name).
-    fn directory_of(p: &Path) -> &Path {
-        p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."))
-    }
     // A file's identity: the whole path resolved when it exists (symbolic links, `..`), else
     // its directory resolved and its name.
     let identity = |p: &Path| -> Option<PathBuf> {

@@ -251,8 +251,7 @@ pub(crate) fn write_grasp(
     what: &str,
     out: &Path,
 ) -> Result<()> {
-    let out_dir = out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let named = |p: &Path| path_from(out_dir, p).display().to_string();
+    let named = |p: &Path| path_from(super::directory_of(out), p).display().to_string();
     let t = config.wrist.translation.vector.map(exact_mm);
     let r = config.wrist.rotation.scaled_axis().map(f64::to_degrees);
     let materials = match grasp.materials.source() {
@@ -306,7 +305,7 @@ fn path_from(dir: &Path, file: &Path) -> PathBuf {
 
 /// A length in metres as the mm value that a file in mm reads back (× 0.001) as exactly that
 /// length, where one of the doubles next to `metres × 1000` does (the plain product may be one
-/// unit in the last place off: a start file's `threshold_mm = 0.3` would not round-trip).
+/// unit in the last place off: a start file's `threshold_mm = 0.12` would not round-trip).
 fn exact_mm(metres: f64) -> f64 {
     let mm = metres * 1e3;
     let bits = mm.to_bits();
