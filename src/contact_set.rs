@@ -54,6 +54,9 @@ const CONTACT_KEYS: [&str; 4] = ["position", "normal", "mu", "tangent"];
 /// The smallest `torque_radius` accepted, as a fraction of the largest contact distance from the
 /// torque origin.
 pub const MIN_TORQUE_RADIUS_RATIO: f64 = 1e-9;
+/// A `torque_radius` above this multiple of the largest contact distance from the torque origin
+/// gets a warning: torques divided by it are next to nothing, and ε measures forces alone.
+pub const MAX_PLAUSIBLE_TORQUE_RADIUS_RATIO: f64 = 1e3;
 
 /// Parses JSON text like `serde_json::from_str::<Value>`, except that an object giving one key
 /// twice is an error (serde_json keeps the last, so `"mu": 0.5, "mu": 0` silently measured with
@@ -145,12 +148,28 @@ fn vec3(path: &Path, field: &str, v: &Value) -> Result<Vector3<f64>> {
     Ok(out)
 }
 
+/// The largest distance of a contact from the torque origin (0 without contacts).
+fn reach(contacts: &[PointContact], torque_origin: &Point3<f64>) -> f64 {
+    contacts.iter().map(|c| (c.position - torque_origin).norm()).fold(0.0, f64::max)
+}
+
+/// A JSON key as an error names it: as it is when it is a plain name, else as a JSON string
+/// (quotes show its spaces, control characters come escaped), cut as a quoted line is.
+fn shown_key(key: &str) -> String {
+    let plain = key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if plain && !key.is_empty() && key.len() <= crate::error::QUOTED_CHARS {
+        key.to_string()
+    } else {
+        crate::error::quoted(&Value::from(key).to_string())
+    }
+}
+
 fn check_keys(path: &Path, prefix: &str, obj: &Map<String, Value>, allowed: &[&str]) -> Result<()> {
     for k in obj.keys() {
         if !allowed.contains(&k.as_str()) {
             return Err(Error::invalid(
                 path,
-                format!("{prefix}{k}"),
+                format!("{prefix}{}", shown_key(k)),
                 format!("unknown field (expected one of: {})", allowed.join(", ")),
             ));
         }
@@ -268,8 +287,7 @@ impl ContactSet {
             };
             contacts.push(PointContact { position, normal, mu, tangent });
         }
-        let reach =
-            contacts.iter().map(|c| (c.position - torque_origin).norm()).fold(0.0, f64::max);
+        let reach = reach(&contacts, &torque_origin);
         let torque_radius = match obj.get("torque_radius") {
             Some(v) => {
                 let r = number(path, "torque_radius", v)?;
@@ -312,15 +330,31 @@ impl ContactSet {
         Ok(ContactSet { cone_edges, torque_origin, torque_radius, contacts })
     }
 
-    /// Warnings for the user about the set as read from `path`: each contact whose μ is above
-    /// [`MAX_PLAUSIBLE_MU`](crate::model::material::MAX_PLAUSIBLE_MU), with the file and the
-    /// field. The set is measured as it is.
-    pub fn friction_warnings(&self, path: &Path) -> Vec<String> {
-        self.contacts
+    /// Warnings for the user about the set as read from `path`, with the file and the field:
+    /// each contact whose μ is above
+    /// [`MAX_PLAUSIBLE_MU`](crate::model::material::MAX_PLAUSIBLE_MU), and a torque radius above
+    /// [`MAX_PLAUSIBLE_TORQUE_RADIUS_RATIO`] times the contacts' reach. The set is measured as it
+    /// is.
+    pub fn warnings(&self, path: &Path) -> Vec<String> {
+        let mut out: Vec<String> = self
+            .contacts
             .iter()
             .enumerate()
             .filter_map(|(i, c)| implausible_mu(path, &format!("contacts[{i}].mu"), c.mu))
-            .collect()
+            .collect();
+        let reach = reach(&self.contacts, &self.torque_origin);
+        if reach > 0.0 && self.torque_radius > MAX_PLAUSIBLE_TORQUE_RADIUS_RATIO * reach {
+            let message = format!(
+                "{} is over {MAX_PLAUSIBLE_TORQUE_RADIUS_RATIO} times the largest contact \
+                 distance from the torque origin ({}): the torques, divided by it, are next to \
+                 nothing and ε measures the forces alone; expected a length of the object's \
+                 size; computing with it anyway",
+                crate::error::shown(self.torque_radius),
+                crate::error::shown(reach)
+            );
+            out.push(Error::invalid(path, "torque_radius", message).to_string());
+        }
+        out
     }
 
     /// Reads a contact set from a JSON file (see [`ContactSet::from_json_str`]).

@@ -108,6 +108,28 @@ fn an_implausible_mu_warns_and_is_still_measured() {
     assert!(!err.contains("warning"), "{err}");
 }
 
+/// A torque radius far above the contacts' reach (torques next to nothing) is measured as given,
+/// with a warning that names the file and the field; one of the object's size warns of nothing.
+#[test]
+fn a_huge_torque_radius_warns_and_is_still_measured() {
+    let set = |rho: &str| {
+        format!(
+            r#"{{"torque_radius": {rho}, "contacts": [{{"position": [1, 0, 0], "normal": [-1, 0, 0], "mu": 0.5}},
+            {{"position": [-1, 0, 0], "normal": [1, 0, 0], "mu": 0.5}}]}}"#
+        )
+    };
+    let (code, out, warnings) = quality_of("rho.json", &set("1e4"), &["--json"]);
+    assert_eq!(code, 0, "{warnings:?}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("one JSON object");
+    assert_eq!(v["wrenches"], 16, "{v}");
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    for needle in ["rho.json", "torque_radius", "10000", "forces alone"] {
+        assert!(warnings[0].contains(needle), "{needle:?} missing from {warnings:?}");
+    }
+    let (code, _, warnings) = quality_of("rho.json", &set("1000"), &["--json"]);
+    assert_eq!((code, warnings.len()), (0, 0), "{warnings:?}");
+}
+
 fn expect_error(name: &str, text: &str, needles: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), name, text);
@@ -153,6 +175,13 @@ fn errors_exit_2_naming_file_and_field() {
         "typo.json",
         r#"{"contacts": [{"position": [1,0,0], "normal": [-1,0,0], "mu": 0.5, "tangnet": [0,1,0]}]}"#,
         &["contacts[0].tangnet", "unknown field"],
+    );
+    // A key that is not a plain name is shown as a JSON string: its space and control
+    // character visible, not printed raw.
+    expect_error(
+        "odd-key.json",
+        "{\"contacts\": [{\"position\": [1,0,0], \"normal\": [-1,0,0], \"mu\": 0.5, \" mu\\u001b[2J\": 1}]}",
+        &["contacts[0].\" mu\\u001b[2J\"", "unknown field"],
     );
     let (code, _, err) = run(&["quality", "--contacts", "/nonexistent/contacts.json"]);
     assert_eq!(code, 2);

@@ -38,7 +38,7 @@ pub struct QualityArgs {
 /// Runs `grasp-opt quality`.
 pub fn run(args: &QualityArgs) -> Result<()> {
     let mut set = ContactSet::load(&args.contacts)?;
-    super::warn(&set.friction_warnings(&args.contacts));
+    super::warn(&set.warnings(&args.contacts));
     if let Some(m) = args.cone_edges {
         set.cone_edges = m as usize;
     }
