@@ -747,50 +747,6 @@ fn facet_plane(verts: &[V6], v: &[u32; 6], interior: &V6) -> (V6, f64) {
     (n, d)
 }
 
-/// Links the new facets across their shared sub-ridges (4-vertex keys, each of which must occur
-/// exactly twice), through an open-addressing hash table. `false` when the horizon does not
-/// close: a key occurs once or more than twice.
-fn pair_subridges(
-    subridges: &[([u32; 4], u32, u8)],
-    table: &mut Vec<u32>,
-    facets: &mut [Facet],
-) -> bool {
-    if subridges.len() % 2 != 0 {
-        return false;
-    }
-    let bits = (2 * subridges.len()).next_power_of_two().trailing_zeros().max(1);
-    let mask = (1usize << bits) - 1;
-    table.clear();
-    table.resize(mask + 1, u32::MAX);
-    let mut pairs = 0;
-    for (k, &(key, fa, sa)) in subridges.iter().enumerate() {
-        let lo = key[0] as u64 | (key[1] as u64) << 32;
-        let hi = key[2] as u64 | (key[3] as u64) << 32;
-        let x = (lo ^ hi.rotate_left(17).wrapping_mul(0xff51_afd7_ed55_8ccd))
-            .wrapping_mul(0x9e37_79b9_7f4a_7c15);
-        let mut pos = (x >> (64 - bits)) as usize;
-        loop {
-            let j = table[pos];
-            if j == u32::MAX {
-                table[pos] = k as u32;
-                break;
-            }
-            let (kb, fb, sb) = subridges[j as usize];
-            if kb == key {
-                if facets[fb as usize].nb[sb as usize] != u32::MAX {
-                    return false; // a third occurrence
-                }
-                facets[fa as usize].nb[sa as usize] = fb;
-                facets[fb as usize].nb[sb as usize] = fa;
-                pairs += 1;
-                break;
-            }
-            pos = (pos + 1) & mask;
-        }
-    }
-    2 * pairs == subridges.len()
-}
-
 fn epa_tol(d: f64, scale: f64) -> f64 {
     (EPA_RELATIVE_TOLERANCE * d.abs()).max(ABSOLUTE_TOLERANCE * scale)
 }
@@ -955,7 +911,19 @@ fn epa(
         for &f in &ws.visible {
             ws.facets[f as usize].alive = false;
         }
-        if !pair_subridges(&ws.subridges, &mut ws.subridge_table, &mut ws.facets) {
+        // Link the new facets with each other across their sub-ridges (each exactly twice).
+        let (subridges, facets) = (&ws.subridges, &mut ws.facets);
+        let closed = super::pairing::pair_equal(
+            subridges,
+            |s| &s.0,
+            &mut ws.subridge_table,
+            |a, b| {
+                let ((_, fa, sa), (_, fb, sb)) = (subridges[a], subridges[b]);
+                facets[fa as usize].nb[sa as usize] = fb;
+                facets[fb as usize].nb[sb as usize] = fa;
+            },
+        );
+        if !closed {
             let why = format!(
                 "EPA: the horizon did not close (numerical trouble); ε between {d:.6e} and {h:.6e}"
             );

@@ -1,19 +1,20 @@
 //! Pairing of equal keys through an open-addressing hash table.
 //!
-//! The Quickhull of [`super::hull`] glues the new facets of a step to each other across their
-//! shared sub-ridges: each sub-ridge, keyed by its sorted vertex indices, must occur exactly
+//! The Quickhull of [`super::hull`] and the EPA of [`super::fast`] glue the new facets of a step
+//! to each other across their shared sub-ridges: each sub-ridge, keyed by its sorted vertex indices, must occur exactly
 //! twice. A hash table pairs them in one pass, where sorting the keys would cost O(k log k) moves
 //! of the entries.
 
-/// Marks a slot whose entry has been paired: the probe chain goes on past it, but no later key
-/// matches it, so a key met a third time is left unpaired.
-const PAIRED: u32 = u32::MAX - 1;
 /// An empty slot.
 const EMPTY: u32 = u32::MAX;
+/// Set in a slot whose entry has been paired (the rest of the slot is the entry's index): a key
+/// that matches it is a third occurrence.
+const PAIRED: u32 = 1 << 31;
 
 /// Calls `link(i, j)` for each two entries `i < j` of `entries` whose keys are equal, and returns
-/// whether every key occurs exactly twice (`false` when one occurs once or more than twice; the
-/// pairs found before are linked all the same). `table` is scratch space reused across calls.
+/// whether every key occurs exactly twice. It stops with `false` at a key's third occurrence, and
+/// returns `false` when a key occurs once; the pairs found before are linked all the same.
+/// `table` is scratch space reused across calls.
 pub(super) fn pair_equal<T, const K: usize>(
     entries: &[T],
     key: impl Fn(&T) -> &[u32; K],
@@ -33,14 +34,18 @@ pub(super) fn pair_equal<T, const K: usize>(
         let k = key(entry);
         let mut pos = (hash(k) >> (64 - bits)) as usize;
         loop {
-            let j = table[pos];
-            if j == EMPTY {
+            let slot = table[pos];
+            if slot == EMPTY {
                 table[pos] = i as u32;
                 break;
             }
-            if j != PAIRED && key(&entries[j as usize]) == k {
-                table[pos] = PAIRED;
-                link(j as usize, i);
+            let j = (slot & !PAIRED) as usize;
+            if key(&entries[j]) == k {
+                if slot & PAIRED != 0 {
+                    return false;
+                }
+                table[pos] = slot | PAIRED;
+                link(j, i);
                 pairs += 1;
                 break;
             }
@@ -66,4 +71,28 @@ fn hash<const K: usize>(key: &[u32; K]) -> u64 {
         sum = sum.wrapping_add(word.wrapping_mul(ODD[j % 4]));
     }
     (sum ^ (sum >> 29)).wrapping_mul(ODD[0])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pairs of `keys` that [`pair_equal`] links, and what it returns.
+    fn paired(keys: &[[u32; 2]]) -> (Vec<(usize, usize)>, bool) {
+        let mut links = Vec::new();
+        let closed = pair_equal(keys, |k| k, &mut Vec::new(), |a, b| links.push((a, b)));
+        (links, closed)
+    }
+
+    #[test]
+    fn pairs_keys_that_occur_twice_and_refuses_any_other_count() {
+        let (links, closed) = paired(&[[1, 2], [3, 4], [1, 2], [3, 4]]);
+        assert!(closed);
+        assert_eq!(links, vec![(0, 2), (1, 3)]);
+        // Once, three times, four times: not a closed horizon.
+        assert!(!paired(&[[1, 2], [1, 2], [5, 6], [7, 8]]).1);
+        assert!(!paired(&[[1, 2], [1, 2], [1, 2], [7, 8]]).1);
+        assert!(!paired(&[[1, 2], [1, 2], [1, 2], [1, 2]]).1);
+        assert!(paired(&[]).1);
+    }
 }
