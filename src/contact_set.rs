@@ -42,7 +42,7 @@ pub struct ContactSet {
     pub contacts: Vec<PointContact>,
 }
 
-use crate::model::fields::within_magnitude;
+use crate::model::fields::finite_magnitude;
 use crate::model::material::implausible_mu;
 use crate::{Error, Result};
 use serde_json::{json, Map, Value};
@@ -131,10 +131,7 @@ fn number(path: &Path, field: &str, v: &Value) -> Result<f64> {
     let x = v
         .as_f64()
         .ok_or_else(|| Error::invalid(path, field, format!("expected a number, found {v}")))?;
-    if !x.is_finite() {
-        return Err(Error::invalid(path, field, "must be finite"));
-    }
-    within_magnitude(x).map_err(|m| Error::invalid(path, field, m))
+    finite_magnitude(x).map_err(|m| Error::invalid(path, field, m))
 }
 
 fn vec3(path: &Path, field: &str, v: &Value) -> Result<Vector3<f64>> {

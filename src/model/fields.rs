@@ -68,10 +68,13 @@ fn type_name(v: &Value) -> &'static str {
 /// where squared distances, volumes and the geometry queries overflow (about 1e150).
 pub const MAX_MAGNITUDE: f64 = 1e9;
 
-/// `x` if its magnitude is at most [`MAX_MAGNITUDE`], else what was expected (for the caller's
-/// error, which names the file and the field or line).
-pub(crate) fn within_magnitude(x: f64) -> std::result::Result<f64, String> {
-    if x.abs() > MAX_MAGNITUDE {
+/// `x` if it is finite and its magnitude is at most [`MAX_MAGNITUDE`], else what was expected:
+/// the one check of every number read from a file (models, grasps, contact sets, mesh
+/// coordinates), whose caller names the file and the field or line.
+pub(crate) fn finite_magnitude(x: f64) -> std::result::Result<f64, String> {
+    if !x.is_finite() {
+        Err(format!("expected a finite number, found {x}"))
+    } else if x.abs() > MAX_MAGNITUDE {
         Err(format!("expected a magnitude of at most {MAX_MAGNITUDE:e}, found {x:e}"))
     } else {
         Ok(x)
@@ -112,10 +115,7 @@ pub(crate) fn finite(path: &Path, field: &str, v: &Value) -> Result<f64> {
             ))
         }
     };
-    if !x.is_finite() {
-        return Err(Error::invalid(path, field, format!("expected a finite number, found {x}")));
-    }
-    within_magnitude(x).map_err(|m| Error::invalid(path, field, m))
+    finite_magnitude(x).map_err(|m| Error::invalid(path, field, m))
 }
 
 impl<'a> Tab<'a> {

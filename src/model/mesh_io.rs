@@ -10,7 +10,7 @@ use std::path::Path;
 use nalgebra::Point3;
 
 use crate::error::quoted;
-use crate::model::fields::within_magnitude;
+use crate::model::fields::finite_magnitude;
 use crate::{Error, Result};
 
 /// A triangle mesh as read from a file, in the file's units.
@@ -156,15 +156,8 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
                 if !(rest_is_numbers && [0, 1, 3, 4].contains(&(numbers.len() - 3))) {
                     extra.get_or_insert(i + 1);
                 }
-                if !c.iter().all(|x| x.is_finite()) {
-                    return Err(err(
-                        i + 1,
-                        format!("expected finite numbers, {}", found()),
-                        &unknown,
-                    ));
-                }
-                if let Some(m) = c.iter().find_map(|&x| within_magnitude(x).err()) {
-                    return Err(err(i + 1, m, &unknown));
+                if let Some(m) = c.iter().find_map(|&x| finite_magnitude(x).err()) {
+                    return Err(err(i + 1, format!("{m}, in `{}`", quoted(statement)), &unknown));
                 }
                 mesh.vertices.push(Point3::new(c[0], c[1], c[2]));
             }
@@ -331,13 +324,7 @@ pub fn read_stl(path: &Path) -> Result<RawMesh> {
         for corner in 0..3 {
             let at = 3 * corner;
             let p = Point3::new(float(at), float(at + 1), float(at + 2));
-            if let Some(m) = p.iter().find_map(|&x| {
-                if x.is_finite() {
-                    within_magnitude(x).err()
-                } else {
-                    Some(format!("expected a finite coordinate, found {x}"))
-                }
-            }) {
+            if let Some(m) = p.iter().find_map(|&x| finite_magnitude(x).err()) {
                 return Err(Error::syntax(
                     path,
                     format!("triangle {} (of {count}), corner {}: {m}", k + 1, corner + 1),
@@ -384,7 +371,7 @@ fn read_ascii_stl(path: &Path, bytes: &[u8]) -> Result<RawMesh> {
                 let coords: Option<Vec<f32>> = words.map(|w| w.parse().ok()).collect();
                 match coords {
                     Some(c) if c.len() == 3 && c.iter().all(|x| x.is_finite()) => {
-                        if let Some(m) = c.iter().find_map(|&x| within_magnitude(x as f64).err()) {
+                        if let Some(m) = c.iter().find_map(|&x| finite_magnitude(x as f64).err()) {
                             return Err(err(i + 1, format!("{m}, in `{}`", quoted(line))));
                         }
                         corners.push(Point3::new(c[0] as f64, c[1] as f64, c[2] as f64))
@@ -510,13 +497,7 @@ pub fn parse_off(path: &Path, text: &str) -> Result<RawMesh> {
             c[j] = xs[j]
                 .parse::<f64>()
                 .map_err(|_| err(l, format!("expected a number, found `{}`", quoted(xs[j]))))?;
-            if !c[j].is_finite() {
-                return Err(err(
-                    l,
-                    format!("expected a finite coordinate, found `{}`", quoted(xs[j])),
-                ));
-            }
-            within_magnitude(c[j]).map_err(|m| err(l, m))?;
+            finite_magnitude(c[j]).map_err(|m| err(l, format!("{m}, in `{}`", quoted(s))))?;
         }
         mesh.vertices.push(Point3::new(c[0], c[1], c[2]));
     }
