@@ -351,3 +351,73 @@ fn with_dofs_optimises_each_hands_non_closing_dofs() {
     }
     assert!((0..2).any(|s| spread(&with, s) != Some(0.0)), "the search moved the spread");
 }
+
+/// `--out-dir` writes each hand's best grasp as a grasp file that `eval` reads back to the same
+/// ε, named after its hand file (a second hand file of that name gets `-2`), in a directory it
+/// creates; every run reports its optimum's pose.
+#[test]
+fn out_dir_writes_each_hands_best_grasp() {
+    let dir = tempfile::tempdir().unwrap();
+    let copy = dir.path().join("copy");
+    std::fs::create_dir(&copy).unwrap();
+    let gripper_copy = copy.join("gripper.toml");
+    std::fs::copy("hands/gripper.toml", &gripper_copy).unwrap();
+    let out = dir.path().join("best/grasps");
+    let out_text = out.to_str().unwrap();
+    let j = compare_json(&[
+        "--object",
+        "objects/box.toml",
+        "--hands",
+        "hands/gripper.toml",
+        gripper_copy.to_str().unwrap(),
+        "--starts",
+        "2",
+        "--max-evaluations",
+        "30",
+        "--out-dir",
+        out_text,
+        "--json",
+    ]);
+    let hands = j["hands"].as_array().expect("hands");
+    let names = ["gripper.toml", "gripper-2.toml"];
+    for (h, name) in hands.iter().zip(names) {
+        assert!(h["closure_fraction"].as_f64().unwrap() > 0.0, "{h}");
+        let file = h["grasp_file"].as_str().expect("a grasp file");
+        assert_eq!(Path::new(file), out.join(name));
+        let eval = success_json(&grasp_opt(&["eval", file, "--json"]));
+        assert_eq!(eval["force_closure"], true, "{eval}");
+        let (got, best) = (eval["epsilon"].as_f64().unwrap(), h["best_epsilon"].as_f64().unwrap());
+        assert!((got - best).abs() <= 1e-9 * best, "eval {got} against compare's best {best}");
+        for run in h["runs"].as_array().unwrap() {
+            for key in ["translation", "rotation_vector"] {
+                assert_eq!(run["pose"][key].as_array().map(Vec::len), Some(3), "{run}");
+            }
+        }
+    }
+}
+
+/// `--out-dir` that is a file, or that would put a best grasp over its hand file, is refused
+/// before any work (exit 2), and nothing is written.
+#[test]
+fn out_dir_refuses_a_file_and_replacing_an_input() {
+    let args = |dir: &str| {
+        compare(&[
+            "--object",
+            "objects/box.toml",
+            "--hands",
+            "hands/gripper.toml",
+            "--out-dir",
+            dir,
+        ])
+    };
+    let out = args("README.md");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("--out-dir README.md is a file"), "{err}");
+    let before = std::fs::read("hands/gripper.toml").unwrap();
+    let out = args("hands");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("the hand file") && err.contains("replace"), "{err}");
+    assert_eq!(std::fs::read("hands/gripper.toml").unwrap(), before);
+}

@@ -9,7 +9,7 @@
 //! - in `compare`'s table the last column (time, s) is dropped;
 //! - a line `...` in the documented output stands for any number of lines.
 //!
-//! Output files (`--csv`, `--out`) go to a temporary directory, whose path is taken out of the
+//! Output files (`--csv`, `--out`, `--out-dir`) go to a temporary directory, whose path is taken out of the
 //! printed output again (`render` prints the files it wrote).
 
 mod common;
@@ -78,7 +78,7 @@ fn arguments(command: &str, dir: &Path) -> Vec<String> {
         .expect("a command line");
     let mut args: Vec<String> = rest.split_whitespace().map(str::to_string).collect();
     for i in 1..args.len() {
-        if args[i - 1] == "--csv" || args[i - 1] == "--out" {
+        if ["--csv", "--out", "--out-dir"].contains(&args[i - 1].as_str()) {
             args[i] = dir.join(&args[i]).display().to_string();
         }
     }

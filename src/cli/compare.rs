@@ -2,10 +2,11 @@
 //! and tabulate how well each does.
 
 use crate::cli::eval::dofs_by_name;
+use crate::cli::start::write_grasp;
 use crate::contact::analyse::DEFAULT_MERGE_DISTANCE;
 use crate::contact::locate::{Configuration, ContactSearch, LocatorState, DEFAULT_THRESHOLD};
 use crate::contact_set::DEFAULT_CONE_EDGES;
-use crate::evaluate::{evaluate, Evaluation};
+use crate::evaluate::{best_grasp, evaluate, Evaluation};
 use crate::model::grasp::{
     missing_friction_pair, GraspFile, ObjectiveKind, OptimiseSection, MAX_LOCAL_REACH,
 };
@@ -19,7 +20,7 @@ use crate::{Error, Result};
 use nalgebra::{Isometry3, Translation3, Unit, Vector3};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// The step of a seed's search along its approach for where the open hand clears the object (m),
@@ -75,6 +76,12 @@ pub struct CompareArgs {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Write each hand's best grasp (its force-closure optimum with the largest ε, then v) into
+    /// this directory, created if missing, as a grasp file named after the hand file
+    /// (`barrett.toml`) that `grasp-opt eval` and `render` read. A hand that reached force
+    /// closure from no seed gets none.
+    #[arg(long, value_name = "DIR")]
+    pub out_dir: Option<PathBuf>,
     /// A friction-table override (TOML with [[pair]] a, b, mu entries) merged over the built-in
     /// table, as a grasp file's `materials`.
     #[arg(long, value_name = "FILE")]
@@ -97,6 +104,9 @@ pub struct Run {
     /// Every DOF's value at the optimum (rad or m, as `eval --json` gives them), by name: the
     /// pre-shape `--with-dofs` chose, and where the closing DOFs stopped.
     pub dofs: BTreeMap<String, f64>,
+    /// The optimum's wrist pose, as `--start --json` gives it: `translation` (m) and
+    /// `rotation_vector` (rad).
+    pub pose: serde_json::Value,
     /// Why the optimum is not force closure, in the evaluator's words without its measures
     /// ([`no_closure_reason`]); `None` with force closure.
     pub reason: Option<String>,
@@ -104,6 +114,9 @@ pub struct Run {
     pub evaluations: usize,
     /// Wall time of this run (s).
     pub elapsed_s: f64,
+    /// The optimum's configuration (for `--out-dir`).
+    #[serde(skip)]
+    pub config: Configuration,
 }
 
 /// One hand's row of the table.
@@ -129,6 +142,8 @@ pub struct HandRow {
     pub time_s: f64,
     /// When no seed reached force closure: the most common reason among the optima.
     pub no_closure: Option<NoClosure>,
+    /// The grasp file `--out-dir` wrote for the hand's best grasp.
+    pub grasp_file: Option<PathBuf>,
     /// Every run.
     pub runs: Vec<Run>,
 }
@@ -363,6 +378,10 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
         return Err(Error::Usage(missing));
     }
     super::warn(&materials.unused_overrides(&used_materials(&hands, &object)));
+    let grasp_files = match &args.out_dir {
+        Some(dir) => Some(prepare_out_dir(dir, &args.hands, &object, &materials)?),
+        None => None,
+    };
     let options = SeedOptions { standoff: args.standoff_mm * 1e-3, seed: args.seed };
     let poses: Vec<Vec<Isometry3<f64>>> =
         hands.iter().map(|hand| hand_seed_poses(&object, hand, args.starts, &options)).collect();
@@ -403,21 +422,43 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
                     epsilon: if feasible { q.epsilon } else { 0.0 },
                     volume: if feasible { q.volume } else { 0.0 },
                     dofs: dofs_by_name(&hands[h], &r.optimum.located.dofs),
+                    pose: super::pose_json(&r.optimum_config.wrist),
                     reason: no_closure_reason(&r.optimum),
                     evaluations: r.outcome.evaluations + settle_evaluations,
                     elapsed_s: start.elapsed().as_secs_f64(),
+                    config: r.optimum_config,
                 },
             )
         })
         .collect();
-    Ok(hands
+    hands
         .iter()
         .enumerate()
         .map(|(h, hand)| {
             let runs: Vec<Run> =
                 runs.iter().filter(|(i, _)| *i == h).map(|(_, r)| r.clone()).collect();
             let eps: Vec<f64> = runs.iter().map(|r| r.epsilon).collect();
-            HandRow {
+            let best = best_grasp(runs.iter().map(|r| (r.force_closure, r.epsilon, r.volume)));
+            let grasp_file = match (&grasp_files, best) {
+                (Some(files), Some(b)) => {
+                    let run = &runs[b];
+                    let wrist = run.config.wrist;
+                    let grasp = grasp_file(&args.hands[h], hand, &object, &materials, wrist, args);
+                    let what = format!(
+                        "the best grasp of {} on {} that `compare` found from {} seeds \
+                         (seed_index {}, {})",
+                        args.hands[h].display(),
+                        args.object.display(),
+                        args.starts,
+                        run.seed_index,
+                        args.method
+                    );
+                    write_grasp(&grasp, &run.config, &what, &files[h])?;
+                    Some(files[h].clone())
+                }
+                _ => None,
+            };
+            Ok(HandRow {
                 hand: hand.name.clone(),
                 file: args.hands[h].clone(),
                 variables: variables(hand, args.with_dofs),
@@ -429,10 +470,56 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
                 evaluations: runs.iter().map(|r| r.evaluations).sum(),
                 time_s: runs.iter().map(|r| r.elapsed_s).sum(),
                 no_closure: most_common_reason(&runs),
+                grasp_file,
                 runs,
-            }
+            })
         })
-        .collect())
+        .collect()
+}
+
+/// Creates `dir` if missing and returns the grasp file each hand's best grasp goes to: named
+/// after the hand file (`barrett.toml`; `barrett-2.toml` for a second hand file of that name).
+/// Refuses a `dir` that is a file, and a grasp file that would replace an input (a hand file,
+/// the object file, its mesh, the materials file).
+fn prepare_out_dir(
+    dir: &Path,
+    hands: &[PathBuf],
+    object: &Object,
+    materials: &MaterialTable,
+) -> Result<Vec<PathBuf>> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::Usage(format!(
+            "--out-dir {} is a file; expected a directory (created if missing)",
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
+    let mut inputs: Vec<(&str, &Path)> = hands.iter().map(|p| ("hand file", p.as_path())).collect();
+    inputs.push(("object file", &object.path));
+    inputs.push(("object's mesh file", &object.mesh_path));
+    inputs.extend(materials.source().map(|m| ("materials file", m)));
+    let mut files: Vec<PathBuf> = Vec::with_capacity(hands.len());
+    for hand in hands {
+        let stem = hand.file_stem().map_or("hand".into(), |s| s.to_string_lossy().into_owned());
+        let file = (1..)
+            .map(|k| match k {
+                1 => dir.join(format!("{stem}.toml")),
+                k => dir.join(format!("{stem}-{k}.toml")),
+            })
+            .find(|f| !files.contains(f))
+            .expect("a free name");
+        if let Some(what) = super::replaced_input(&file, &inputs) {
+            return Err(Error::Usage(format!(
+                "--out-dir {}: the best grasp of {} would go to {}, the {what}, and replace it: \
+                 choose another directory",
+                dir.display(),
+                hand.display(),
+                file.display()
+            )));
+        }
+        files.push(file);
+    }
+    Ok(files)
 }
 
 /// Runs `grasp-opt compare`.
@@ -496,6 +583,14 @@ fn table(args: &CompareArgs, rows: &[HandRow], elapsed: f64) -> String {
         args.max_evaluations,
         elapsed
     );
+    let written: Vec<String> = rows
+        .iter()
+        .filter_map(|r| r.grasp_file.as_ref())
+        .map(|f| f.display().to_string())
+        .collect();
+    if !written.is_empty() {
+        let _ = writeln!(out, "best grasps written to {}", written.join(", "));
+    }
     for r in rows {
         if let Some(n) = &r.no_closure {
             let _ = writeln!(

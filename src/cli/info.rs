@@ -3,7 +3,6 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use nalgebra::Isometry3;
 use serde_json::{json, Value};
 
 use crate::model::{self, Hand, JointKind, Link, ModelKind, Object};
@@ -64,12 +63,6 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     super::print_out(&out)
 }
 
-fn pose_json(p: &Isometry3<f64>) -> Value {
-    let t = p.translation.vector;
-    let r = p.rotation.scaled_axis();
-    json!({ "translation": [t.x, t.y, t.z], "rotation_vector": [r.x, r.y, r.z] })
-}
-
 fn link_json(hand: &Hand, chain: Option<usize>, l: &Link) -> Value {
     let joint = match (chain, l.joint) {
         (Some(c), Some(j)) => Value::String(hand.chains[c].joints[j].name.clone()),
@@ -127,7 +120,7 @@ pub fn hand_json(h: &Hand) -> Value {
             });
             json!({
                 "name": c.name,
-                "base": pose_json(&c.base),
+                "base": super::pose_json(&c.base),
                 "joints": joints,
                 "links": c.links.iter().map(|l| link_json(h, Some(ci), l)).collect::<Vec<_>>(),
                 "closing": closing,

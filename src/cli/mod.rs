@@ -145,6 +145,29 @@ pub(crate) fn directory_of(p: &Path) -> &Path {
     p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."))
 }
 
+/// A pose as the JSON outputs give it: `translation` (m) and `rotation_vector` (axis × angle,
+/// rad).
+pub(crate) fn pose_json(p: &nalgebra::Isometry3<f64>) -> serde_json::Value {
+    let t = p.translation.vector;
+    let r = p.rotation.scaled_axis();
+    serde_json::json!({ "translation": [t.x, t.y, t.z], "rotation_vector": [r.x, r.y, r.z] })
+}
+
+/// A file's identity, for telling whether two paths name one file: the whole path resolved when
+/// it exists (symbolic links, `..`), else its directory resolved and its name.
+fn file_identity(p: &Path) -> Option<PathBuf> {
+    if let Ok(full) = std::fs::canonicalize(p) {
+        return Some(full);
+    }
+    Some(std::fs::canonicalize(directory_of(p)).ok()?.join(p.file_name()?))
+}
+
+/// The input file among `inputs` (each with what it is) that `output` would replace, if any.
+pub(crate) fn replaced_input<'a>(output: &Path, inputs: &[(&'a str, &Path)]) -> Option<&'a str> {
+    let key = file_identity(output)?;
+    inputs.iter().find(|(_, input)| file_identity(input).as_ref() == Some(&key)).map(|(w, _)| *w)
+}
+
 /// Checks, before any work, the files a command will write (`--out`, `--csv`, each with its
 /// flag): each names a file (not a directory, not ending in a separator) in a directory that
 /// exists; it is none of the input files (the start file, its hand, object and mesh files, its
@@ -155,14 +178,6 @@ fn check_outputs(
     outputs: &[(&str, Option<&Path>)],
     grasp: &crate::model::grasp::GraspFile,
 ) -> crate::Result<()> {
-    // A file's identity: the whole path resolved when it exists (symbolic links, `..`), else
-    // its directory resolved and its name.
-    let identity = |p: &Path| -> Option<PathBuf> {
-        if let Ok(full) = std::fs::canonicalize(p) {
-            return Some(full);
-        }
-        Some(std::fs::canonicalize(directory_of(p)).ok()?.join(p.file_name()?))
-    };
     let mut inputs = vec![
         ("start file", grasp.path.as_path()),
         ("hand file", grasp.hand.path.as_path()),
@@ -170,8 +185,6 @@ fn check_outputs(
         ("object's mesh file", grasp.object.mesh_path.as_path()),
     ];
     inputs.extend(grasp.materials.source().map(|m| ("materials file", m)));
-    let inputs: Vec<(&str, Option<PathBuf>)> =
-        inputs.into_iter().map(|(what, p)| (what, identity(p))).collect();
     let mut seen: Vec<(&str, PathBuf)> = Vec::new();
     for &(flag, path) in outputs {
         let Some(path) = path else { continue };
@@ -193,10 +206,10 @@ fn check_outputs(
                 dir.display()
             )));
         }
-        let Some(key) = identity(path) else {
+        let Some(key) = file_identity(path) else {
             return Err(Error::Usage(format!("{flag} {shown} names no file")));
         };
-        if let Some((what, _)) = inputs.iter().find(|(_, input)| input.as_ref() == Some(&key)) {
+        if let Some(what) = replaced_input(path, &inputs) {
             return Err(Error::Usage(format!(
                 "{flag} {shown} is the {what}; writing there would replace it: choose another file"
             )));

@@ -91,7 +91,8 @@ pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
         bar.finish_and_clear();
     }
     if let Some(out) = &args.out {
-        write_grasp(&grasp, &result.optimum_config, "the optimum", out)?;
+        let what = format!("the optimum of {}", grasp.path.display());
+        write_grasp(&grasp, &result.optimum_config, &what, out)?;
     }
     if args.json {
         let json = serde_json::json!({
@@ -119,19 +120,13 @@ pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
 }
 
 /// A pose as translation (m) and rotation vector (rad).
-fn pose_json(config: &Configuration) -> serde_json::Value {
-    let t = config.wrist.translation.vector;
-    let r = config.wrist.rotation.scaled_axis();
-    serde_json::json!({ "translation": [t.x, t.y, t.z], "rotation_vector": [r.x, r.y, r.z] })
-}
-
 fn report_json(
     grasp: &GraspFile,
     e: &crate::evaluate::Evaluation,
     config: &Configuration,
 ) -> serde_json::Value {
     let mut v = to_json(grasp, e);
-    v["pose"] = pose_json(config);
+    v["pose"] = super::pose_json(&config.wrist);
     v
 }
 
@@ -241,7 +236,7 @@ const FLAT_SIGNED_DISTANCE: f64 = 1e-12;
 
 /// Writes `config` as a grasp file for `grasp`'s hand and object, with its materials file and
 /// contact settings, so `eval` of it measures what the run measured; `what` says what it is
-/// (for its first comment line).
+/// (its first comment line).
 ///
 /// Numbers are written in full (Rust's shortest form that reads back as the same `f64`), so
 /// `eval` of the file reproduces the run's pose to the last bit of its millimetres and degrees.
@@ -259,8 +254,7 @@ pub(crate) fn write_grasp(
         None => String::new(),
     };
     let mut text = format!(
-        "# Written by grasp-opt: {what} of {}\nhand = {:?}\nobject = {:?}\n{materials}length_unit = \"mm\"\n\n[wrist]\ntranslation = [{}, {}, {}]\nrotate_deg = [[{}, {}, {}]]\n\n[contact]\nthreshold_mm = {}\ncone_edges = {}\nmerge_mm = {}\n\n[dofs]\n",
-        grasp.path.display(),
+        "# Written by grasp-opt: {what}\nhand = {:?}\nobject = {:?}\n{materials}length_unit = \"mm\"\n\n[wrist]\ntranslation = [{}, {}, {}]\nrotate_deg = [[{}, {}, {}]]\n\n[contact]\nthreshold_mm = {}\ncone_edges = {}\nmerge_mm = {}\n\n[dofs]\n",
         named(&grasp.hand.path),
         named(&grasp.object.path),
         t.x, t.y, t.z, r.x, r.y, r.z,
