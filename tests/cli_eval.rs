@@ -300,7 +300,8 @@ fn a_seed_the_search_cannot_leave_is_explained() {
 /// A search that touches but ends short of force closure says why: a flat objective (the
 /// gripper's two jaws on the sphere span only 5 of 6 wrench dimensions, so the signed distance
 /// is 0), a local optimum of the signed distance, or the evaluation budget (the DLR hand on the
-/// phone from straight fingers, which reaches force closure with neither budget).
+/// phone from straight fingers, `tests/data/dlr-phone-straight.toml`, which reaches force
+/// closure with neither budget).
 #[test]
 fn a_search_that_ends_without_force_closure_says_why() {
     let flat = "span only 5 of 6 dimensions): before force closure the cost is minus the signed \
@@ -309,8 +310,8 @@ fn a_search_that_ends_without_force_closure_says_why() {
     let budget = "): it stopped at its evaluation budget; try more evaluations (--max-evaluations)";
     let cases = [
         ("starts/gripper-sphere.toml", "400", [flat, "or another seed"]),
-        ("starts/dlr-phone.toml", "3000", ["origin outside the hull by", local]),
-        ("starts/dlr-phone.toml", "30", ["origin outside the hull by", budget]),
+        ("tests/data/dlr-phone-straight.toml", "3000", ["origin outside the hull by", local]),
+        ("tests/data/dlr-phone-straight.toml", "30", ["origin outside the hull by", budget]),
     ];
     for (start, budget, needles) in cases {
         let out = grasp_opt(&["--start", start, "--max-evaluations", budget]);
@@ -359,11 +360,11 @@ fn eval_reports_how_each_finger_ended() {
     let v = json(&grasp_opt(&["eval", start.to_str().expect("utf-8"), "--json"]));
     assert_eq!(v["fingers"][0]["unconverged"], true, "{v}");
 
-    // The DLR hand's thumb misses the box from the shipped seed: JSON and a note say so.
-    let out = grasp_opt(&["eval", "starts/dlr-box.toml"]);
+    // With straight fingers the DLR hand's thumb misses the box: JSON and a note say so.
+    let out = grasp_opt(&["eval", "tests/data/dlr-box-straight.toml"]);
     let shown = String::from_utf8_lossy(&out.stdout);
     assert!(shown.contains("note: thumb closed to its limit without touching"), "{shown}");
-    let v = json(&grasp_opt(&["eval", "starts/dlr-box.toml", "--json"]));
+    let v = json(&grasp_opt(&["eval", "tests/data/dlr-box-straight.toml", "--json"]));
     let fingers = v["fingers"].as_array().expect("fingers");
     let thumb = fingers.iter().find(|f| f["chain"] == "thumb").expect("thumb");
     assert_eq!(

@@ -37,14 +37,26 @@ fn the_optimum_is_never_worse_than_the_seed() {
     }
 }
 
+/// From the two shipped seeds that are not force closure (the Barrett on the phone, the DLR hand
+/// on the box), both methods reach it; the DLR hand's thumb touches there.
 #[test]
-fn both_methods_reach_force_closure_from_the_nonclosure_seed() {
-    for method in [Method::NelderMead, Method::CmaEs] {
-        let r = run("starts/barrett-phone-nonclosure.toml", method, 300, 1);
-        assert!(!r.initial.quality.force_closure, "the seed must not be force closure");
-        assert!(r.initial.located.infeasible.is_none());
-        assert!(r.optimum.quality.force_closure, "{method} did not reach force closure");
-        assert!(r.optimum.quality.epsilon > 0.0);
+fn both_methods_reach_force_closure_from_the_nonclosure_seeds() {
+    for file in ["starts/barrett-phone-nonclosure.toml", "starts/dlr-box.toml"] {
+        for method in [Method::NelderMead, Method::CmaEs] {
+            let r = run(file, method, 300, 1);
+            assert!(!r.initial.quality.force_closure, "{file}: the seed must not be force closure");
+            assert!(r.initial.located.infeasible.is_none(), "{file}");
+            assert!(
+                r.optimum.quality.force_closure,
+                "{file}: {method} did not reach force closure"
+            );
+            assert!(r.optimum.quality.epsilon > 0.0, "{file}");
+            let touching: Vec<&str> =
+                r.optimum.analysis.contacts.iter().map(|c| c.link.as_str()).collect();
+            if file.contains("dlr") {
+                assert!(touching.contains(&"thumb distal link"), "{method}: {touching:?}");
+            }
+        }
     }
 }
 

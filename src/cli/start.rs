@@ -231,7 +231,7 @@ fn ending_note(r: &GraspOptimum) -> Option<String> {
 /// A signed distance this small (in the wrench space's units, where each primitive wrench has a
 /// unit normal force) counts as 0 for [`ending_note`]: the quality reports a set whose origin
 /// lies within rounding of the hull's boundary with such values (6.6e-17 for the optimum of
-/// `starts/dlr-box.toml`).
+/// `tests/data/dlr-box-straight.toml`, the DLR hand on the box from straight fingers).
 const FLAT_SIGNED_DISTANCE: f64 = 1e-12;
 
 /// Writes `config` as a grasp file for `grasp`'s hand and object, with its materials file and
