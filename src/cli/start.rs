@@ -119,7 +119,7 @@ pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
     }
 }
 
-/// A pose as translation (m) and rotation vector (rad).
+/// An evaluation as `eval --json` gives it, with the wrist `pose` it was made at.
 fn report_json(
     grasp: &GraspFile,
     e: &crate::evaluate::Evaluation,
