@@ -73,11 +73,13 @@ fn build(parts: &[Part]) -> (Mesh, f64, Point3<f64>, Vec<std::ops::Range<usize>>
 
 /// `mesh` as OBJ text: `v` lines in full precision, then faces whose corners are written as
 /// plain, negative (counted back from the last vertex) or `v/vt/vn` numbers by `style`, with a
-/// comment after some statements, lines ended by `end`.
+/// comment after some statements, some statements continued on the next line (a `\\` at the
+/// end), lines ended by `end`.
 fn obj_text(mesh: &Mesh, style: &[u8], end: &str) -> String {
-    let mut text = String::from("# written by a test");
-    for p in &mesh.0 {
-        text += &format!("{end}v {:?} {:?} {:?}", p.x, p.y, p.z);
+    let mut text = String::from("# written by a test \\");
+    for (k, p) in mesh.0.iter().enumerate() {
+        let split = if k % 4 == 1 { format!(" \\{end} ") } else { " ".into() };
+        text += &format!("{end}v {:?}{split}{:?} {:?}", p.x, p.y, p.z);
     }
     let n = mesh.0.len() as i64;
     for (k, t) in mesh.1.iter().enumerate() {
@@ -89,8 +91,9 @@ fn obj_text(mesh: &Mesh, style: &[u8], end: &str) -> String {
                 _ => format!("{}/1/{}", i + 1, i + 1),
             })
             .collect();
-        let comment = if k % 5 == 0 { " # a face" } else { "" };
-        text += &format!("{end}f {}{comment}", corners.join(" "));
+        let comment = if k % 5 == 0 { " # a face \\" } else { "" };
+        let joint = if k % 7 == 3 { format!("\\{end}") } else { String::new() };
+        text += &format!("{end}f {} {joint}{}{comment}", corners[..2].join(" "), corners[2]);
     }
     text + end
 }

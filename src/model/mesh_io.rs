@@ -116,26 +116,27 @@ pub fn read_obj(path: &Path) -> Result<RawMesh> {
 /// after a statement (`f 1 2 3 # lid`). The other OBJ statements (normals, texture
 /// coordinates, groups, materials, …) are skipped; line, point and free-form elements (`l`, `p`,
 /// `curv`, `curv2`, `surf`) with a warning, as they add no triangles; a line that starts with
-/// no OBJ statement (a typo such as `vv`) with a warning naming it. Errors name `path` and the
-/// line.
+/// no OBJ statement (a typo such as `vv`) with a warning naming it. A statement ending in `\\`
+/// goes on on the next line. Errors name `path` and the (first) line.
 pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
-    let total = text.lines().filter(|l| l.split_whitespace().next() == Some("v")).count();
+    let total = obj_statements(text).filter(|s| s.1.split_whitespace().next() == Some("v")).count();
     let mut mesh = RawMesh::default();
-    let mut unknown: Vec<(usize, &str)> = Vec::new();
+    // The lines that start with no OBJ statement: the first (its number and text), and how many.
+    let mut unknown: (Option<(usize, String)>, usize) = (None, 0);
     let mut elements = 0;
     // The first vertex line with more than a vertex's numbers (read as its first three).
     let mut extra: Option<usize> = None;
     // A bad line's error notes the first line skipped before it (a misspelt `v` shifts the
     // vertex numbers after it).
-    let err = |line: usize, msg: String, unknown: &[(usize, &str)]| {
-        let note = match unknown.first() {
+    let err = |line: usize, msg: String, unknown: &(Option<(usize, String)>, usize)| {
+        let note = match &unknown.0 {
             Some((l, skipped)) => format!(" (note: line {l}: `{}` was skipped)", quoted(skipped)),
             None => String::new(),
         };
         Error::syntax(path, format!("line {line}: {msg}{note}"))
     };
-    for (i, line) in text.lines().enumerate() {
-        let statement = line.split('#').next().unwrap_or("");
+    for (i, statement) in obj_statements(text) {
+        let statement = statement.as_ref();
         let mut words = statement.split_whitespace();
         let found = || format!("found `{}`", quoted(statement));
         match words.next() {
@@ -201,7 +202,10 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
             }
             Some("l" | "p" | "curv" | "curv2" | "surf") => elements += 1,
             Some(word) if OBJ_STATEMENTS.contains(&word) => {}
-            Some(_) => unknown.push((i + 1, statement)),
+            Some(_) => {
+                unknown.0.get_or_insert_with(|| (i + 1, statement.to_string()));
+                unknown.1 += 1;
+            }
         }
     }
     if elements > 0 {
@@ -216,8 +220,8 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
              its first three numbers were read (and so on other such lines)"
         ));
     }
-    if let Some(&(first, line)) = unknown.first() {
-        let more = match unknown.len() {
+    if let (Some((first, line)), count) = &unknown {
+        let more = match count {
             1 => String::new(),
             n => format!(" (and {} more such lines)", n - 1),
         };
@@ -227,6 +231,38 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
         ));
     }
     Ok(mesh)
+}
+
+/// The statements of OBJ text, each with its (0-based) line number and without its comment: a
+/// statement that ends in a backslash goes on on the next line (the backslash read as a space),
+/// and is numbered by its first line. A comment (after `#`) ends the statement: a backslash at the
+/// end of a comment continues nothing.
+fn obj_statements(text: &str) -> impl Iterator<Item = (usize, std::borrow::Cow<'_, str>)> {
+    // A line's statement, and whether it goes on on the next line.
+    fn split(line: &str) -> (&str, bool) {
+        match line.split_once('#') {
+            Some((statement, _)) => (statement, false),
+            None => match line.trim_end().strip_suffix('\\') {
+                Some(statement) => (statement, true),
+                None => (line, false),
+            },
+        }
+    }
+    let mut lines = text.lines().enumerate();
+    std::iter::from_fn(move || {
+        let (first, line) = lines.next()?;
+        let (statement, mut goes_on) = split(line);
+        let mut joined = std::borrow::Cow::Borrowed(statement);
+        while goes_on {
+            let Some((_, next)) = lines.next() else { break };
+            let (more, on) = split(next);
+            let joined = joined.to_mut();
+            joined.push(' ');
+            joined.push_str(more);
+            goes_on = on;
+        }
+        Some((first, joined))
+    })
 }
 
 /// The statements of the OBJ format (vertex data, elements, grouping, display and free-form
@@ -573,6 +609,22 @@ mod tests {
         let huge = format!("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n{} 0 1 2\n", usize::MAX);
         let e = parse_off(p, &huge).unwrap_err().to_string();
         assert!(e.contains("line 6") && e.contains("at least 3 vertex indices"), "{e}");
+    }
+
+    /// A statement ending in a backslash goes on on the next line and is numbered by its first;
+    /// a comment's backslash continues nothing, and neither does a blank line.
+    #[test]
+    fn obj_statements_continue_after_a_backslash() {
+        let p = Path::new("c.obj");
+        let text = "v 0 0 0\nv 1 \\\n 0 0\nv 0 1 0 # a comment \\\nf 1 2 \\\n3\nf 1 2 \\\n 9\n";
+        let e = parse_obj(p, text).unwrap_err().to_string();
+        assert!(e.contains("line 7") && e.contains("found `f 1 2   9`"), "{e}");
+        let m = parse_obj(p, &text[..text.find("f 1 2 \\\n 9").unwrap()]).unwrap();
+        assert_eq!(m.vertices.len(), 3);
+        assert_eq!(m.vertices[1], Point3::new(1.0, 0.0, 0.0));
+        assert_eq!(m.triangles, vec![[0, 1, 2]]);
+        let e = parse_obj(p, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 \\\n\n3\n").unwrap_err();
+        assert!(e.to_string().contains("line 4"), "{e}");
     }
 
     /// OBJ coordinates keep f64 precision (with f32, 1e20 read back as 1.0000000200408773e20
