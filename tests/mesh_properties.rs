@@ -73,7 +73,7 @@ fn build(parts: &[Part]) -> (Mesh, f64, Point3<f64>, Vec<std::ops::Range<usize>>
 
 /// `mesh` as OBJ text: `v` lines in full precision, then faces whose corners are written as
 /// plain, negative (counted back from the last vertex) or `v/vt/vn` numbers by `style`, with a
-/// comment after some statements, some statements continued on the next line (a `\\` at the
+/// comment after some statements, some statements continued on the next line (a `\` at the
 /// end), lines ended by `end`.
 fn obj_text(mesh: &Mesh, style: &[u8], end: &str) -> String {
     let mut text = String::from("# written by a test \\");

@@ -116,7 +116,7 @@ pub fn read_obj(path: &Path) -> Result<RawMesh> {
 /// after a statement (`f 1 2 3 # lid`). The other OBJ statements (normals, texture
 /// coordinates, groups, materials, …) are skipped; line, point and free-form elements (`l`, `p`,
 /// `curv`, `curv2`, `surf`) with a warning, as they add no triangles; a line that starts with
-/// no OBJ statement (a typo such as `vv`) with a warning naming it. A statement ending in `\\`
+/// no OBJ statement (a typo such as `vv`) with a warning naming it. A statement ending in `\`
 /// goes on on the next line. Errors name `path` and the (first) line.
 pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
     let total = obj_statements(text).filter(|s| s.1.split_whitespace().next() == Some("v")).count();
