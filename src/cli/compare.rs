@@ -104,9 +104,6 @@ pub struct Run {
     /// Every DOF's value at the optimum (rad or m, as `eval --json` gives them), by name: the
     /// pre-shape `--with-dofs` chose, and where the closing DOFs stopped.
     pub dofs: BTreeMap<String, f64>,
-    /// The optimum's wrist pose, as `--start --json` gives it: `translation` (m) and
-    /// `rotation_vector` (rad).
-    pub pose: serde_json::Value,
     /// Why the optimum is not force closure, in the evaluator's words without its measures
     /// ([`no_closure_reason`]); `None` with force closure.
     pub reason: Option<String>,
@@ -114,9 +111,18 @@ pub struct Run {
     pub evaluations: usize,
     /// Wall time of this run (s).
     pub elapsed_s: f64,
-    /// The optimum's configuration (for `--out-dir`).
-    #[serde(skip)]
+    /// The optimum's configuration (for `--out-dir`), given as its wrist `pose`, as `--start
+    /// --json` gives it: `translation` (m) and `rotation_vector` (rad).
+    #[serde(rename = "pose", serialize_with = "wrist_pose")]
     pub config: Configuration,
+}
+
+/// Serialises a configuration as its wrist pose ([`super::pose_json`]).
+fn wrist_pose<S: serde::Serializer>(
+    config: &Configuration,
+    s: S,
+) -> std::result::Result<S::Ok, S::Error> {
+    serde::Serialize::serialize(&super::pose_json(&config.wrist), s)
 }
 
 /// One hand's row of the table.
@@ -422,7 +428,6 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
                     epsilon: if feasible { q.epsilon } else { 0.0 },
                     volume: if feasible { q.volume } else { 0.0 },
                     dofs: dofs_by_name(&hands[h], &r.optimum.located.dofs),
-                    pose: super::pose_json(&r.optimum_config.wrist),
                     reason: no_closure_reason(&r.optimum),
                     evaluations: r.outcome.evaluations + settle_evaluations,
                     elapsed_s: start.elapsed().as_secs_f64(),
@@ -501,13 +506,13 @@ fn prepare_out_dir(
     let mut files: Vec<PathBuf> = Vec::with_capacity(hands.len());
     for hand in hands {
         let stem = hand.file_stem().map_or("hand".into(), |s| s.to_string_lossy().into_owned());
-        let file = (1..)
-            .map(|k| match k {
-                1 => dir.join(format!("{stem}.toml")),
-                k => dir.join(format!("{stem}-{k}.toml")),
-            })
-            .find(|f| !files.contains(f))
-            .expect("a free name");
+        let mut file = dir.join(format!("{stem}.toml"));
+        for k in 2.. {
+            if !files.contains(&file) {
+                break;
+            }
+            file = dir.join(format!("{stem}-{k}.toml"));
+        }
         if let Some(what) = super::replaced_input(&file, &inputs) {
             return Err(Error::Usage(format!(
                 "--out-dir {}: the best grasp of {} would go to {}, the {what}, and replace it: \

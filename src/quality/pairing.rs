@@ -1,9 +1,9 @@
 //! Pairing of equal keys through an open-addressing hash table.
 //!
 //! The Quickhull of [`super::hull`] and the EPA of [`super::fast`] glue the new facets of a step
-//! to each other across their shared sub-ridges: each sub-ridge, keyed by its sorted vertex indices, must occur exactly
-//! twice. A hash table pairs them in one pass, where sorting the keys would cost O(k log k) moves
-//! of the entries.
+//! to each other across their shared sub-ridges: each sub-ridge, keyed by its sorted vertex
+//! indices, must occur exactly twice. A hash table pairs them in one pass, where sorting the keys
+//! would cost O(k log k) moves of the entries.
 
 /// An empty slot.
 const EMPTY: u32 = u32::MAX;
