@@ -181,13 +181,19 @@ pub fn complement_normal<const D: usize>(
     if chosen.is_empty() || basis.len() >= D {
         return None;
     }
+    orthogonal_to(&basis)
+}
+
+/// A unit vector orthogonal to the orthonormal vectors `basis` (fewer than D): the coordinate
+/// axis least represented in it, orthogonalised twice.
+fn orthogonal_to<const D: usize>(basis: &[SVector<f64, D>]) -> Option<SVector<f64, D>> {
     let mut best = SVector::<f64, D>::zeros();
     let mut best_n = -1.0;
     for k in 0..D {
         let mut r = SVector::<f64, D>::zeros();
         r[k] = 1.0;
         for _ in 0..2 {
-            for q in &basis {
+            for q in basis {
                 r -= q * q.dot(&r);
             }
         }
@@ -202,7 +208,10 @@ pub fn complement_normal<const D: usize>(
 }
 
 /// Greedy simplex: indices of up to D+1 points, each the farthest from the affine span of the
-/// previous ones, stopping when the farthest is within `tol`.
+/// previous ones, stopping when the farthest is within `tol`; and the orthonormal basis of the
+/// span (one vector per point after the first). Each point's residual against the span is kept
+/// and reduced by each new basis vector (modified Gram–Schmidt), so a step costs one projection
+/// per point.
 #[allow(clippy::type_complexity)]
 fn greedy_simplex<const D: usize>(
     points: &[SVector<f64, D>],
@@ -223,29 +232,24 @@ fn greedy_simplex<const D: usize>(
             first = i;
         }
     }
+    let mut residual: Vec<SVector<f64, D>> = points.iter().map(|p| p - points[first]).collect();
     let mut chosen = vec![first];
     let mut basis: Vec<SVector<f64, D>> = Vec::with_capacity(D);
     while chosen.len() < D + 1 {
         let mut best_i = usize::MAX;
-        let mut best_r = SVector::<f64, D>::zeros();
         let mut best_n = -1.0;
-        for (i, p) in points.iter().enumerate() {
-            let mut r = p - points[first];
-            for q in &basis {
-                r -= q * q.dot(&r);
-            }
+        for (i, r) in residual.iter().enumerate() {
             let n = r.norm_squared();
             if n > best_n {
                 best_n = n;
                 best_i = i;
-                best_r = r;
             }
         }
         if best_i == usize::MAX || best_n.sqrt() <= tol {
             break;
         }
-        // Re-orthogonalise once for accuracy.
-        let mut r = best_r;
+        // Re-orthogonalise once against the whole basis for accuracy.
+        let mut r = residual[best_i];
         for q in &basis {
             r -= q * q.dot(&r);
         }
@@ -253,7 +257,11 @@ fn greedy_simplex<const D: usize>(
         if n <= tol || !n.is_finite() {
             break;
         }
-        basis.push(r / n);
+        let q = r / n;
+        for r in &mut residual {
+            *r -= q * q.dot(r);
+        }
+        basis.push(q);
         chosen.push(best_i);
     }
     (chosen, basis)
@@ -849,39 +857,29 @@ fn assign<const D: usize>(
 }
 
 /// After a joggle, a facet's normal is off the true facet's by about the joggle. The true facet
-/// is the hyperplane through the original points that (nearly) attain the support in direction
-/// `n`: fit it (least squares) and keep it if those points span D−1 dimensions, lie on it within
-/// `tol` and it is close to `n`.
+/// is the hyperplane through the original points that (nearly) attain the support `support` in
+/// direction `n`: the points within `band` of it span it (greedy Gram–Schmidt, as [`rank`]
+/// measures spans with `tol`). It is kept, with its support value, if those points span
+/// exactly D−1 dimensions, lie on it within `tol`, it supports every point within `tol`, and it
+/// is close to `n`. `near` is scratch space reused across facets.
 fn refine_normal<const D: usize>(
     input: &[SVector<f64, D>],
     n: &SVector<f64, D>,
+    support: f64,
     band: f64,
     tol: f64,
-) -> Option<SVector<f64, D>> {
-    let h = input.iter().map(|x| n.dot(x)).fold(f64::NEG_INFINITY, f64::max);
-    let near: Vec<&SVector<f64, D>> = input.iter().filter(|x| n.dot(x) >= h - band).collect();
+    near: &mut Vec<SVector<f64, D>>,
+) -> Option<(SVector<f64, D>, f64)> {
+    near.clear();
+    near.extend(input.iter().filter(|x| n.dot(x) >= support - band));
     if near.len() < D {
         return None;
     }
-    let c = near.iter().fold(SVector::<f64, D>::zeros(), |a, x| a + *x) / near.len() as f64;
-    let mut cov = nalgebra::DMatrix::<f64>::zeros(D, D);
-    for x in &near {
-        let d = *x - c;
-        for j in 0..D {
-            for i in 0..D {
-                cov[(i, j)] += d[i] * d[j];
-            }
-        }
-    }
-    let eig = nalgebra::SymmetricEigen::new(cov);
-    let mut order: Vec<usize> = (0..D).collect();
-    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
-    let (l0, l1) = (eig.eigenvalues[order[0]], eig.eigenvalues[order[1]]);
-    if !(l1 > 1e6 * l0.max(0.0)) || !(l1 > 0.0) {
+    let (_, basis) = greedy_simplex(near, tol);
+    if basis.len() != D - 1 {
         return None;
     }
-    let mut m = SVector::<f64, D>::from_fn(|i, _| eig.eigenvectors[(i, order[0])]);
-    m /= m.norm();
+    let mut m = orthogonal_to(&basis)?;
     if m.dot(n) < 0.0 {
         m = -m;
     }
@@ -892,7 +890,7 @@ fn refine_normal<const D: usize>(
         (lo.min(m.dot(x)), hi.max(m.dot(x)))
     });
     let top = input.iter().map(|x| m.dot(x)).fold(f64::NEG_INFINITY, f64::max);
-    (hi - lo <= tol && top - hi <= tol).then_some(m)
+    (hi - lo <= tol && top - hi <= tol).then_some((m, top))
 }
 
 /// Validates a construction and turns it into a [`Hull`] measured on the original points.
@@ -958,6 +956,7 @@ fn finish<const D: usize>(
     }
     // Every point inside every facet; support offsets in original coordinates.
     let mut out_facets = Vec::with_capacity(live.len());
+    let mut near = Vec::new();
     for f in &live {
         // One pass over the input: the support value, checked against the construction offset
         // (shifted back from centred coordinates).
@@ -966,13 +965,12 @@ fn finish<const D: usize>(
         if hi - built_offset > tol {
             return Err(Failure(format!("a point lies {:.3e} outside a facet", hi - built_offset)));
         }
-        let (mut normal, mut offset) = (f.normal, hi);
-        if joggle > 0.0 {
-            if let Some(m) = refine_normal(input, &f.normal, 100.0 * joggle * scale, tol) {
-                normal = m;
-                offset = input.iter().map(|x| normal.dot(x)).fold(f64::NEG_INFINITY, f64::max);
-            }
-        }
+        let refined = if joggle > 0.0 {
+            refine_normal(input, &f.normal, hi, 100.0 * joggle * scale, tol, &mut near)
+        } else {
+            None
+        };
+        let (normal, offset) = refined.unwrap_or((f.normal, hi));
         out_facets.push(Facet { normal, offset });
     }
     // Volume from an interior point; closure of the surface.
