@@ -40,6 +40,11 @@ pub enum Error {
     /// A request that is wrong in itself, not tied to one file (a bad command-line combination).
     #[error("{0}")]
     Usage(String),
+    /// A command-line flag's value that the argument parser accepted but the command cannot use
+    /// (`--step 0`): printed, as the parser's own errors are, with the usage line and a pointer
+    /// to `--help`.
+    #[error("{0}")]
+    Flag(String),
 }
 
 impl Error {

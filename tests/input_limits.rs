@@ -143,6 +143,8 @@ fn dofs_variables_and_names_are_given_once() {
             "name = \"F1 distal link\"",
             ["chains[1].links[1].name", "link `F1 distal link` is defined twice"],
         ),
+        // A DOF a start file's `variables` could not name apart from the wrist's coordinate.
+        ("name = \"spread\"", "name = \"rz\"", ["dofs[0].name", "`rz` is a wrist pose coordinate"]),
     ] {
         assert_eq!(barrett.matches(from).count(), 1, "{from}");
         let hand = dir.path().join("hand.toml");
@@ -203,6 +205,47 @@ fn render_writes_only_inside_its_directory() {
     fails(&["render", grasp, "--out", file.to_str().unwrap()], &["is a file"]);
 }
 
+/// A file `render` would write that is one of its inputs (the grasp file, the object's mesh, the
+/// grid CSV) is refused before anything is written, and the input is left as it was.
+#[test]
+fn render_does_not_replace_its_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = d.to_str().unwrap();
+    let unchanged = |p: &Path, before: &[u8]| {
+        assert_eq!(std::fs::read(p).unwrap(), before, "{} was changed", p.display());
+        assert!(!d.join("grasp-views.png").exists(), "pictures written before the refusal");
+    };
+    // A grasp file named like an export.
+    let grasp = grasp_file(d, "scene.mtl", WRIST, "", "");
+    let before = std::fs::read(&grasp).unwrap();
+    fails(&["render", grasp.to_str().unwrap(), "--out", out], &["scene.mtl", "grasp file"]);
+    unchanged(&grasp, &before);
+    // An object whose mesh is `scene.obj` in the output directory.
+    std::fs::copy(root().join("objects/box.obj"), d.join("scene.obj")).unwrap();
+    let object = d.join("box.toml");
+    std::fs::write(&object, "mesh = \"scene.obj\"\nmaterial = \"wood\"\nmass = 0.2\n").unwrap();
+    let text = std::fs::read_to_string(&grasp).unwrap();
+    let other = d.join("g.toml");
+    let object_line = format!("object = {:?}", root().join("objects/box.toml"));
+    std::fs::write(&other, text.replace(&object_line, &format!("object = {object:?}"))).unwrap();
+    let mesh = std::fs::read(d.join("scene.obj")).unwrap();
+    fails(&["render", other.to_str().unwrap(), "--out", out], &["scene.obj", "mesh file"]);
+    unchanged(&d.join("scene.obj"), &mesh);
+    // A grid CSV named like the surface picture; with --prefix the names differ and it renders.
+    let grid = d.join("surface.png");
+    let header = "x,feasible,force_closure,epsilon,volume,contacts";
+    std::fs::write(&grid, format!("{header}\n0,true,true,0.1,0.2,3\n0.01,true,true,0.2,0.3,3\n"))
+        .unwrap();
+    let csv = std::fs::read(&grid).unwrap();
+    fails(&["render", "--grid-csv", grid.to_str().unwrap(), "--out", out], &["grid CSV"]);
+    unchanged(&grid, &csv);
+    let ok =
+        grasp_opt(&["render", "--grid-csv", grid.to_str().unwrap(), "--out", out, "--prefix", "p"]);
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+    assert_eq!(std::fs::read(&grid).unwrap(), csv);
+}
+
 #[test]
 fn grid_csv_for_render_has_pose_coordinates_and_counts() {
     let dir = tempfile::tempdir().unwrap();
@@ -249,10 +292,12 @@ fn a_grid_without_force_closure_has_no_best_point() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("best: none (no grid point reaches force closure)"), "{text}");
-    // With --out the table is still printed, but no grasp file can be written: exit status 2.
+    // With --out the table is printed and no grasp file written, with a warning: valid input,
+    // exit status 0.
     let to = dir.path().join("best.toml");
     let out = grasp_opt(&[&args[..], &["--out", to.to_str().unwrap()]].concat());
-    assert_eq!(out.status.code(), Some(2));
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("warning: no grid point"));
     assert!(String::from_utf8_lossy(&out.stdout).contains("best: none"));
     assert!(String::from_utf8_lossy(&out.stderr).contains("nothing written"));
     assert!(!to.exists());
@@ -313,7 +358,9 @@ fn an_unwritable_standard_output_is_an_error_and_a_closed_pipe_is_not() {
     use std::process::{Command, Stdio};
     let dir = tempfile::tempdir().unwrap();
     let pics = dir.path().join("pics");
-    let commands: [&[&str]; 7] = [
+    let commands: [&[&str]; 9] = [
+        &["--help"],
+        &["grid", "--help"],
         &["info", "hands/gripper.toml"],
         &["eval", "starts/gripper-box.toml"],
         &["eval", "--json", "starts/gripper-box.toml"],
@@ -451,6 +498,32 @@ fn negative_numbers_on_the_command_line_meet_their_range_checks() {
     fails(&["--start", start, "--tolerance", "-1"], &["--tolerance must be", "found -1"]);
     let compare = ["compare", "--object", "objects/box.toml", "--hands", "hands/gripper.toml"];
     fails(&[&compare[..], &["--standoff-mm", "-3"]].concat(), &["--standoff-mm", "found -3"]);
+    // The file's bound holds on the command line too.
+    fails(&["--start", start, "--tolerance", "1e300"], &["--tolerance", "at most 1e9"]);
+}
+
+/// A flag value the command refuses after parsing gets the usage line and the pointer to
+/// `--help`, as the parser's own refusals do.
+#[test]
+fn refused_flag_values_show_the_usage() {
+    let start = "starts/gripper-box.toml";
+    let compare = ["compare", "--object", "objects/box.toml", "--hands", "hands/gripper.toml"];
+    for (args, usage) in [
+        (vec!["--start", start, "--tolerance", "-1"], "Usage: grasp-opt [OPTIONS]"),
+        (vec!["grid", "--start", start, "--vary", "w"], "Usage: grasp-opt grid [OPTIONS]"),
+        (vec!["grid", "--start", start, "--vary", "x", "--step", "0"], "Usage: grasp-opt grid"),
+        ([&compare[..], &["--starts", "0"]].concat(), "Usage: grasp-opt compare [OPTIONS]"),
+        (
+            vec!["render", "starts/gripper-box.toml", "--out", "x", "--size", "0x0"],
+            "Usage: grasp-opt render",
+        ),
+    ] {
+        fails(&args, &[usage, "For more information, try '--help'."]);
+    }
+    // A refused input file gets no usage line: the file, not the command line, is wrong.
+    let out = common::cli::grasp_opt(&["eval", "nosuch.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("Usage:"));
 }
 
 /// Rotations: radians above one turn are most likely degrees (`rotate = [[180, 0, 0]]`), and an

@@ -351,13 +351,13 @@ fn repeated_file(files: &[PathBuf]) -> Option<(&PathBuf, &PathBuf)> {
 /// Runs the comparison and returns one row per hand, in the order given.
 pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
     if !(1..=MAX_STARTS).contains(&args.starts) {
-        return Err(Error::Usage(format!(
+        return Err(Error::Flag(format!(
             "--starts must be from 1 to {MAX_STARTS}, found {}",
             args.starts
         )));
     }
     if !(args.standoff_mm.is_finite() && (0.0..=MAX_STANDOFF_MM).contains(&args.standoff_mm)) {
-        return Err(Error::Usage(format!(
+        return Err(Error::Flag(format!(
             "--standoff-mm must be a number from 0 to {MAX_STANDOFF_MM}, found {}",
             crate::error::shown(args.standoff_mm)
         )));
@@ -368,7 +368,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
         } else {
             format!(" (as {} and {})", first.display(), again.display())
         };
-        return Err(Error::Usage(format!(
+        return Err(Error::Flag(format!(
             "--hands names {} twice{spelled}; give each hand once",
             first.display()
         )));
@@ -493,7 +493,7 @@ fn prepare_out_dir(
     materials: &MaterialTable,
 ) -> Result<Vec<PathBuf>> {
     if dir.exists() && !dir.is_dir() {
-        return Err(Error::Usage(format!(
+        return Err(Error::Flag(format!(
             "--out-dir {} is a file; expected a directory (created if missing)",
             dir.display()
         )));
@@ -514,7 +514,7 @@ fn prepare_out_dir(
             file = dir.join(format!("{stem}-{k}.toml"));
         }
         if let Some(what) = super::replaced_input(&file, &inputs) {
-            return Err(Error::Usage(format!(
+            return Err(Error::Flag(format!(
                 "--out-dir {}: the best grasp of {} would go to {}, the {what}, and replace it: \
                  choose another directory",
                 dir.display(),

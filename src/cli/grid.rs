@@ -83,33 +83,33 @@ pub struct Grid {
 /// Checks the coordinate names and returns the offsets of every grid point.
 pub fn grid_offsets(vary: &[String], step: f64, range: f64) -> Result<Vec<Vec<f64>>> {
     if vary.is_empty() {
-        return Err(Error::Usage("--vary needs at least one coordinate".into()));
+        return Err(Error::Flag("--vary needs at least one coordinate".into()));
     }
     for (i, v) in vary.iter().enumerate() {
         if !POSE_COORDINATES.contains(&v.as_str()) {
-            return Err(Error::Usage(format!(
+            return Err(Error::Flag(format!(
                 "--vary: `{v}` is not a pose coordinate; expected some of {}",
                 POSE_COORDINATES.join(", ")
             )));
         }
         if vary[..i].contains(v) {
-            return Err(Error::Usage(format!("--vary: `{v}` is given twice")));
+            return Err(Error::Flag(format!("--vary: `{v}` is given twice")));
         }
     }
     if !(step.is_finite() && step > 0.0) {
-        return Err(Error::Usage(format!(
+        return Err(Error::Flag(format!(
             "--step must be a positive number, found {}",
             crate::error::shown(step)
         )));
     }
     if !(range.is_finite() && range >= 0.0) {
-        return Err(Error::Usage(format!("--range must be a non-negative number, found {range}")));
+        return Err(Error::Flag(format!("--range must be a non-negative number, found {range}")));
     }
     let (max_length, max_angle) = MAX_GRID_RANGE;
     let rotation = vary.iter().any(|v| is_rotation(v));
     let translation = vary.iter().any(|v| !is_rotation(v));
     if (translation && range > max_length) || (rotation && range > max_angle) {
-        return Err(Error::Usage(format!(
+        return Err(Error::Flag(format!(
             "the grid's half-width (--range, default 6 steps) is {}: at most {max_length} m \
              along x, y, z and {max_angle:.4} rad (one turn) along rx, ry, rz",
             crate::error::shown(range)
@@ -118,7 +118,7 @@ pub fn grid_offsets(vary: &[String], step: f64, range: f64) -> Result<Vec<Vec<f6
     let n = (range / step + 1e-9).floor() as i64;
     let per_axis = (2 * n + 1) as f64;
     if per_axis.powi(vary.len() as i32) > MAX_GRID_POINTS as f64 {
-        return Err(Error::Usage(format!(
+        return Err(Error::Flag(format!(
             "the grid has {per_axis}^{} points, more than {MAX_GRID_POINTS}: use a larger --step or a smaller --range",
             vary.len()
         )));
@@ -254,14 +254,15 @@ pub fn run(args: &GridArgs) -> Result<()> {
     } else {
         super::print_out(&to_text(&grasp, &grid, &args.start, elapsed))?;
     }
-    // The table (and CSV) are complete; the grasp file asked for cannot be.
-    match (&args.out, &best_config) {
-        (Some(out), None) => Err(Error::Usage(format!(
+    // The table (and CSV) are complete; without a best point there is no grasp file to write
+    // (as `compare --out-dir` writes none for a hand without force closure).
+    if let (Some(out), None) = (&args.out, &best_config) {
+        super::warn(&[format!(
             "no grid point reaches force closure: nothing written to {}",
             out.display()
-        ))),
-        _ => Ok(()),
+        )]);
     }
+    Ok(())
 }
 
 fn to_text(grasp: &GraspFile, grid: &Grid, path: &Path, elapsed: f64) -> String {

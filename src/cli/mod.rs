@@ -46,7 +46,23 @@ pub enum Command {
 /// Parses the command line, runs it, and returns the process exit status
 /// (0 on success, 2 on a user error, which is printed on stderr).
 pub fn main() -> i32 {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // A parser error goes to stderr (exit 2); --help and --version go to stdout (exit 0),
+        // unless it cannot be written.
+        Err(e) => {
+            let code = e.exit_code();
+            return match e.print() {
+                Err(w) if w.kind() != std::io::ErrorKind::BrokenPipe => {
+                    let _ =
+                        writeln!(std::io::stderr(), "error: cannot write to standard output: {w}");
+                    2
+                }
+                _ => code,
+            };
+        }
+    };
+    let subcommand = cli.command.as_ref().map(Command::name);
     let result = match cli.command {
         Some(Command::Info(args)) => info::run(&args),
         Some(Command::Eval(args)) => eval::run(&args),
@@ -56,7 +72,7 @@ pub fn main() -> i32 {
         Some(Command::Render(args)) => render::run(&args),
         None => match &cli.start.start {
             Some(path) => start::run(&cli.start, path),
-            None => Err(Error::Usage(
+            None => Err(Error::Flag(
                 "nothing to do: give a subcommand or --start FILE (see --help)".into(),
             )),
         },
@@ -65,9 +81,43 @@ pub fn main() -> i32 {
         Ok(()) => 0,
         Err(e) => {
             // Not eprintln!: that panics when stderr cannot be written.
-            let _ = writeln!(std::io::stderr(), "error: {e}");
+            let _ = match e {
+                Error::Flag(_) => writeln!(
+                    std::io::stderr(),
+                    "error: {e}\n\n{}\n\nFor more information, try '--help'.",
+                    usage(subcommand)
+                ),
+                _ => writeln!(std::io::stderr(), "error: {e}"),
+            };
             2
         }
+    }
+}
+
+impl Command {
+    /// The subcommand's name on the command line.
+    fn name(&self) -> &'static str {
+        match self {
+            Command::Info(_) => "info",
+            Command::Eval(_) => "eval",
+            Command::Quality(_) => "quality",
+            Command::Grid(_) => "grid",
+            Command::Compare(_) => "compare",
+            Command::Render(_) => "render",
+        }
+    }
+}
+
+/// The usage line of `subcommand`, or of the main job, as the argument parser prints it.
+fn usage(subcommand: Option<&str>) -> String {
+    let mut cli = <Cli as clap::CommandFactory>::command();
+    match subcommand.and_then(|s| cli.find_subcommand_mut(s)) {
+        Some(sub) => {
+            // A subcommand's usage names its parent, as `grasp-opt grid --help` shows it.
+            let mut sub = sub.clone().bin_name(format!("grasp-opt {}", sub.get_name()));
+            sub.render_usage().to_string()
+        }
+        None => cli.render_usage().to_string(),
     }
 }
 
@@ -168,6 +218,19 @@ pub(crate) fn replaced_input<'a>(output: &Path, inputs: &[(&'a str, &Path)]) -> 
     inputs.iter().find(|(_, input)| file_identity(input).as_ref() == Some(&key)).map(|(w, _)| *w)
 }
 
+/// The files a grasp or start file was read from, each with what it is: the file itself, its
+/// hand, object and mesh files and its materials file. No output may replace one.
+pub(crate) fn grasp_inputs(grasp: &crate::model::grasp::GraspFile) -> Vec<(&'static str, &Path)> {
+    let mut inputs = vec![
+        ("start file", grasp.path.as_path()),
+        ("hand file", grasp.hand.path.as_path()),
+        ("object file", grasp.object.path.as_path()),
+        ("object's mesh file", grasp.object.mesh_path.as_path()),
+    ];
+    inputs.extend(grasp.materials.source().map(|m| ("materials file", m)));
+    inputs
+}
+
 /// Checks, before any work, the files a command will write (`--out`, `--csv`, each with its
 /// flag): each names a file (not a directory, not ending in a separator) in a directory that
 /// exists; it is none of the input files (the start file, its hand, object and mesh files, its
@@ -178,44 +241,38 @@ fn check_outputs(
     outputs: &[(&str, Option<&Path>)],
     grasp: &crate::model::grasp::GraspFile,
 ) -> crate::Result<()> {
-    let mut inputs = vec![
-        ("start file", grasp.path.as_path()),
-        ("hand file", grasp.hand.path.as_path()),
-        ("object file", grasp.object.path.as_path()),
-        ("object's mesh file", grasp.object.mesh_path.as_path()),
-    ];
-    inputs.extend(grasp.materials.source().map(|m| ("materials file", m)));
+    let inputs = grasp_inputs(grasp);
     let mut seen: Vec<(&str, PathBuf)> = Vec::new();
     for &(flag, path) in outputs {
         let Some(path) = path else { continue };
         let shown = path.display();
         let text = path.as_os_str().to_string_lossy();
         if path.is_dir() {
-            return Err(Error::Usage(format!("{flag} {shown} is a directory; expected a file")));
+            return Err(Error::Flag(format!("{flag} {shown} is a directory; expected a file")));
         }
         if text.ends_with(std::path::is_separator) {
-            return Err(Error::Usage(format!(
+            return Err(Error::Flag(format!(
                 "{flag} {shown} ends in a path separator; expected a file name"
             )));
         }
         let dir = directory_of(path);
         if !dir.is_dir() {
             let problem = if dir.exists() { "is not a directory" } else { "does not exist" };
-            return Err(Error::Usage(format!(
+            return Err(Error::Flag(format!(
                 "{flag} {shown}: `{}` {problem} (the file's directory must exist)",
                 dir.display()
             )));
         }
         let Some(key) = file_identity(path) else {
-            return Err(Error::Usage(format!("{flag} {shown} names no file")));
+            return Err(Error::Flag(format!("{flag} {shown} names no file")));
         };
         if let Some(what) = replaced_input(path, &inputs) {
-            return Err(Error::Usage(format!(
+            return Err(Error::Flag(format!(
                 "{flag} {shown} is the {what}; writing there would replace it: choose another file"
             )));
         }
         if let Some((other, _)) = seen.iter().find(|(_, seen)| *seen == key) {
-            return Err(Error::Usage(format!(
+            return Err(Error::Flag(format!(
                 "{other} and {flag} both name {shown}; give them different files"
             )));
         }

@@ -4,7 +4,7 @@
 use crate::contact::locate::{ContactSearch, LocatorState};
 use crate::evaluate::evaluate_with;
 use crate::quality::metrics::measure_wrenches;
-use crate::quality::projection::projections_of;
+use crate::quality::projection::{projections_of, SliceKind};
 use crate::quality::{primitive_wrenches, HullOptions, QualityOptions};
 use crate::render::scene::View;
 use crate::render::surface::{render_surface, render_surface_3d, GridTable};
@@ -53,7 +53,7 @@ fn drawn(path: &Path) -> impl Fn(String) -> Error + '_ {
 pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
     let size = parse_size(&args.size)?;
     if args.grasp.is_none() && args.grid_csv.is_none() {
-        return Err(Error::Usage("render: give a grasp file, --grid-csv FILE, or both".into()));
+        return Err(Error::Flag("render: give a grasp file, --grid-csv FILE, or both".into()));
     }
     // Read every input before writing anything.
     let table = match &args.grid_csv {
@@ -65,27 +65,38 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
         None => None,
     };
     if let Some(p) = args.prefix.as_deref().filter(|p| p.contains(['/', '\\'])) {
-        return Err(Error::Usage(format!(
+        return Err(Error::Flag(format!(
             "--prefix `{p}` names a path; it only prefixes the file names inside --out"
         )));
     }
     if args.prefix.as_deref().is_some_and(|p| p.trim().is_empty()) {
-        return Err(Error::Usage("--prefix is empty; give a name or leave it out".into()));
+        return Err(Error::Flag("--prefix is empty; give a name or leave it out".into()));
     }
     if args.out.exists() && !args.out.is_dir() {
-        return Err(Error::Usage(format!(
+        return Err(Error::Flag(format!(
             "--out {} is a file; expected a directory (it is created if missing)",
             args.out.display()
         )));
     }
-    std::fs::create_dir_all(&args.out).map_err(|e| Error::write(&args.out, e))?;
-    let name = |n: &str| match &args.prefix {
-        Some(p) => args.out.join(format!("{p}-{n}")),
-        None => args.out.join(n),
-    };
     let format = args.format;
-    // A picture's file name: `stem` with the format's extension.
-    let picture = |stem: &str| name(&format!("{stem}.{}", format.extension()));
+    let name = |n: &str| output_file(args, n);
+    let picture = |stem: &str| picture_file(args, stem);
+    // No file written may replace an input (a grasp file or a grid CSV inside --out, say).
+    let mut inputs = grasp.as_ref().map(super::grasp_inputs).unwrap_or_default();
+    if let Some(first) = inputs.first_mut() {
+        first.0 = "grasp file";
+    }
+    inputs.extend(table.as_ref().map(|(_, csv)| ("grid CSV", csv.as_path())));
+    let planned = planned_files(args, grasp.is_some(), table.as_ref().map(|(t, _)| t));
+    for path in &planned {
+        if let Some(what) = super::replaced_input(path, &inputs) {
+            return Err(Error::Flag(format!(
+                "render would write {}, which is the {what}; choose another --out or --prefix",
+                path.display()
+            )));
+        }
+    }
+    std::fs::create_dir_all(&args.out).map_err(|e| Error::write(&args.out, e))?;
     let mut written = Vec::new();
     let save = |pic: Drawing, path: PathBuf, written: &mut Vec<PathBuf>| -> Result<()> {
         pic.save(&path)?;
@@ -165,6 +176,45 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
         }
     }
     Ok(written)
+}
+
+/// The file `n` inside `--out`, after `--prefix` if given.
+fn output_file(args: &RenderArgs, n: &str) -> PathBuf {
+    match &args.prefix {
+        Some(p) => args.out.join(format!("{p}-{n}")),
+        None => args.out.join(n),
+    }
+}
+
+/// A picture's file: `stem` with the format's extension.
+fn picture_file(args: &RenderArgs, stem: &str) -> PathBuf {
+    output_file(args, &format!("{stem}.{}", args.format.extension()))
+}
+
+/// Every file [`render`] may write (a slice's .obj only when the slice is not empty): the
+/// grasp's pictures and exports when there is a grasp, the surfaces when there is a grid.
+fn planned_files(args: &RenderArgs, grasp: bool, table: Option<&GridTable>) -> Vec<PathBuf> {
+    let mut stems: Vec<String> = Vec::new();
+    let mut files: Vec<String> = Vec::new();
+    if grasp {
+        stems.extend(["grasp-views".to_string(), "slices".to_string()]);
+        if !args.composites {
+            stems.extend(View::standard().iter().map(|v| format!("grasp-{}", v.name)));
+            for kind in SliceKind::ALL {
+                stems.push(format!("slice-{}", kind.file_stem()));
+                files.push(format!("slice-{}.obj", kind.file_stem()));
+            }
+            files.extend(["scene.glb", "scene.obj", "scene.mtl"].map(String::from));
+        }
+    }
+    if let Some(table) = table {
+        stems.push("surface".into());
+        if table.coordinates.len() == 2 {
+            stems.push("surface-3d".into());
+        }
+    }
+    let pictures = stems.iter().map(|s| picture_file(args, s));
+    pictures.chain(files.iter().map(|f| output_file(args, f))).collect()
 }
 
 /// Runs `grasp-opt render` and prints the files written.

@@ -46,9 +46,11 @@ pub struct StartArgs {
 
 /// Runs the main job.
 pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
-    if let Some(t) = args.tolerance.filter(|t| !(t.is_finite() && *t > 0.0)) {
-        return Err(Error::Usage(format!(
-            "--tolerance must be a positive number, found {}",
+    // The bounds of the start file's `optimise.tolerance`.
+    let max = crate::model::fields::MAX_MAGNITUDE;
+    if let Some(t) = args.tolerance.filter(|t| !(t.is_finite() && *t > 0.0 && *t <= max)) {
+        return Err(Error::Flag(format!(
+            "--tolerance must be a positive number of at most {max:e}, found {}",
             crate::error::shown(t)
         )));
     }

@@ -313,6 +313,16 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
             "max_deg",
         ])?;
         let n = d.name_req("name")?;
+        if crate::model::grasp::POSE_COORDINATES.contains(&n) {
+            // A start file's `variables` would name the wrist coordinate, never this DOF.
+            return Err(d.err(
+                "name",
+                format!(
+                    "`{n}` is a wrist pose coordinate ({}); give the DOF another name",
+                    crate::model::grasp::POSE_COORDINATES.join(", ")
+                ),
+            ));
+        }
         if dof_names.insert(n.to_string(), i).is_some() {
             return Err(d.err("name", format!("DOF `{n}` is defined twice")));
         }

@@ -164,13 +164,13 @@ pub fn paint(
 /// Parses a `WxH` size (`800x600`), each side within [`MIN_SIDE`]..=[`MAX_SIDE`].
 pub fn parse_size(text: &str) -> Result<(u32, u32)> {
     let bad =
-        || Error::Usage(format!("--size: expected WIDTHxHEIGHT such as 800x600, found `{text}`"));
+        || Error::Flag(format!("--size: expected WIDTHxHEIGHT such as 800x600, found `{text}`"));
     let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
     let w: u32 = w.trim().parse().map_err(|_| bad())?;
     let h: u32 = h.trim().parse().map_err(|_| bad())?;
     for side in [w, h] {
         if !(MIN_SIDE..=MAX_SIDE).contains(&side) {
-            return Err(Error::Usage(format!(
+            return Err(Error::Flag(format!(
                 "--size: each side must be {MIN_SIDE} to {MAX_SIDE} pixels, found {w}x{h}"
             )));
         }
