@@ -2,8 +2,8 @@
 //! 1 when the plain construction validates, more when it is rebuilt on joggled points.
 //!
 //! Grasps 1, 3 and 4 (DLR) are known to need rebuilds: on grasps 1 and 3 the plain construction
-//! meets a degenerate new facet and the first joggle (1e-10) fails validation, so the hull is
-//! built three times; the DLR's takes four (joggle 1e-8). Their wrench sets are nearly
+//! stops at a pinched horizon and the first joggle (1e-10) fails too, so the hull is built three
+//! times; the DLR's takes four (joggle 1e-8). Their wrench sets are nearly
 //! degenerate: two Barrett fingers on one edge of the phone stop one grid step apart, so their
 //! distal normals differ by about 3e-7 rad, and many facets are thinner than 1e-7.
 
