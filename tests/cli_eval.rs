@@ -308,18 +308,35 @@ fn a_search_that_ends_without_force_closure_says_why() {
                 distance, which is 0 there, so the search had no slope to follow; try --method";
     let local = "): it converged where the origin is nearest the hull";
     let budget = "): it stopped at its evaluation budget; try more evaluations (--max-evaluations)";
+    // CMA-ES is told to try another --seed, not itself; a budget spent on a flat says both.
+    let cma = "another --seed (CMA-ES draws other samples)";
+    let flat_budget = "): it stopped at its evaluation budget; before force closure the cost is \
+                       minus the signed distance, which is 0 there";
     let cases = [
-        ("starts/gripper-sphere.toml", "400", [flat, "or another seed"]),
-        ("tests/data/dlr-phone-straight.toml", "3000", ["origin outside the hull by", local]),
-        ("tests/data/dlr-phone-straight.toml", "30", ["origin outside the hull by", budget]),
+        ("starts/gripper-sphere.toml", "400", "nelder-mead", [flat, "or another seed"]),
+        (
+            "tests/data/dlr-phone-straight.toml",
+            "3000",
+            "nelder-mead",
+            ["outside the hull by", local],
+        ),
+        (
+            "tests/data/dlr-phone-straight.toml",
+            "30",
+            "nelder-mead",
+            ["outside the hull by", budget],
+        ),
+        ("tests/data/dlr-box-straight.toml", "400", "cma-es", [flat_budget, cma]),
     ];
-    for (start, budget, needles) in cases {
-        let out = grasp_opt(&["--start", start, "--max-evaluations", budget]);
+    for (start, budget, method, needles) in cases {
+        let args = ["--start", start, "--max-evaluations", budget, "--method", method];
+        let out = grasp_opt(&args);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let stdout = String::from_utf8_lossy(&out.stdout);
         let note = stdout.lines().last().expect("output");
         assert!(note.starts_with("the search ended without force closure ("), "{note}");
-        let j = json(&grasp_opt(&["--start", start, "--max-evaluations", budget, "--json"]));
+        assert!(method == "nelder-mead" || !note.contains("--method cma-es"), "{note}");
+        let j = json(&grasp_opt(&[&args[..], &["--json"]].concat()));
         assert_eq!(j["note"].as_str(), Some(note), "--json carries the same note");
         for needle in needles {
             assert!(

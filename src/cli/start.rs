@@ -113,7 +113,7 @@ pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
             "elapsed_s": elapsed,
             "locate_s": result.locate_time.as_secs_f64(),
             "quality_s": result.quality_time.as_secs_f64(),
-            "note": ending_note(&result),
+            "note": ending_note(&result, settings.method),
         });
         super::print_out(&super::json_text(&json))
     } else {
@@ -174,7 +174,7 @@ fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed
         r.initial.quality.volume,
         r.optimum.quality.volume
     );
-    if let Some(note) = ending_note(r) {
+    if let Some(note) = ending_note(r, settings.method) {
         let _ = writeln!(out, "{note}");
     }
     out
@@ -186,8 +186,9 @@ fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed
 /// - Touching but not force closure: the cost is minus the signed distance. Where that is 0 (the
 ///   origin on the hull's boundary, or inside a set that spans fewer than 6 dimensions) it is
 ///   flat and the search has no slope to follow; elsewhere the search converged short of force
-///   closure or ran out of evaluations.
-fn ending_note(r: &GraspOptimum) -> Option<String> {
+///   closure. A search that used its whole budget says so first (and whether it ended on a flat).
+/// - What to try names the other method for Nelder–Mead, and another `--seed` for CMA-ES.
+fn ending_note(r: &GraspOptimum, method: Method) -> Option<String> {
     let e = &r.optimum;
     let stuck = if e.located.infeasible.is_some() {
         Some("move the seed out of the object")
@@ -208,26 +209,27 @@ fn ending_note(r: &GraspOptimum) -> Option<String> {
         return None;
     }
     let why = q.reason.as_deref().unwrap_or("not force closure");
-    let (ended, more) = if q.signed_distance.abs() <= FLAT_SIGNED_DISTANCE {
-        let flat = "before force closure the cost is minus the signed distance, which is 0 there, \
-                    so the search had no slope to follow";
+    let flat = "before force closure the cost is minus the signed distance, which is 0 there, so \
+                the search had no slope to follow";
+    let on_flat = q.signed_distance.abs() <= FLAT_SIGNED_DISTANCE;
+    let (ended, more) = if r.outcome.termination == MAX_EVALUATIONS_REACHED {
+        let budget = "it stopped at its evaluation budget";
+        let ended = if on_flat { format!("{budget}; {flat}") } else { budget.to_string() };
+        (ended, "more evaluations (--max-evaluations), ")
+    } else if on_flat {
         (flat.to_string(), "")
     } else if r.outcome.converged {
         let local = "it converged where the origin is nearest the hull (a local optimum of the \
                      signed distance)";
         (local.to_string(), "")
-    } else if r.outcome.termination == MAX_EVALUATIONS_REACHED {
-        (
-            "it stopped at its evaluation budget".to_string(),
-            "more evaluations (--max-evaluations), ",
-        )
     } else {
         (format!("the solver stopped ({})", r.outcome.termination), "")
     };
-    Some(format!(
-        "the search ended without force closure ({why}): {ended}; try {more}--method cma-es (it \
-         samples a wider neighbourhood) or another seed"
-    ))
+    let other = match method {
+        Method::NelderMead => "--method cma-es (it samples a wider neighbourhood) or another seed",
+        Method::CmaEs => "another --seed (CMA-ES draws other samples) or another seed pose",
+    };
+    Some(format!("the search ended without force closure ({why}): {ended}; try {more}{other}"))
 }
 
 /// A signed distance this small (in the wrench space's units, where each primitive wrench has a
