@@ -141,3 +141,59 @@ fn poses_a_hair_apart_give_nearly_the_same_quality() {
         assert_nearly_same(name, qa, qb, 1e-4);
     }
 }
+
+/// The seed of `starts/{name}`, with its object's mesh and the wrist both moved by `shift_mm`:
+/// the mesh is written as an OBJ (mm, shortest round-trip numbers) in `dir`.
+fn eval_scene_moved(dir: &Path, name: &str, shift_mm: [f64; 3]) -> Evaluation {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let seed = GraspFile::load(&root.join("starts").join(name)).expect(name);
+    let mesh = &seed.object.mesh;
+    let shift = Vector3::from(shift_mm);
+    let mut obj = String::new();
+    for v in mesh.vertices() {
+        let p = v.coords * 1e3 + shift;
+        obj.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
+    }
+    for t in mesh.indices() {
+        obj.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
+    }
+    let tag = format!("{}-{}-{}-{}", name.trim_end_matches(".toml"), shift.x, shift.y, shift.z);
+    std::fs::write(dir.join(format!("{tag}.obj")), obj).unwrap();
+    let material = &seed.object.material;
+    let object = format!(
+        "mesh = \"{tag}.obj\"\nlength_unit = \"mm\"\nmaterial = {material:?}\nmass = {}\n",
+        seed.object.mass
+    );
+    std::fs::write(dir.join(format!("{tag}-object.toml")), object).unwrap();
+    let grasp = format!(
+        "hand = {:?}\nobject = \"{tag}-object.toml\"\n[wrist]\ntranslation = [0, 0, 0]\n",
+        seed.hand.path
+    );
+    let path = dir.join(format!("{tag}.toml"));
+    std::fs::write(&path, grasp).unwrap();
+    let moved = GraspFile::load(&path).unwrap_or_else(|e| panic!("{tag}: {e}"));
+    let mut config = seed.config.clone();
+    config.wrist.translation.vector += shift * 1e-3;
+    let mut state = LocatorState::default();
+    evaluate(&moved, &config, ContactSearch::Cold, &QualityOptions::default(), &mut state)
+}
+
+/// Moving the whole scene (object and hand) changes neither the patches nor the quality. A
+/// translation once changed only the rounding of the pads' planar coordinates, which then held
+/// both 0.0 and −0.0 on one edge; the 2-D hull sorted them apart and dropped a corner (the box
+/// moved 500 mm along y: v 2.2751 for 2.4378; the can moved −250 mm: ε 0.2795 for 0.3555).
+#[test]
+fn the_whole_scene_moved_gives_the_same_patches_and_quality() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["gripper-box.toml", "gripper-can.toml"] {
+        let reference = eval_scene_moved(dir.path(), name, [0.0; 3]);
+        let at = |shift: [f64; 3]| format!("{name} moved by {shift:?} mm");
+        for shift in [[0.0, 500.0, 0.0], [0.0, -250.0, 0.0], [123.4, 0.0, 0.0], [0.0, 0.0, 1e4]] {
+            let moved = eval_scene_moved(dir.path(), name, shift);
+            assert_nearly_same(&at(shift), &reference.quality, &moved.quality, 1e-9);
+            for (a, b) in reference.analysis.contacts.iter().zip(&moved.analysis.contacts) {
+                assert_eq!((a.kind, a.points.len()), (b.kind, b.points.len()), "{}", at(shift));
+            }
+        }
+    }
+}

@@ -328,9 +328,14 @@ fn patch_corners(
 /// corners within 1e-6 of the points' extent from the line through their neighbours, and between
 /// them, are removed afterwards.
 fn hull_2d(points: &[(f64, f64)]) -> Vec<usize> {
+    // Sorted by x, then y, with −0.0 equal to 0.0 (`+ 0.0` turns −0.0 into 0.0): `total_cmp`
+    // alone puts −0.0 first, and points at x = −0.0 and 0.0 out of their y order gave a hull
+    // through interior points (a patch lost a corner when the scene was only translated).
+    let key = |i: usize| (points[i].0 + 0.0, points[i].1 + 0.0);
     let mut order: Vec<usize> = (0..points.len()).collect();
     order.sort_by(|&a, &b| {
-        points[a].0.total_cmp(&points[b].0).then(points[a].1.total_cmp(&points[b].1))
+        let (ka, kb) = (key(a), key(b));
+        ka.0.total_cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
     });
     let sub = |a: usize, b: usize| (points[b].0 - points[a].0, points[b].1 - points[a].1);
     let cross = |o: usize, a: usize, b: usize| {
@@ -424,6 +429,27 @@ mod tests {
         let mut hull = hull_2d(&points);
         hull.sort();
         assert_eq!(hull, vec![1, 2, 3, 4]);
+    }
+
+    #[test]
+    fn hull_2d_treats_negative_zero_as_zero() {
+        // The gripper pad's patch on a box moved 500 mm along y (planar mm): the edge x = 0
+        // holds points at x = 0.0 and at x = −0.0, which sorted apart from their y order and
+        // made a hull through interior points, without the corner (0, 55).
+        let points = [
+            (0.0, 0.0),
+            (-20.0, 0.0),
+            (-10.0, 0.0),
+            (-0.0, 25.0),
+            (-14.58, 34.375),
+            (-10.0, 53.125),
+            (-0.0, 55.0),
+            (-20.0, 55.0),
+            (-12.0, 55.0),
+        ];
+        let mut hull = hull_2d(&points);
+        hull.sort();
+        assert_eq!(hull, vec![0, 1, 6, 7]);
     }
 
     proptest::proptest! {
