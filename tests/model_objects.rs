@@ -239,6 +239,37 @@ fn shipped_meshes_use_three_formats() {
     assert!(head.starts_with(b"solid"));
 }
 
+/// A zero-area triangle (three distinct, collinear vertices) added to a closed mesh is dropped
+/// with a warning, and the mesh stays closed with its true volume; one that a mesh needs to be
+/// closed is kept (here, a cube whose edge 0–1 is split at its midpoint on one side only, the
+/// crack filled by the sliver 0–m–1).
+#[test]
+fn zero_area_triangles_are_dropped_only_where_that_closes_the_mesh() {
+    let (mut v, mut t) = unit_cube();
+    v.push(Point3::new(0.5, 0.0, 0.0));
+    let m = (v.len() - 1) as u32;
+    let mut with_sliver = t.clone();
+    with_sliver.push([0, m, 1]);
+    let a = analyse_mesh(&v, with_sliver).unwrap();
+    assert!(a.closed, "{:?}", a.warnings);
+    assert!(near(a.volume, 1.0, 1e-12), "{}", a.volume);
+    assert!((a.center_of_mass - Point3::new(0.5, 0.5, 0.5)).norm() < 1e-12);
+    assert_eq!(a.triangles.len(), 12);
+    assert!(a.warnings.iter().any(|w| w.contains("1 triangles of zero area were dropped")));
+    // The T-junction: face z = 0 ([0, 2, 3, 1] as [0, 2, 3], [0, 3, 1]) re-triangulated through
+    // the midpoint m of edge 0–1, and the sliver 0–m–1 closing the crack against face y = 0.
+    let bottom = t.iter().position(|tri| *tri == [0, 3, 1]).unwrap();
+    t[bottom] = [m, 3, 1];
+    t.push([0, 3, m]);
+    let closed_without = analyse_mesh(&v, t.clone()).unwrap();
+    assert!(!closed_without.closed);
+    t.push([0, m, 1]);
+    let needed = analyse_mesh(&v, t).unwrap();
+    assert!(needed.closed, "{:?}", needed.warnings);
+    assert!(near(needed.volume, 1.0, 1e-12));
+    assert!(needed.warnings.iter().all(|w| !w.contains("zero area")), "{:?}", needed.warnings);
+}
+
 #[test]
 fn open_mesh_warns_and_falls_back() {
     let (v, mut t) = unit_cube();

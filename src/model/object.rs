@@ -9,7 +9,9 @@
 //! that is inside out (negative volume) is flipped, both with a warning. A mesh with no
 //! triangles, or whose triangles all have zero area, or closed with zero volume, is an error. A
 //! closed mesh's separate parts are oriented by their nesting ([`orient_parts`]): a cavity faces
-//! inward, any other part outward; a part that did not is flipped with a warning.
+//! inward, any other part outward; a part that did not is flipped with a warning. Triangles with
+//! a repeated vertex are dropped; zero-area ones with distinct vertices are dropped only when
+//! the mesh is closed without them.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -449,6 +451,19 @@ fn winding_number(
     solid_angle / (4.0 * std::f64::consts::PI)
 }
 
+/// The triangles that use each undirected edge (low index, high index): (triangle, whether it
+/// runs from low to high).
+fn edge_uses(tris: &[[u32; 3]]) -> HashMap<(u32, u32), Vec<(usize, bool)>> {
+    let mut edges: HashMap<(u32, u32), Vec<(usize, bool)>> = HashMap::new();
+    for (ti, t) in tris.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            edges.entry((a.min(b), a.max(b))).or_default().push((ti, a < b));
+        }
+    }
+    edges
+}
+
 /// Checks a triangle mesh and computes its volume, centre of mass and ρ (see the module
 /// documentation for the rules). Vertex indices must be in range. Returns an error message for
 /// an empty or degenerate mesh.
@@ -490,7 +505,7 @@ pub fn analyse_mesh(
     }
     let diag = (hi - lo).norm();
     let reference = Point3::from((lo + hi) / 2.0);
-    let areas: Vec<f64> = tris
+    let mut areas: Vec<f64> = tris
         .iter()
         .map(|t| {
             let [a, b, c] = tri_pts(vertices, t);
@@ -502,12 +517,24 @@ pub fn analyse_mesh(
         return Err("the mesh is degenerate: its triangles have zero area (all points coincide or are collinear)".into());
     }
 
-    // Edge use: undirected edge -> (triangle, whether it runs low->high).
-    let mut edges: HashMap<(u32, u32), Vec<(usize, bool)>> = HashMap::new();
-    for (ti, t) in tris.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            edges.entry((a.min(b), a.max(b))).or_default().push((ti, a < b));
+    let mut edges = edge_uses(&tris);
+    // A triangle of zero area (three distinct but collinear vertices) can break an otherwise
+    // closed surface: one added to a closed mesh uses an edge a third time. Such triangles
+    // are dropped when the mesh is closed without them (and kept otherwise: one may be what
+    // joins a T-junction).
+    let zero_area = 1e-12 * diag * diag;
+    if edges.values().any(|u| u.len() != 2) && areas.iter().any(|&a| a <= zero_area) {
+        let kept: Vec<[u32; 3]> =
+            tris.iter().zip(&areas).filter(|(_, &a)| a > zero_area).map(|(t, _)| *t).collect();
+        let kept_edges = edge_uses(&kept);
+        if kept_edges.values().all(|u| u.len() == 2) {
+            warnings.push(format!(
+                "{} triangles of zero area were dropped (the mesh is closed without them)",
+                tris.len() - kept.len()
+            ));
+            tris = kept;
+            areas.retain(|&a| a > zero_area);
+            edges = kept_edges;
         }
     }
     let bad: Vec<(&(u32, u32), usize)> =
