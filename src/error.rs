@@ -37,7 +37,8 @@ pub enum Error {
         /// What was wrong and what was expected.
         message: String,
     },
-    /// A request that is wrong in itself, not tied to one file (a bad command-line combination).
+    /// A request that cannot be carried out, not tied to one file or flag (a friction pair the
+    /// hands and the object need but no table has, a standard output that cannot be written).
     #[error("{0}")]
     Usage(String),
     /// A command-line flag's value that the argument parser accepted but the command cannot use

@@ -218,11 +218,15 @@ pub(crate) fn replaced_input<'a>(output: &Path, inputs: &[(&'a str, &Path)]) -> 
     inputs.iter().find(|(_, input)| file_identity(input).as_ref() == Some(&key)).map(|(w, _)| *w)
 }
 
-/// The files a grasp or start file was read from, each with what it is: the file itself, its
-/// hand, object and mesh files and its materials file. No output may replace one.
-pub(crate) fn grasp_inputs(grasp: &crate::model::grasp::GraspFile) -> Vec<(&'static str, &Path)> {
+/// The files a grasp or start file was read from, each with what it is: the file itself (`what`
+/// it is to the command: "start file", "grasp file"), its hand, object and mesh files and its
+/// materials file. No output may replace one.
+pub(crate) fn grasp_inputs<'a>(
+    grasp: &'a crate::model::grasp::GraspFile,
+    what: &'static str,
+) -> Vec<(&'static str, &'a Path)> {
     let mut inputs = vec![
-        ("start file", grasp.path.as_path()),
+        (what, grasp.path.as_path()),
         ("hand file", grasp.hand.path.as_path()),
         ("object file", grasp.object.path.as_path()),
         ("object's mesh file", grasp.object.mesh_path.as_path()),
@@ -241,7 +245,7 @@ fn check_outputs(
     outputs: &[(&str, Option<&Path>)],
     grasp: &crate::model::grasp::GraspFile,
 ) -> crate::Result<()> {
-    let inputs = grasp_inputs(grasp);
+    let inputs = grasp_inputs(grasp, "start file");
     let mut seen: Vec<(&str, PathBuf)> = Vec::new();
     for &(flag, path) in outputs {
         let Some(path) = path else { continue };

@@ -82,10 +82,8 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
     let name = |n: &str| output_file(args, n);
     let picture = |stem: &str| picture_file(args, stem);
     // No file written may replace an input (a grasp file or a grid CSV inside --out, say).
-    let mut inputs = grasp.as_ref().map(super::grasp_inputs).unwrap_or_default();
-    if let Some(first) = inputs.first_mut() {
-        first.0 = "grasp file";
-    }
+    let mut inputs =
+        grasp.as_ref().map(|g| super::grasp_inputs(g, "grasp file")).unwrap_or_default();
     inputs.extend(table.as_ref().map(|(_, csv)| ("grid CSV", csv.as_path())));
     let planned = planned_files(args, grasp.is_some(), table.as_ref().map(|(t, _)| t));
     for path in &planned {
