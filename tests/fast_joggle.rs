@@ -68,3 +68,41 @@ fn a_folded_epa_polytope_is_settled_by_a_joggled_retry() {
 fn an_open_epa_horizon_is_settled_by_a_joggled_retry() {
     check("epa_open_horizon.json");
 }
+
+/// Four μ = 0.5 contacts pressing ±x at x = ±1, offset by 1.5e-9 along y or z (a review's set):
+/// the support along τx is 7.5e-10, below the force-closure tolerance, so ε is too. The hull
+/// needs a joggle of 1e-9 there and then reported force closure with ε 1.06e-9, above that
+/// bound; a joggled answer within its margin of the tolerance is now not taken as force
+/// closure, and the fast method's verdict (a flat set) stands for both.
+#[test]
+fn a_joggled_answer_near_the_tolerance_is_not_force_closure() {
+    let d = 1.5e-9;
+    let contact = |p: [f64; 3], n: [f64; 3]| grasp_opt::contact_set::PointContact {
+        position: nalgebra::Point3::from(p),
+        normal: nalgebra::Vector3::from(n),
+        mu: 0.5,
+        tangent: None,
+    };
+    let set = grasp_opt::contact_set::ContactSet {
+        contacts: vec![
+            contact([1.0, d, 0.0], [-1.0, 0.0, 0.0]),
+            contact([-1.0, -d, 0.0], [1.0, 0.0, 0.0]),
+            contact([1.0, 0.0, d], [-1.0, 0.0, 0.0]),
+            contact([-1.0, 0.0, -d], [1.0, 0.0, 0.0]),
+        ],
+        cone_edges: 8,
+        torque_origin: nalgebra::Point3::origin(),
+        torque_radius: 1.0,
+    };
+    let w = quality::primitive_wrenches(&set);
+    let tau_x = V6::new(0.0, 0.0, 0.0, 1.0, 0.0, 0.0);
+    assert!(support(&w, &tau_x) < quality::FORCE_CLOSURE_TOLERANCE);
+    let hull = quality::Hull::new(&w).expect("a 6-D hull");
+    assert!(hull.joggle() > 0.0, "the set no longer needs a joggle");
+    let full = quality::evaluate_wrenches(&w, &QualityOptions::default());
+    let fast = evaluate_wrenches(&w);
+    for q in [&full, &fast] {
+        assert!(!q.force_closure, "{q:?}");
+        assert_eq!(q.epsilon, 0.0);
+    }
+}

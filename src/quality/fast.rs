@@ -80,7 +80,9 @@
 //!    wrenches of the copy's closest facet, the one with the smaller support value `h`. It is a
 //!    support value, so an upper bound of ε, but only the copy is certified from below: the
 //!    original set's ε lies within √6·joggle·scale (plus EPA's tolerance) below `h`, about
-//!    2.4e-10·scale after the first joggle, not EPA's 1e-12. [`BoundaryDistance::joggle`] says
+//!    2.4e-10·scale after the first joggle, not EPA's 1e-12. So an answer that exceeds the
+//!    force-closure tolerance by no more than [`super::joggle_margin`] (twice that, to be safe
+//!    against the remeasurement too) is reported as not certainly force closure. [`BoundaryDistance::joggle`] says
 //!    which joggle was used. Only if every retry fails are the first run's bounds returned, with
 //!    the reason.
 //!    Measured on every set met by `grasp-opt compare` on the four shipped objects (three
@@ -281,7 +283,16 @@ pub fn boundary_distance_with(wrenches: &[V6], ws: &mut FastWorkspace) -> Bounda
         match retry {
             Ok((answer, facet)) => {
                 let remeasured = remeasure(&mut sup, &answer.worst_wrench, &facet, &start);
-                return BoundaryDistance { joggle, ..remeasured };
+                let margin = super::joggle_margin(joggle, scale);
+                return match super::uncertain_closure(remeasured.signed_distance, margin) {
+                    Some(why) => BoundaryDistance {
+                        force_closure: false,
+                        reason: Some(why),
+                        joggle,
+                        ..remeasured
+                    },
+                    None => BoundaryDistance { joggle, ..remeasured },
+                };
             }
             Err(EpaStop::Budget(_)) => break,
             Err(EpaStop::Numerical(_)) => {}

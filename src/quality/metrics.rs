@@ -123,6 +123,13 @@ pub fn measure_wrenches(
     (quality_of_hull(wrenches, &built, options), built)
 }
 
+/// The scale the hull's joggle is relative to: the largest coordinate distance of a wrench
+/// from the wrenches' centroid.
+fn hull_scale(wrenches: &[Vector6<f64>]) -> f64 {
+    let centroid = wrenches.iter().sum::<Vector6<f64>>() / wrenches.len().max(1) as f64;
+    wrenches.iter().map(|w| (w - centroid).amax()).fold(0.0, f64::max)
+}
+
 /// The quality of a non-empty, finite wrench set from its 6-D hull (or why it has none).
 fn quality_of_hull(
     wrenches: &[Vector6<f64>],
@@ -136,6 +143,31 @@ fn quality_of_hull(
             let volume = if options.compute_volume { hull.volume() } else { 0.0 };
             let facets = hull.facets().len();
             let normal = hull.facets().get(fi).map(|f| f.normal).unwrap_or_else(Vector6::zeros);
+            let uncertain = (hull.joggle() > 0.0)
+                .then(|| {
+                    let margin = super::joggle_margin(hull.joggle(), hull_scale(wrenches));
+                    super::uncertain_closure(d, margin)
+                })
+                .flatten();
+            if let Some(reason) = uncertain {
+                // The fast boundary search needs no hull: where it answers, its verdict and ε
+                // stand, with the hull's v.
+                let fast = super::fast::boundary_distance(wrenches);
+                if !super::fast::is_epa_failure(&fast) {
+                    return Quality { volume, facets, ..fast.quality(n) };
+                }
+                return Quality {
+                    force_closure: false,
+                    epsilon: 0.0,
+                    volume,
+                    signed_distance: d,
+                    worst_wrench: arr(&normal),
+                    facets,
+                    wrenches: n,
+                    reason: Some(reason),
+                    joggle: hull.joggle(),
+                };
+            }
             if d > FORCE_CLOSURE_TOLERANCE {
                 return Quality {
                     force_closure: true,

@@ -26,6 +26,25 @@ pub fn is_flat(quality: &Quality) -> bool {
     quality.reason.as_deref().is_some_and(|r| r.starts_with(FLAT_REASON))
 }
 
+/// How far below a joggled answer `signed` (a support value of the original wrenches, so an
+/// upper bound of ε) the true ε may lie: every wrench moved by at most √6 × `joggle` × `scale`,
+/// which moves every support value by as much, once from the copy's answer and once back.
+pub(crate) fn joggle_margin(joggle: f64, scale: f64) -> f64 {
+    2.0 * 6f64.sqrt() * joggle * scale
+}
+
+/// The reason a joggled answer `signed` is not force closure although it exceeds the tolerance:
+/// it does not by more than [`joggle_margin`] `margin`, so the copy's general position may be
+/// what put the origin inside. `None` when the answer is certain.
+pub(crate) fn uncertain_closure(signed: f64, margin: f64) -> Option<String> {
+    (signed > FORCE_CLOSURE_TOLERANCE && signed - margin <= FORCE_CLOSURE_TOLERANCE).then(|| {
+        format!(
+            "origin within {signed:.3e} of the hull boundary, inside the joggle's uncertainty \
+             ({margin:.1e}): not certainly force closure"
+        )
+    })
+}
+
 pub mod fast;
 pub mod hull;
 pub mod metrics;
