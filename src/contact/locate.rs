@@ -63,7 +63,7 @@
 //! (none in the shipped hands). It is exact for a link that is one box, as the Barrett's are; the
 //! frame's change is computed once per earlier call and stage. Each link's lowered margins then
 //! certify the start of its sweep without a query, where consecutive certificates overlap
-//! ([`extend_coverage`]; a link not queried at a sample holds only a bound carried from other
+//! (`extend_coverage`; a link not queried at a sample holds only a bound carried from other
 //! samples, so each link's part is chained on its own, and only the samples that extend some
 //! link's part are kept). The lowered margins that stay positive serve as lazy-link bounds.
 //! The search resumes where the links' parts end, probing first where the nearest earlier search

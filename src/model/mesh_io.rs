@@ -313,7 +313,7 @@ const OBJ_STATEMENTS: [&str; 37] = [
 /// with `solid`; a binary STL's count and attribute bytes are not text), else ASCII if it starts
 /// with `solid` (text with a stray control byte, such as a DOS end-of-file mark). Binary files
 /// are read here (an 80-byte header, a triangle count, 50 bytes per triangle; bytes after the
-/// declared triangles are ignored with a warning), ASCII ones by [`read_ascii_stl`].
+/// declared triangles are ignored with a warning), ASCII ones by `read_ascii_stl`.
 pub fn read_stl(path: &Path) -> Result<RawMesh> {
     let bytes = crate::error::read_bytes(path)?;
     let body = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&bytes);

@@ -8,7 +8,7 @@
 //! hull. A closed mesh whose triangles are inconsistently oriented is re-oriented, and a mesh
 //! that is inside out (negative volume) is flipped, both with a warning. A mesh with no
 //! triangles, or whose triangles all have zero area, or closed with zero volume, is an error. A
-//! closed mesh's separate parts are oriented by their nesting ([`orient_parts`]): a cavity faces
+//! closed mesh's separate parts are oriented by their nesting (`orient_parts`): a cavity faces
 //! inward, any other part outward; a part that did not is flipped with a warning. Triangles with
 //! a repeated vertex are dropped; zero-area ones with distinct vertices are dropped only when
 //! the mesh is closed without them.
@@ -345,11 +345,11 @@ fn signed_volume(v: &[Point3<f64>], tris: &[[u32; 3]], r: &Point3<f64>) -> (f64,
 const INSIDE_OUT: &str =
     "the mesh was inside out (negative volume); all triangles have been flipped";
 
-/// The most separate parts of a closed mesh whose nesting [`orient_parts`] works out (each part
+/// The most separate parts of a closed mesh whose nesting `orient_parts` works out (each part
 /// against every other whose bounding box holds its own).
 pub const MAX_NESTED_PARTS: usize = 1000;
 
-/// The most triangle terms of winding numbers [`orient_parts`] sums (about half a second):
+/// The most triangle terms of winding numbers `orient_parts` sums (about half a second):
 /// beyond it, as beyond [`MAX_NESTED_PARTS`], a mesh keeps its parts as the file orients them.
 pub const MAX_NESTING_WORK: usize = 20_000_000;
 

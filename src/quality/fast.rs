@@ -81,10 +81,10 @@
 //!    support value, so an upper bound of ε, but only the copy is certified from below: the
 //!    original set's ε lies within √6·joggle·scale (plus EPA's tolerance) below `h`, about
 //!    2.4e-10·scale after the first joggle, not EPA's 1e-12. So an answer that exceeds the
-//!    force-closure tolerance by no more than [`super::joggle_margin`] (twice that, to be safe
-//!    against the remeasurement too) is reported as not certainly force closure. [`BoundaryDistance::joggle`] says
-//!    which joggle was used. Only if every retry fails are the first run's bounds returned, with
-//!    the reason.
+//!    force-closure tolerance by no more than twice that bound (`joggle_margin`, which covers
+//!    the remeasurement too) is reported as not certainly force closure.
+//!    [`BoundaryDistance::joggle`] says which joggle was used. Only if every retry fails are the
+//!    first run's bounds returned, with the reason.
 //!    Measured on every set met by `grasp-opt compare` on the four shipped objects (three
 //!    hands, 8 seeds, both methods) and by both methods from every shipped start: EPA gave up
 //!    on 108 sets, the first joggle settled 107 and the second the other one. Against the full

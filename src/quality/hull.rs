@@ -36,7 +36,7 @@
 //!    [`Hull::joggle`] reports the joggle used (0 almost always).
 //!
 //! A new facet's plane is the combination of the two facet planes that meet at its horizon
-//! ridge ([`rotated_plane`]), not a Gram–Schmidt of its vertices, whenever that combination
+//! ridge (`rotated_plane`), not a Gram–Schmidt of its vertices, whenever that combination
 //! holds the vertices as closely as a plane computed from them would. It is cheaper (the
 //! hull of grasp 2's 96 wrenches builds in 5.1 ms instead of 8.4 ms) and stays defined on
 //! sliver facets whose vertices are too nearly dependent for Gram–Schmidt.
