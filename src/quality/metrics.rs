@@ -241,9 +241,7 @@ fn quality_of_hull(
 
 /// The rank tolerance the hull uses for this wrench set (relative 1e-10 of its scale).
 fn rank_tol(w: &[Vector6<f64>]) -> f64 {
-    let c = w.iter().fold(Vector6::zeros(), |a, p| a + p) / w.len().max(1) as f64;
-    let scale = w.iter().map(|p| (p - c).amax()).fold(0.0, f64::max);
-    HullOptions::default().rank_tol * scale.max(f64::MIN_POSITIVE)
+    HullOptions::default().rank_tol * hull_scale(w).max(f64::MIN_POSITIVE)
 }
 
 /// The point of the convex hull of `wrenches` nearest to the origin.
