@@ -19,7 +19,8 @@ with --format svg):\n  \
 grasp-front.png grasp-side.png grasp-top.png grasp-oblique.png grasp-views.png (2x2)\n  \
 slice-tau0.png slice-f0.png slice-tau-wmin.png slice-f-wmin.png slices.png (2x2)\n  \
 slice-*.obj (the slice polytopes), scene.glb, scene.obj + scene.mtl\n  \
-surface.png, surface-3d.png (with --grid-csv: ε over the grid of `grasp-opt grid --csv`)\n\
+surface.png (with --grid-csv: ε over the grid of `grasp-opt grid --csv`), surface-3d.png (over \
+two coordinates)\n\
 --composites writes only grasp-views.png, slices.png and the surface pictures.")]
 pub struct RenderArgs {
     /// A grasp or start file (TOML). Optional when only --grid-csv is drawn.
