@@ -71,6 +71,34 @@ fn six_cube_contacts() {
     assert!((q.volume - 0.598634).abs() < 1e-6, "{q:?}");
 }
 
+/// The six face-centre contacts with μ = 10 and a torque radius of 1e9 times the cube's
+/// half-width: the torques shrink so much that ε is μ·√(2/3)/1e9 = 4.08e-9 (the support along a
+/// torque diagonal, as the ρ = half-width set's 0.408248 with μ = 0.5 scaled by 20/1e9). Still
+/// above the force-closure tolerance, and both methods must say so: the fast method used to count
+/// a direction of the span only beyond 1e-9 of the spread (here about 14), so it called the set
+/// flat.
+#[test]
+fn six_cube_contacts_with_tiny_torques_are_force_closure_by_both_methods() {
+    let mut cs = Vec::new();
+    for i in 0..3 {
+        for s in [-1.0, 1.0] {
+            let mut p = [0.0; 3];
+            p[i] = 0.05 * s;
+            let mut n = [0.0; 3];
+            n[i] = -s;
+            cs.push(contact(p, n, 10.0));
+        }
+    }
+    let cs = set(cs, 0.05e9);
+    let expected = 10.0 * (2.0f64 / 3.0).sqrt() / 1e9;
+    let full = evaluate(&cs, &QualityOptions::default());
+    let fast = grasp_opt::quality::fast::evaluate(&cs);
+    for q in [&full, &fast] {
+        assert!(q.force_closure, "{q:?}");
+        assert!((q.epsilon - expected).abs() < 1e-6 * expected, "{} vs {expected}", q.epsilon);
+    }
+}
+
 #[test]
 fn two_antipodal_contacts() {
     let cs = vec![

@@ -107,8 +107,10 @@ use super::FORCE_CLOSURE_TOLERANCE;
 type V6 = Vector6<f64>;
 
 /// A new affine direction counts toward the rank when its Gram–Schmidt residual exceeds this
-/// fraction of the spread (the largest distance of a wrench from the wrenches' mean).
-pub const RANK_TOLERANCE: f64 = 1e-9;
+/// fraction of the spread (the largest distance of a wrench from the wrenches' mean): the
+/// fraction of the full hull's [`super::HullOptions::rank_tol`], so the two methods call the
+/// same sets flat (with 1e-9, six cube contacts with ε 4.08e-9 were flat here and not there).
+pub const RANK_TOLERANCE: f64 = 1e-10;
 
 /// EPA stops when the support value along the closest facet's normal exceeds the facet's offset
 /// by no more than this fraction of the offset (or [`ABSOLUTE_TOLERANCE`] × scale).
