@@ -53,8 +53,9 @@ fn three_equator_contacts() {
     assert!((q.volume - 0.078880).abs() < 1e-6, "{q:?}");
 }
 
-#[test]
-fn six_cube_contacts() {
+/// One contact at the centre of each face of a cube of half-width 0.05 m centred at the origin,
+/// pushing inward, all with friction `mu`.
+fn cube_face_contacts(mu: f64) -> Vec<PointContact> {
     let mut cs = Vec::new();
     for i in 0..3 {
         for s in [-1.0, 1.0] {
@@ -62,10 +63,15 @@ fn six_cube_contacts() {
             p[i] = 0.05 * s;
             let mut n = [0.0; 3];
             n[i] = -s;
-            cs.push(contact(p, n, 0.5));
+            cs.push(contact(p, n, mu));
         }
     }
-    let q = evaluate(&set(cs, 0.05), &QualityOptions::default());
+    cs
+}
+
+#[test]
+fn six_cube_contacts() {
+    let q = evaluate(&set(cube_face_contacts(0.5), 0.05), &QualityOptions::default());
     assert!(q.force_closure, "{q:?}");
     assert!((q.epsilon - 0.408248).abs() < 1e-6, "{q:?}");
     assert!((q.volume - 0.598634).abs() < 1e-6, "{q:?}");
@@ -79,17 +85,7 @@ fn six_cube_contacts() {
 /// flat.
 #[test]
 fn six_cube_contacts_with_tiny_torques_are_force_closure_by_both_methods() {
-    let mut cs = Vec::new();
-    for i in 0..3 {
-        for s in [-1.0, 1.0] {
-            let mut p = [0.0; 3];
-            p[i] = 0.05 * s;
-            let mut n = [0.0; 3];
-            n[i] = -s;
-            cs.push(contact(p, n, 10.0));
-        }
-    }
-    let cs = set(cs, 0.05e9);
+    let cs = set(cube_face_contacts(10.0), 0.05e9);
     let expected = 10.0 * (2.0f64 / 3.0).sqrt() / 1e9;
     let full = evaluate(&cs, &QualityOptions::default());
     let fast = grasp_opt::quality::fast::evaluate(&cs);
