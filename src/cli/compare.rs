@@ -492,17 +492,10 @@ fn prepare_out_dir(
     object: &Object,
     materials: &MaterialTable,
 ) -> Result<Vec<PathBuf>> {
-    if dir.exists() && !dir.is_dir() {
-        return Err(Error::Flag(format!(
-            "--out-dir {} is a file; expected a directory (created if missing)",
-            dir.display()
-        )));
-    }
+    super::check_output_dir("--out-dir", dir)?;
     std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
     let mut inputs: Vec<(&str, &Path)> = hands.iter().map(|p| ("hand file", p.as_path())).collect();
-    inputs.push(("object file", &object.path));
-    inputs.push(("object's mesh file", &object.mesh_path));
-    inputs.extend(materials.source().map(|m| ("materials file", m)));
+    inputs.extend(super::object_inputs(object, materials));
     let mut files: Vec<PathBuf> = Vec::with_capacity(hands.len());
     for hand in hands {
         let stem = hand.file_stem().map_or("hand".into(), |s| s.to_string_lossy().into_owned());

@@ -225,14 +225,35 @@ pub(crate) fn grasp_inputs<'a>(
     grasp: &'a crate::model::grasp::GraspFile,
     what: &'static str,
 ) -> Vec<(&'static str, &'a Path)> {
-    let mut inputs = vec![
-        (what, grasp.path.as_path()),
-        ("hand file", grasp.hand.path.as_path()),
-        ("object file", grasp.object.path.as_path()),
-        ("object's mesh file", grasp.object.mesh_path.as_path()),
-    ];
-    inputs.extend(grasp.materials.source().map(|m| ("materials file", m)));
+    let mut inputs = vec![(what, grasp.path.as_path()), ("hand file", grasp.hand.path.as_path())];
+    inputs.extend(object_inputs(&grasp.object, &grasp.materials));
     inputs
+}
+
+/// The object's file and mesh file and the materials file (if any), each with what it is: the
+/// inputs every command that reads an object has.
+pub(crate) fn object_inputs<'a>(
+    object: &'a crate::model::Object,
+    materials: &'a crate::model::MaterialTable,
+) -> Vec<(&'static str, &'a Path)> {
+    let mut inputs = vec![
+        ("object file", object.path.as_path()),
+        ("object's mesh file", object.mesh_path.as_path()),
+    ];
+    inputs.extend(materials.source().map(|m| ("materials file", m)));
+    inputs
+}
+
+/// Refuses an output directory (`flag`'s value) that exists as something other than a
+/// directory; a missing one is created by the command.
+pub(crate) fn check_output_dir(flag: &str, dir: &Path) -> crate::Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::Flag(format!(
+            "{flag} {} is a file; expected a directory (it is created if missing)",
+            dir.display()
+        )));
+    }
+    Ok(())
 }
 
 /// Checks, before any work, the files a command will write (`--out`, `--csv`, each with its

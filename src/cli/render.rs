@@ -73,12 +73,7 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
     if args.prefix.as_deref().is_some_and(|p| p.trim().is_empty()) {
         return Err(Error::Flag("--prefix is empty; give a name or leave it out".into()));
     }
-    if args.out.exists() && !args.out.is_dir() {
-        return Err(Error::Flag(format!(
-            "--out {} is a file; expected a directory (it is created if missing)",
-            args.out.display()
-        )));
-    }
+    super::check_output_dir("--out", &args.out)?;
     let format = args.format;
     let name = |n: &str| output_file(args, n);
     let picture = |stem: &str| picture_file(args, stem);
