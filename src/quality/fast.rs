@@ -285,16 +285,13 @@ pub fn boundary_distance_with(wrenches: &[V6], ws: &mut FastWorkspace) -> Bounda
         match retry {
             Ok((answer, facet)) => {
                 let remeasured = remeasure(&mut sup, &answer.worst_wrench, &facet, &start);
+                let mut answer = BoundaryDistance { joggle, ..remeasured };
                 let margin = super::joggle_margin(joggle, scale);
-                return match super::uncertain_closure(remeasured.signed_distance, margin) {
-                    Some(why) => BoundaryDistance {
-                        force_closure: false,
-                        reason: Some(why),
-                        joggle,
-                        ..remeasured
-                    },
-                    None => BoundaryDistance { joggle, ..remeasured },
-                };
+                if let Some(why) = super::uncertain_closure(answer.signed_distance, margin) {
+                    answer.force_closure = false;
+                    answer.reason = Some(why);
+                }
+                return answer;
             }
             Err(EpaStop::Budget(_)) => break,
             Err(EpaStop::Numerical(_)) => {}

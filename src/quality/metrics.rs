@@ -143,32 +143,21 @@ fn quality_of_hull(
             let volume = if options.compute_volume { hull.volume() } else { 0.0 };
             let facets = hull.facets().len();
             let normal = hull.facets().get(fi).map(|f| f.normal).unwrap_or_else(Vector6::zeros);
-            let uncertain = (hull.joggle() > 0.0)
-                .then(|| {
-                    let margin = super::joggle_margin(hull.joggle(), hull_scale(wrenches));
-                    super::uncertain_closure(d, margin)
-                })
-                .flatten();
-            if let Some(reason) = uncertain {
+            // Only a joggled hull's verdict can be uncertain (the scale is not needed otherwise).
+            let uncertain = if hull.joggle() > 0.0 {
+                let margin = super::joggle_margin(hull.joggle(), hull_scale(wrenches));
+                super::uncertain_closure(d, margin)
+            } else {
+                None
+            };
+            if uncertain.is_some() {
                 // The fast boundary search needs no hull: where it answers, its verdict and ε
                 // stand, with the hull's v.
                 let fast = super::fast::boundary_distance(wrenches);
                 if !super::fast::is_epa_failure(&fast) {
                     return Quality { volume, facets, ..fast.quality(n) };
                 }
-                return Quality {
-                    force_closure: false,
-                    epsilon: 0.0,
-                    volume,
-                    signed_distance: d,
-                    worst_wrench: arr(&normal),
-                    facets,
-                    wrenches: n,
-                    reason: Some(reason),
-                    joggle: hull.joggle(),
-                };
-            }
-            if d > FORCE_CLOSURE_TOLERANCE {
+            } else if d > FORCE_CLOSURE_TOLERANCE {
                 return Quality {
                     force_closure: true,
                     epsilon: d,
@@ -181,7 +170,9 @@ fn quality_of_hull(
                     joggle: hull.joggle(),
                 };
             }
-            let (sd, worst, reason) = if d > 0.0 {
+            let (sd, worst, reason) = if let Some(reason) = uncertain {
+                (d, normal, reason)
+            } else if d > 0.0 {
                 (d, normal, format!("origin within {d:.3e} of the hull boundary"))
             } else {
                 match outside(wrenches) {
