@@ -57,6 +57,11 @@ pub const MIN_TORQUE_RADIUS_RATIO: f64 = 1e-9;
 /// A `torque_radius` above this multiple of the largest contact distance from the torque origin
 /// gets a warning: torques divided by it are next to nothing, and ε measures forces alone.
 pub const MAX_PLAUSIBLE_TORQUE_RADIUS_RATIO: f64 = 1e3;
+/// A `torque_radius` below this fraction of the largest contact distance from the torque origin
+/// gets a warning: the torques, divided by it, dwarf the forces, and the wrenches' extent along
+/// the forces falls to the hull's and the fast method's tolerances (at 3e-9, ε came out 4.6 %
+/// off in a cross-check against Qhull; at 1e-6 every set checked agreed).
+pub const MIN_PLAUSIBLE_TORQUE_RADIUS_RATIO: f64 = 1e-6;
 
 /// Parses JSON text like `serde_json::from_str::<Value>`, except that an object giving one key
 /// twice is an error (serde_json keeps the last, so `"mu": 0.5, "mu": 0` silently measured with
@@ -145,9 +150,18 @@ fn vec3(path: &Path, field: &str, v: &Value) -> Result<Vector3<f64>> {
     Ok(out)
 }
 
-/// The largest distance of a contact from the torque origin (0 without contacts).
+/// The largest distance of a contact from the torque origin (0 without contacts), scaled before
+/// squaring so that a distance of 1e-200 is not squared to 0.
 fn reach(contacts: &[PointContact], torque_origin: &Point3<f64>) -> f64 {
-    contacts.iter().map(|c| (c.position - torque_origin).norm()).fold(0.0, f64::max)
+    let distance = |d: Vector3<f64>| {
+        let m = d.amax();
+        if m > 0.0 {
+            m * (d / m).norm()
+        } else {
+            0.0
+        }
+    };
+    contacts.iter().map(|c| distance(c.position - torque_origin)).fold(0.0, f64::max)
 }
 
 /// A JSON key as an error names it: as it is when it is a plain name, else as a JSON string
@@ -330,8 +344,8 @@ impl ContactSet {
     /// Warnings for the user about the set as read from `path`, with the file and the field:
     /// each contact whose μ is above
     /// [`MAX_PLAUSIBLE_MU`](crate::model::material::MAX_PLAUSIBLE_MU), and a torque radius above
-    /// [`MAX_PLAUSIBLE_TORQUE_RADIUS_RATIO`] times the contacts' reach. The set is measured as it
-    /// is.
+    /// [`MAX_PLAUSIBLE_TORQUE_RADIUS_RATIO`] times the contacts' reach or below
+    /// [`MIN_PLAUSIBLE_TORQUE_RADIUS_RATIO`] of it. The set is measured as it is.
     pub fn warnings(&self, path: &Path) -> Vec<String> {
         let mut out: Vec<String> = self
             .contacts
@@ -346,6 +360,17 @@ impl ContactSet {
                  distance from the torque origin ({}): the torques, divided by it, are next to \
                  nothing and ε measures the forces alone; expected a length of the object's \
                  size; computing with it anyway",
+                crate::error::shown(self.torque_radius),
+                crate::error::shown(reach)
+            );
+            out.push(Error::invalid(path, "torque_radius", message).to_string());
+        }
+        if self.torque_radius < MIN_PLAUSIBLE_TORQUE_RADIUS_RATIO * reach {
+            let message = format!(
+                "{} is under {MIN_PLAUSIBLE_TORQUE_RADIUS_RATIO:e} of the largest contact distance \
+                 from the torque origin ({}): the torques, divided by it, dwarf the forces, which \
+                 fall to the quality's tolerances, so ε and v may lose digits; expected a length \
+                 of the object's size; computing with it anyway",
                 crate::error::shown(self.torque_radius),
                 crate::error::shown(reach)
             );

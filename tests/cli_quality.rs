@@ -128,6 +128,27 @@ fn a_huge_torque_radius_warns_and_is_still_measured() {
     }
     let (code, _, warnings) = quality_of("rho.json", &set("1000"), &["--json"]);
     assert_eq!((code, warnings.len()), (0, 0), "{warnings:?}");
+    // Far below the reach, the torques dwarf the forces: measured, with a warning.
+    let (code, _, warnings) = quality_of("rho.json", &set("1e-7"), &["--json"]);
+    assert_eq!((code, warnings.len()), (0, 1), "{warnings:?}");
+    for needle in ["rho.json", "torque_radius", "under 1e-6", "dwarf the forces"] {
+        assert!(warnings[0].contains(needle), "{needle:?} missing from {warnings:?}");
+    }
+    let (code, _, warnings) = quality_of("rho.json", &set("1e-6"), &["--json"]);
+    assert_eq!((code, warnings.len()), (0, 0), "{warnings:?}");
+}
+
+/// Contacts a whole 1e-200 from the torque origin: their distance is not squared to 0 (which
+/// made the default torque radius an error that said "which is 0").
+#[test]
+fn a_tiny_but_nonzero_reach_is_not_zero() {
+    let text = r#"{"contacts": [{"position": [1e-200, 0, 0], "normal": [-1, 0, 0], "mu": 0.5},
+        {"position": [-1e-200, 0, 0], "normal": [1, 0, 0], "mu": 0.5}]}"#;
+    let (code, out, warnings) = quality_of("tiny.json", text, &["--json"]);
+    assert_eq!(code, 0, "{warnings:?}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("one JSON object");
+    // Two antipodal contacts, as at any scale: a flat set.
+    assert_eq!(v["reason"], "the wrenches span only 5 of 6 dimensions", "{v}");
 }
 
 fn expect_error(name: &str, text: &str, needles: &[&str]) {

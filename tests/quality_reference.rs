@@ -78,7 +78,7 @@ fn six_cube_contacts() {
 }
 
 /// The six face-centre contacts with μ = 10 and a torque radius of 1e9 times the cube's
-/// half-width: the torques shrink so much that ε is μ·√(2/3)/1e9 = 4.08e-9 (the support along a
+/// half-width: the torques shrink so much that ε is μ·√(2/3)/1e9 = 8.16e-9 (the support along a
 /// torque diagonal, as the ρ = half-width set's 0.408248 with μ = 0.5 scaled by 20/1e9). Still
 /// above the force-closure tolerance, and both methods must say so: the fast method used to count
 /// a direction of the span only beyond 1e-9 of the spread (here about 14), so it called the set
@@ -116,4 +116,27 @@ fn no_contacts() {
     let q = evaluate(&set(vec![], 1.0), &QualityOptions::default());
     assert!(!q.force_closure);
     assert_eq!(q.reason.as_deref(), Some("no contacts"));
+}
+
+/// Two contacts per side pressing ±x, the second of each pair 3e-8 from the first (μ = 0.7546):
+/// a set so thin that the hull needs a joggle and its ε came out 1.1967e-8, 6.5 % above Qhull's
+/// 1.1241181e-8 (a black-box cross-check with scipy, 2026-12-22), which the fast method
+/// matches. Both are support values of the wrenches, so the full evaluation reports the smaller.
+#[test]
+fn a_thin_set_gets_the_smaller_of_the_two_support_values() {
+    let mu = 0.7545976200622542;
+    let cs = vec![
+        contact([1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], mu),
+        contact([1.0, 2.2859030613150246e-08, 1.9428451287404766e-08], [-1.0, 0.0, 0.0], mu),
+        contact([-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], mu),
+        contact([-1.0, 4.329681370660751e-09, -2.9685920218658428e-08], [1.0, 0.0, 0.0], mu),
+    ];
+    let set = set(cs, 1.0);
+    let qhull = 1.1241181348365132e-08;
+    let full = evaluate(&set, &QualityOptions::default());
+    let fast = grasp_opt::quality::fast::evaluate(&set);
+    for q in [&full, &fast] {
+        assert!(q.force_closure, "{q:?}");
+        assert!((q.epsilon - qhull).abs() < 1e-6 * qhull, "{} vs Qhull's {qhull}", q.epsilon);
+    }
 }

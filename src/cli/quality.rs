@@ -59,6 +59,16 @@ pub fn run(args: &QualityArgs) -> Result<()> {
     super::print_out(&text)
 }
 
+/// `x` to six decimal places, or to six in exponent form when that would hide it (1.1e-8 is
+/// not 0.000000) or print a long row of digits (a volume of 1.8e25).
+fn six_digits(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e6).contains(&x.abs()) {
+        format!("{x:.6}")
+    } else {
+        format!("{x:.6e}")
+    }
+}
+
 fn table(path: &std::path::Path, set: &ContactSet, q: &Quality) -> String {
     let w = q.worst_wrench;
     let edges = set.cone_edges;
@@ -69,9 +79,9 @@ fn table(path: &std::path::Path, set: &ContactSet, q: &Quality) -> String {
     s += &format!("torque radius    {}\n", set.torque_radius);
     s += &format!("wrenches         {}\n", q.wrenches);
     s += &format!("force closure    {}\n", if q.force_closure { "yes" } else { "no" });
-    s += &format!("epsilon          {:.6}\n", q.epsilon);
-    s += &format!("volume           {:.6}\n", q.volume);
-    s += &format!("signed distance  {:.6}\n", q.signed_distance);
+    s += &format!("epsilon          {}\n", six_digits(q.epsilon));
+    s += &format!("volume           {}\n", six_digits(q.volume));
+    s += &format!("signed distance  {}\n", six_digits(q.signed_distance));
     s += &format!(
         "worst wrench     ({:.4}, {:.4}, {:.4} | {:.4}, {:.4}, {:.4})  (force | torque/ρ; resisting −u is hardest)\n",
         w[0], w[1], w[2], w[3], w[4], w[5]

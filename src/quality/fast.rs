@@ -85,8 +85,10 @@
 //!    the remeasurement too) is reported as not certainly force closure.
 //!    [`BoundaryDistance::joggle`] says which joggle was used. Only if every retry fails are the
 //!    first run's bounds returned, with the reason.
-//!    Measured on every set met by `grasp-opt compare` on the four shipped objects (three
-//!    hands, 8 seeds, both methods) and by both methods from every shipped start: EPA gave up
+//!    Measured (when [`RANK_TOLERANCE`] was still 1e-9, so sets between 1e-10 and 1e-9 thin
+//!    were called flat before EPA; not measured again since) on every set met by
+//!    `grasp-opt compare` on the four shipped objects (three hands, 8 seeds, both methods) and
+//!    by both methods from every shipped start: EPA gave up
 //!    on 108 sets, the first joggle settled 107 and the second the other one. Against the full
 //!    hull's ε: 90 agree within 1e-12 (relative), one is 9.7e-11 above, and 17 are 1.8e-9 to
 //!    3.3e-7 *below*, where the hull is the one that is off (a support value is never below ε).
@@ -109,7 +111,7 @@ type V6 = Vector6<f64>;
 /// A new affine direction counts toward the rank when its Gram–Schmidt residual exceeds this
 /// fraction of the spread (the largest distance of a wrench from the wrenches' mean): the
 /// fraction of the full hull's [`super::HullOptions::rank_tol`], so the two methods call the
-/// same sets flat (with 1e-9, six cube contacts with ε 4.08e-9 were flat here and not there).
+/// same sets flat (with 1e-9, six cube contacts with ε 8.16e-9 were flat here and not there).
 pub const RANK_TOLERANCE: f64 = 1e-10;
 
 /// EPA stops when the support value along the closest facet's normal exceeds the facet's offset
@@ -247,7 +249,7 @@ pub fn boundary_distance_with(wrenches: &[V6], ws: &mut FastWorkspace) -> Bounda
         // stop on rounding with a full 7-point corral whose computed combination x is not quite
         // the origin although the origin is inside; then h(u) ≥ 0 and EPA decides below.
         if h < 0.0 {
-            let mut reason = format!("origin outside the hull (distance {dist:.6e})");
+            let mut reason = super::outside_reason(-h);
             if gjk.stalled {
                 reason.push_str("; GJK reached its iteration limit");
             }

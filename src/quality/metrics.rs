@@ -150,14 +150,23 @@ fn quality_of_hull(
             } else {
                 None
             };
-            if uncertain.is_some() {
-                // The fast boundary search needs no hull: where it answers, its verdict and ε
-                // stand, with the hull's v.
+            let certain_closure = uncertain.is_none() && d > FORCE_CLOSURE_TOLERANCE;
+            if uncertain.is_some() || certain_closure {
+                // The fast boundary search needs no hull. Its ε and the hull's are both support
+                // values of the wrenches (the hull's facet offsets are measured on them), so
+                // both are upper bounds of the true ε and the smaller is the nearer: the hull's
+                // is the larger where a joggle or a very thin set moved its facets (up to 6 % on
+                // two contacts per side 3e-8 apart). Where the fast search answers and is
+                // smaller, or the hull's verdict is uncertain, its verdict and ε stand, with
+                // the hull's v.
                 let fast = super::fast::boundary_distance(wrenches);
-                if !super::fast::is_epa_failure(&fast) {
+                // Beyond rounding only, so that where the two agree the hull's facet stands.
+                let smaller = uncertain.is_some() || fast.signed_distance < d * (1.0 - 1e-10);
+                if smaller && !super::fast::is_epa_failure(&fast) {
                     return Quality { volume, facets, ..fast.quality(n) };
                 }
-            } else if d > FORCE_CLOSURE_TOLERANCE {
+            }
+            if certain_closure {
                 return Quality {
                     force_closure: true,
                     epsilon: d,
@@ -176,7 +185,7 @@ fn quality_of_hull(
                 (d, normal, format!("origin within {d:.3e} of the hull boundary"))
             } else {
                 match outside(wrenches) {
-                    Some((sd, u)) => (sd, u, format!("origin outside the hull by {:.4}", -sd)),
+                    Some((sd, u)) => (sd, u, super::outside_reason(-sd)),
                     None => (0.0, normal, "origin on the hull boundary".into()),
                 }
             };
@@ -197,12 +206,9 @@ fn quality_of_hull(
             let rank = super::hull::rank(wrenches, rank_tol(wrenches)).min(5);
             let reason = super::flat_reason(rank);
             match outside(wrenches) {
-                Some((sd, u)) => not_closure(
-                    n,
-                    format!("{reason}; origin outside the hull by {:.4}", -sd),
-                    sd,
-                    arr(&u),
-                ),
+                Some((sd, u)) => {
+                    not_closure(n, format!("{reason}; {}", super::outside_reason(-sd)), sd, arr(&u))
+                }
                 None => {
                     let u = complement_normal(wrenches, rank_tol(wrenches))
                         .unwrap_or_else(Vector6::zeros);

@@ -26,6 +26,16 @@ pub fn is_flat(quality: &Quality) -> bool {
     quality.reason.as_deref().is_some_and(|r| r.starts_with(FLAT_REASON))
 }
 
+/// The reason both quality methods give for an origin outside the hull by `distance`: to four
+/// decimals, or in exponent form below 1e-4 (where four decimals would show 0).
+pub fn outside_reason(distance: f64) -> String {
+    if distance >= 1e-4 {
+        format!("origin outside the hull by {distance:.4}")
+    } else {
+        format!("origin outside the hull by {distance:.3e}")
+    }
+}
+
 /// How far below a joggled answer `signed` (a support value of the original wrenches, so an
 /// upper bound of ε) the true ε may lie: every wrench moved by at most √6 × `joggle` × `scale`,
 /// which moves every support value by as much, once from the copy's answer and once back.
