@@ -82,9 +82,12 @@ pub type Result<T> = std::result::Result<T, Error>;
 
 /// Reads a whole UTF-8 text file as [`lines_of`] gives it, mapping the failure to [`Error::Io`].
 pub fn read_text(path: &Path) -> Result<String> {
-    let text = String::from_utf8(read_bytes(path)?).map_err(|_| {
-        let invalid = std::io::Error::new(std::io::ErrorKind::InvalidData, "not UTF-8 text");
-        Error::read(path, invalid)
+    let text = String::from_utf8(read_bytes(path)?).map_err(|e| {
+        let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        let line = 1 + valid.iter().filter(|&&b| b == b'\n').count();
+        let column = 1 + valid.iter().rev().take_while(|&&b| b != b'\n').count();
+        let message = format!("not UTF-8 text (line {line}, byte {column} of the line)");
+        Error::read(path, std::io::Error::new(std::io::ErrorKind::InvalidData, message))
     })?;
     Ok(lines_of(&text))
 }
@@ -105,12 +108,17 @@ pub fn lines_of(text: &str) -> String {
 /// must not clear the terminal), and cut after [`QUOTED_CHARS`] characters.
 pub fn quoted(line: &str) -> String {
     let line = line.trim();
-    let mut out = String::new();
-    for (i, c) in line.chars().enumerate() {
-        if i == QUOTED_CHARS {
-            out.push('…');
-            break;
-        }
+    match line.char_indices().nth(QUOTED_CHARS) {
+        Some((cut, _)) => format!("{}…", escape_control(&line[..cut])),
+        None => escape_control(line),
+    }
+}
+
+/// `text` with its control characters (line ends, escape sequences) escaped as `\n`,
+/// `\u{1b}`: safe to print on a terminal, or in a comment line of a file.
+pub fn escape_control(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
         if c.is_control() {
             out.extend(c.escape_default());
         } else {
@@ -123,14 +131,26 @@ pub fn quoted(line: &str) -> String {
 /// The most characters of a line that a message quotes ([`quoted`]).
 pub const QUOTED_CHARS: usize = 80;
 
+/// The largest input file read (1 GiB: a binary STL of some 21 million triangles). A larger one
+/// is refused before it is read, where reading it could exhaust the memory and abort.
+pub const MAX_FILE_BYTES: u64 = 1 << 30;
+
 /// The contents of the regular file `path`. Anything else (a directory, a FIFO, a device) is an
-/// error: reading a FIFO would wait for a writer forever.
+/// error: reading a FIFO would wait for a writer forever. So is a file over [`MAX_FILE_BYTES`].
 pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
     let meta = std::fs::metadata(path).map_err(|e| Error::read(path, e))?;
+    let refuse = |message: String| {
+        Error::read(path, std::io::Error::new(std::io::ErrorKind::InvalidInput, message))
+    };
     if !meta.is_file() {
         let kind = if meta.is_dir() { "a directory" } else { "not a regular file" };
-        let not_file = std::io::Error::new(std::io::ErrorKind::InvalidInput, kind);
-        return Err(Error::read(path, not_file));
+        return Err(refuse(kind.to_string()));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(refuse(format!(
+            "{} bytes; input files are read up to {MAX_FILE_BYTES} bytes (1 GiB)",
+            meta.len()
+        )));
     }
     std::fs::read(path).map_err(|e| Error::read(path, e))
 }

@@ -126,7 +126,7 @@ fn assert_error(out: &Output, needles: &[&str]) {
     assert!(!err.contains("panicked"), "{err}");
 }
 
-const HEAD: &str = "hand = \"../../hands/barrett.toml\"\nobject = \"../../objects/phone.toml\"\nlength_unit = \"mm\"\n";
+const HEAD: &str = "hand = \"../../hands/barrett.toml\"\nobject = \"../../objects/phone.toml\"\nlength_unit = \"mm\"\n[wrist]\n";
 
 #[test]
 fn bad_grasp_files_are_clear_errors() {

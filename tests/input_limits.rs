@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::cli::grasp_opt;
+use common::cli::{grasp_opt, success_json};
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {
@@ -99,7 +99,11 @@ fn compare_and_the_main_job_refuse_runaway_settings() {
     );
     let start = "starts/barrett-box.toml";
     fails(&["--start", start, "--max-evaluations", "0"], &["--max-evaluations"]);
-    fails(&["--start", start, "--tolerance", "0"], &["--tolerance"]);
+    fails(&["--start", start, "--tolerance", "-0.5"], &["--tolerance", "from 0"]);
+    // A tolerance of 0 is allowed: the run stops on its budget alone.
+    let budget_only =
+        grasp_opt(&["--start", start, "--tolerance", "0", "--max-evaluations", "30", "--json"]);
+    assert_eq!(success_json(&budget_only)["evaluations"], 30);
     let dir = tempfile::tempdir().unwrap();
     let huge_step = grasp_file(dir.path(), "s.toml", WRIST, "", "[optimise]\nstep_mm = 1e6\n");
     fails(&["--start", huge_step.to_str().unwrap()], &["optimise.step_mm", "at most 10000"]);
@@ -364,7 +368,17 @@ fn an_unwritable_standard_output_is_an_error_and_a_closed_pipe_is_not() {
         &["info", "hands/gripper.toml"],
         &["eval", "starts/gripper-box.toml"],
         &["eval", "--json", "starts/gripper-box.toml"],
-        &["grid", "--start", "starts/gripper-box.toml", "--vary", "x", "--range", "0.005"],
+        &[
+            "grid",
+            "--start",
+            "starts/gripper-box.toml",
+            "--vary",
+            "x",
+            "--step",
+            "0.005",
+            "--range",
+            "0.005",
+        ],
         &["--start", "starts/gripper-box.toml", "--max-evaluations", "5"],
         &[
             "compare",
@@ -419,7 +433,7 @@ fn an_unwritable_standard_output_is_an_error_and_a_closed_pipe_is_not() {
 }
 
 /// Output files are checked before the work: one that would replace the start file, its hand,
-/// object or mesh file (also through a symbolic link), two outputs naming one file (however
+/// object or mesh file (also through a symbolic or a hard link), two outputs naming one file (however
 /// spelled), a missing directory, a parent that is a file, a directory or a trailing separator
 /// are errors (exit 2) that leave the inputs as they were.
 #[cfg(unix)]
@@ -441,6 +455,8 @@ fn outputs_that_would_replace_inputs_or_cannot_be_written_are_refused_first() {
     });
     let link = dir.path().join("link.toml");
     std::os::unix::fs::symlink(&start, &link).unwrap();
+    let hard_link = dir.path().join("hard-link.toml");
+    std::fs::hard_link(&object, &hard_link).unwrap();
     let inputs = [&start, &object, &mesh];
     let before: Vec<Vec<u8>> = inputs.iter().map(|p| std::fs::read(p).unwrap()).collect();
     let s = start.to_str().unwrap();
@@ -450,8 +466,9 @@ fn outputs_that_would_replace_inputs_or_cannot_be_written_are_refused_first() {
     let under_a_file = start.join("x.toml");
     let trailing = format!("{}/", dir.path().join("new-dir").display());
     let d = dir.path().to_str().unwrap();
-    let cases: [(Vec<&str>, &[&str]); 11] = [
+    let cases: [(Vec<&str>, &[&str]); 12] = [
         (vec!["--start", s, "--out", s], &["--out", "is the start file", "choose another file"]),
+        (vec!["--start", s, "--out", hard_link.to_str().unwrap()], &["is the object file"]),
         (vec!["--start", s, "--out", respelled.to_str().unwrap()], &["is the start file"]),
         (vec!["--start", s, "--out", link.to_str().unwrap()], &["is the start file"]),
         (vec!["--start", link.to_str().unwrap(), "--out", s], &["is the start file"]),
@@ -499,7 +516,7 @@ fn negative_numbers_on_the_command_line_meet_their_range_checks() {
     let compare = ["compare", "--object", "objects/box.toml", "--hands", "hands/gripper.toml"];
     fails(&[&compare[..], &["--standoff-mm", "-3"]].concat(), &["--standoff-mm", "found -3"]);
     // The file's bound holds on the command line too.
-    fails(&["--start", start, "--tolerance", "1e300"], &["--tolerance", "at most 1e9"]);
+    fails(&["--start", start, "--tolerance", "1e300"], &["--tolerance", "to 1e9"]);
 }
 
 /// A flag value the command refuses after parsing gets the usage line and the pointer to
@@ -536,6 +553,8 @@ fn rotations_in_the_wrong_unit_or_empty_are_refused() {
         ("rotate = [[180, 0, 0]]", vec!["wrist.rotate[0]", "180 rad", "rotate_deg"]),
         ("rpy = [0, 0, 90]", vec!["wrist.rpy", "90 rad", "rpy_deg"]),
         ("rotate_deg = []", vec!["wrist.rotate_deg", "at least one rotation vector"]),
+        ("rpy_deg = [1e9, 0, 0]", vec!["wrist.rpy_deg", "1e9°", "more than a turn"]),
+        ("rotate_deg = [[0, 0, 720]]", vec!["wrist.rotate_deg[0]", "720°", "within ±360°"]),
     ] {
         let g =
             grasp_file(dir.path(), "r.toml", &format!("translation = [0, 0, 52]\n{wrist}"), "", "");
@@ -550,4 +569,121 @@ fn rotations_in_the_wrong_unit_or_empty_are_refused() {
     );
     let out = grasp_opt(&["eval", half.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// A grasp file without `[wrist]` is refused (it used to mean the identity pose, silently).
+#[test]
+fn a_grasp_file_needs_its_wrist() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = grasp_file(dir.path(), "g.toml", WRIST, "", "");
+    let text = std::fs::read_to_string(&g).unwrap().replace("[wrist]\n", "");
+    let text = text.replace(WRIST, "");
+    std::fs::write(&g, text).unwrap();
+    fails(&["eval", g.to_str().unwrap()], &["field `wrist`: missing", "empty one is the identity"]);
+}
+
+/// A grid step finer than a nanometre, or a half-width under one step (a grid of the seed
+/// alone), is refused; `--range 0` still gives the seed alone.
+#[test]
+fn grid_steps_that_cannot_make_a_grid_are_refused() {
+    let start = "starts/gripper-box.toml";
+    fails(
+        &["grid", "--start", start, "--vary", "x", "--step", "1e-300"],
+        &["--step", "at least 1e-9"],
+    );
+    fails(
+        &["grid", "--start", start, "--vary", "x", "--step", "0.02", "--range", "0.01"],
+        &["--range 0.01 is less than one --step (0.02)"],
+    );
+    let seed = grasp_opt(&["grid", "--start", start, "--vary", "x", "--range", "0", "--json"]);
+    assert_eq!(success_json(&seed)["points"].as_array().map(Vec::len), Some(1));
+}
+
+/// A written grasp file names its inputs by TOML strings and escapes its comment: a directory
+/// whose name holds a line break still gives a file that `eval` reads; one whose name is not
+/// UTF-8 cannot be named in TOML, which is an error before the run.
+#[cfg(unix)]
+#[test]
+fn written_grasp_files_name_odd_paths_or_refuse_them() {
+    use std::os::unix::ffi::OsStrExt;
+    let dir = tempfile::tempdir().unwrap();
+    let odd = dir.path().join("new\nline \"dir\"");
+    std::fs::create_dir(&odd).unwrap();
+    let start = odd.join("s.toml");
+    let text = std::fs::read_to_string(root().join("starts/gripper-box.toml")).unwrap();
+    let hands = root().join("hands");
+    let objects = root().join("objects");
+    let text = text
+        .replace("\"../hands/", &format!("\"{}/", hands.display()))
+        .replace("\"../objects/", &format!("\"{}/", objects.display()));
+    std::fs::write(&start, text).unwrap();
+    let out = odd.join("out.toml");
+    let run = grasp_opt(&[
+        "--start",
+        start.to_str().unwrap(),
+        "--max-evaluations",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let eval = grasp_opt(&["eval", out.to_str().unwrap()]);
+    assert!(eval.status.success(), "{}", String::from_utf8_lossy(&eval.stderr));
+    let written = std::fs::read_to_string(&out).unwrap();
+    assert!(written.lines().next().unwrap().contains("new\\nline"), "{written}");
+
+    // A hand file in a directory whose name is not UTF-8, named through a symbolic link: the
+    // written file would name it by its resolved path, which TOML cannot hold.
+    let bad = dir.path().join(std::ffi::OsStr::from_bytes(b"bad\xffdir"));
+    std::fs::create_dir(&bad).unwrap();
+    let hand = bad.join("gripper.toml");
+    std::fs::copy(hands.join("gripper.toml"), &hand).unwrap();
+    let link = dir.path().join("hand-link.toml");
+    std::os::unix::fs::symlink(&hand, &link).unwrap();
+    let text = std::fs::read_to_string(root().join("starts/gripper-box.toml")).unwrap();
+    let text = text
+        .replace("\"../hands/gripper.toml\"", &format!("{:?}", link.to_str().unwrap()))
+        .replace("\"../objects/", &format!("\"{}/", objects.display()));
+    let start = dir.path().join("s.toml");
+    std::fs::write(&start, text).unwrap();
+    let out = dir.path().join("out.toml");
+    fails(
+        &["--start", start.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        &["not UTF-8 text, which a TOML file cannot hold"],
+    );
+    assert!(!out.exists());
+}
+
+/// A file of one kind given where another is expected says what it is: an object file as the
+/// hand, a hand file as a grasp file, a mesh where a TOML file goes.
+#[test]
+fn a_file_of_the_wrong_kind_says_what_it_is() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = grasp_file(dir.path(), "g.toml", WRIST, "", "");
+    let text = std::fs::read_to_string(&g).unwrap();
+    let hand = format!("{:?}", root().join("hands/barrett.toml"));
+    let object = format!("{:?}", root().join("objects/box.toml"));
+    std::fs::write(&g, text.replacen(&hand, &object, 1)).unwrap();
+    fails(
+        &["eval", g.to_str().unwrap()],
+        &["field `hand`", "this is an object file (it has `mesh`); expected a hand file"],
+    );
+    fails(
+        &["eval", "hands/barrett.toml"],
+        &["this is a hand file", "expected a grasp or start file"],
+    );
+    fails(&["info", "objects/box.obj"], &["box.obj: a mesh file", "give the object file (.toml)"]);
+}
+
+/// `info --materials` warns of an override pair that names a misspelt material, as the other
+/// commands do.
+#[test]
+fn info_warns_of_a_misspelt_material_in_its_override_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("m.toml");
+    std::fs::write(&table, "[[pair]]\na = \"Rubber\"\nb = \"wood\"\nmu = 0.9\n").unwrap();
+    let out = grasp_opt(&["info", "--materials", table.to_str().unwrap(), "hands/gripper.toml"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("`Rubber` is not a material here; did you mean `rubber`?"), "{err}");
 }

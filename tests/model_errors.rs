@@ -83,7 +83,8 @@ fn an_error_in_a_referenced_file_names_the_field_that_refers_to_it() {
     let e = grasp_opt::model::grasp::GraspFile::load(&p).unwrap_err();
     assert!(matches!(&e, Error::Invalid { field, .. } if field == "hand"), "{e:?}");
     let s = e.to_string();
-    assert!(s.contains("g.toml") && s.contains("phone.toml") && s.contains("`mass`"), "{s}");
+    assert!(s.contains("g.toml") && s.contains("phone.toml"), "{s}");
+    assert!(s.contains("this is an object file (it has `mesh`); expected a hand file"), "{s}");
 }
 
 #[test]
@@ -596,4 +597,61 @@ mod mesh_fuzz {
             }
         }
     }
+}
+
+/// A name with a control character (a line break, a terminal's escape sequence) is refused, as
+/// the text output would carry it raw.
+#[test]
+fn names_with_control_characters_are_rejected() {
+    let (p, e) = barrett_error("name = \"F1 distal link\"", "name = \"F1\\u001b[2J link\"");
+    assert_invalid(&e, &p, "chains[0].links[1].name", &["control characters", "\\u{1b}"]);
+}
+
+/// A DH angle in degrees of more than a turn is a slip too (as one in radians is); joint limits
+/// that far apart load with a warning (`other_field_errors`).
+#[test]
+fn an_angle_in_degrees_beyond_a_turn_is_refused() {
+    let (p, e) = barrett_error("\"F1 distal\"\ntheta_deg = 40", "\"F1 distal\"\ntheta_deg = 1e9");
+    assert_invalid(&e, &p, "chains[0].joints[2].theta_deg", &["1e9°", "more than a turn"]);
+    let (p, e) = barrett_error("\"F1 distal\"\ntheta_deg = 40", "\"F1 distal\"\ntheta_deg = -400");
+    assert_invalid(&e, &p, "chains[0].joints[2].theta_deg", &["-400°", "within ±360°"]);
+}
+
+/// `segments` on a shape with no round part is refused; breakaway on a DOF that closes no chain
+/// loads with a warning that names it.
+#[test]
+fn settings_that_do_nothing_are_named() {
+    let (p, e) = barrett_error(
+        "joint = \"F1 distal\"\nbox = [55, 16, 22]",
+        "joint = \"F1 distal\"\nbox = [55, 16, 22]\nsegments = 8",
+    );
+    assert_invalid(&e, &p, "chains[0].links[1].segments", &["`box` piece", "no round part"]);
+    let text =
+        barrett_text().replacen("default_deg = 0\n", "default_deg = 0\nbreakaway = true\n", 1);
+    let dir = tempfile::tempdir().unwrap();
+    let hand = Hand::load(&write(dir.path(), "h.toml", &text)).unwrap();
+    let w: Vec<&String> = hand.warnings.iter().filter(|w| w.contains("breakaway")).collect();
+    assert_eq!(w.len(), 1, "{:?}", hand.warnings);
+    assert!(
+        w[0].contains("dofs[0].breakaway") && w[0].contains("`spread` closes no chain"),
+        "{w:?}"
+    );
+}
+
+/// A file that is not UTF-8 text says where the first bad byte is; a file over the size limit
+/// is refused before it is read (reading it could exhaust the memory and abort).
+#[test]
+fn unreadable_text_and_oversized_files_say_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("latin1.toml");
+    let mut bytes = b"name = \"x\"\n# caf".to_vec();
+    bytes.extend([0xe9, b'\n']);
+    std::fs::write(&p, &bytes).unwrap();
+    let e = Hand::load(&p).unwrap_err().to_string();
+    assert!(e.contains("not UTF-8 text (line 2, byte 6 of the line)"), "{e}");
+    let big = dir.path().join("big.stl");
+    let f = std::fs::File::create(&big).unwrap();
+    f.set_len(grasp_opt::error::MAX_FILE_BYTES + 1).unwrap();
+    let e = grasp_opt::model::mesh_io::read_mesh(&big).unwrap_err().to_string();
+    assert!(e.contains("1073741825 bytes") && e.contains("up to 1073741824 bytes"), "{e}");
 }

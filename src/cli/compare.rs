@@ -2,7 +2,7 @@
 //! and tabulate how well each does.
 
 use crate::cli::eval::dofs_by_name;
-use crate::cli::start::write_grasp;
+use crate::cli::start::{toml_path, write_grasp};
 use crate::contact::analyse::DEFAULT_MERGE_DISTANCE;
 use crate::contact::locate::{Configuration, ContactSearch, LocatorState, DEFAULT_THRESHOLD};
 use crate::contact_set::DEFAULT_CONE_EDGES;
@@ -51,7 +51,7 @@ pub struct CompareArgs {
     /// abductions and flexions), starting from the default pre-shape.
     #[arg(long)]
     pub with_dofs: bool,
-    /// Seeds per hand (the same approach directions for every hand).
+    /// Seeds per hand (the same approach directions for every hand), 1 to 1000.
     #[arg(long, default_value_t = 8)]
     pub starts: usize,
     /// Optimisation method.
@@ -70,7 +70,8 @@ pub struct CompareArgs {
     /// Random seed of the seed poses (and of CMA-ES).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Extra stand-off along the approach once the open hand is clear of the object (mm).
+    /// Extra stand-off along the approach once the open hand is clear of the object (mm), 0 to
+    /// 10 000.
     #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     pub standoff_mm: f64,
     /// Print one JSON object instead of the table.
@@ -515,6 +516,8 @@ fn prepare_out_dir(
                 file.display()
             )));
         }
+        let named = [hand.as_path(), object.path.as_path()].into_iter().chain(materials.source());
+        named.into_iter().try_for_each(|f| toml_path(&file, f).map(drop))?;
         files.push(file);
     }
     Ok(files)
@@ -574,8 +577,8 @@ fn table(args: &CompareArgs, rows: &[HandRow], elapsed: f64) -> String {
         if args.with_dofs { " over the wrist pose and each hand's non-closing DOFs" } else { "" };
     let _ = writeln!(
         out,
-        "{} seeds per hand on {}{friction} ({}{dofs}, ≤ {} evaluations per seed, plus those that settle the seeds, all counted in `evaluations`); wall time {:.2} s",
-        args.starts,
+        "{} per hand on {}{friction} ({}{dofs}, ≤ {} evaluations per seed, plus those that settle the seeds, all counted in `evaluations`); `time s` sums a hand's runs, which run in parallel: wall time {:.2} s",
+        super::counted(args.starts as u64, "seed"),
         args.object.display(),
         args.method,
         args.max_evaluations,

@@ -28,10 +28,13 @@ pub struct GridArgs {
     #[arg(long, value_delimiter = ',', required = true)]
     pub vary: Vec<String>,
     /// Grid spacing, in the coordinates' SI units: metres for x, y, z and radians for rx, ry,
-    /// rz (one value for every varied coordinate: --vary x,rz --step 0.01 steps 10 mm and 0.57°).
+    /// rz (one value for every varied coordinate: --vary x,rz --step 0.01 steps 10 mm and 0.57°);
+    /// at least 1e-9.
     #[arg(long, default_value_t = 0.015, allow_negative_numbers = true)]
     pub step: f64,
-    /// Half-width of the grid along each varied coordinate, in its units [default: 6 steps].
+    /// Half-width of the grid along each varied coordinate, in its units [default: 6 steps]: at
+    /// least one step (or 0, the seed alone), at most 10 m along x, y, z and one turn along rx,
+    /// ry, rz; the grid may have at most 100 000 points.
     #[arg(long, allow_negative_numbers = true)]
     pub range: Option<f64>,
     /// Contact search of the workers. Cold (the default) gives every point the result it has
@@ -66,6 +69,9 @@ pub struct GridPoint {
     pub volume: f64,
     /// Contact patches found.
     pub contacts: usize,
+    /// Why the point is not force closure (skipped: the link that starts inside the object),
+    /// `None` for a force-closure point.
+    pub reason: Option<String>,
 }
 
 /// The result of a grid run.
@@ -79,6 +85,10 @@ pub struct Grid {
     /// if no point reaches force closure.
     pub best: Option<usize>,
 }
+
+/// The smallest grid step (m or rad): finer steps than a nanometre give points that the
+/// locator's stops (about 1e-7 m) and the output cannot tell apart.
+pub const MIN_GRID_STEP: f64 = 1e-9;
 
 /// Checks the coordinate names and returns the offsets of every grid point.
 pub fn grid_offsets(vary: &[String], step: f64, range: f64) -> Result<Vec<Vec<f64>>> {
@@ -96,14 +106,22 @@ pub fn grid_offsets(vary: &[String], step: f64, range: f64) -> Result<Vec<Vec<f6
             return Err(Error::Flag(format!("--vary: `{v}` is given twice")));
         }
     }
-    if !(step.is_finite() && step > 0.0) {
+    if !(step.is_finite() && step >= MIN_GRID_STEP) {
         return Err(Error::Flag(format!(
-            "--step must be a positive number, found {}",
+            "--step must be a number of at least {MIN_GRID_STEP:e} (1 nm or 1 nrad), found {}",
             crate::error::shown(step)
         )));
     }
     if !(range.is_finite() && range >= 0.0) {
         return Err(Error::Flag(format!("--range must be a non-negative number, found {range}")));
+    }
+    if range > 0.0 && range < step * (1.0 - 1e-9) {
+        return Err(Error::Flag(format!(
+            "--range {} is less than one --step ({}), so the grid would be the seed alone: give \
+             a smaller --step, or --range 0 for the seed alone",
+            crate::error::shown(range),
+            crate::error::shown(step)
+        )));
     }
     let (max_length, max_angle) = MAX_GRID_RANGE;
     let rotation = vary.iter().any(|v| is_rotation(v));
@@ -166,6 +184,7 @@ pub fn run_grid(
                 epsilon: if feasible { e.quality.epsilon } else { 0.0 },
                 volume: if feasible { e.quality.volume } else { 0.0 },
                 contacts: e.analysis.contacts.len(),
+                reason: e.quality.reason,
             }
         })
         .collect();
@@ -212,6 +231,7 @@ pub fn run(args: &GridArgs) -> Result<()> {
         &[("--csv", args.csv.as_deref()), ("--out", args.out.as_deref())],
         &grasp,
     )?;
+    crate::cli::start::check_grasp_out(&grasp, args.out.as_deref())?;
     let start = Instant::now();
     let grid = run_grid(&grasp, &args.vary, &offsets, args.contact_search);
     let elapsed = start.elapsed().as_secs_f64();

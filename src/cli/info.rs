@@ -45,6 +45,8 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     let out = match model::detect(&args.file)? {
         ModelKind::Hand => {
             let h = Hand::load_with(&args.file, &materials)?;
+            let used: Vec<String> = h.links().map(|(_, _, l)| l.material.clone()).collect();
+            super::warn(&materials.unused_overrides(&used));
             if args.json {
                 super::json_text(&hand_json(&h))
             } else {
@@ -53,6 +55,7 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         }
         ModelKind::Object => {
             let o = Object::load_with(&args.file, &materials)?;
+            super::warn(&materials.unused_overrides(std::slice::from_ref(&o.material)));
             if args.json {
                 super::json_text(&object_json(&o))
             } else {

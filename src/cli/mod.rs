@@ -190,6 +190,15 @@ fn load_grasp(path: &std::path::Path) -> crate::Result<crate::model::grasp::Gras
     Ok(grasp)
 }
 
+/// `n` and `word`, plural unless `n` is 1: "1 seed", "8 seeds".
+pub(crate) fn counted(n: u64, word: &str) -> String {
+    if n == 1 {
+        format!("1 {word}")
+    } else {
+        format!("{n} {word}s")
+    }
+}
+
 /// The directory a path names its file in (`.` for a bare file name).
 pub(crate) fn directory_of(p: &Path) -> &Path {
     p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."))
@@ -212,10 +221,31 @@ fn file_identity(p: &Path) -> Option<PathBuf> {
     Some(std::fs::canonicalize(directory_of(p)).ok()?.join(p.file_name()?))
 }
 
-/// The input file among `inputs` (each with what it is) that `output` would replace, if any.
+/// Whether two existing paths are one file under two names that resolving cannot tell apart:
+/// hard links (the same device and inode, on Unix).
+fn hard_linked(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+            return x.dev() == y.dev() && x.ino() == y.ino();
+        }
+    }
+    #[cfg(not(unix))]
+    let _ = (a, b);
+    false
+}
+
+/// The input file among `inputs` (each with what it is) that `output` would replace, if any:
+/// the same path once resolved (symbolic links, `..`), or a hard link to it.
 pub(crate) fn replaced_input<'a>(output: &Path, inputs: &[(&'a str, &Path)]) -> Option<&'a str> {
     let key = file_identity(output)?;
-    inputs.iter().find(|(_, input)| file_identity(input).as_ref() == Some(&key)).map(|(w, _)| *w)
+    inputs
+        .iter()
+        .find(|(_, input)| {
+            file_identity(input).as_ref() == Some(&key) || hard_linked(output, input)
+        })
+        .map(|(w, _)| *w)
 }
 
 /// The files a grasp or start file was read from, each with what it is: the file itself (`what`

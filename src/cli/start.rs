@@ -30,7 +30,8 @@ pub struct StartArgs {
     #[arg(long, value_parser = super::at_least_one())]
     pub max_evaluations: Option<usize>,
     /// Stopping tolerance: Nelder–Mead's spread of simplex costs; CMA-ES's search width in
-    /// initial steps [default: the start file's, else 1e-5].
+    /// initial steps; 0 to 1e9, 0 stopping on the budget alone [default: the start file's, else
+    /// 1e-5].
     #[arg(long, allow_negative_numbers = true)]
     pub tolerance: Option<f64>,
     /// Random seed (CMA-ES) [default: the start file's, else 1].
@@ -48,14 +49,15 @@ pub struct StartArgs {
 pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
     // The bounds of the start file's `optimise.tolerance`.
     let max = crate::model::fields::MAX_MAGNITUDE;
-    if let Some(t) = args.tolerance.filter(|t| !(t.is_finite() && *t > 0.0 && *t <= max)) {
+    if let Some(t) = args.tolerance.filter(|t| !(t.is_finite() && *t >= 0.0 && *t <= max)) {
         return Err(Error::Flag(format!(
-            "--tolerance must be a positive number of at most {max:e}, found {}",
+            "--tolerance must be from 0 (the budget only) to {max:e}, found {}",
             crate::error::shown(t)
         )));
     }
     let grasp = super::load_grasp(path)?;
     super::check_outputs(&[("--out", args.out.as_deref())], &grasp)?;
+    check_grasp_out(&grasp, args.out.as_deref())?;
     let section = &grasp.optimise;
     let problem = GraspProblem {
         grasp: &grasp,
@@ -103,6 +105,12 @@ pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
             "objective": problem.objective,
             "contact_search": args.contact_search,
             "variables": problem.variables,
+            "settings": {
+                "max_evaluations": settings.max_evaluations,
+                "tolerance": settings.tolerance,
+                "seed": settings.seed,
+                "initial_step": settings.initial_step,
+            },
             "initial": report_json(&grasp, &result.initial, &result.initial_config),
             "optimum": report_json(&grasp, &result.optimum, &result.optimum_config),
             "optimum_x": result.outcome.best_x,
@@ -113,7 +121,7 @@ pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
             "elapsed_s": elapsed,
             "locate_s": result.locate_time.as_secs_f64(),
             "quality_s": result.quality_time.as_secs_f64(),
-            "note": ending_note(&result, settings.method),
+            "note": ending_note(&result, &settings),
         });
         super::print_out(&super::json_text(&json))
     } else {
@@ -151,11 +159,11 @@ fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed
     let _ = writeln!(out, "== search ==");
     let _ = writeln!(
         out,
-        "{} over {}: {} evaluations, {} iterations ({}), {} clearance queries, {:.2} s",
+        "{} over {}: {}, {} ({}), {} clearance queries, {:.2} s",
         settings.method,
         grasp.optimise.variables.join(", "),
-        r.outcome.evaluations,
-        r.outcome.iterations,
+        super::counted(r.outcome.evaluations as u64, "evaluation"),
+        super::counted(r.outcome.iterations, "iteration"),
         r.outcome.termination,
         r.clearance_queries,
         elapsed
@@ -174,7 +182,7 @@ fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed
         r.initial.quality.volume,
         r.optimum.quality.volume
     );
-    if let Some(note) = ending_note(r, settings.method) {
+    if let Some(note) = ending_note(r, settings) {
         let _ = writeln!(out, "{note}");
     }
     out
@@ -188,7 +196,7 @@ fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed
 ///   flat and the search has no slope to follow; elsewhere the search converged short of force
 ///   closure. A search that used its whole budget says so first (and whether it ended on a flat).
 /// - What to try names the other method for Nelder–Mead, and another `--seed` for CMA-ES.
-fn ending_note(r: &GraspOptimum, method: Method) -> Option<String> {
+fn ending_note(r: &GraspOptimum, settings: &Settings) -> Option<String> {
     let e = &r.optimum;
     let stuck = if e.located.infeasible.is_some() {
         Some("move the seed out of the object")
@@ -219,13 +227,16 @@ fn ending_note(r: &GraspOptimum, method: Method) -> Option<String> {
     } else if on_flat {
         (flat.to_string(), "")
     } else if r.outcome.converged {
-        let local = "it converged where the origin is nearest the hull (a local optimum of the \
-                     signed distance)";
-        (local.to_string(), "")
+        let local = format!(
+            "it converged where the origin is nearest the hull, to its tolerance ({}): a local \
+             optimum of the signed distance, unless a smaller --tolerance goes on",
+            settings.tolerance
+        );
+        (local, "")
     } else {
         (format!("the solver stopped ({})", r.outcome.termination), "")
     };
-    let other = match method {
+    let other = match settings.method {
         Method::NelderMead => "--method cma-es (it samples a wider neighbourhood) or another seed",
         Method::CmaEs => "another --seed (CMA-ES draws other samples) or another seed pose",
     };
@@ -250,17 +261,17 @@ pub(crate) fn write_grasp(
     what: &str,
     out: &Path,
 ) -> Result<()> {
-    let named = |p: &Path| path_from(super::directory_of(out), p).display().to_string();
     let t = config.wrist.translation.vector.map(exact_mm);
     let r = config.wrist.rotation.scaled_axis().map(f64::to_degrees);
     let materials = match grasp.materials.source() {
-        Some(m) => format!("materials = {:?}\n", named(m)),
+        Some(m) => format!("materials = {}\n", toml_path(out, m)?),
         None => String::new(),
     };
+    let what = crate::error::escape_control(what);
     let mut text = format!(
-        "# Written by grasp-opt: {what}\nhand = {:?}\nobject = {:?}\n{materials}length_unit = \"mm\"\n\n[wrist]\ntranslation = [{}, {}, {}]\nrotate_deg = [[{}, {}, {}]]\n\n[contact]\nthreshold_mm = {}\ncone_edges = {}\nmerge_mm = {}\n\n[dofs]\n",
-        named(&grasp.hand.path),
-        named(&grasp.object.path),
+        "# Written by grasp-opt: {what}\nhand = {}\nobject = {}\n{materials}length_unit = \"mm\"\n\n[wrist]\ntranslation = [{}, {}, {}]\nrotate_deg = [[{}, {}, {}]]\n\n[contact]\nthreshold_mm = {}\ncone_edges = {}\nmerge_mm = {}\n\n[dofs]\n",
+        toml_path(out, &grasp.hand.path)?,
+        toml_path(out, &grasp.object.path)?,
         t.x, t.y, t.z, r.x, r.y, r.z,
         exact_mm(grasp.threshold),
         grasp.cone_edges,
@@ -283,6 +294,31 @@ pub(crate) fn write_grasp(
         }
     }
     std::fs::write(out, text).map_err(|e| Error::write(out, e))
+}
+
+/// Refuses, before a run, a grasp file at `out` (if any) that could not name `grasp`'s hand,
+/// object and materials files ([`toml_path`]).
+pub(crate) fn check_grasp_out(grasp: &GraspFile, out: Option<&Path>) -> Result<()> {
+    let Some(out) = out else { return Ok(()) };
+    let mut files = vec![grasp.hand.path.as_path(), grasp.object.path.as_path()];
+    files.extend(grasp.materials.source());
+    files.iter().try_for_each(|f| toml_path(out, f).map(drop))
+}
+
+/// `file` as a grasp file written at `out` names it ([`path_from`]): a TOML string. An error
+/// when that path is not UTF-8 text, which a TOML file cannot hold (a lossy copy would name a
+/// file that does not exist); the commands that write grasp files ask before their run.
+pub(crate) fn toml_path(out: &Path, file: &Path) -> Result<String> {
+    let named = path_from(super::directory_of(out), file);
+    match named.to_str() {
+        Some(text) => Ok(toml::Value::String(text.to_string()).to_string()),
+        None => Err(Error::Usage(format!(
+            "{}: a grasp file there would name {} by a path that is not UTF-8 text, which a TOML \
+             file cannot hold: give the file a UTF-8 path",
+            out.display(),
+            named.display()
+        ))),
+    }
 }
 
 /// `file` as a path from the directory `dir`, as a file written in `dir` names it (its paths are

@@ -8,6 +8,14 @@ use crate::{Error, Result};
 
 /// Parses a whole TOML file into a table (syntax errors carry the parser's line and column).
 pub(crate) fn parse_file(path: &Path) -> Result<Table> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    if matches!(ext.as_str(), "obj" | "stl" | "off") {
+        return Err(Error::syntax(
+            path,
+            "a mesh file, where a TOML file is expected: give the object file (.toml) that \
+             names the mesh",
+        ));
+    }
     let text = crate::error::read_text(path)?;
     text.parse::<Table>().map_err(|e| Error::syntax(path, e.to_string().trim_end().to_string()))
 }
@@ -81,26 +89,43 @@ pub(crate) fn finite_magnitude(x: f64) -> std::result::Result<f64, String> {
     }
 }
 
-/// Checks an angle given in radians (`angle`; its size counts): above one turn (2π) it is most
-/// likely degrees, for which `degrees_key` is meant. A pose's rotation, a DH angle or a joint's
-/// limit or offset of more than a turn in radians is a unit slip (joint limits that wide in
-/// degrees load with a warning); a DOF's values are not checked, as a geared DOF's range is the
+/// Checks an angle (`angle`, in radians; its size counts) given in radians, then `degrees_key`
+/// names the key for degrees, or given in degrees (`None`). A pose's rotation, a DH angle or a
+/// joint's limit or offset of more than a turn (2π) is a slip: in radians most likely degrees,
+/// in degrees a typo (1e9°; the same angle within ±360° says it). Joint limits more than a turn
+/// apart load with a warning; a DOF's values are not checked, as a geared DOF's range is the
 /// joint's divided by its ratio.
-pub(crate) fn within_a_turn(path: &Path, field: &str, angle: f64, degrees_key: &str) -> Result<()> {
-    if angle.abs() > 2.0 * std::f64::consts::PI {
-        return Err(Error::invalid(
-            path,
-            field,
-            format!(
-                "an angle of {} rad ({:.0}°) is more than a turn: angles here are radians; for \
-                 degrees use `{degrees_key}`",
-                crate::error::shown(angle),
-                angle.to_degrees()
-            ),
-        ));
+pub(crate) fn within_a_turn(
+    path: &Path,
+    field: &str,
+    angle: f64,
+    degrees_key: Option<&str>,
+) -> Result<()> {
+    if angle.abs() <= 2.0 * std::f64::consts::PI {
+        return Ok(());
     }
-    Ok(())
+    let message = match degrees_key {
+        Some(key) => format!(
+            "an angle of {} rad ({:.0}°) is more than a turn: angles here are radians; for \
+             degrees use `{key}`",
+            crate::error::shown(angle),
+            angle.to_degrees()
+        ),
+        None => format!(
+            "an angle of {}° is more than a turn; give it within ±360°",
+            crate::error::shown(angle.to_degrees())
+        ),
+    };
+    Err(Error::invalid(path, field, message))
 }
+
+/// The kinds of TOML file, each with the top-level keys that tell it from the others.
+pub(crate) const FILE_KINDS: [(&str, &[&str]); 4] = [
+    ("a grasp or start file", &["hand", "object"]),
+    ("a hand file", &["chains"]),
+    ("an object file", &["mesh"]),
+    ("a materials file", &["pair"]),
+];
 
 /// Converts a TOML value to a finite number of magnitude at most [`MAX_MAGNITUDE`].
 pub(crate) fn finite(path: &Path, field: &str, v: &Value) -> Result<f64> {
@@ -145,6 +170,29 @@ impl<'a> Tab<'a> {
         Ok(())
     }
 
+    /// [`Tab::check_keys`] for a whole file that should be `expected` (one of [`FILE_KINDS`]'
+    /// names): where a key is unknown because the file is of another kind (an object file given
+    /// as the hand), the error says so.
+    pub fn check_file_keys(&self, allowed: &[&str], expected: &str) -> Result<()> {
+        self.check_keys(allowed).map_err(|e| {
+            let kind = FILE_KINDS.iter().find(|(_, keys)| keys.iter().all(|k| self.has(k)));
+            match kind {
+                Some((found, keys)) if *found != expected => {
+                    let keys: Vec<String> = keys.iter().map(|k| format!("`{k}`")).collect();
+                    Error::invalid(
+                        self.path,
+                        keys[0].trim_matches('`'),
+                        format!(
+                            "this is {found} (it has {}); expected {expected}",
+                            keys.join(" and ")
+                        ),
+                    )
+                }
+                _ => e,
+            }
+        })
+    }
+
     /// Whether `key` is present.
     pub fn has(&self, key: &str) -> bool {
         self.t.contains_key(key)
@@ -164,13 +212,21 @@ impl<'a> Tab<'a> {
         self.str_opt(key)?.ok_or_else(|| self.err(key, "missing; expected a string"))
     }
 
-    /// An optional name: a string that is not empty or blank (names are how other fields and
-    /// the output refer to a part).
+    /// An optional name: a string that is not empty or blank and has no control characters
+    /// (names are how other fields and the output refer to a part, and the output must not
+    /// carry a line break or a terminal's escape sequence).
     pub fn name_opt(&self, key: &str) -> Result<Option<&'a str>> {
         match self.str_opt(key)? {
             Some(s) if s.trim().is_empty() => {
                 Err(self.err(key, format!("expected a non-empty name, found `{s}`")))
             }
+            Some(s) if s.chars().any(char::is_control) => Err(self.err(
+                key,
+                format!(
+                    "expected a name without control characters, found `{}`",
+                    crate::error::escape_control(s)
+                ),
+            )),
             other => Ok(other),
         }
     }
@@ -250,7 +306,18 @@ impl<'a> Tab<'a> {
     pub fn joint_angle_opt(&self, key: &str) -> Result<Option<f64>> {
         let angle = self.angle_opt(key)?;
         if let (Some(r), true) = (angle, self.has(key)) {
-            within_a_turn(self.path, &self.field(key), r, &format!("{key}_deg"))?;
+            within_a_turn(self.path, &self.field(key), r, Some(&format!("{key}_deg")))?;
+        }
+        Ok(angle)
+    }
+
+    /// [`Tab::joint_angle_opt`] for a DH angle (θ, α), which must lie within a turn in degrees
+    /// too (a joint's limits may be more than a turn apart, with a warning).
+    pub fn dh_angle_opt(&self, key: &str) -> Result<Option<f64>> {
+        let angle = self.joint_angle_opt(key)?;
+        let degrees = format!("{key}_deg");
+        if let (Some(r), true) = (angle, self.has(&degrees)) {
+            within_a_turn(self.path, &self.field(&degrees), r, None)?;
         }
         Ok(angle)
     }

@@ -66,19 +66,16 @@ pub(crate) fn read_pose(tab: &Tab, scale: f64) -> Result<Isometry3<f64>> {
                 let at = format!("{field}[{i}]");
                 let x = numbers(tab.path, &at, v, Some(3))?;
                 let axis = Vector3::new(x[0], x[1], x[2]);
-                if k == "rotate" {
-                    within_a_turn(tab.path, &at, axis.norm(), "rotate_deg")?;
-                }
+                let degrees_key = (k == "rotate").then_some("rotate_deg");
+                within_a_turn(tab.path, &at, axis.norm() * f, degrees_key)?;
                 r *= UnitQuaternion::from_scaled_axis(axis * f);
             }
         }
         Some(k @ ("rpy_deg" | "rpy")) => {
             let f = if k == "rpy_deg" { PI / 180.0 } else { 1.0 };
             let x = tab.nums_opt(k, 3)?.unwrap_or_default();
-            if k == "rpy" {
-                let largest = x.iter().fold(0.0, |m: f64, a| m.max(a.abs()));
-                within_a_turn(tab.path, &tab.field(k), largest, "rpy_deg")?;
-            }
+            let largest = x.iter().fold(0.0, |m: f64, a| m.max(a.abs()));
+            within_a_turn(tab.path, &tab.field(k), largest * f, (k == "rpy").then_some("rpy_deg"))?;
             r = UnitQuaternion::from_euler_angles(x[0] * f, x[1] * f, x[2] * f);
         }
         _ => {}
@@ -202,6 +199,12 @@ pub(crate) fn read_piece(tab: &Tab, source: &mut PieceSource) -> Result<ConvexPi
             return Err(tab.err(b, format!("give only one shape per piece (found `{a}` and `{b}`)")))
         }
     };
+    if tab.has("segments") && !matches!(key, "sphere" | "cylinder" | "capsule") {
+        return Err(tab.err(
+            "segments",
+            format!("a `{key}` piece has no round part to facet; `segments` is for a sphere, cylinder or capsule"),
+        ));
+    }
     let segments = match tab.num_opt("segments")? {
         None => DEFAULT_SEGMENTS,
         Some(s) if (3.0..=256.0).contains(&s) && s.fract() == 0.0 => s as usize,

@@ -39,7 +39,6 @@ use crate::contact::locate::{Configuration, DEFAULT_THRESHOLD};
 use crate::contact_set::{DEFAULT_CONE_EDGES, MAX_CONE_EDGES};
 use crate::optimise::Method;
 use crate::{Error, Result};
-use nalgebra::Isometry3;
 use std::path::{Path, PathBuf};
 
 /// The wrist pose coordinates the optimiser and the grid can vary: the palm-frame translation
@@ -159,16 +158,10 @@ impl GraspFile {
     pub fn load(path: &Path) -> Result<GraspFile> {
         let root = fields::parse_file(path)?;
         let tab = Tab { t: &root, at: "", path };
-        tab.check_keys(&[
-            "hand",
-            "object",
-            "materials",
-            "length_unit",
-            "wrist",
-            "dofs",
-            "contact",
-            "optimise",
-        ])?;
+        tab.check_file_keys(
+            &["hand", "object", "materials", "length_unit", "wrist", "dofs", "contact", "optimise"],
+            "a grasp or start file",
+        )?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let materials = match tab.str_opt("materials")? {
             Some(m) => {
@@ -190,14 +183,19 @@ impl GraspFile {
             })?,
             None => 1.0,
         };
-        let wrist = match tab.table_opt("wrist")? {
-            Some(t) => {
-                let w = Tab { t, at: "wrist", path };
-                w.check_keys(super::geometry::POSE_KEYS)?;
-                read_pose(&w, scale)?
-            }
-            None => Isometry3::identity(),
-        };
+        let wrist =
+            match tab.table_opt("wrist")? {
+                Some(t) => {
+                    let w = Tab { t, at: "wrist", path };
+                    w.check_keys(super::geometry::POSE_KEYS)?;
+                    read_pose(&w, scale)?
+                }
+                None => return Err(tab.err(
+                    "wrist",
+                    "missing; expected the palm's pose in the object frame (a `[wrist]` table; \
+                     an empty one is the identity pose)",
+                )),
+            };
         let mut dofs = hand.default_dofs();
         if let Some(t) = tab.table_opt("dofs")? {
             let d = Tab { t, at: "dofs", path };
@@ -431,7 +429,12 @@ fn read_optimise(o: &Tab, hand: &Hand) -> Result<OptimiseSection> {
         s.max_evaluations = usize::try_from(v).unwrap_or(usize::MAX);
     }
     if let Some(v) = o.num_opt("tolerance")? {
-        s.tolerance = positive(o, "tolerance", v)?;
+        if v < 0.0 {
+            return Err(
+                o.err("tolerance", format!("expected 0 (the budget only) or more, found {v}"))
+            );
+        }
+        s.tolerance = v;
     }
     if let Some(v) = o.whole_opt("seed", 0)? {
         s.seed = v;

@@ -282,7 +282,10 @@ fn read_limit(tab: &Tab, key: &str, kind: JointKind, scale: f64) -> Result<Optio
 
 fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Result<Hand> {
     let top = Tab { t: root, at: "", path };
-    top.check_keys(&["name", "length_unit", "material", "dofs", "palm", "chains"])?;
+    top.check_file_keys(
+        &["name", "length_unit", "material", "dofs", "palm", "chains"],
+        "a hand file",
+    )?;
     let unit = top.str_opt("length_unit")?.unwrap_or("m");
     let scale = fields::unit_scale(unit).ok_or_else(|| {
         top.err("length_unit", format!("unknown unit `{unit}`; expected {}", fields::UNITS))
@@ -483,10 +486,10 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
             joints.push(Joint {
                 name: jname,
                 kind,
-                theta: j.joint_angle_opt("theta")?.unwrap_or(0.0),
+                theta: j.dh_angle_opt("theta")?.unwrap_or(0.0),
                 d: j.num_opt("d")?.unwrap_or(0.0) * scale,
                 a: j.num_opt("a")?.unwrap_or(0.0) * scale,
-                alpha: j.joint_angle_opt("alpha")?.unwrap_or(0.0),
+                alpha: j.dh_angle_opt("alpha")?.unwrap_or(0.0),
                 dof,
                 ratio,
                 offset,
@@ -688,7 +691,17 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         });
     }
     warnings.extend(source.warnings);
-    Ok(Hand { name, path: path.to_path_buf(), dofs, palm, chains, warnings })
+    let mut hand = Hand { name, path: path.to_path_buf(), dofs, palm, chains, warnings };
+    let closing = hand.closing_dofs();
+    for (i, d) in hand.dofs.iter().enumerate() {
+        if d.breakaway && !closing.contains(&i) {
+            hand.warnings.push(format!(
+                "dofs[{i}].breakaway: `{}` closes no chain, so it has no breakaway to do",
+                d.name
+            ));
+        }
+    }
+    Ok(hand)
 }
 
 /// A number field rendered for messages ("?" when absent).

@@ -157,18 +157,15 @@ impl MaterialTable {
     pub fn load(path: &Path) -> Result<MaterialTable> {
         let root = fields::parse_file(path)?;
         let tab = Tab { t: &root, at: "", path };
-        tab.check_keys(&["pair"])?;
+        tab.check_file_keys(&["pair"], "a materials file")?;
         let mut table = MaterialTable::builtin();
         table.source = Some(path.to_path_buf());
         for p in tab.tables("pair")? {
             let p = p.tab();
             p.check_keys(&["a", "b", "mu"])?;
-            let a = p.str_req("a")?;
-            let b = p.str_req("b")?;
+            let a = p.name_req("a")?;
+            let b = p.name_req("b")?;
             for (k, name) in [("a", a), ("b", b)] {
-                if name.trim().is_empty() {
-                    return Err(p.err(k, "expected a material name, found an empty string"));
-                }
                 if name == FRICTIONLESS {
                     return Err(
                         p.err(k, "`frictionless` has μ = 0 against everything and cannot be set")

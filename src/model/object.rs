@@ -75,7 +75,10 @@ impl Object {
     pub fn load_with(path: &Path, materials: &MaterialTable) -> Result<Object> {
         let root = fields::parse_file(path)?;
         let tab = Tab { t: &root, at: "", path };
-        tab.check_keys(&["name", "mesh", "length_unit", "material", "mass", "density"])?;
+        tab.check_file_keys(
+            &["name", "mesh", "length_unit", "material", "mass", "density"],
+            "an object file",
+        )?;
         let unit = tab.str_opt("length_unit")?.unwrap_or("m");
         let scale = fields::unit_scale(unit).ok_or_else(|| {
             tab.err("length_unit", format!("unknown unit `{unit}`; expected {}", fields::UNITS))

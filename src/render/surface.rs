@@ -81,6 +81,8 @@ impl GridTable {
         }
         let coordinates: Vec<String> = cols[..nc].iter().map(|s| s.to_string()).collect();
         let mut rows = Vec::new();
+        // Each point's offsets and the line that gave it.
+        let mut first_line: Vec<(Vec<f64>, usize)> = Vec::new();
         for (i, line) in lines {
             let at = |what: &str| Error::syntax(path, format!("line {}: {what}", i + 1));
             let f: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -126,13 +128,28 @@ impl GridTable {
             if contacts.parse::<usize>().is_err() {
                 return Err(at(&format!("contacts: `{contacts}` is not a contact count")));
             }
-            rows.push(GridRow {
+            let row = GridRow {
                 offset,
                 feasible: flag("feasible", f[nc])?,
                 force_closure: flag("force_closure", f[nc + 1])?,
                 epsilon: quality("epsilon", f[nc + 2])?,
                 volume: quality("volume", f[nc + 3])?,
-            });
+            };
+            // What no grid writes: force closure at a skipped point, ε without force closure.
+            if row.force_closure && !row.feasible {
+                return Err(at("force_closure is true at a point that is not feasible"));
+            }
+            if !row.force_closure && row.epsilon > 0.0 {
+                return Err(at(&format!(
+                    "epsilon is {} without force closure (0 there)",
+                    f[nc + 2]
+                )));
+            }
+            if let Some(j) = first_line.iter().position(|(o, _)| *o == row.offset) {
+                return Err(at(&format!("the point of line {} is given again", first_line[j].1)));
+            }
+            first_line.push((row.offset.clone(), i + 1));
+            rows.push(row);
         }
         if rows.is_empty() {
             return Err(Error::syntax(path, "no grid points after the header"));
@@ -509,5 +526,24 @@ mod tests {
         }
         let fine = format!("{head}10,-6.283,true,true,0.5,1e11,2\n");
         assert!(GridTable::parse(&fine, p).is_ok());
+    }
+
+    /// Rows that contradict each other or themselves, which no grid writes, name their line.
+    #[test]
+    fn rejects_contradictory_rows() {
+        let p = Path::new("g.csv");
+        let head = "x,feasible,force_closure,epsilon,volume,contacts\n";
+        for (rows, words) in [
+            ("0,false,true,0.9,1,2\n", "line 2: force_closure is true at a point that is not"),
+            ("0,true,false,0.7,1,2\n", "line 2: epsilon is 0.7 without force closure"),
+            (
+                "0,true,true,0.2,1,2\n0.01,true,true,0.3,1,2\n0,true,true,0.5,1,2\n",
+                "line 4: the point of line 2",
+            ),
+        ] {
+            let e = GridTable::parse(&format!("{head}{rows}"), p).unwrap_err().to_string();
+            assert!(e.contains(words), "{rows}: {e}");
+        }
+        assert!(GridTable::parse(&format!("{head}0,true,false,0,1,2\n"), p).is_ok());
     }
 }
