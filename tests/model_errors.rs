@@ -655,3 +655,146 @@ fn unreadable_text_and_oversized_files_say_why() {
     let e = grasp_opt::model::mesh_io::read_mesh(&big).unwrap_err().to_string();
     assert!(e.contains("1073741825 bytes") && e.contains("up to 1073741824 bytes"), "{e}");
 }
+
+/// A hand with a non-closing prismatic DOF `width` (0 to 20 mm) under one closing finger.
+const SLIDING_FINGER_HAND: &str = r#"
+name = "sliding finger"
+length_unit = "mm"
+material = "rubber"
+
+[[dofs]]
+name = "width"
+min = 0
+max = 20
+
+[[dofs]]
+name = "close"
+
+[palm]
+name = "palm"
+material = "metal"
+box = [80, 100, 20]
+center = [0, 0, -10]
+
+[[chains]]
+name = "A"
+base = { translation = [0, 40, 0] }
+closing = { dof = "close", direction = "+" }
+
+[[chains.joints]]
+name = "A slide"
+type = "prismatic"
+theta_deg = -90
+alpha_deg = -90
+dof = "width"
+min = 0
+max = 20
+
+[[chains.joints]]
+name = "A proximal"
+theta_deg = -90
+a = 60
+dof = "close"
+min_deg = 0
+max_deg = 100
+
+[[chains.links]]
+name = "A link"
+joint = "A proximal"
+box = [60, 16, 16]
+center = [-30, 0, 0]
+"#;
+
+/// A plain `[dofs]` value is in radians for a revolute DOF and in the file's `length_unit` for a
+/// prismatic one (as a hand file's lengths are); `_mm` and `_deg` say their unit. Out of range,
+/// the error says how a plain value is read.
+#[test]
+fn a_plain_dof_value_is_in_radians_or_the_files_length_unit() {
+    let dir = tempfile::tempdir().unwrap();
+    let hand = write(dir.path(), "hand.toml", SLIDING_FINGER_HAND);
+    let object = root().join("objects/box.toml");
+    let grasp = |unit: &str, dofs: &str| {
+        let text = format!(
+            "hand = {:?}\nobject = {:?}\n{unit}\n[wrist]\ntranslation = [0, 0, 0.2]\n[dofs]\n{dofs}\n",
+            hand.display().to_string(),
+            object.display().to_string()
+        );
+        let p = write(dir.path(), "grasp.toml", &text);
+        (grasp_opt::model::grasp::GraspFile::load(&p), p)
+    };
+    let width =
+        |g: &grasp_opt::model::grasp::GraspFile| g.config.dofs[g.hand.dof_index("width").unwrap()];
+    for (unit, dofs) in [
+        ("length_unit = \"mm\"", "width = 10"),
+        ("length_unit = \"cm\"", "width = 1"),
+        ("", "width = 0.01"),
+        ("", "width_mm = 10"),
+    ] {
+        let (g, _) = grasp(unit, dofs);
+        let g = g.unwrap_or_else(|e| panic!("{unit} {dofs}: {e}"));
+        assert!((width(&g) - 0.01).abs() < 1e-15, "{unit} {dofs}: {}", width(&g));
+    }
+    let (g, p) = grasp("", "width = 10");
+    assert_invalid(
+        &g.err().unwrap_or_else(|| panic!("10 m is out of range")),
+        &p,
+        "dofs.width",
+        &[
+            "10 m is outside the DOF's range [0.000000, 0.020000] m",
+            "length_unit (m)",
+            "`width_mm`",
+        ],
+    );
+    let (g, p) = grasp("length_unit = \"mm\"", "width = 30");
+    assert_invalid(
+        &g.err().unwrap_or_else(|| panic!("30 mm is out of range")),
+        &p,
+        "dofs.width",
+        &["30 mm is outside the DOF's range [0.000000, 20.000000] mm"],
+    );
+    let start = root().join("starts/paper-barrett-2.toml");
+    let text = std::fs::read_to_string(&start)
+        .unwrap()
+        .replace("\"../", &format!("\"{}/", root().display()))
+        .replacen("spread_deg = ", "spread = 30 #", 1);
+    let p = write(dir.path(), "spread.toml", &text);
+    let e = grasp_opt::model::grasp::GraspFile::load(&p).err();
+    assert_invalid(
+        &e.expect("30 rad is out of range"),
+        &p,
+        "dofs.spread",
+        &["30 rad", "radians; `spread_deg` gives degrees"],
+    );
+}
+
+/// A hand file in mm without `length_unit` loads (a 55 m link is not impossible to compute with)
+/// but warns of each piece longer than a hand's link; a grasp file whose wrist is tens of metres
+/// from the object warns too.
+#[test]
+fn lengths_that_look_like_millimetres_read_as_metres_warn() {
+    let text = barrett_text().replacen("length_unit = \"mm\"\n", "", 1);
+    let dir = tempfile::tempdir().unwrap();
+    let hand = Hand::load(&write(dir.path(), "h.toml", &text)).unwrap();
+    let large: Vec<&String> =
+        hand.warnings.iter().filter(|w| w.contains("more than a hand's link")).collect();
+    assert!(!large.is_empty(), "{:?}", hand.warnings);
+    assert!(
+        large.iter().any(|w| w.starts_with("chains[0].links[1].box: the piece is 55")),
+        "{large:?}"
+    );
+    assert!(Hand::load(&root().join("hands/barrett.toml")).unwrap().warnings.is_empty());
+
+    let start = std::fs::read_to_string(root().join("starts/paper-barrett-2.toml"))
+        .unwrap()
+        .replace("\"../", &format!("\"{}/", root().display()));
+    let load = |text: &str| {
+        let p = write(dir.path(), "grasp.toml", text);
+        grasp_opt::model::grasp::GraspFile::load(&p).unwrap()
+    };
+    assert_eq!(load(&start).far_wrist_warning(), None);
+    let far = load(&start.replacen("length_unit = \"mm\"\n", "", 1)).far_wrist_warning();
+    assert!(
+        far.as_deref().is_some_and(|w| w.contains("m from the object's centre of mass")),
+        "{far:?}"
+    );
+}

@@ -179,7 +179,7 @@ fn warn_hand(hand: &crate::model::Hand) {
 }
 
 /// Loads a grasp or start file and prints its friction table's warnings (and its override pairs
-/// that name an unknown material) and its object's.
+/// that name an unknown material), its hand's and object's, and a wrist too far to touch.
 fn load_grasp(path: &std::path::Path) -> crate::Result<crate::model::grasp::GraspFile> {
     let grasp = crate::model::grasp::GraspFile::load(path)?;
     warn(grasp.materials.warnings());
@@ -187,6 +187,7 @@ fn load_grasp(path: &std::path::Path) -> crate::Result<crate::model::grasp::Gras
     warn(&grasp.materials.unused_overrides(&used));
     warn_hand(&grasp.hand);
     warn_object(&grasp.object);
+    warn_file(&grasp.path, grasp.far_wrist_warning().as_slice());
     Ok(grasp)
 }
 

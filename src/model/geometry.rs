@@ -159,6 +159,11 @@ fn positive(tab: &Tab, key: &str, x: f64) -> Result<f64> {
 /// the like limit, [`super::object::MIN_OBJECT_RADIUS`]).
 pub const MIN_PIECE_SIZE: f64 = 1e-6;
 
+/// A link piece longer than this (m) along some axis loads with a warning: a hand's links are
+/// centimetres long, so this is most likely a hand file in mm without `length_unit = "mm"` (as
+/// [`super::object::LARGE_OBJECT_RADIUS`] is for objects).
+pub const LARGE_PIECE_SIZE: f64 = 5.0;
+
 /// The most vertices a link piece's mesh may have: the piece is their convex hull, whose
 /// construction grows faster than the count (90 000 points take about 1 s, a million over 2
 /// minutes), and a link needs far fewer.
@@ -290,6 +295,13 @@ pub(crate) fn read_piece(tab: &Tab, source: &mut PieceSource) -> Result<ConvexPi
                  right?)",
                 crate::error::shown(across)
             ),
+        ));
+    }
+    if across > LARGE_PIECE_SIZE {
+        source.warnings.push(format!(
+            "{}: the piece is {} m across, more than a hand's link (is `length_unit` right?)",
+            tab.field(key),
+            crate::error::shown(across)
         ));
     }
     Ok(ConvexPiece { local, shape })

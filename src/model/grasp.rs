@@ -12,7 +12,7 @@
 //! translation = [0, 0, 80]
 //! rotate_deg = [[180, 0, 0]]          # or rpy_deg = [r, p, y]
 //!
-//! [dofs]                              # non-closing DOFs; NAME_deg in degrees, NAME in SI units
+//! [dofs]                              # non-closing DOFs: NAME_deg, NAME_mm, or NAME (rad; length_unit)
 //! spread_deg = 0
 //!
 //! [contact]
@@ -24,7 +24,7 @@
 //! method = "nelder-mead"              # or "cma-es"
 //! objective = "epsilon"               # or "volume"
 //! variables = ["x", "y", "z", "rx", "ry", "rz", "spread"]
-//! step_mm = 5.0                       # initial step of x, y, z
+//! step_mm = 5.0                       # initial step of x, y, z and of prismatic DOFs
 //! step_deg = 5.0                      # initial step of rx, ry, rz and of revolute DOFs
 //! max_evaluations = 400
 //! tolerance = 1e-5
@@ -153,7 +153,24 @@ pub fn missing_friction_pair(
     })
 }
 
+/// A seed wrist farther than this (m) from the object's centre of mass gets a warning: no hand
+/// reaches that far, so it is most likely a translation in mm without `length_unit = "mm"`.
+pub const FAR_WRIST: f64 = 10.0;
+
 impl GraspFile {
+    /// The warning for a wrist farther than [`FAR_WRIST`] from the object's centre of mass
+    /// (nothing can touch, and the search would start from a pose it cannot leave), or `None`.
+    pub fn far_wrist_warning(&self) -> Option<String> {
+        let d = (self.config.wrist.translation.vector - self.object.center_of_mass.coords).norm();
+        (d > FAR_WRIST).then(|| {
+            format!(
+                "wrist.translation: the wrist is {} m from the object's centre of mass, farther \
+                 than a hand reaches (is `length_unit` right?)",
+                crate::error::shown(d)
+            )
+        })
+    }
+
     /// Loads a grasp or start file and the hand and object it names.
     pub fn load(path: &Path) -> Result<GraspFile> {
         let root = fields::parse_file(path)?;
@@ -177,12 +194,13 @@ impl GraspFile {
             let key = if tab.has("materials") { "materials" } else { "hand" };
             return Err(tab.err(key, missing));
         }
-        let scale = match tab.str_opt("length_unit")? {
-            Some(u) => fields::unit_scale(u).ok_or_else(|| {
-                tab.err("length_unit", format!("unknown unit `{u}`; expected {}", fields::UNITS))
-            })?,
-            None => 1.0,
-        };
+        let unit_name = tab.str_opt("length_unit")?.unwrap_or("m");
+        let scale = fields::unit_scale(unit_name).ok_or_else(|| {
+            tab.err(
+                "length_unit",
+                format!("unknown unit `{unit_name}`; expected {}", fields::UNITS),
+            )
+        })?;
         let wrist =
             match tab.table_opt("wrist")? {
                 Some(t) => {
@@ -226,26 +244,35 @@ impl GraspFile {
                 }
                 given.push((index, key));
                 let raw = d.num_req(key)?;
-                let value = match (unit, hand.dof_kind(index)) {
-                    (Unit::Degrees, JointKind::Revolute) => raw.to_radians(),
-                    (Unit::Millimetres, JointKind::Prismatic) => raw * 1e-3,
-                    (Unit::Si, _) => raw,
+                // What one unit of the value is in SI, its symbol, and a hint for a plain value.
+                let (per_unit, symbol, hint) = match (unit, hand.dof_kind(index)) {
+                    (Unit::Degrees, JointKind::Revolute) => (1f64.to_radians(), "°".to_string(), None),
+                    (Unit::Millimetres, JointKind::Prismatic) => (1e-3, " mm".to_string(), None),
+                    (Unit::Plain, JointKind::Revolute) => (
+                        1.0,
+                        " rad".to_string(),
+                        Some(format!("a plain value is in radians; `{name}_deg` gives degrees")),
+                    ),
+                    (Unit::Plain, JointKind::Prismatic) => (
+                        scale,
+                        format!(" {unit_name}"),
+                        Some(format!(
+                            "a plain value is in the file's length_unit ({unit_name}); \
+                             `{name}_mm` gives millimetres"
+                        )),
+                    ),
                     _ => return Err(d.err(key, "this unit suffix does not fit the DOF's kind (`_deg` for revolute, `_mm` for prismatic)")),
                 };
+                let value = raw * per_unit;
                 let dof = &hand.dofs[index];
                 if value < dof.min - 1e-12 || value > dof.max + 1e-12 {
-                    let (per_si, unit) = match (unit, hand.dof_kind(index)) {
-                        (Unit::Degrees, _) => (1f64.to_degrees(), "°"),
-                        (Unit::Millimetres, _) => (1e3, " mm"),
-                        (Unit::Si, JointKind::Revolute) => (1.0, " rad"),
-                        (Unit::Si, JointKind::Prismatic) => (1.0, " m"),
-                    };
+                    let hint = hint.map(|h| format!(" ({h})")).unwrap_or_default();
                     return Err(d.err(
                         key,
                         format!(
-                            "{raw}{unit} is outside the DOF's range [{:.6}, {:.6}]{unit}",
-                            dof.min * per_si,
-                            dof.max * per_si
+                            "{raw}{symbol} is outside the DOF's range [{:.6}, {:.6}]{symbol}{hint}",
+                            dof.min / per_unit,
+                            dof.max / per_unit
                         ),
                     ));
                 }
@@ -306,11 +333,15 @@ impl GraspFile {
     }
 }
 
+/// The unit a `[dofs]` key's suffix names.
 #[derive(Clone, Copy)]
 enum Unit {
+    /// `NAME_deg`.
     Degrees,
+    /// `NAME_mm`.
     Millimetres,
-    Si,
+    /// `NAME`: radians for a revolute DOF, the file's `length_unit` for a prismatic one.
+    Plain,
 }
 
 fn split_unit(key: &str) -> (&str, Unit) {
@@ -319,7 +350,7 @@ fn split_unit(key: &str) -> (&str, Unit) {
     } else if let Some(name) = key.strip_suffix("_mm") {
         (name, Unit::Millimetres)
     } else {
-        (key, Unit::Si)
+        (key, Unit::Plain)
     }
 }
 
