@@ -101,7 +101,14 @@ fn grasp_tau0_slice_lies_inside_the_force_shadow() {
         let poly = s.polytope.as_ref().expect("slice");
         for f in &poly.faces {
             let (_, b) = poly.face_plane(f).expect("face");
-            assert!(b >= s.ball_radius - 1e-7);
+            let pts: Vec<_> = f.iter().map(|&i| poly.vertices[i]).collect();
+            assert!(
+                b >= s.ball_radius - 1e-7,
+                "{:?} b {b} r {} face {:?}",
+                s.kind,
+                s.ball_radius,
+                pts
+            );
         }
     }
 }
@@ -139,5 +146,65 @@ fn slices_share_the_quality_hull_and_name_the_facet_budget() {
     assert_eq!(shared.epsilon, fresh.epsilon);
     for (a, b) in shared.slices.iter().zip(&fresh.slices) {
         assert_eq!(a.polytope, b.polytope, "{:?}", a.kind);
+    }
+}
+
+/// Every slice of the paper's grasps with a palm plane contact (grasps 1 and 3, the DLR's grasp
+/// 4), whose hulls hold many nearly coplanar facets, is a closed surface: each directed edge of
+/// a face occurs once and its reverse once, every vertex is used, each face has at least three
+/// corners, and the volume the faces enclose is the volume of the vertices' convex hull, to 1e-7
+/// (their corners are rounding-level off one plane: 2e-9 and 8e-9 on grasp 1's and the DLR's;
+/// the faces built from the dual hull's vertex stars left holes of up to 12 % of the slice's
+/// size here, found by a cross-check against scipy's halfspace intersection).
+#[test]
+fn slices_of_grasps_with_plane_contacts_are_closed_surfaces() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for start in ["paper-barrett-1", "paper-barrett-3", "paper-dlr-4"] {
+        let grasp = GraspFile::load(&root.join(format!("starts/{start}.toml"))).expect("grasp");
+        let e = evaluate(
+            &grasp,
+            &grasp.config,
+            ContactSearch::Warm,
+            &QualityOptions::default(),
+            &mut LocatorState::default(),
+        );
+        let p = projections(&primitive_wrenches(&e.contact_set));
+        for s in &p.slices {
+            let poly = s.polytope.as_ref().unwrap_or_else(|| panic!("{start} {:?}", s.kind));
+            let mut edges = std::collections::HashMap::new();
+            for f in &poly.faces {
+                assert!(f.len() >= 3, "{start} {:?}: face {f:?}", s.kind);
+                for k in 0..f.len() {
+                    *edges.entry((f[k], f[(k + 1) % f.len()])).or_insert(0) += 1;
+                }
+            }
+            for (&(a, b), &n) in &edges {
+                assert_eq!(
+                    (n, edges.get(&(b, a))),
+                    (1, Some(&1)),
+                    "{start} {:?}: edge {a}-{b}",
+                    s.kind
+                );
+            }
+            let used: std::collections::HashSet<usize> =
+                poly.faces.iter().flatten().copied().collect();
+            assert_eq!(used.len(), poly.vertices.len(), "{start} {:?}", s.kind);
+            // Enclosed volume by the divergence theorem (fans from each face's first corner).
+            let enclosed: f64 = poly
+                .faces
+                .iter()
+                .flat_map(|f| (1..f.len() - 1).map(move |k| (f[0], f[k], f[k + 1])))
+                .map(|(a, b, c)| {
+                    let (a, b, c) = (poly.vertices[a], poly.vertices[b], poly.vertices[c]);
+                    a.dot(&b.cross(&c)) / 6.0
+                })
+                .sum();
+            let hull = Hull::<3>::new(&poly.vertices).expect("solid").volume();
+            assert!(
+                (enclosed - hull).abs() <= 1e-7 * hull,
+                "{start} {:?}: {enclosed} vs {hull}",
+                s.kind
+            );
+        }
     }
 }

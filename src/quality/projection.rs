@@ -133,6 +133,21 @@ impl Polytope3 {
         })
     }
 
+    /// The polytope with the vertices no face uses left out (a primal vertex that the hull of
+    /// the vertices found inside, or on, its surface), and the faces renumbered.
+    fn without_unused_vertices(self) -> Polytope3 {
+        let mut index = vec![usize::MAX; self.vertices.len()];
+        let mut vertices = Vec::new();
+        for &i in self.faces.iter().flatten() {
+            if index[i] == usize::MAX {
+                index[i] = vertices.len();
+                vertices.push(self.vertices[i]);
+            }
+        }
+        let faces = self.faces.iter().map(|f| f.iter().map(|&i| index[i]).collect()).collect();
+        Polytope3 { vertices, faces }
+    }
+
     /// The largest distance of a vertex from the origin (0 for an empty polytope).
     pub fn radius(&self) -> f64 {
         self.vertices.iter().map(|v| v.norm()).fold(0.0, f64::max)
@@ -343,7 +358,7 @@ pub fn intersect_halfspaces(
         let (c, r) = chebyshev_centre(&hs).ok_or("the Chebyshev-centre solver failed")?;
         if !(r > 1e-9 * extent.max(c.norm())) {
             return Err(if r > -1e-9 {
-                format!("the slice is flat or a single point (inscribed radius {r:.2e})")
+                format!("the slice is flat or a single point (inscribed radius {:.2e})", r.max(0.0))
             } else {
                 "the slice is empty".to_string()
             });
@@ -363,7 +378,6 @@ pub fn intersect_halfspaces(
     // Primal vertices, one per dual facet, merged when coplanar dual facets give one vertex.
     let size = dual.iter().map(|d| d.norm()).fold(0.0, f64::max);
     let mut vertices: Vec<Vector3<f64>> = Vec::new();
-    let mut facet_vertex = Vec::with_capacity(dual_hull.facets().len());
     for f in dual_hull.facets() {
         if !(f.offset > 1e-12 * size) {
             return Err(
@@ -372,54 +386,173 @@ pub fn intersect_halfspaces(
         }
         let y = f.normal / f.offset;
         let tol = 1e-9 * (1.0 + y.norm());
-        let id = match vertices.iter().position(|v| (v - y).norm() <= tol) {
-            Some(i) => i,
-            None => {
-                vertices.push(y);
-                vertices.len() - 1
-            }
-        };
-        facet_vertex.push(id);
-    }
-    // Primal faces, one per dual vertex: the primal vertices of the dual facets around it.
-    let mut faces = Vec::new();
-    for &dv in dual_hull.vertices() {
-        let mut ids: Vec<usize> = dual_hull
-            .simplices()
-            .iter()
-            .zip(&facet_vertex)
-            .filter(|(s, _)| s.contains(&dv))
-            .map(|(_, &v)| v)
-            .collect();
-        ids.sort_unstable();
-        ids.dedup();
-        if ids.len() < 3 {
-            continue;
+        if !vertices.iter().any(|v| (v - y).norm() <= tol) {
+            vertices.push(y);
         }
-        let n = hs[dv].0;
-        let centre = ids.iter().fold(Vector3::zeros(), |a, &i| a + vertices[i]) / ids.len() as f64;
-        let u = any_perpendicular(&n);
-        let v = n.cross(&u);
-        ids.sort_by(|&a, &b| {
-            let pa = vertices[a] - centre;
-            let pb = vertices[b] - centre;
-            pa.dot(&v).atan2(pa.dot(&u)).total_cmp(&pb.dot(&v).atan2(pb.dot(&u)))
-        });
-        faces.push(ids);
     }
+    let planes: Vec<(Vector3<f64>, f64)> = hs.iter().map(|(n, b)| (*n, b - n.dot(&x0))).collect();
+    let faces = polygon_faces(&vertices, &planes).ok_or("the slice is flat")?;
     for v in &mut vertices {
         *v += x0;
     }
-    if faces.len() < 4 {
-        return Err("the slice is flat".into());
-    }
-    Ok((Polytope3 { vertices, faces }, x0))
+    Ok((Polytope3 { vertices, faces }.without_unused_vertices(), x0))
 }
 
-/// A unit vector perpendicular to the unit vector `n`.
-fn any_perpendicular(n: &Vector3<f64>) -> Vector3<f64> {
-    let a = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
-    n.cross(&a).normalize()
+/// The faces of the convex hull of `points` (around the origin, which must be inside) as convex
+/// polygons, outward counter-clockwise, or `None` when the points span no solid. `planes` are
+/// the halfspaces `n·x ≤ c` the points are the vertices of.
+///
+/// The faces come from the 3-D hull's triangles, each given to the plane its corners lie
+/// nearest (the largest distance of a corner least), and the triangles of one plane joined into
+/// one polygon bounded by the edges they do not share. Every edge of the triangulation is then
+/// an edge of exactly two faces, in opposite directions, so the surface is closed however
+/// nearly coplanar the planes are (a plane whose triangles do not form one loop keeps them as
+/// triangles).
+fn polygon_faces(
+    points: &[Vector3<f64>],
+    planes: &[(Vector3<f64>, f64)],
+) -> Option<Vec<Vec<usize>>> {
+    let hull = Hull::<3>::new(points).ok()?;
+    let triangles = outward_triangles(&hull, points)?;
+    let size = points.iter().map(|p| p.norm()).fold(0.0, f64::max);
+    let off = |t: &[usize; 3], (n, c): &(Vector3<f64>, f64)| {
+        t.iter().map(|&v| (n.dot(&points[v]) - c).abs()).fold(0.0, f64::max)
+    };
+    // A sliver (its height under 1e-6 of the points' size: near-duplicate or nearly collinear
+    // corners) has a normal of rounding and many planes through it; it joins the face of a
+    // neighbour across its longest edge instead, which holds that edge.
+    let sliver = |&[a, b, c]: &[usize; 3]| {
+        let (p, q, r) = (points[a], points[b], points[c]);
+        let longest = (q - p).norm().max((r - q).norm()).max((p - r).norm());
+        (q - p).cross(&(r - p)).norm() <= 1e-6 * size * longest
+    };
+    let mut plane_of: Vec<Option<usize>> = triangles
+        .iter()
+        .map(|t| {
+            if sliver(t) {
+                return None;
+            }
+            (0..planes.len()).min_by(|&i, &j| off(t, &planes[i]).total_cmp(&off(t, &planes[j])))
+        })
+        .collect();
+    let neighbors = hull.neighbors();
+    while plane_of.iter().any(Option::is_none) {
+        let mut changed = false;
+        for t in 0..triangles.len() {
+            if plane_of[t].is_some() {
+                continue;
+            }
+            let [a, b, c] = triangles[t];
+            let length = |u: usize| {
+                let shared: Vec<usize> =
+                    triangles[u].iter().copied().filter(|v| [a, b, c].contains(v)).collect();
+                (points[shared[0]] - points[shared[shared.len() - 1]]).norm()
+            };
+            let best = neighbors[t]
+                .iter()
+                .copied()
+                .filter(|&u| plane_of[u].is_some())
+                .max_by(|&u, &w| length(u).total_cmp(&length(w)));
+            if let Some(u) = best {
+                plane_of[t] = plane_of[u];
+                changed = true;
+            }
+        }
+        if !changed {
+            // Slivers all round (a polytope of slivers only): each by its nearest plane.
+            for (t, p) in plane_of.iter_mut().enumerate() {
+                let t = &triangles[t];
+                *p = p.or_else(|| {
+                    (0..planes.len())
+                        .min_by(|&i, &j| off(t, &planes[i]).total_cmp(&off(t, &planes[j])))
+                });
+            }
+            break;
+        }
+    }
+    let mut by_plane: std::collections::BTreeMap<usize, Vec<[usize; 3]>> = Default::default();
+    for (t, p) in triangles.iter().zip(plane_of) {
+        by_plane.entry(p?).or_default().push(*t);
+    }
+    let mut faces = Vec::new();
+    for triangles in by_plane.values() {
+        // The plane's boundary: its triangles' directed edges whose reverse it does not hold.
+        let edges: Vec<(usize, usize)> =
+            triangles.iter().flat_map(|&[a, b, c]| [(a, b), (b, c), (c, a)]).collect();
+        let boundary: Vec<(usize, usize)> =
+            edges.iter().copied().filter(|&(a, b)| !edges.contains(&(b, a))).collect();
+        match boundary_loop(&boundary) {
+            Some(polygon) => faces.push(polygon),
+            None => faces.extend(triangles.iter().map(|t| t.to_vec())),
+        }
+    }
+    Some(faces)
+}
+
+/// The hull's triangles, each ordered counter-clockwise seen from outside. The largest one is
+/// ordered by its normal, and the rest by their neighbours (two neighbours run along their
+/// shared edge in opposite directions), so a sliver triangle, whose own normal is rounding, is
+/// ordered as its neighbours are. `None` if the neighbours do not agree (not a closed surface).
+fn outward_triangles(hull: &Hull<3>, points: &[Vector3<f64>]) -> Option<Vec<[usize; 3]>> {
+    let (simplices, neighbors) = (hull.simplices(), hull.neighbors());
+    let normal = |&[a, b, c]: &[usize; 3]| (points[b] - points[a]).cross(&(points[c] - points[a]));
+    let first = (0..simplices.len())
+        .max_by(|&i, &j| normal(&simplices[i]).norm().total_cmp(&normal(&simplices[j]).norm()))?;
+    let [a, b, c] = simplices[first];
+    let mut ordered: Vec<Option<[usize; 3]>> = vec![None; simplices.len()];
+    ordered[first] = Some(if normal(&simplices[first]).dot(&hull.facets()[first].normal) >= 0.0 {
+        [a, b, c]
+    } else {
+        [a, c, b]
+    });
+    let mut stack = vec![first];
+    while let Some(t) = stack.pop() {
+        let tri = ordered[t]?;
+        for (k, &u) in neighbors[t].iter().enumerate() {
+            // The edge opposite vertex k of t's simplex, in t's order.
+            let skip = simplices[t][k];
+            let i = tri.iter().position(|&v| v == skip)?;
+            let (x, y) = (tri[(i + 1) % 3], tri[(i + 2) % 3]);
+            // u runs y → x: its third vertex follows x.
+            let z = *simplices[u].iter().find(|&&v| v != x && v != y)?;
+            let want = [y, x, z];
+            match ordered[u] {
+                None => {
+                    ordered[u] = Some(want);
+                    stack.push(u);
+                }
+                Some(have) => {
+                    let rotated = (0..3).any(|r| (0..3).all(|j| have[(j + r) % 3] == want[j]));
+                    if !rotated {
+                        return None;
+                    }
+                }
+            }
+        }
+    }
+    ordered.into_iter().collect()
+}
+
+/// The directed edges `edges` chained into one loop of vertices, or `None` when they do not
+/// form exactly one (a vertex starts two edges, or a loop ends before using them all).
+fn boundary_loop(edges: &[(usize, usize)]) -> Option<Vec<usize>> {
+    let mut next = std::collections::HashMap::with_capacity(edges.len());
+    for &(a, b) in edges {
+        if next.insert(a, b).is_some() {
+            return None;
+        }
+    }
+    let start = edges.first()?.0;
+    let mut polygon = vec![start];
+    let mut v = *next.get(&start)?;
+    while v != start {
+        if polygon.len() == edges.len() {
+            return None;
+        }
+        polygon.push(v);
+        v = *next.get(&v)?;
+    }
+    (polygon.len() == edges.len()).then_some(polygon)
 }
 
 /// The Chebyshev centre of `h·x ≤ b` (unit h): max r s.t. h·x + r ≤ b, by clarabel.
