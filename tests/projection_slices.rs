@@ -53,13 +53,78 @@ fn hypercube_slices_are_cubes() {
     assert_eq!(obj.lines().filter(|l| l.starts_with("f ")).count(), 6);
 }
 
+/// A wrench set that spans fewer than 6 dimensions is sliced within its span: the cross-polytope
+/// without its ±τz points spans 5 dimensions, every point has τz = 0, so the τ = 0 slice (and
+/// the τ(w_min) one, w_min being the origin, which the flat hull holds) is the force octahedron,
+/// while the f = 0 slices cut across the span and are flat. A set of rank 2 has no 3-D slice.
 #[test]
-fn flat_wrench_sets_give_reasons_not_panics() {
+fn flat_wrench_sets_are_sliced_within_their_span() {
     let w: Vec<Vector6<f64>> = cross_polytope().into_iter().filter(|w| w[5] == 0.0).collect();
     let p = projections(&w);
-    assert!(p.reason.is_some());
+    assert!(!p.force_closure && p.epsilon == 0.0 && p.w_min == Vector6::zeros(), "{p:?}");
+    assert_eq!(p.reason, None);
+    for s in &p.slices {
+        match s.kind {
+            SliceKind::TorqueZero | SliceKind::TorqueAtWorst => {
+                let poly =
+                    s.polytope.as_ref().unwrap_or_else(|| panic!("{:?}: {:?}", s.kind, s.reason));
+                assert_eq!((poly.vertices.len(), poly.faces.len()), (6, 8), "{:?}", s.kind);
+                for v in &poly.vertices {
+                    assert!(
+                        (v.abs().sum() - 1.0).abs() < 1e-9 && (v.amax() - 1.0).abs() < 1e-9,
+                        "{v}"
+                    );
+                }
+            }
+            SliceKind::ForceZero | SliceKind::ForceAtWorst => {
+                let r = s.reason.as_deref().unwrap_or_default();
+                assert!(s.polytope.is_none() && r.contains("flat") && r.contains("5 of 6"), "{r}");
+            }
+        }
+    }
+    // Shifted off the origin along τz, the τ = 0 slice misses the span.
+    let shifted: Vec<Vector6<f64>> =
+        w.iter().map(|w| w + Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.5)).collect();
+    let s = &projections(&shifted).slices[0];
+    assert!(
+        s.polytope.is_none() && s.reason.as_deref().is_some_and(|r| r.contains("empty")),
+        "{s:?}"
+    );
+    // Rank 2: no slice is a polytope, and the projections say why.
+    let plane: Vec<Vector6<f64>> =
+        cross_polytope().into_iter().filter(|w| w[0] != 0.0 || w[1] != 0.0).collect();
+    let p = projections(&plane);
+    assert!(p.reason.as_deref().is_some_and(|r| r.contains("only 2 of 6")), "{:?}", p.reason);
     assert!(p.slices.iter().all(|s| s.polytope.is_none() && s.reason.is_some()));
     assert!(projections(&[]).reason.is_some());
+}
+
+/// Two fingertips pinching the sphere (`starts/gripper-sphere.toml`) give no torque about the
+/// line through them: a wrench space of 5 dimensions, whose τ = 0 slice is a solid of the
+/// forces the pinch resists without torque (scipy's halfspace intersection of the same space:
+/// volume 1.886). It lies in the shadow of the force parts and holds the origin.
+#[test]
+fn a_pinch_has_a_solid_torque_free_slice() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let grasp = GraspFile::load(&root.join("starts/gripper-sphere.toml")).expect("grasp");
+    let e = evaluate(
+        &grasp,
+        &grasp.config,
+        ContactSearch::Warm,
+        &QualityOptions::default(),
+        &mut LocatorState::default(),
+    );
+    assert!(!e.quality.force_closure);
+    let w = primitive_wrenches(&e.contact_set);
+    let p = projections(&w);
+    let tau0 = p.slices[0].polytope.as_ref().unwrap_or_else(|| panic!("{:?}", p.slices[0].reason));
+    let volume = Hull::<3>::new(&tau0.vertices).expect("solid").volume();
+    assert!((volume - 1.886).abs() < 1e-3, "{volume}");
+    assert!(tau0.contains(&Vector3::zeros(), 1e-9));
+    let forces: Vec<Vector3<f64>> = w.iter().map(|w| Vector3::new(w[0], w[1], w[2])).collect();
+    let shadow = Hull::<3>::new(&forces).expect("force hull");
+    assert!(tau0.vertices.iter().all(|v| shadow.contains(v, 1e-7)));
+    assert!(p.slices[1].polytope.is_none(), "f = 0 cuts across the span");
 }
 
 #[test]

@@ -171,6 +171,16 @@ pub fn rank<const D: usize>(points: &[SVector<f64, D>], tol: f64) -> usize {
     greedy_simplex(points, tol).0.len().saturating_sub(1)
 }
 
+/// The affine span of `points` as [`rank`] measures it with `tol`: one of the points and an
+/// orthonormal basis of the span's directions (`rank` vectors); `None` when there are no points.
+pub fn affine_span<const D: usize>(
+    points: &[SVector<f64, D>],
+    tol: f64,
+) -> Option<(SVector<f64, D>, Vec<SVector<f64, D>>)> {
+    let (chosen, basis) = greedy_simplex(points, tol);
+    Some((points[*chosen.first()?], basis))
+}
+
 /// A unit vector orthogonal to the affine span of `points` (span measured as in [`rank`] with
 /// `tol`), or `None` when the points span all D dimensions (or there are none).
 pub fn complement_normal<const D: usize>(

@@ -237,7 +237,7 @@ fn quality_of_hull(
 }
 
 /// The rank tolerance the hull uses for this wrench set (relative 1e-10 of its scale).
-fn rank_tol(w: &[Vector6<f64>]) -> f64 {
+pub(super) fn rank_tol(w: &[Vector6<f64>]) -> f64 {
     HullOptions::default().rank_tol * hull_scale(w).max(f64::MIN_POSITIVE)
 }
 

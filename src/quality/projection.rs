@@ -221,7 +221,12 @@ pub fn projections_of(wrenches: &[Vector6<f64>], hull: &Result<Hull<6>, HullErro
     match hull {
         Ok(hull) => projections_of_hull(hull, wrenches),
         Err(e @ (HullError::RankDeficient { .. } | HullError::TooFewPoints { .. })) => {
-            empty(format!("the wrench space is not 6-D: {e}"))
+            match WrenchSpace::of_flat(wrenches) {
+                Some(space) => projections_of_flat(&space, wrenches),
+                None => empty(format!(
+                    "the wrench space is not 6-D, and its hull within its span failed: {e}"
+                )),
+            }
         }
         Err(e @ HullError::TooManyFacets { .. }) => empty(e.to_string()),
         Err(e) => empty(format!("hull failed: {e}")),
@@ -241,13 +246,120 @@ pub fn closest_boundary_point(
     }
 }
 
+/// The wrench space as halfspaces `n·w ≤ b` (unit n), and, when it spans fewer than 6
+/// dimensions, the equations `u·w = c` (unit u) of its span.
+#[derive(Debug, Clone, Default)]
+pub struct WrenchSpace {
+    /// The halfspaces: the hull's facets (within the span, for a flat set).
+    pub halfspaces: Vec<(Vector6<f64>, f64)>,
+    /// The equations of the span (none for a 6-D hull).
+    pub equations: Vec<(Vector6<f64>, f64)>,
+}
+
+impl WrenchSpace {
+    /// The space of a 6-D hull.
+    pub fn of_hull(hull: &Hull<6>) -> WrenchSpace {
+        let halfspaces = hull.facets().iter().map(|f| (f.normal, f.offset)).collect();
+        WrenchSpace { halfspaces, equations: Vec::new() }
+    }
+
+    /// The space of wrenches that span fewer than 6 dimensions (rank measured as the quality
+    /// measures it): the hull of their coordinates in an orthonormal basis of the span, its
+    /// facets lifted back to 6-D, and one equation per direction the span lacks. A set of rank
+    /// 2 or less has no halfspaces (every slice of it is flat: see [`slice`]). `None` when the
+    /// hull within the span cannot be built.
+    pub fn of_flat(wrenches: &[Vector6<f64>]) -> Option<WrenchSpace> {
+        let (origin, basis) =
+            super::hull::affine_span(wrenches, super::metrics::rank_tol(wrenches))?;
+        let halfspaces = match basis.len() {
+            0..=2 => Vec::new(),
+            3 => hull_in_span::<3>(wrenches, &origin, &basis)?,
+            4 => hull_in_span::<4>(wrenches, &origin, &basis)?,
+            5 => hull_in_span::<5>(wrenches, &origin, &basis)?,
+            _ => return None,
+        };
+        // The missing directions: each time the unit axis farthest from the span so far.
+        let mut span = basis.clone();
+        let mut equations = Vec::new();
+        while span.len() < 6 {
+            let away = |i: usize| {
+                let mut e = Vector6::zeros();
+                e[i] = 1.0;
+                for _ in 0..2 {
+                    for q in &span {
+                        e -= q * q.dot(&e);
+                    }
+                }
+                e
+            };
+            let u = (0..6).map(away).max_by(|a, b| a.norm().total_cmp(&b.norm()))?.normalize();
+            equations.push((u, u.dot(&origin)));
+            span.push(u);
+        }
+        Some(WrenchSpace { halfspaces, equations })
+    }
+
+    /// The dimension of the space's span.
+    pub fn dimensions(&self) -> usize {
+        6 - self.equations.len()
+    }
+}
+
+/// The facets of the K-D hull of `wrenches` in the coordinates of `basis` (K orthonormal
+/// vectors) from `origin`, as 6-D halfspaces `n·w ≤ b`; `None` when the hull fails.
+fn hull_in_span<const K: usize>(
+    wrenches: &[Vector6<f64>],
+    origin: &Vector6<f64>,
+    basis: &[Vector6<f64>],
+) -> Option<Vec<(Vector6<f64>, f64)>> {
+    let coordinates: Vec<nalgebra::SVector<f64, K>> = wrenches
+        .iter()
+        .map(|w| nalgebra::SVector::<f64, K>::from_fn(|j, _| basis[j].dot(&(w - origin))))
+        .collect();
+    let hull = Hull::<K>::new(&coordinates).ok()?;
+    let lifted = hull.facets().iter().map(|f| {
+        let n: Vector6<f64> = basis.iter().zip(f.normal.iter()).map(|(q, m)| q * *m).sum();
+        (n, f.offset + n.dot(origin))
+    });
+    Some(lifted.collect())
+}
+
 /// The four slices of a built hull (`wrenches` are its input points, for `w_min`).
 pub fn projections_of_hull(hull: &Hull<6>, wrenches: &[Vector6<f64>]) -> Projections {
     let (w_min, epsilon, force_closure) = closest_boundary_point(hull, wrenches);
+    let slices = slices_at(&WrenchSpace::of_hull(hull), wrenches, &w_min, epsilon);
+    Projections { epsilon, force_closure, w_min, slices, reason: None }
+}
+
+/// The four slices of wrenches that span fewer than 6 dimensions (no force closure; `w_min` is
+/// the origin when the hull holds it, else the hull point nearest to it). The projections'
+/// reason says so when no slice is a polytope.
+fn projections_of_flat(space: &WrenchSpace, wrenches: &[Vector6<f64>]) -> Projections {
+    let w_min = nearest_point(wrenches)
+        .filter(|p| p.norm() > FORCE_CLOSURE_TOLERANCE)
+        .unwrap_or_else(Vector6::zeros);
+    let slices = slices_at(space, wrenches, &w_min, 0.0);
+    let none = slices.iter().all(|s| s.polytope.is_none());
+    let reason = none.then(|| spans_only(space.dimensions()));
+    Projections { epsilon: 0.0, force_closure: false, w_min, slices, reason }
+}
+
+/// "the wrench space spans only k of 6 dimensions".
+fn spans_only(dimensions: usize) -> String {
+    format!("the wrench space spans only {dimensions} of 6 dimensions")
+}
+
+/// The four slices of `space` (of `wrenches`), the offset ones through `w_min`.
+fn slices_at(
+    space: &WrenchSpace,
+    wrenches: &[Vector6<f64>],
+    w_min: &Vector6<f64>,
+    epsilon: f64,
+) -> Vec<Slice> {
     let radius = wrenches.iter().map(|w| w.norm()).fold(0.0, f64::max);
     let f_min = Vector3::new(w_min[0], w_min[1], w_min[2]);
     let t_min = Vector3::new(w_min[3], w_min[4], w_min[5]);
-    let slices = SliceKind::ALL
+    SliceKind::ALL
         .iter()
         .map(|&kind| {
             let fixed = match kind {
@@ -255,39 +367,59 @@ pub fn projections_of_hull(hull: &Hull<6>, wrenches: &[Vector6<f64>]) -> Project
                 SliceKind::TorqueAtWorst => t_min,
                 SliceKind::ForceAtWorst => f_min,
             };
-            slice(hull, kind, fixed, epsilon, radius)
+            slice(space, kind, fixed, epsilon, radius)
         })
-        .collect();
-    Projections { epsilon, force_closure, w_min, slices, reason: None }
+        .collect()
 }
 
-/// One slice of `hull`: the free coordinates of `kind` with the others fixed at `fixed`;
-/// `epsilon` sizes the ball. `radius` bounds the norm of every hull point: the slice lies in that
-/// ball, so a halfspace farther than `radius` from the origin cannot bind and is dropped (a facet
-/// whose normal barely has free components would otherwise give a huge offset that swamps the
-/// relative tolerances of the intersection).
+/// One slice of `space`: the free coordinates of `kind` with the others fixed at `fixed`;
+/// `epsilon` sizes the ball. `radius` bounds the norm of every point of the space: the slice
+/// lies in that ball, so a halfspace farther than `radius` from the origin cannot bind and is
+/// dropped (a facet whose normal barely has free components would otherwise give a huge offset
+/// that swamps the relative tolerances of the intersection). An equation of a flat space that
+/// involves a free coordinate (beyond 1e-9) makes the slice flat; one that does not is met by
+/// the fixed coordinates (within 1e-9 of `radius`) or the slice is empty.
 pub fn slice(
-    hull: &Hull<6>,
+    space: &WrenchSpace,
     kind: SliceKind,
     fixed: Vector3<f64>,
     epsilon: f64,
     radius: f64,
 ) -> Slice {
     let (free, fix) = if kind.free_is_force() { (0, 3) } else { (3, 0) };
-    let mut normals = Vec::with_capacity(hull.facets().len());
-    let mut offsets = Vec::with_capacity(hull.facets().len());
-    for f in hull.facets() {
-        let n = Vector3::new(f.normal[free], f.normal[free + 1], f.normal[free + 2]);
-        let m = Vector3::new(f.normal[fix], f.normal[fix + 1], f.normal[fix + 2]);
-        let b = f.offset - m.dot(&fixed);
+    let part = |n: &Vector6<f64>, at: usize| Vector3::new(n[at], n[at + 1], n[at + 2]);
+    let r2 = epsilon * epsilon - fixed.norm_squared();
+    let ball_radius = if epsilon > 0.0 && r2 > 0.0 { r2.sqrt() } else { 0.0 };
+    let none = |reason: String| Slice {
+        kind,
+        fixed,
+        polytope: None,
+        ball_radius,
+        interior: Vector3::zeros(),
+        reason: Some(reason),
+    };
+    for (u, c) in &space.equations {
+        let dims = spans_only(space.dimensions());
+        if part(u, free).norm() > 1e-9 {
+            return none(format!(
+                "the slice is flat or empty: {dims}, and the slice cuts across it"
+            ));
+        }
+        if (c - part(u, fix).dot(&fixed)).abs() > 1e-9 * radius {
+            return none(format!("the slice is empty: {dims}, and the slice misses it"));
+        }
+    }
+    let mut normals = Vec::with_capacity(space.halfspaces.len());
+    let mut offsets = Vec::with_capacity(space.halfspaces.len());
+    for (normal, offset) in &space.halfspaces {
+        let n = part(normal, free);
+        let b = offset - part(normal, fix).dot(&fixed);
         if b > radius * n.norm() {
             continue;
         }
         normals.push(n);
         offsets.push(b);
     }
-    let r2 = epsilon * epsilon - fixed.norm_squared();
-    let ball_radius = if epsilon > 0.0 && r2 > 0.0 { r2.sqrt() } else { 0.0 };
     match intersect_halfspaces(&normals, &offsets) {
         Ok((polytope, interior)) => {
             Slice { kind, fixed, polytope: Some(polytope), ball_radius, interior, reason: None }

@@ -61,7 +61,7 @@ pub fn slice_scene(slice: &Slice) -> Scene {
 }
 
 /// Caption lines of a slice: the fixed coordinates, the ball radius, the vertex count or why
-/// the slice is empty.
+/// there is no polytope (the slice is empty or flat, or the hull could not be built).
 pub fn slice_caption(slice: &Slice) -> Vec<String> {
     let fixed = if slice.kind.free_is_force() { "τ" } else { "f" };
     let v = slice.fixed;
@@ -73,7 +73,7 @@ pub fn slice_caption(slice: &Slice) -> Vec<String> {
         (Some(p), _) => {
             lines.push(format!("{} vertices, {} faces", p.vertices.len(), p.faces.len()))
         }
-        (None, Some(r)) => lines.push(format!("empty: {r}")),
+        (None, Some(r)) => lines.push(r.clone()),
         (None, None) => lines.push("empty".into()),
     }
     lines
