@@ -18,7 +18,8 @@ fn docs_hand_example_loads() {
     let p = dir.path().join("pinch.toml");
     std::fs::write(&p, &doc[start..end]).unwrap();
     let h = Hand::load(&p).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(h.dofs[0].default, 10f64.to_radians());
+    assert_eq!(h.dofs[0].default, 0.0);
+    assert!(h.warnings.is_empty(), "{:?}", h.warnings);
     assert!(h.dofs[0].breakaway);
     // Tip joint: q = 0.5 · curl + 5°, limits 0…50° → curl ≤ 90°; knuckle limits 0…90°.
     assert!((h.dofs[0].max - 90f64.to_radians()).abs() < 1e-12);

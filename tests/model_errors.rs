@@ -617,8 +617,8 @@ fn an_angle_in_degrees_beyond_a_turn_is_refused() {
     assert_invalid(&e, &p, "chains[0].joints[2].theta_deg", &["-400°", "within ±360°"]);
 }
 
-/// `segments` on a shape with no round part is refused; breakaway on a DOF that closes no chain
-/// loads with a warning that names it.
+/// `segments` on a shape with no round part is refused; breakaway on a DOF that closes no chain,
+/// and a default on a closing DOF, load with a warning that names them.
 #[test]
 fn settings_that_do_nothing_are_named() {
     let (p, e) = barrett_error(
@@ -635,6 +635,20 @@ fn settings_that_do_nothing_are_named() {
     assert!(
         w[0].contains("dofs[0].breakaway") && w[0].contains("`spread` closes no chain"),
         "{w:?}"
+    );
+    // A closing DOF's default: the locator closes it from the open end of its range anyway.
+    let text = barrett_text().replacen(
+        "name = \"f2\"\nbreakaway = true\n",
+        "name = \"f2\"\nbreakaway = true\ndefault_deg = 30\n",
+        1,
+    );
+    let hand = Hand::load(&write(dir.path(), "h.toml", &text)).unwrap();
+    assert_eq!(hand.warnings.len(), 1, "{:?}", hand.warnings);
+    assert!(
+        hand.warnings[0].starts_with("dofs[2].default: `f2` is a closing DOF")
+            && hand.warnings[0].contains("does nothing"),
+        "{:?}",
+        hand.warnings
     );
 }
 
@@ -796,5 +810,24 @@ fn lengths_that_look_like_millimetres_read_as_metres_warn() {
     assert!(
         far.as_deref().is_some_and(|w| w.contains("m from the object's centre of mass")),
         "{far:?}"
+    );
+}
+
+/// A chain whose joint a closing DOF drives, but which has no `closing` itself, is told how to
+/// give it one.
+#[test]
+fn a_chain_driven_by_a_closing_dof_without_closing_is_told_the_fix() {
+    let text = std::fs::read_to_string(root().join("hands/gripper.toml")).unwrap();
+    let line = "closing = { dof = \"grip\", direction = \"+\" }\n";
+    let at = text.rfind(line).expect("the second jaw's closing");
+    let text = format!("{}{}", &text[..at], &text[at + line.len()..]);
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "g.toml", &text);
+    let e = Hand::load(&p).expect_err("a jaw driven by grip without closing");
+    assert_invalid(
+        &e,
+        &p,
+        "chains[1].joints",
+        &["which closes chain", "has no `closing`: give it `closing = { dof = \"grip\""],
     );
 }

@@ -129,7 +129,8 @@ pub fn grid_offsets(vary: &[String], step: f64, range: f64) -> Result<Vec<Vec<f6
     if (translation && range > max_length) || (rotation && range > max_angle) {
         return Err(Error::Flag(format!(
             "the grid's half-width (--range, default 6 steps) is {}: at most {max_length} m \
-             along x, y, z and {max_angle:.4} rad (one turn) along rx, ry, rz",
+             along x, y, z and {max_angle:.4} rad (one turn) along rx, ry, rz (--step and \
+             --range are in metres and radians)",
             crate::error::shown(range)
         )));
     }
@@ -318,12 +319,14 @@ fn to_text(grasp: &GraspFile, grid: &Grid, path: &Path, elapsed: f64) -> String 
         }
     }
     let feasible = grid.points.iter().filter(|p| p.feasible).count();
+    let touching = grid.points.iter().filter(|p| p.feasible && p.contacts > 0).count();
     let closure = grid.points.iter().filter(|p| p.force_closure).count();
     let _ = writeln!(
         out,
-        "{} grid points: {} feasible (valid), {} skipped, {} force closure; {:.2} s",
+        "{} grid points: {} feasible ({} with contact), {} skipped, {} force closure; {:.2} s",
         grid.points.len(),
         feasible,
+        touching,
         grid.points.len() - feasible,
         closure,
         elapsed

@@ -609,10 +609,17 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
             let mine = chain.closing.is_some_and(|x| x.dof == joint.dof);
             if let (Some(closer), false) = (closer, mine) {
                 let dof = dof_names.iter().find(|(_, &i)| i == joint.dof).map_or("?", |(n, _)| n);
+                let fix = match chain.closing {
+                    None => format!(
+                        "; chain `{}` has no `closing`: give it `closing = {{ dof = \"{dof}\", direction = \"+\" }}` (or \"-\") if `{dof}` closes it too",
+                        chain.name
+                    ),
+                    Some(_) => String::new(),
+                };
                 return Err(top.err(
                     &format!("chains[{ci}].joints"),
                     format!(
-                        "joint `{}` is driven by DOF `{dof}`, which closes chain `{}`; a closing DOF may drive only chains that close with it",
+                        "joint `{}` is driven by DOF `{dof}`, which closes chain `{}`; a closing DOF may drive only chains that close with it{fix}",
                         joint.name, closer.name
                     ),
                 ));
@@ -697,6 +704,18 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         if d.breakaway && !closing.contains(&i) {
             hand.warnings.push(format!(
                 "dofs[{i}].breakaway: `{}` closes no chain, so it has no breakaway to do",
+                d.name
+            ));
+        }
+    }
+    // A closing DOF starts each search at the open end of its range, whatever its default.
+    for (i, d) in hand.dofs.iter().enumerate() {
+        let opens = hand.chains.iter().filter_map(|c| c.closing).filter(|c| c.dof == i);
+        let open = opens.map(|c| if c.direction >= 0.0 { d.min } else { d.max }).next();
+        if open.is_some_and(|open| (d.default - open).abs() > 1e-12) {
+            hand.warnings.push(format!(
+                "dofs[{i}].default: `{}` is a closing DOF, which the contact locator closes from \
+                 the open end of its range every time, so its default does nothing",
                 d.name
             ));
         }

@@ -549,7 +549,7 @@ pub fn analyse_mesh(
         let (e, n) =
             bad.iter().min_by_key(|(e, _)| **e).map(|(e, n)| (**e, *n)).unwrap_or(((0, 0), 0));
         problem = format!(
-            "{} of {} edges are not shared by exactly two triangles ({boundary} open boundary edges; e.g. edge {}–{} is used {n} times)",
+            "{} of {} edges are not shared by exactly two triangles ({boundary} open boundary edges; e.g. the edge between vertices {} and {}, numbered from 0, is used {n} times)",
             bad.len(),
             edges.len(),
             e.0,
