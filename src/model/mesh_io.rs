@@ -1,7 +1,7 @@
 //! Reading triangle meshes: Wavefront OBJ, OFF and STL (ASCII and binary), by our own readers,
 //! whose errors name the line. All give every vertex of the file (a link piece is the convex
 //! hull of them all, so a point cloud will do) and triangle indices, in the file's own units;
-//! polygons are fan-triangulated and exactly coincident vertices are welded. An object drops the
+//! polygons are fan-triangulated and vertices within a billionth of the mesh's size welded. An object drops the
 //! vertices no triangle uses ([`RawMesh::drop_unused_vertices`]).
 
 use std::collections::HashMap;
@@ -49,18 +49,37 @@ impl RawMesh {
         dropped
     }
 
-    /// Merges vertices with identical coordinates (as STL files and multi-group OBJ files
-    /// repeat them), keeping the first occurrence's order.
+    /// Merges each vertex into an earlier one within [`WELD_TOLERANCE`] of the mesh's size (per
+    /// coordinate): the copies STL files and multi-group OBJ files repeat, and the near copies
+    /// a generator's rounding leaves (a sphere's pole at sin π ≈ 1e-16 from the axis), which
+    /// would otherwise open the surface. Keeps the first occurrence's order.
     pub fn weld(&mut self) {
-        let mut map: HashMap<[u64; 3], u32> = HashMap::new();
+        let Some(first) = self.vertices.first() else { return };
+        let (lo, hi) = self.vertices.iter().fold((first.coords, first.coords), |(lo, hi), p| {
+            (lo.inf(&p.coords), hi.sup(&p.coords))
+        });
+        let tol = WELD_TOLERANCE * (hi - lo).norm();
+        // Cells of the tolerance's size (one cell for a mesh of one point): a near copy lies in
+        // its vertex's cell or a neighbouring one.
+        let cell_size = if tol > 0.0 { tol } else { 1.0 };
+        let cell = |p: &Point3<f64>| ((p.coords - lo) / cell_size).map(|x| x.floor() as i64);
+        let mut cells: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
         let mut remap = Vec::with_capacity(self.vertices.len());
-        let mut out = Vec::new();
+        let mut out: Vec<Point3<f64>> = Vec::new();
         for p in &self.vertices {
-            // +0.0 so that -0.0 and 0.0 weld together.
-            let k = [(p.x + 0.0).to_bits(), (p.y + 0.0).to_bits(), (p.z + 0.0).to_bits()];
-            let idx = *map.entry(k).or_insert_with(|| {
+            let c = cell(p);
+            let near = (-1..=1)
+                .flat_map(|i| (-1..=1).flat_map(move |j| (-1..=1).map(move |k| [i, j, k])))
+                .filter_map(|[i, j, k]| cells.get(&[c.x + i, c.y + j, c.z + k]))
+                .flatten()
+                .copied()
+                .filter(|&v| (out[v as usize] - p).amax() <= tol)
+                .min();
+            let idx = near.unwrap_or_else(|| {
                 out.push(*p);
-                (out.len() - 1) as u32
+                let v = (out.len() - 1) as u32;
+                cells.entry([c.x, c.y, c.z]).or_default().push(v);
+                v
             });
             remap.push(idx);
         }
@@ -72,6 +91,11 @@ impl RawMesh {
         self.vertices = out;
     }
 }
+
+/// Vertices closer than this fraction of a mesh's bounding-box diagonal (in every coordinate)
+/// are one vertex: a billionth, far below any feature a hand can feel (1e-10 m on a 10 cm
+/// object) and above the rounding of coordinates computed in double precision.
+pub const WELD_TOLERANCE: f64 = 1e-9;
 
 /// Reads a mesh, choosing the format by the extension (`.obj`, `.stl`, `.off`, any case).
 pub fn read_mesh(path: &Path) -> Result<RawMesh> {
@@ -653,5 +677,27 @@ mod tests {
         m.weld();
         assert_eq!(m.vertices.len(), 2);
         assert_eq!(m.triangles, vec![[0, 1, 0]]);
+    }
+
+    /// Vertices within 1e-9 of the mesh's size weld into the first of them, across cell
+    /// boundaries too; ones just beyond stay apart.
+    #[test]
+    fn weld_merges_near_copies_within_the_tolerance() {
+        let d = 1e-9 * 3f64.sqrt(); // 1e-9 of a unit cube's diagonal, per coordinate
+        let mut m = RawMesh {
+            vertices: vec![
+                Point3::new(0.0, 0.0, 0.0),
+                Point3::new(1.0, 1.0, 1.0),
+                Point3::new(1e-16, -0.0, 1e-15),
+                Point3::new(0.5, 0.5, 0.5),
+                Point3::new(0.5 - 0.9 * d, 0.5 + 0.9 * d, 0.5),
+                Point3::new(0.5 + 1.1 * d, 0.5, 0.5),
+            ],
+            triangles: vec![[0, 2, 3], [3, 4, 5]],
+            warnings: Vec::new(),
+        };
+        m.weld();
+        assert_eq!(m.vertices.len(), 4, "{:?}", m.vertices);
+        assert_eq!(m.triangles, vec![[0, 0, 2], [2, 2, 3]]);
     }
 }
