@@ -161,12 +161,23 @@ fn grasp_tau0_slice_lies_inside_the_force_shadow() {
             tau0.vertices.len()
         );
     }
-    // The ε ball fits inside every slice that goes through the origin.
+    // The ε ball fits inside every slice that goes through the origin: inside each face's plane,
+    // except a sliver's, of an area of rounding (its corners within 1e-9 of a line, from
+    // slice vertices that nearly coincide), whose plane is rounding too.
     for s in &p.slices[..2] {
         let poly = s.polytope.as_ref().expect("slice");
+        let size = poly.radius();
         for f in &poly.faces {
-            let (_, b) = poly.face_plane(f).expect("face");
             let pts: Vec<_> = f.iter().map(|&i| poly.vertices[i]).collect();
+            let area = (1..pts.len() - 1)
+                .map(|k| (pts[k] - pts[0]).cross(&(pts[k + 1] - pts[0])))
+                .sum::<Vector3<f64>>()
+                .norm()
+                / 2.0;
+            if area <= 1e-9 * size * size {
+                continue;
+            }
+            let (_, b) = poly.face_plane(f).expect("face");
             assert!(
                 b >= s.ball_radius - 1e-7,
                 "{:?} b {b} r {} face {:?}",
@@ -215,9 +226,9 @@ fn slices_share_the_quality_hull_and_name_the_facet_budget() {
 }
 
 /// Every slice of the paper's grasps with a palm plane contact (grasps 1 and 3, the DLR's grasp
-/// 4), whose hulls hold many nearly coplanar facets, is a closed surface: each directed edge of
-/// a face occurs once and its reverse once, every vertex is used, each face has at least three
-/// corners, and the volume the faces enclose is the volume of the vertices' convex hull, to 1e-7
+/// 4), whose hulls hold many nearly coplanar facets, is a closed surface of flat convex faces:
+/// each directed edge of a face occurs once and its reverse once, every vertex is used, each face
+/// has at least three corners, and the volume the faces enclose is the volume of the vertices' convex hull, to 1e-7
 /// (their corners are rounding-level off one plane: 2e-9 and 8e-9 on grasp 1's and the DLR's;
 /// the faces built from the dual hull's vertex stars left holes of up to 12 % of the slice's
 /// size here, found by a cross-check against scipy's halfspace intersection).
@@ -251,6 +262,25 @@ fn slices_of_grasps_with_plane_contacts_are_closed_surfaces() {
                     s.kind
                 );
             }
+            // Each face is flat and convex: its corners within 1e-6 of the slice's size of its
+            // plane, and no triangle of a fan from its first corner turned inward beyond
+            // rounding (a viewer that splits faces so draws them right side out).
+            let size = poly.radius();
+            for f in &poly.faces {
+                let Some((n, b)) = poly.face_plane(f) else { continue };
+                let off =
+                    f.iter().map(|&i| (n.dot(&poly.vertices[i]) - b).abs()).fold(0.0, f64::max);
+                assert!(off <= 1e-6 * size, "{start} {:?}: a face {off:e} off its plane", s.kind);
+                for k in 1..f.len() - 1 {
+                    let [a, b, c] = [f[0], f[k], f[k + 1]].map(|i| poly.vertices[i]);
+                    let turned = (b - a).cross(&(c - a)).dot(&n);
+                    assert!(
+                        turned >= -1e-8 * size * size,
+                        "{start} {:?}: fan triangle {turned:e}",
+                        s.kind
+                    );
+                }
+            }
             let used: std::collections::HashSet<usize> =
                 poly.faces.iter().flatten().copied().collect();
             assert_eq!(used.len(), poly.vertices.len(), "{start} {:?}", s.kind);
@@ -271,5 +301,35 @@ fn slices_of_grasps_with_plane_contacts_are_closed_surfaces() {
                 s.kind
             );
         }
+    }
+}
+
+/// The DLR hand on the box (`starts/dlr-box.toml`, a wrench space of 5 dimensions) has no solid
+/// slice: the f = 0 slice misses the span (by 0.55 in a linear program on the raw wrenches, a
+/// scipy cross-check), the others cut across it and are flat; each says which.
+#[test]
+fn slices_across_a_flat_wrench_space_say_whether_they_are_flat_or_empty() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let grasp = GraspFile::load(&root.join("starts/dlr-box.toml")).expect("grasp");
+    let e = evaluate(
+        &grasp,
+        &grasp.config,
+        ContactSearch::Warm,
+        &QualityOptions::default(),
+        &mut LocatorState::default(),
+    );
+    let p = projections(&primitive_wrenches(&e.contact_set));
+    for s in &p.slices {
+        let r = s.reason.as_deref().unwrap_or_default();
+        let expected = if s.kind == SliceKind::ForceZero {
+            "the slice is empty"
+        } else {
+            "the slice is flat:"
+        };
+        assert!(
+            s.polytope.is_none() && r.starts_with(expected) && r.contains("5 of 6"),
+            "{:?}: {r}",
+            s.kind
+        );
     }
 }

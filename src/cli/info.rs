@@ -182,9 +182,19 @@ pub fn hand_text(h: &Hand) -> String {
                 if cl.direction > 0.0 { "+" } else { "−" }
             )
         });
+        let turned = match c.base.rotation.axis_angle() {
+            Some((axis, angle)) => format!(
+                ", turned {:.1}° about ({:.3}, {:.3}, {:.3})",
+                angle.to_degrees(),
+                axis.x,
+                axis.y,
+                axis.z
+            ),
+            None => String::new(),
+        };
         let _ = writeln!(
             s,
-            "  {}: base at ({:.1}, {:.1}, {:.1}) mm; {}",
+            "  {}: base at ({:.1}, {:.1}, {:.1}) mm{turned}; {}",
             c.name, t.x, t.y, t.z, closing
         );
         for j in &c.joints {

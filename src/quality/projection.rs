@@ -398,17 +398,6 @@ pub fn slice(
         interior: Vector3::zeros(),
         reason: Some(reason),
     };
-    for (u, c) in &space.equations {
-        let dims = spans_only(space.dimensions());
-        if part(u, free).norm() > 1e-9 {
-            return none(format!(
-                "the slice is flat or empty: {dims}, and the slice cuts across it"
-            ));
-        }
-        if (c - part(u, fix).dot(&fixed)).abs() > 1e-9 * radius {
-            return none(format!("the slice is empty: {dims}, and the slice misses it"));
-        }
-    }
     let mut normals = Vec::with_capacity(space.halfspaces.len());
     let mut offsets = Vec::with_capacity(space.halfspaces.len());
     for (normal, offset) in &space.halfspaces {
@@ -419,6 +408,39 @@ pub fn slice(
         }
         normals.push(n);
         offsets.push(b);
+    }
+    let dims = spans_only(space.dimensions());
+    let misses = format!("the slice is empty: {dims}, and the slice misses it");
+    // The equations in the free coordinates, `g·x = e`: one with g = 0 holds or empties the slice.
+    let mut across = Vec::new();
+    for (u, c) in &space.equations {
+        let (g, e) = (part(u, free), c - part(u, fix).dot(&fixed));
+        if g.norm() > 1e-9 {
+            across.push((g / g.norm(), e / g.norm()));
+        } else if e.abs() > 1e-9 * radius {
+            return none(misses);
+        }
+    }
+    if !across.is_empty() {
+        // Flat: empty exactly when the halfspaces and the equations (each as two halfspaces)
+        // leave no point, where the largest ball they admit has a negative radius. A set of rank
+        // 2 or less has no halfspaces to tell.
+        let mut hs: Vec<(Vector3<f64>, f64)> = normals
+            .iter()
+            .zip(&offsets)
+            .filter(|(n, _)| n.norm() > 1e-12)
+            .map(|(n, b)| (n / n.norm(), b / n.norm()))
+            .collect();
+        hs.extend(across.iter().flat_map(|&(g, e)| [(g, e), (-g, -e)]));
+        let empty = !space.halfspaces.is_empty()
+            && chebyshev_centre(&hs).is_some_and(|(_, r)| r < -1e-7 * radius.max(1e-300));
+        return none(if empty {
+            misses
+        } else if space.halfspaces.is_empty() {
+            format!("the slice is flat or empty: {dims}, and the slice cuts across it")
+        } else {
+            format!("the slice is flat: {dims}, and the slice cuts across it")
+        });
     }
     match intersect_halfspaces(&normals, &offsets) {
         Ok((polytope, interior)) => {
@@ -552,73 +574,90 @@ fn polygon_faces(
     };
     // A sliver (its height under 1e-6 of the points' size: near-duplicate or nearly collinear
     // corners) has a normal of rounding and many planes through it; it joins the face of a
-    // neighbour across its longest edge instead, which holds that edge.
+    // neighbour whose plane holds its corners within that height (the neighbour's across its
+    // long edge, where it lies along a face), once that neighbour has one.
+    let flat = 1e-6 * size;
     let sliver = |&[a, b, c]: &[usize; 3]| {
         let (p, q, r) = (points[a], points[b], points[c]);
         let longest = (q - p).norm().max((r - q).norm()).max((p - r).norm());
-        (q - p).cross(&(r - p)).norm() <= 1e-6 * size * longest
+        (q - p).cross(&(r - p)).norm() <= flat * longest
     };
-    let mut plane_of: Vec<Option<usize>> = triangles
-        .iter()
-        .map(|t| {
-            if sliver(t) {
-                return None;
-            }
-            (0..planes.len()).min_by(|&i, &j| off(t, &planes[i]).total_cmp(&off(t, &planes[j])))
-        })
-        .collect();
+    let nearest_plane = |t: &[usize; 3]| {
+        (0..planes.len()).min_by(|&i, &j| off(t, &planes[i]).total_cmp(&off(t, &planes[j])))
+    };
+    let mut plane_of: Vec<Option<usize>> =
+        triangles.iter().map(|t| if sliver(t) { None } else { nearest_plane(t) }).collect();
     let neighbors = hull.neighbors();
-    while plane_of.iter().any(Option::is_none) {
+    loop {
         let mut changed = false;
         for t in 0..triangles.len() {
             if plane_of[t].is_some() {
                 continue;
             }
-            let [a, b, c] = triangles[t];
-            let length = |u: usize| {
-                let shared: Vec<usize> =
-                    triangles[u].iter().copied().filter(|v| [a, b, c].contains(v)).collect();
-                (points[shared[0]] - points[shared[shared.len() - 1]]).norm()
-            };
-            let best = neighbors[t]
+            let fits = neighbors[t]
                 .iter()
-                .copied()
-                .filter(|&u| plane_of[u].is_some())
-                .max_by(|&u, &w| length(u).total_cmp(&length(w)));
-            if let Some(u) = best {
-                plane_of[t] = plane_of[u];
+                .filter_map(|&u| plane_of[u])
+                .map(|p| (p, off(&triangles[t], &planes[p])))
+                .filter(|&(_, d)| d <= flat)
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((p, _)) = fits {
+                plane_of[t] = Some(p);
                 changed = true;
             }
         }
         if !changed {
-            // Slivers all round (a polytope of slivers only): each by its nearest plane.
-            for (t, p) in plane_of.iter_mut().enumerate() {
-                let t = &triangles[t];
-                *p = p.or_else(|| {
-                    (0..planes.len())
-                        .min_by(|&i, &j| off(t, &planes[i]).total_cmp(&off(t, &planes[j])))
-                });
-            }
             break;
         }
+    }
+    // Slivers no neighbour's plane holds: each by its nearest plane.
+    for (t, p) in plane_of.iter_mut().enumerate() {
+        *p = p.or_else(|| nearest_plane(&triangles[t]));
     }
     let mut by_plane: std::collections::BTreeMap<usize, Vec<[usize; 3]>> = Default::default();
     for (t, p) in triangles.iter().zip(plane_of) {
         by_plane.entry(p?).or_default().push(*t);
     }
     let mut faces = Vec::new();
-    for triangles in by_plane.values() {
+    for (&plane, triangles) in &by_plane {
         // The plane's boundary: its triangles' directed edges whose reverse it does not hold.
         let edges: Vec<(usize, usize)> =
             triangles.iter().flat_map(|&[a, b, c]| [(a, b), (b, c), (c, a)]).collect();
         let boundary: Vec<(usize, usize)> =
             edges.iter().copied().filter(|&(a, b)| !edges.contains(&(b, a))).collect();
-        match boundary_loop(&boundary) {
+        match boundary_loop(&boundary)
+            .filter(|p| is_convex(p, points, &planes[plane].0, 1e-9 * size))
+        {
             Some(polygon) => faces.push(polygon),
             None => faces.extend(triangles.iter().map(|t| t.to_vec())),
         }
     }
     Some(faces)
+}
+
+/// Whether the loop `polygon` of `points` is a convex polygon counter-clockwise about the unit
+/// normal `n`: each corner turns left, by less than π (a spike's tip turns by π), and the turns
+/// sum to one full turn. A corner within `flat` of the segment between its neighbours is a point
+/// on a straight edge whatever its turn (a sliver's fold, a corner of rounding), so it turns by
+/// 0. A plane
+/// whose triangles do not make a convex polygon (some of a face's triangles went to a nearly
+/// identical plane) keeps them as triangles.
+fn is_convex(polygon: &[usize], points: &[Vector3<f64>], n: &Vector3<f64>, flat: f64) -> bool {
+    let m = polygon.len();
+    let mut total = 0.0;
+    for k in 0..m {
+        let [a, b, c] = [k, k + 1, k + 2].map(|i| points[polygon[i % m]]);
+        let along = (b - a).dot(&(c - a)) / (c - a).norm_squared().max(f64::MIN_POSITIVE);
+        if (a + (c - a) * along.clamp(0.0, 1.0) - b).norm() <= flat {
+            continue;
+        }
+        let (e1, e2) = (b - a, c - b);
+        let turn = e1.cross(&e2).dot(n).atan2(e1.dot(&e2));
+        if !(0.0..=std::f64::consts::PI - 1e-6).contains(&turn) {
+            return false;
+        }
+        total += turn;
+    }
+    (total - std::f64::consts::TAU).abs() <= 1e-6 * m as f64
 }
 
 /// The hull's triangles, each ordered counter-clockwise seen from outside. The largest one is
