@@ -5,13 +5,26 @@ mod common;
 
 use common::wrench_sets::{cross_polytope, hypercube};
 use grasp_opt::contact::locate::{ContactSearch, LocatorState};
-use grasp_opt::evaluate::evaluate;
+use grasp_opt::evaluate::{evaluate, Evaluation};
 use grasp_opt::model::grasp::GraspFile;
 use grasp_opt::quality::metrics::measure_wrenches;
 use grasp_opt::quality::projection::{projections, projections_of, SliceKind};
 use grasp_opt::quality::{primitive_wrenches, Hull, HullError, HullOptions, QualityOptions};
 use nalgebra::{Vector3, Vector6};
 use std::path::Path;
+
+/// The start file `starts/NAME.toml`'s seed, located (warm search) and measured.
+fn located(name: &str) -> Evaluation {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let grasp = GraspFile::load(&root.join(format!("starts/{name}.toml"))).expect("grasp");
+    evaluate(
+        &grasp,
+        &grasp.config,
+        ContactSearch::Warm,
+        &QualityOptions::default(),
+        &mut LocatorState::default(),
+    )
+}
 
 #[test]
 fn cross_polytope_slices_are_octahedra() {
@@ -105,15 +118,7 @@ fn flat_wrench_sets_are_sliced_within_their_span() {
 /// volume 1.886). It lies in the shadow of the force parts and holds the origin.
 #[test]
 fn a_pinch_has_a_solid_torque_free_slice() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let grasp = GraspFile::load(&root.join("starts/gripper-sphere.toml")).expect("grasp");
-    let e = evaluate(
-        &grasp,
-        &grasp.config,
-        ContactSearch::Warm,
-        &QualityOptions::default(),
-        &mut LocatorState::default(),
-    );
+    let e = located("gripper-sphere");
     assert!(!e.quality.force_closure);
     let w = primitive_wrenches(&e.contact_set);
     let p = projections(&w);
@@ -129,15 +134,7 @@ fn a_pinch_has_a_solid_torque_free_slice() {
 
 #[test]
 fn grasp_tau0_slice_lies_inside_the_force_shadow() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let grasp = GraspFile::load(&root.join("starts/paper-barrett-1.toml")).expect("grasp");
-    let e = evaluate(
-        &grasp,
-        &grasp.config,
-        ContactSearch::Warm,
-        &QualityOptions::default(),
-        &mut LocatorState::default(),
-    );
+    let e = located("paper-barrett-1");
     assert!(e.quality.force_closure);
     let w = primitive_wrenches(&e.contact_set);
     let p = projections(&w);
@@ -234,16 +231,8 @@ fn slices_share_the_quality_hull_and_name_the_facet_budget() {
 /// size here, found by a cross-check against scipy's halfspace intersection).
 #[test]
 fn slices_of_grasps_with_plane_contacts_are_closed_surfaces() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     for start in ["paper-barrett-1", "paper-barrett-3", "paper-dlr-4"] {
-        let grasp = GraspFile::load(&root.join(format!("starts/{start}.toml"))).expect("grasp");
-        let e = evaluate(
-            &grasp,
-            &grasp.config,
-            ContactSearch::Warm,
-            &QualityOptions::default(),
-            &mut LocatorState::default(),
-        );
+        let e = located(start);
         let p = projections(&primitive_wrenches(&e.contact_set));
         for s in &p.slices {
             let poly = s.polytope.as_ref().unwrap_or_else(|| panic!("{start} {:?}", s.kind));
@@ -309,15 +298,7 @@ fn slices_of_grasps_with_plane_contacts_are_closed_surfaces() {
 /// scipy cross-check), the others cut across it and are flat; each says which.
 #[test]
 fn slices_across_a_flat_wrench_space_say_whether_they_are_flat_or_empty() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let grasp = GraspFile::load(&root.join("starts/dlr-box.toml")).expect("grasp");
-    let e = evaluate(
-        &grasp,
-        &grasp.config,
-        ContactSearch::Warm,
-        &QualityOptions::default(),
-        &mut LocatorState::default(),
-    );
+    let e = located("dlr-box");
     let p = projections(&primitive_wrenches(&e.contact_set));
     for s in &p.slices {
         let r = s.reason.as_deref().unwrap_or_default();

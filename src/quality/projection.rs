@@ -446,14 +446,7 @@ pub fn slice(
         Ok((polytope, interior)) => {
             Slice { kind, fixed, polytope: Some(polytope), ball_radius, interior, reason: None }
         }
-        Err(reason) => Slice {
-            kind,
-            fixed,
-            polytope: None,
-            ball_radius,
-            interior: Vector3::zeros(),
-            reason: Some(reason),
-        },
+        Err(reason) => none(reason),
     }
 }
 
