@@ -295,7 +295,8 @@ fn slices_of_grasps_with_plane_contacts_are_closed_surfaces() {
 
 /// The DLR hand on the box (`starts/dlr-box.toml`, a wrench space of 5 dimensions) has no solid
 /// slice: the f = 0 slice misses the span (by 0.55 in a linear program on the raw wrenches, a
-/// scipy cross-check), the others cut across it and are flat; each says which.
+/// scipy cross-check), the others cut across it and are flat; each says which. So does the f = 0
+/// slice of the DLR hand on the can, whose wrenches span only a plane.
 #[test]
 fn slices_across_a_flat_wrench_space_say_whether_they_are_flat_or_empty() {
     let e = located("dlr-box");
@@ -313,4 +314,9 @@ fn slices_across_a_flat_wrench_space_say_whether_they_are_flat_or_empty() {
             s.kind
         );
     }
+    // On the can its wrenches span a plane, which the f = 0 slice misses (by 1.0, the same
+    // cross-check); the equations alone tell.
+    let p = projections(&primitive_wrenches(&located("dlr-can").contact_set));
+    let r = p.slices[1].reason.as_deref().unwrap_or_default();
+    assert!(r.starts_with("the slice is empty") && r.contains("2 of 6"), "{r}");
 }

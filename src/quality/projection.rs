@@ -424,7 +424,8 @@ pub fn slice(
     if !across.is_empty() {
         // Flat: empty exactly when the halfspaces and the equations (each as two halfspaces)
         // leave no point, where the largest ball they admit has a negative radius. A set of rank
-        // 2 or less has no halfspaces to tell.
+        // 2 or less has no halfspaces: its slice is empty where the equations alone leave no
+        // point (the span misses the slice's plane), else flat or empty.
         let mut hs: Vec<(Vector3<f64>, f64)> = normals
             .iter()
             .zip(&offsets)
@@ -432,8 +433,7 @@ pub fn slice(
             .map(|(n, b)| (n / n.norm(), b / n.norm()))
             .collect();
         hs.extend(across.iter().flat_map(|&(g, e)| [(g, e), (-g, -e)]));
-        let empty = !space.halfspaces.is_empty()
-            && chebyshev_centre(&hs).is_some_and(|(_, r)| r < -1e-7 * radius.max(1e-300));
+        let empty = chebyshev_centre(&hs).is_some_and(|(_, r)| r < -1e-7 * radius.max(1e-300));
         return none(if empty {
             misses
         } else if space.halfspaces.is_empty() {
@@ -549,12 +549,11 @@ pub fn intersect_halfspaces(
 /// polygons, outward counter-clockwise, or `None` when the points span no solid. `planes` are
 /// the halfspaces `n·x ≤ c` the points are the vertices of.
 ///
-/// The faces come from the 3-D hull's triangles, each given to the plane its corners lie
-/// nearest (the largest distance of a corner least), and the triangles of one plane joined into
-/// one polygon bounded by the edges they do not share. Every edge of the triangulation is then
-/// an edge of exactly two faces, in opposite directions, so the surface is closed however
-/// nearly coplanar the planes are (a plane whose triangles do not form one loop keeps them as
-/// triangles).
+/// The faces come from the 3-D hull's triangles, each given to a plane ([`plane_of_triangles`]),
+/// and the triangles of one plane joined into one polygon bounded by the edges they do not
+/// share, where that polygon is convex; elsewhere they stay triangles. Every edge of the
+/// triangulation is then an edge of exactly two faces, in opposite directions, so the surface
+/// is closed however nearly coplanar the planes are.
 fn polygon_faces(
     points: &[Vector3<f64>],
     planes: &[(Vector3<f64>, f64)],
@@ -562,13 +561,45 @@ fn polygon_faces(
     let hull = Hull::<3>::new(points).ok()?;
     let triangles = outward_triangles(&hull, points)?;
     let size = points.iter().map(|p| p.norm()).fold(0.0, f64::max);
+    let mut by_plane: std::collections::BTreeMap<usize, Vec<[usize; 3]>> = Default::default();
+    let plane_of = plane_of_triangles(&triangles, hull.neighbors(), points, planes, size)?;
+    for (t, p) in triangles.iter().zip(plane_of) {
+        by_plane.entry(p).or_default().push(*t);
+    }
+    let mut faces = Vec::new();
+    for (&plane, triangles) in &by_plane {
+        // The plane's boundary: its triangles' directed edges whose reverse it does not hold.
+        let edges: Vec<(usize, usize)> =
+            triangles.iter().flat_map(|&[a, b, c]| [(a, b), (b, c), (c, a)]).collect();
+        let boundary: Vec<(usize, usize)> =
+            edges.iter().copied().filter(|&(a, b)| !edges.contains(&(b, a))).collect();
+        match boundary_loop(&boundary)
+            .filter(|p| is_convex(p, points, &planes[plane].0, 1e-9 * size))
+        {
+            Some(polygon) => faces.push(polygon),
+            None => faces.extend(triangles.iter().map(|t| t.to_vec())),
+        }
+    }
+    Some(faces)
+}
+
+/// The plane (index into `planes`) of each triangle (of `points`, whose size is `size`; hull
+/// neighbours `neighbors`): the plane its corners lie nearest (the largest distance of a corner
+/// least). A sliver (its height under 1e-6 of the size: near-duplicate or nearly collinear
+/// corners) has a normal of rounding and many planes through it; it takes the plane of a
+/// neighbour that holds its corners within that height (the neighbour's across its long edge,
+/// where it lies along a face), once that neighbour has one, or else its nearest. `None` when
+/// there are no planes.
+fn plane_of_triangles(
+    triangles: &[[usize; 3]],
+    neighbors: &[[usize; 3]],
+    points: &[Vector3<f64>],
+    planes: &[(Vector3<f64>, f64)],
+    size: f64,
+) -> Option<Vec<usize>> {
     let off = |t: &[usize; 3], (n, c): &(Vector3<f64>, f64)| {
         t.iter().map(|&v| (n.dot(&points[v]) - c).abs()).fold(0.0, f64::max)
     };
-    // A sliver (its height under 1e-6 of the points' size: near-duplicate or nearly collinear
-    // corners) has a normal of rounding and many planes through it; it joins the face of a
-    // neighbour whose plane holds its corners within that height (the neighbour's across its
-    // long edge, where it lies along a face), once that neighbour has one.
     let flat = 1e-6 * size;
     let sliver = |&[a, b, c]: &[usize; 3]| {
         let (p, q, r) = (points[a], points[b], points[c]);
@@ -580,7 +611,6 @@ fn polygon_faces(
     };
     let mut plane_of: Vec<Option<usize>> =
         triangles.iter().map(|t| if sliver(t) { None } else { nearest_plane(t) }).collect();
-    let neighbors = hull.neighbors();
     loop {
         let mut changed = false;
         for t in 0..triangles.len() {
@@ -602,38 +632,14 @@ fn polygon_faces(
             break;
         }
     }
-    // Slivers no neighbour's plane holds: each by its nearest plane.
-    for (t, p) in plane_of.iter_mut().enumerate() {
-        *p = p.or_else(|| nearest_plane(&triangles[t]));
-    }
-    let mut by_plane: std::collections::BTreeMap<usize, Vec<[usize; 3]>> = Default::default();
-    for (t, p) in triangles.iter().zip(plane_of) {
-        by_plane.entry(p?).or_default().push(*t);
-    }
-    let mut faces = Vec::new();
-    for (&plane, triangles) in &by_plane {
-        // The plane's boundary: its triangles' directed edges whose reverse it does not hold.
-        let edges: Vec<(usize, usize)> =
-            triangles.iter().flat_map(|&[a, b, c]| [(a, b), (b, c), (c, a)]).collect();
-        let boundary: Vec<(usize, usize)> =
-            edges.iter().copied().filter(|&(a, b)| !edges.contains(&(b, a))).collect();
-        match boundary_loop(&boundary)
-            .filter(|p| is_convex(p, points, &planes[plane].0, 1e-9 * size))
-        {
-            Some(polygon) => faces.push(polygon),
-            None => faces.extend(triangles.iter().map(|t| t.to_vec())),
-        }
-    }
-    Some(faces)
+    plane_of.iter().zip(triangles).map(|(p, t)| p.or_else(|| nearest_plane(t))).collect()
 }
 
 /// Whether the loop `polygon` of `points` is a convex polygon counter-clockwise about the unit
 /// normal `n`: each corner turns left, by less than π (a spike's tip turns by π), and the turns
 /// sum to one full turn. A corner within `flat` of the segment between its neighbours is a point
 /// on a straight edge whatever its turn (a sliver's fold, a corner of rounding), so it turns by
-/// 0. A plane
-/// whose triangles do not make a convex polygon (some of a face's triangles went to a nearly
-/// identical plane) keeps them as triangles.
+/// 0. (A plane's triangles fail when some of its face's went to a nearly identical plane.)
 fn is_convex(polygon: &[usize], points: &[Vector3<f64>], n: &Vector3<f64>, flat: f64) -> bool {
     let m = polygon.len();
     let mut total = 0.0;
