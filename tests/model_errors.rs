@@ -644,6 +644,14 @@ fn settings_that_do_nothing_are_named() {
     );
     let hand = Hand::load(&write(dir.path(), "h.toml", &text)).unwrap();
     assert_eq!(hand.warnings.len(), 1, "{:?}", hand.warnings);
+    // A default the file does not give warns of nothing, whichever end is open: the gripper's
+    // jaws closing toward −, from the top of `grip`'s range, where the unset default is 0.
+    let gripper = std::fs::read_to_string(root().join("hands/gripper.toml")).unwrap().replace(
+        "closing = { dof = \"grip\", direction = \"+\" }",
+        "closing = { dof = \"grip\", direction = \"-\" }",
+    );
+    let jaws = Hand::load(&write(dir.path(), "g.toml", &gripper)).unwrap();
+    assert!(jaws.warnings.is_empty(), "{:?}", jaws.warnings);
     assert!(
         hand.warnings[0].starts_with("dofs[2].default: `f2` is a closing DOF")
             && hand.warnings[0].contains("does nothing"),

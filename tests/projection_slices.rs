@@ -129,7 +129,8 @@ fn a_pinch_has_a_solid_torque_free_slice() {
     let forces: Vec<Vector3<f64>> = w.iter().map(|w| Vector3::new(w[0], w[1], w[2])).collect();
     let shadow = Hull::<3>::new(&forces).expect("force hull");
     assert!(tau0.vertices.iter().all(|v| shadow.contains(v, 1e-7)));
-    assert!(p.slices[1].polytope.is_none(), "f = 0 cuts across the span");
+    let r = p.slices[1].reason.as_deref().unwrap_or_default();
+    assert!(p.slices[1].polytope.is_none() && r.starts_with("the slice is flat:"), "{r}");
 }
 
 #[test]
@@ -319,4 +320,25 @@ fn slices_across_a_flat_wrench_space_say_whether_they_are_flat_or_empty() {
     let p = projections(&primitive_wrenches(&located("dlr-can").contact_set));
     let r = p.slices[1].reason.as_deref().unwrap_or_default();
     assert!(r.starts_with("the slice is empty") && r.contains("2 of 6"), "{r}");
+}
+
+/// A slice across a flat space whose halfspaces alone already leave it empty says so: a 5-D box
+/// with fx from 0.1 to 1 (τz = 0) has no wrench with f = 0, whose slice cuts across the span (a
+/// review's case; the zero-normal constraint 0 ≤ -0.1 was dropped and it said "flat").
+#[test]
+fn a_slice_across_a_flat_space_that_its_halfspaces_empty_is_empty() {
+    let mut w = Vec::new();
+    for i in 0..32u32 {
+        let s = |k: u32| if i & (1 << k) != 0 { 1.0 } else { -1.0 };
+        let fx = if i & 1 != 0 { 1.0 } else { 0.1 };
+        w.push(Vector6::new(fx, s(1), s(2), s(3), s(4), 0.0));
+    }
+    let p = projections(&w);
+    let f0 = &p.slices[1];
+    let r = f0.reason.as_deref().unwrap_or_default();
+    assert!(f0.polytope.is_none() && r.starts_with("the slice is empty"), "{r}");
+    // τ = 0 holds the force box (fx 0.1 to 1, fy and fz ±1).
+    let tau0 = p.slices[0].polytope.as_ref().unwrap_or_else(|| panic!("{:?}", p.slices[0].reason));
+    let v = Hull::<3>::new(&tau0.vertices).expect("box").volume();
+    assert!((v - 0.9 * 4.0).abs() < 1e-9, "{v}");
 }

@@ -628,6 +628,8 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
     }
 
     let mut dofs = Vec::new();
+    // Which DOFs' files give a default (a closing DOF's warns that it does nothing).
+    let mut default_given = Vec::new();
     for (i, d) in dof_tabs.iter().enumerate() {
         let d = d.tab();
         let name = d.name_req("name")?.to_string();
@@ -673,6 +675,7 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
             ));
         }
         let max = max.max(min);
+        default_given.push(d.has("default") || d.has("default_deg"));
         let default = match read_limit(&d, "default", kind, scale)? {
             Some(v) if v < min - 1e-12 || v > max + 1e-12 => {
                 let key = if d.has("default_deg") { "default_deg" } else { "default" };
@@ -709,7 +712,7 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         }
     }
     // A closing DOF starts each search at the open end of its range, whatever its default.
-    for (i, d) in hand.dofs.iter().enumerate() {
+    for (i, d) in hand.dofs.iter().enumerate().filter(|&(i, _)| default_given[i]) {
         let opens = hand.chains.iter().filter_map(|c| c.closing).filter(|c| c.dof == i);
         let open = opens.map(|c| if c.direction >= 0.0 { d.min } else { d.max }).next();
         if open.is_some_and(|open| (d.default - open).abs() > 1e-12) {

@@ -196,7 +196,7 @@ pub fn complement_normal<const D: usize>(
 
 /// A unit vector orthogonal to the orthonormal vectors `basis` (fewer than D): the coordinate
 /// axis least represented in it, orthogonalised twice.
-fn orthogonal_to<const D: usize>(basis: &[SVector<f64, D>]) -> Option<SVector<f64, D>> {
+pub(crate) fn orthogonal_to<const D: usize>(basis: &[SVector<f64, D>]) -> Option<SVector<f64, D>> {
     let mut best = SVector::<f64, D>::zeros();
     let mut best_n = -1.0;
     for k in 0..D {

@@ -222,9 +222,9 @@ pub fn projections_of(wrenches: &[Vector6<f64>], hull: &Result<Hull<6>, HullErro
         Ok(hull) => projections_of_hull(hull, wrenches),
         Err(e @ (HullError::RankDeficient { .. } | HullError::TooFewPoints { .. })) => {
             match WrenchSpace::of_flat(wrenches) {
-                Some(space) => projections_of_flat(&space, wrenches),
-                None => empty(format!(
-                    "the wrench space is not 6-D, and its hull within its span failed: {e}"
+                Ok(space) => projections_of_flat(&space, wrenches),
+                Err(why) => empty(format!(
+                    "the wrench space is not 6-D ({e}), and its hull within its span failed: {why}"
                 )),
             }
         }
@@ -266,37 +266,29 @@ impl WrenchSpace {
     /// The space of wrenches that span fewer than 6 dimensions (rank measured as the quality
     /// measures it): the hull of their coordinates in an orthonormal basis of the span, its
     /// facets lifted back to 6-D, and one equation per direction the span lacks. A set of rank
-    /// 2 or less has no halfspaces (every slice of it is flat: see [`slice`]). `None` when the
-    /// hull within the span cannot be built.
-    pub fn of_flat(wrenches: &[Vector6<f64>]) -> Option<WrenchSpace> {
+    /// 2 or less has no halfspaces, only its equations (its slices are then at best flat: see
+    /// [`slice`]). Why not, when the hull within the span cannot be built.
+    pub fn of_flat(wrenches: &[Vector6<f64>]) -> Result<WrenchSpace, String> {
         let (origin, basis) =
-            super::hull::affine_span(wrenches, super::metrics::rank_tol(wrenches))?;
+            super::hull::affine_span(wrenches, super::metrics::rank_tol(wrenches))
+                .ok_or("no wrenches")?;
         let halfspaces = match basis.len() {
-            0..=2 => Vec::new(),
-            3 => hull_in_span::<3>(wrenches, &origin, &basis)?,
-            4 => hull_in_span::<4>(wrenches, &origin, &basis)?,
-            5 => hull_in_span::<5>(wrenches, &origin, &basis)?,
-            _ => return None,
-        };
-        // The missing directions: each time the unit axis farthest from the span so far.
-        let mut span = basis.clone();
+            0..=2 => Ok(Vec::new()),
+            3 => hull_in_span::<3>(wrenches, &origin, &basis),
+            4 => hull_in_span::<4>(wrenches, &origin, &basis),
+            5 => hull_in_span::<5>(wrenches, &origin, &basis),
+            _ => return Err("the wrenches span 6 dimensions".into()),
+        }
+        .map_err(|e| e.to_string())?;
+        // The missing directions, one at a time.
+        let mut span = basis;
         let mut equations = Vec::new();
         while span.len() < 6 {
-            let away = |i: usize| {
-                let mut e = Vector6::zeros();
-                e[i] = 1.0;
-                for _ in 0..2 {
-                    for q in &span {
-                        e -= q * q.dot(&e);
-                    }
-                }
-                e
-            };
-            let u = (0..6).map(away).max_by(|a, b| a.norm().total_cmp(&b.norm()))?.normalize();
+            let u = super::hull::orthogonal_to(&span).ok_or("no direction is left")?;
             equations.push((u, u.dot(&origin)));
             span.push(u);
         }
-        Some(WrenchSpace { halfspaces, equations })
+        Ok(WrenchSpace { halfspaces, equations })
     }
 
     /// The dimension of the space's span.
@@ -306,22 +298,22 @@ impl WrenchSpace {
 }
 
 /// The facets of the K-D hull of `wrenches` in the coordinates of `basis` (K orthonormal
-/// vectors) from `origin`, as 6-D halfspaces `n·w ≤ b`; `None` when the hull fails.
+/// vectors) from `origin`, as 6-D halfspaces `n·w ≤ b`, or why the hull failed.
 fn hull_in_span<const K: usize>(
     wrenches: &[Vector6<f64>],
     origin: &Vector6<f64>,
     basis: &[Vector6<f64>],
-) -> Option<Vec<(Vector6<f64>, f64)>> {
+) -> Result<Vec<(Vector6<f64>, f64)>, HullError> {
     let coordinates: Vec<nalgebra::SVector<f64, K>> = wrenches
         .iter()
         .map(|w| nalgebra::SVector::<f64, K>::from_fn(|j, _| basis[j].dot(&(w - origin))))
         .collect();
-    let hull = Hull::<K>::new(&coordinates).ok()?;
+    let hull = Hull::<K>::new(&coordinates)?;
     let lifted = hull.facets().iter().map(|f| {
         let n: Vector6<f64> = basis.iter().zip(f.normal.iter()).map(|(q, m)| q * *m).sum();
         (n, f.offset + n.dot(origin))
     });
-    Some(lifted.collect())
+    Ok(lifted.collect())
 }
 
 /// The four slices of a built hull (`wrenches` are its input points, for `w_min`).
@@ -377,8 +369,9 @@ fn slices_at(
 /// lies in that ball, so a halfspace farther than `radius` from the origin cannot bind and is
 /// dropped (a facet whose normal barely has free components would otherwise give a huge offset
 /// that swamps the relative tolerances of the intersection). An equation of a flat space that
-/// involves a free coordinate (beyond 1e-9) makes the slice flat; one that does not is met by
-/// the fixed coordinates (within 1e-9 of `radius`) or the slice is empty.
+/// involves a free coordinate (beyond 1e-9) makes the slice flat, or empty where a linear
+/// program finds no point; one that does not is met by the fixed coordinates (within 1e-9 of
+/// `radius`) or the slice is empty.
 pub fn slice(
     space: &WrenchSpace,
     kind: SliceKind,
@@ -409,8 +402,10 @@ pub fn slice(
         normals.push(n);
         offsets.push(b);
     }
-    let dims = spans_only(space.dimensions());
-    let misses = format!("the slice is empty: {dims}, and the slice misses it");
+    let misses = || {
+        let dims = spans_only(space.dimensions());
+        format!("the slice is empty: {dims}, and the slice misses it")
+    };
     // The equations in the free coordinates, `g·x = e`: one with g = 0 holds or empties the slice.
     let mut across = Vec::new();
     for (u, c) in &space.equations {
@@ -418,28 +413,32 @@ pub fn slice(
         if g.norm() > 1e-9 {
             across.push((g / g.norm(), e / g.norm()));
         } else if e.abs() > 1e-9 * radius {
-            return none(misses);
+            return none(misses());
         }
     }
     if !across.is_empty() {
-        // Flat: empty exactly when the halfspaces and the equations (each as two halfspaces)
-        // leave no point, where the largest ball they admit has a negative radius. A set of rank
-        // 2 or less has no halfspaces: its slice is empty where the equations alone leave no
-        // point (the span misses the slice's plane), else flat or empty.
-        let mut hs: Vec<(Vector3<f64>, f64)> = normals
-            .iter()
-            .zip(&offsets)
-            .filter(|(n, _)| n.norm() > 1e-12)
-            .map(|(n, b)| (n / n.norm(), b / n.norm()))
-            .collect();
+        // Flat: empty exactly when the halfspaces, the equations (each as two halfspaces) and
+        // the box |x_i| ≤ radius (where the dropped halfspaces hold) leave no point, where the
+        // largest ball they admit has a negative radius. A set of rank 2 or less has no
+        // halfspaces: its slice is empty where the equations alone leave no point (the span
+        // misses the slice's plane), else flat or empty.
+        let mut hs = match unit_halfspaces(&normals, &offsets) {
+            Ok(hs) => hs,
+            Err(empty) => return none(empty),
+        };
         hs.extend(across.iter().flat_map(|&(g, e)| [(g, e), (-g, -e)]));
-        let empty = chebyshev_centre(&hs).is_some_and(|(_, r)| r < -1e-7 * radius.max(1e-300));
-        return none(if empty {
-            misses
-        } else if space.halfspaces.is_empty() {
-            format!("the slice is flat or empty: {dims}, and the slice cuts across it")
-        } else {
-            format!("the slice is flat: {dims}, and the slice cuts across it")
+        hs.extend((0..3).flat_map(|i| {
+            let axis = Vector3::ith(i, 1.0);
+            [(axis, radius), (-axis, radius)]
+        }));
+        let empty = chebyshev_centre(&hs).map(|(_, r)| r < -1e-7 * radius.max(1e-300));
+        let dims = spans_only(space.dimensions());
+        return none(match empty {
+            Some(true) => misses(),
+            Some(false) if !space.halfspaces.is_empty() => {
+                format!("the slice is flat: {dims}, and the slice cuts across it")
+            }
+            _ => format!("the slice is flat or empty: {dims}, and the slice cuts across it"),
         });
     }
     match intersect_halfspaces(&normals, &offsets) {
@@ -448,6 +447,36 @@ pub fn slice(
         }
         Err(reason) => none(reason),
     }
+}
+
+/// The halfspaces `normals[i]·x ≤ offsets[i]` with unit normals, or why they are none. One
+/// with a (numerically) zero normal, `0 ≤ b`, is always true, and left out, or makes the set
+/// empty.
+fn unit_halfspaces(
+    normals: &[Vector3<f64>],
+    offsets: &[f64],
+) -> Result<Vec<(Vector3<f64>, f64)>, String> {
+    if normals.len() != offsets.len() {
+        return Err("normals and offsets differ in length".into());
+    }
+    if normals.iter().any(|n| !n.iter().all(|c| c.is_finite()))
+        || offsets.iter().any(|b| !b.is_finite())
+    {
+        return Err("a halfspace is not finite".into());
+    }
+    let zero = 1e-12 * normals.iter().map(|n| n.norm()).fold(0.0, f64::max);
+    let mut hs = Vec::with_capacity(normals.len());
+    for (n, &b) in normals.iter().zip(offsets) {
+        let len = n.norm();
+        if len <= zero {
+            if b < -1e-12 {
+                return Err("the slice is empty (a constraint 0 ≤ b fails)".into());
+            }
+            continue;
+        }
+        hs.push((n / len, b / len));
+    }
+    Ok(hs)
 }
 
 /// Intersects the halfspaces `normals[i]·x ≤ offsets[i]` (a bounded intersection expected).
@@ -461,31 +490,7 @@ pub fn intersect_halfspaces(
     normals: &[Vector3<f64>],
     offsets: &[f64],
 ) -> Result<(Polytope3, Vector3<f64>), String> {
-    if normals.len() != offsets.len() {
-        return Err("normals and offsets differ in length".into());
-    }
-    if normals.iter().any(|n| !n.iter().all(|c| c.is_finite()))
-        || offsets.iter().any(|b| !b.is_finite())
-    {
-        return Err("a halfspace is not finite".into());
-    }
-    let scale = normals.iter().map(|n| n.norm()).fold(0.0, f64::max);
-    if !(scale > 0.0) {
-        return Err("no halfspaces".into());
-    }
-    // Constraints with a (numerically) zero normal are either always true or make the set empty.
-    let zero = 1e-12 * scale;
-    let mut hs: Vec<(Vector3<f64>, f64)> = Vec::with_capacity(normals.len());
-    for (n, &b) in normals.iter().zip(offsets) {
-        let len = n.norm();
-        if len <= zero {
-            if b < -1e-12 {
-                return Err("the slice is empty (a constraint 0 ≤ b fails)".into());
-            }
-            continue;
-        }
-        hs.push((n / len, b / len));
-    }
+    let mut hs = unit_halfspaces(normals, offsets)?;
     // Simplicial facets of one flat 6-D facet give the same 3-D halfspace: keep one of each, the
     // tightest (sorting by offset first), so merging never loosens the slice.
     hs.sort_by(|a, c| a.1.total_cmp(&c.1));
@@ -538,16 +543,16 @@ pub fn intersect_halfspaces(
         }
     }
     let planes: Vec<(Vector3<f64>, f64)> = hs.iter().map(|(n, b)| (*n, b - n.dot(&x0))).collect();
-    let faces = polygon_faces(&vertices, &planes).ok_or("the slice is flat")?;
+    let faces = polygon_faces(&vertices, &planes)?;
     for v in &mut vertices {
         *v += x0;
     }
     Ok((Polytope3 { vertices, faces }.without_unused_vertices(), x0))
 }
 
-/// The faces of the convex hull of `points` (around the origin, which must be inside) as convex
-/// polygons, outward counter-clockwise, or `None` when the points span no solid. `planes` are
-/// the halfspaces `n·x ≤ c` the points are the vertices of.
+/// The faces of the convex hull of `points` as convex
+/// polygons, outward counter-clockwise, or why not (the points span no solid). `planes` are the
+/// halfspaces `n·x ≤ c` the points are the vertices of.
 ///
 /// The faces come from the 3-D hull's triangles, each given to a plane ([`plane_of_triangles`]),
 /// and the triangles of one plane joined into one polygon bounded by the edges they do not
@@ -557,12 +562,19 @@ pub fn intersect_halfspaces(
 fn polygon_faces(
     points: &[Vector3<f64>],
     planes: &[(Vector3<f64>, f64)],
-) -> Option<Vec<Vec<usize>>> {
-    let hull = Hull::<3>::new(points).ok()?;
-    let triangles = outward_triangles(&hull, points)?;
+) -> Result<Vec<Vec<usize>>, String> {
+    let hull = Hull::<3>::new(points).map_err(|e| match e {
+        HullError::RankDeficient { .. } | HullError::TooFewPoints { .. } => {
+            "the slice is flat".to_string()
+        }
+        e => format!("the slice's faces failed: {e}"),
+    })?;
+    let triangles = outward_triangles(&hull, points)
+        .ok_or("the slice's faces failed: its hull's triangles do not close")?;
     let size = points.iter().map(|p| p.norm()).fold(0.0, f64::max);
     let mut by_plane: std::collections::BTreeMap<usize, Vec<[usize; 3]>> = Default::default();
-    let plane_of = plane_of_triangles(&triangles, hull.neighbors(), points, planes, size)?;
+    let plane_of = plane_of_triangles(&triangles, hull.neighbors(), points, planes, size)
+        .ok_or("the slice has no halfspaces")?;
     for (t, p) in triangles.iter().zip(plane_of) {
         by_plane.entry(p).or_default().push(*t);
     }
@@ -571,8 +583,9 @@ fn polygon_faces(
         // The plane's boundary: its triangles' directed edges whose reverse it does not hold.
         let edges: Vec<(usize, usize)> =
             triangles.iter().flat_map(|&[a, b, c]| [(a, b), (b, c), (c, a)]).collect();
+        let inside: std::collections::HashSet<(usize, usize)> = edges.iter().copied().collect();
         let boundary: Vec<(usize, usize)> =
-            edges.iter().copied().filter(|&(a, b)| !edges.contains(&(b, a))).collect();
+            edges.iter().copied().filter(|&(a, b)| !inside.contains(&(b, a))).collect();
         match boundary_loop(&boundary)
             .filter(|p| is_convex(p, points, &planes[plane].0, 1e-9 * size))
         {
@@ -580,15 +593,15 @@ fn polygon_faces(
             None => faces.extend(triangles.iter().map(|t| t.to_vec())),
         }
     }
-    Some(faces)
+    Ok(faces)
 }
 
 /// The plane (index into `planes`) of each triangle (of `points`, whose size is `size`; hull
 /// neighbours `neighbors`): the plane its corners lie nearest (the largest distance of a corner
 /// least). A sliver (its height under 1e-6 of the size: near-duplicate or nearly collinear
-/// corners) has a normal of rounding and many planes through it; it takes the plane of a
-/// neighbour that holds its corners within that height (the neighbour's across its long edge,
-/// where it lies along a face), once that neighbour has one, or else its nearest. `None` when
+/// corners) has a normal of rounding and many planes through it; it takes, of its neighbours'
+/// planes that hold its corners within that height, the nearest, once a neighbour has one (a
+/// sliver along a face gets that face's), or else its own nearest plane. `None` when
 /// there are no planes.
 fn plane_of_triangles(
     triangles: &[[usize; 3]],
