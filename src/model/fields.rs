@@ -198,6 +198,16 @@ impl<'a> Tab<'a> {
         self.t.contains_key(key)
     }
 
+    /// The table's `length_unit` (default `"m"`) and its size in metres; an unknown unit is an
+    /// error that lists the accepted ones.
+    pub fn length_unit(&self) -> Result<(&'a str, f64)> {
+        let unit = self.str_opt("length_unit")?.unwrap_or("m");
+        let scale = unit_scale(unit).ok_or_else(|| {
+            self.err("length_unit", format!("unknown unit `{unit}`; expected {UNITS}"))
+        })?;
+        Ok((unit, scale))
+    }
+
     /// An optional string.
     pub fn str_opt(&self, key: &str) -> Result<Option<&'a str>> {
         match self.t.get(key) {

@@ -194,13 +194,7 @@ impl GraspFile {
             let key = if tab.has("materials") { "materials" } else { "hand" };
             return Err(tab.err(key, missing));
         }
-        let unit_name = tab.str_opt("length_unit")?.unwrap_or("m");
-        let scale = fields::unit_scale(unit_name).ok_or_else(|| {
-            tab.err(
-                "length_unit",
-                format!("unknown unit `{unit_name}`; expected {}", fields::UNITS),
-            )
-        })?;
+        let (unit_name, scale) = tab.length_unit()?;
         let wrist =
             match tab.table_opt("wrist")? {
                 Some(t) => {

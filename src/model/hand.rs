@@ -286,10 +286,7 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         &["name", "length_unit", "material", "dofs", "palm", "chains"],
         "a hand file",
     )?;
-    let unit = top.str_opt("length_unit")?.unwrap_or("m");
-    let scale = fields::unit_scale(unit).ok_or_else(|| {
-        top.err("length_unit", format!("unknown unit `{unit}`; expected {}", fields::UNITS))
-    })?;
+    let (_, scale) = top.length_unit()?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let name = match top.name_opt("name")? {
         Some(n) => n.to_string(),
@@ -628,8 +625,6 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
     }
 
     let mut dofs = Vec::new();
-    // Which DOFs' files give a default (a closing DOF's warns that it does nothing).
-    let mut default_given = Vec::new();
     for (i, d) in dof_tabs.iter().enumerate() {
         let d = d.tab();
         let name = d.name_req("name")?.to_string();
@@ -675,8 +670,8 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
             ));
         }
         let max = max.max(min);
-        default_given.push(d.has("default") || d.has("default_deg"));
-        let default = match read_limit(&d, "default", kind, scale)? {
+        let given = read_limit(&d, "default", kind, scale)?;
+        let default = match given {
             Some(v) if v < min - 1e-12 || v > max + 1e-12 => {
                 let key = if d.has("default_deg") { "default_deg" } else { "default" };
                 return Err(d.err(
@@ -692,6 +687,17 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
             Some(v) => v.clamp(min, max),
             None => 0.0_f64.clamp(min, max),
         };
+        // A closing DOF starts each search at the open end of its range, whatever its default.
+        let closes = chains.iter().filter_map(|c| c.closing).find(|c| c.dof == i);
+        if let (Some(_), Some(c)) = (given, closes) {
+            let open = if c.direction >= 0.0 { min } else { max };
+            if (default - open).abs() > 1e-12 {
+                warnings.push(format!(
+                    "dofs[{i}].default: `{name}` is a closing DOF, which the contact locator \
+                     closes from the open end of its range every time, so its default does nothing"
+                ));
+            }
+        }
         dofs.push(Dof {
             name,
             min,
@@ -707,18 +713,6 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         if d.breakaway && !closing.contains(&i) {
             hand.warnings.push(format!(
                 "dofs[{i}].breakaway: `{}` closes no chain, so it has no breakaway to do",
-                d.name
-            ));
-        }
-    }
-    // A closing DOF starts each search at the open end of its range, whatever its default.
-    for (i, d) in hand.dofs.iter().enumerate().filter(|&(i, _)| default_given[i]) {
-        let opens = hand.chains.iter().filter_map(|c| c.closing).filter(|c| c.dof == i);
-        let open = opens.map(|c| if c.direction >= 0.0 { d.min } else { d.max }).next();
-        if open.is_some_and(|open| (d.default - open).abs() > 1e-12) {
-            hand.warnings.push(format!(
-                "dofs[{i}].default: `{}` is a closing DOF, which the contact locator closes from \
-                 the open end of its range every time, so its default does nothing",
                 d.name
             ));
         }

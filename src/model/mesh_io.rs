@@ -1,8 +1,9 @@
 //! Reading triangle meshes: Wavefront OBJ, OFF and STL (ASCII and binary), by our own readers,
 //! whose errors name the line. All give every vertex of the file (a link piece is the convex
 //! hull of them all, so a point cloud will do) and triangle indices, in the file's own units;
-//! polygons are fan-triangulated and vertices within a billionth of the mesh's size welded. An object drops the
-//! vertices no triangle uses ([`RawMesh::drop_unused_vertices`]).
+//! polygons are fan-triangulated and vertices within a billionth of the mesh's size welded
+//! ([`RawMesh::weld`]). An object drops the vertices no triangle uses
+//! ([`RawMesh::drop_unused_vertices`]).
 
 use std::collections::HashMap;
 use std::path::Path;

@@ -79,10 +79,7 @@ impl Object {
             &["name", "mesh", "length_unit", "material", "mass", "density"],
             "an object file",
         )?;
-        let unit = tab.str_opt("length_unit")?.unwrap_or("m");
-        let scale = fields::unit_scale(unit).ok_or_else(|| {
-            tab.err("length_unit", format!("unknown unit `{unit}`; expected {}", fields::UNITS))
-        })?;
+        let (_, scale) = tab.length_unit()?;
         let material = tab.str_req("material")?.to_string();
         if !materials.contains(&material) {
             return Err(tab.err("material", materials.unknown_message(&material)));

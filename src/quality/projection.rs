@@ -550,9 +550,9 @@ pub fn intersect_halfspaces(
     Ok((Polytope3 { vertices, faces }.without_unused_vertices(), x0))
 }
 
-/// The faces of the convex hull of `points` as convex
-/// polygons, outward counter-clockwise, or why not (the points span no solid). `planes` are the
-/// halfspaces `n·x ≤ c` the points are the vertices of.
+/// The faces of the convex hull of `points` as convex polygons, outward counter-clockwise, or
+/// why not (the points span no solid). `planes` are the halfspaces `n·x ≤ c` the points are the
+/// vertices of.
 ///
 /// The faces come from the 3-D hull's triangles, each given to a plane ([`plane_of_triangles`]),
 /// and the triangles of one plane joined into one polygon bounded by the edges they do not
@@ -601,8 +601,8 @@ fn polygon_faces(
 /// least). A sliver (its height under 1e-6 of the size: near-duplicate or nearly collinear
 /// corners) has a normal of rounding and many planes through it; it takes, of its neighbours'
 /// planes that hold its corners within that height, the nearest, once a neighbour has one (a
-/// sliver along a face gets that face's), or else its own nearest plane. `None` when
-/// there are no planes.
+/// sliver along a face gets that face's), or else its own nearest plane. `None` when there are
+/// no planes.
 fn plane_of_triangles(
     triangles: &[[usize; 3]],
     neighbors: &[[usize; 3]],
