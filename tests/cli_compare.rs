@@ -421,3 +421,38 @@ fn out_dir_refuses_a_file_and_replacing_an_input() {
     assert!(err.contains("the hand file") && err.contains("replace"), "{err}");
     assert_eq!(std::fs::read("hands/gripper.toml").unwrap(), before);
 }
+
+/// A hand whose fingers overlap when open (the Barrett's F2 moved onto F1's side of the palm)
+/// warns on loading, and `compare` names the links that overlap at each optimum (JSON) and at a
+/// hand's best grasp (the table's note). The shipped hands' optima have none.
+#[test]
+fn compare_reports_links_that_overlap() {
+    let dir = tempfile::tempdir().expect("dir");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let barrett = std::fs::read_to_string(root.join("hands/barrett.toml")).expect("read");
+    let moved = barrett.replace(
+        "base = { translation = [-25, 0, -1] }",
+        "base = { translation = [15, 0, -1], rotate_deg = [[0, 180, 0]] }",
+    );
+    assert_ne!(moved, barrett);
+    let hand = dir.path().join("moved.toml");
+    std::fs::write(&hand, moved).expect("write");
+    let hand = hand.to_str().expect("utf-8");
+    let args = ["--object", "objects/box.toml", "--starts", "2", "--max-evaluations", "30"];
+    let out = compare(&[&args[..], &["--hands", hand]].concat());
+    let (shown, warned) =
+        (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "{warned}");
+    assert!(warned.contains("links overlap with the fingers open"), "{warned}");
+    assert!(warned.contains("`F1 proximal link` and `F2 proximal link`, by 15.00 mm"), "{warned}");
+    assert!(shown.contains("Barrett BH8: at its best grasp (seed_index"), "{shown}");
+    assert!(shown.contains("`F1 proximal link` and `F2 proximal link`, by"), "{shown}");
+
+    let j = compare_json(&[&args[..], &["--hands", hand, "hands/barrett.toml", "--json"]].concat());
+    let overlaps = |h: usize| -> Vec<usize> {
+        let runs = j["hands"][h]["runs"].as_array().expect("runs");
+        runs.iter().map(|r| r["link_overlaps"].as_array().expect("link_overlaps").len()).collect()
+    };
+    assert!(overlaps(0).iter().all(|&n| n > 0), "{j}");
+    assert_eq!(overlaps(1), vec![0, 0], "{j}");
+}

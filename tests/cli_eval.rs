@@ -405,3 +405,25 @@ fn a_written_optimums_dofs_read_back_exactly() {
     assert_ne!(spread, 0.0, "the search moved the spread");
     assert_eq!(again["dofs"]["spread"].as_f64(), Some(spread), "{}", again["dofs"]);
 }
+
+/// Links that overlap at the located joints are reported: the Barrett hand 300 mm above the
+/// phone closes every finger to its limit, where the distal links reach into the palm. A
+/// grasp on the object reports none.
+#[test]
+fn eval_reports_links_that_overlap() {
+    let path = "tests/data/barrett-phone-far.toml";
+    let out = grasp_opt(&["eval", path]);
+    let shown = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(shown.contains("note: links overlap"), "{shown}");
+    assert!(shown.contains("`palm` and `F3 distal link`, by 15.43 mm"), "{shown}");
+    let v = json(&grasp_opt(&["eval", path, "--json"]));
+    let overlaps = v["link_overlaps"].as_array().expect("link_overlaps");
+    assert_eq!(overlaps.len(), 3, "{v}");
+    assert_eq!(overlaps[0]["links"], serde_json::json!(["palm", "F1 distal link"]));
+    let depth = overlaps[0]["depth"].as_f64().expect("depth");
+    assert!((depth - 0.01543).abs() < 1e-5, "{depth}");
+
+    let v = json(&grasp_opt(&["eval", "starts/paper-barrett-2.toml", "--json"]));
+    assert_eq!(v["link_overlaps"], serde_json::json!([]), "{v}");
+}

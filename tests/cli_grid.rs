@@ -16,6 +16,8 @@ fn grid_skips_infeasible_points_and_its_best_is_the_largest() {
     assert_eq!(points.len(), 25);
     let infeasible: Vec<_> = points.iter().filter(|p| p["feasible"] == false).collect();
     assert!(!infeasible.is_empty(), "the grid should reach into the phone");
+    // The shipped hand's links overlap at no grid point.
+    assert!(points.iter().all(|p| p["link_overlaps"] == serde_json::json!([])), "{j}");
     for p in &infeasible {
         assert_eq!(p["epsilon"], 0.0);
         assert_eq!(p["force_closure"], false);
@@ -61,4 +63,40 @@ fn grid_rejects_bad_coordinates_with_status_2() {
         "-1",
     ]);
     assert_eq!(out.status.code(), Some(2));
+}
+
+/// A hand whose fingers overlap (the Barrett's F2 moved onto F1's side of the palm): the grid's
+/// best point says which links overlap there.
+#[test]
+fn grid_notes_links_that_overlap_at_its_best_point() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir_in(root.join("starts")).expect("dir");
+    let barrett = std::fs::read_to_string(root.join("hands/barrett.toml")).expect("read");
+    let moved = barrett.replace(
+        "base = { translation = [-25, 0, -1] }",
+        "base = { translation = [15, 0, -1], rotate_deg = [[0, 180, 0]] }",
+    );
+    assert_ne!(moved, barrett);
+    std::fs::write(dir.path().join("moved.toml"), moved).expect("write");
+    let grasp1 = std::fs::read_to_string(root.join("starts/paper-barrett-1.toml")).expect("read");
+    let start = grasp1
+        .replace("\"../hands/barrett.toml\"", "\"moved.toml\"")
+        .replace("\"../objects/", "\"../../objects/");
+    let path = dir.path().join("start.toml");
+    std::fs::write(&path, start).expect("write");
+    let out = grasp_opt(&[
+        "grid",
+        "--start",
+        path.to_str().expect("utf-8"),
+        "--vary",
+        "x",
+        "--step",
+        "0.01",
+        "--range",
+        "0",
+    ]);
+    let shown = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(shown.contains("note: links overlap there"), "{shown}");
+    assert!(shown.contains("`F1 proximal link` and `F2 proximal link`, by"), "{shown}");
 }

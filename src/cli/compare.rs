@@ -5,6 +5,7 @@ use crate::cli::eval::dofs_by_name;
 use crate::cli::start::{toml_path, write_grasp};
 use crate::contact::analyse::DEFAULT_MERGE_DISTANCE;
 use crate::contact::locate::{Configuration, ContactSearch, LocatorState, DEFAULT_THRESHOLD};
+use crate::contact::overlap::LinkOverlap;
 use crate::contact_set::DEFAULT_CONE_EDGES;
 use crate::evaluate::{best_grasp, evaluate, Evaluation};
 use crate::model::grasp::{
@@ -108,6 +109,8 @@ pub struct Run {
     /// Why the optimum is not force closure, in the evaluator's words without its measures
     /// ([`no_closure_reason`]); `None` with force closure.
     pub reason: Option<String>,
+    /// Links that overlap each other at the optimum (`eval --json`'s `link_overlaps`).
+    pub link_overlaps: Vec<LinkOverlap>,
     /// Cost evaluations, seed settling included.
     pub evaluations: usize,
     /// Wall time of this run (s).
@@ -430,6 +433,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
                     volume: if feasible { q.volume } else { 0.0 },
                     dofs: dofs_by_name(&hands[h], &r.optimum.located.dofs),
                     reason: no_closure_reason(&r.optimum),
+                    link_overlaps: r.optimum.located.overlaps.clone(),
                     evaluations: r.outcome.evaluations + settle_evaluations,
                     elapsed_s: start.elapsed().as_secs_f64(),
                     config: r.optimum_config,
@@ -593,6 +597,17 @@ fn table(args: &CompareArgs, rows: &[HandRow], elapsed: f64) -> String {
         let _ = writeln!(out, "best grasps written to {}", written.join(", "));
     }
     for r in rows {
+        let best = best_grasp(r.runs.iter().map(|r| (r.force_closure, r.epsilon, r.volume)));
+        if let Some(run) = best.map(|b| &r.runs[b]).filter(|run| !run.link_overlaps.is_empty()) {
+            let _ = writeln!(
+                out,
+                "{}: at its best grasp (seed_index {}) links overlap, as the fingers close against \
+                 the object alone: {}",
+                r.hand,
+                run.seed_index,
+                crate::contact::overlap::listed(&run.link_overlaps)
+            );
+        }
         if let Some(n) = &r.no_closure {
             let _ = writeln!(
                 out,

@@ -78,6 +78,7 @@ pub fn to_json(grasp: &GraspFile, e: &Evaluation) -> serde_json::Value {
         "dofs": dofs,
         "joints": e.located.joints,
         "fingers": fingers,
+        "link_overlaps": e.located.overlaps,
         "contacts": contacts,
         "contact_set": e.contact_set.to_json(),
         "force_closure": e.quality.force_closure,
@@ -132,6 +133,16 @@ pub fn to_text(grasp: &GraspFile, e: &Evaluation) -> String {
                     links[k].name
                 ),
             };
+        }
+    }
+    if !e.located.overlaps.is_empty() {
+        let _ = writeln!(
+            out,
+            "  note: links overlap (each finger closes against the object alone, not against the \
+             palm or the other fingers):"
+        );
+        for o in &e.located.overlaps {
+            let _ = writeln!(out, "        {o}");
         }
     }
     let _ = writeln!(

@@ -72,6 +72,8 @@ pub struct GridPoint {
     /// Why the point is not force closure (skipped: the link that starts inside the object),
     /// `None` for a force-closure point.
     pub reason: Option<String>,
+    /// Links that overlap each other there (`eval --json`'s `link_overlaps`).
+    pub link_overlaps: Vec<crate::contact::overlap::LinkOverlap>,
 }
 
 /// The result of a grid run.
@@ -186,6 +188,7 @@ pub fn run_grid(
                 volume: if feasible { e.quality.volume } else { 0.0 },
                 contacts: e.analysis.contacts.len(),
                 reason: e.quality.reason,
+                link_overlaps: e.located.overlaps,
             }
         })
         .collect();
@@ -348,6 +351,13 @@ fn to_text(grasp: &GraspFile, grid: &Grid, path: &Path, elapsed: f64) -> String 
                 p.volume,
                 p.contacts
             );
+            if !p.link_overlaps.is_empty() {
+                let _ = writeln!(
+                    out,
+                    "note: links overlap there, as the fingers close against the object alone: {}",
+                    crate::contact::overlap::listed(&p.link_overlaps)
+                );
+            }
         }
         None => {
             let _ = writeln!(out, "best: none (no grid point reaches force closure)");

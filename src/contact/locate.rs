@@ -194,6 +194,10 @@ pub struct Located {
     pub fingers: Vec<FingerOutcome>,
     /// Clearance (distance) queries made by this call.
     pub queries: usize,
+    /// Links of the hand that overlap each other at the final joint values (fingers close
+    /// against the object alone): [`super::overlap::link_overlaps`]. Empty for an infeasible
+    /// pose.
+    pub overlaps: Vec<super::overlap::LinkOverlap>,
 }
 
 /// How many previous calls' samples a warm search draws on (an optimiser's next point is often
@@ -479,14 +483,7 @@ pub fn locate(
         moved: std::cell::RefCell::new(Vec::new()),
     };
 
-    let mut dofs = config.dofs.clone();
-    // Put every closing DOF at its open limit.
-    for chain in &hand.chains {
-        if let Some(closing) = &chain.closing {
-            let dof = &hand.dofs[closing.dof];
-            dofs[closing.dof] = if closing.direction >= 0.0 { dof.min } else { dof.max };
-        }
-    }
+    let mut dofs = hand.opened(&config.dofs);
     let mut joints = kinematics::joint_values(hand, &dofs);
     let open_poses = kinematics::forward(hand, &config.wrist, &joints);
 
@@ -558,7 +555,11 @@ pub fn locate(
         }
         state.history.push_front(Previous { static_margins, fingers: traces });
     }
-    Located { dofs, joints, infeasible, fingers, queries: clearance.queries }
+    let overlaps = match infeasible {
+        None => super::overlap::link_overlaps(hand, &config.wrist, &joints),
+        Some(_) => Vec::new(),
+    };
+    Located { dofs, joints, infeasible, fingers, queries: clearance.queries, overlaps }
 }
 
 /// A closing DOF drives all its chains together. Without breakaway it has one value, where the

@@ -11,6 +11,7 @@ use toml::Value;
 use super::fields::{self, Tab};
 use super::geometry::{self, PieceSource, POSE_KEYS, SHAPE_KEYS};
 use super::material::MaterialTable;
+use crate::contact::overlap;
 use crate::Result;
 
 /// A hand: immutable once loaded (joint values and poses live elsewhere).
@@ -170,6 +171,17 @@ impl Hand {
     /// The index of the DOF called `name`.
     pub fn dof_index(&self, name: &str) -> Option<usize> {
         self.dofs.iter().position(|d| d.name == name)
+    }
+
+    /// `dofs` (a value for every DOF) with every closing DOF at its open limit: where the
+    /// locator starts closing.
+    pub fn opened(&self, dofs: &[f64]) -> Vec<f64> {
+        let mut dofs = dofs.to_vec();
+        for closing in self.chains.iter().filter_map(|c| c.closing.as_ref()) {
+            let dof = &self.dofs[closing.dof];
+            dofs[closing.dof] = if closing.direction >= 0.0 { dof.min } else { dof.max };
+        }
+        dofs
     }
 
     /// The kind of DOF `i` (that of the joints it drives).
@@ -717,7 +729,24 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
             ));
         }
     }
+    hand.warnings.extend(open_overlap_warning(&hand));
     Ok(hand)
+}
+
+/// A warning when links of `hand` overlap with the fingers open and the other DOFs at their
+/// defaults: every grasp would report them, so the links' geometry or the chains' bases are
+/// likely wrong.
+fn open_overlap_warning(hand: &Hand) -> Option<String> {
+    let defaults: Vec<f64> = hand.dofs.iter().map(|d| d.default).collect();
+    let joints = crate::kinematics::joint_values(hand, &hand.opened(&defaults));
+    let overlaps = overlap::link_overlaps(hand, &Isometry3::identity(), &joints);
+    (!overlaps.is_empty()).then(|| {
+        format!(
+            "links overlap with the fingers open and the other DOFs at their defaults: {}; \
+             check the links' geometry and the chains' bases",
+            overlap::listed(&overlaps)
+        )
+    })
 }
 
 /// A number field rendered for messages ("?" when absent).

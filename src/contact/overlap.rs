@@ -1,0 +1,374 @@
+//! Links of the hand that overlap each other in a located configuration.
+//!
+//! The locator closes each finger against the object alone: a finger that misses the object
+//! closes to its limit, through the palm or another finger if they are in the way (the Barrett's
+//! distal links reach 15 mm into its palm at their closed limit). [`link_overlaps`] finds such
+//! overlaps after the fact, so that a grasp the hand could not take is reported, not hidden. A
+//! link is not checked against the link it hangs from (the previous link of its chain, or the
+//! palm for a chain's first link) or against a link on the same joint: they meet at the joint by
+//! design (the shipped models' boxes overlap there by up to 11 mm).
+
+use crate::kinematics;
+use crate::model::{Hand, Link};
+use nalgebra::{Isometry3, Point3, Vector3};
+use parry3d_f64::shape::ConvexPolyhedron;
+
+/// Two links overlap when their penetration depth ([`penetration_depth`]) exceeds this (m): links that
+/// only touch (the Barrett's proximal links meet at 0 at their closed limit) do not.
+pub const OVERLAP_TOLERANCE: f64 = 1e-6;
+
+/// Two links of the hand that overlap, and by how much.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LinkOverlap {
+    /// The two links' names, the earlier in the hand file first (the palm before every chain).
+    pub links: [String; 2],
+    /// The deepest penetration between any two of their convex pieces (m).
+    pub depth: f64,
+}
+
+impl std::fmt::Display for LinkOverlap {
+    /// "`palm` and `F1 distal link`, by 15.43 mm".
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        let [a, b] = &self.links;
+        write!(f, "`{a}` and `{b}`, by {:.2} mm", self.depth * 1e3)
+    }
+}
+
+/// `overlaps` on one line, separated by semicolons, for the notes of `compare` and `grid`.
+pub fn listed(overlaps: &[LinkOverlap]) -> String {
+    overlaps.iter().map(|o| o.to_string()).collect::<Vec<_>>().join("; ")
+}
+
+/// A link of the hand placed in the world, for the overlap test.
+struct Placed<'a> {
+    link: &'a Link,
+    pose: Isometry3<f64>,
+    /// The chain (`None` for the palm).
+    chain: Option<usize>,
+    /// The joint of its chain's links it hangs from: the nearest earlier joint that carries a
+    /// link (`None` when it hangs from the palm).
+    parent_joint: Option<usize>,
+    /// A ball holding every point of the link, in the link's frame.
+    centre: Point3<f64>,
+    radius: f64,
+}
+
+impl Placed<'_> {
+    /// Whether the two links meet at a joint by design: one hangs from the other, or both hang
+    /// from the same joint of one chain.
+    fn adjacent(&self, other: &Placed) -> bool {
+        let hangs_from = |a: &Placed, b: &Placed| match (a.chain, b.chain) {
+            (Some(_), None) => a.parent_joint.is_none(),
+            (Some(ca), Some(cb)) => {
+                ca == cb && a.parent_joint.is_some() && a.parent_joint == b.link.joint
+            }
+            _ => false,
+        };
+        let same_joint = self.chain.is_some()
+            && self.chain == other.chain
+            && self.link.joint == other.link.joint;
+        same_joint || hangs_from(self, other) || hangs_from(other, self)
+    }
+
+    /// Whether the two links' balls are apart: then they cannot overlap.
+    fn apart(&self, other: &Placed) -> bool {
+        nalgebra::distance(&(self.pose * self.centre), &(other.pose * other.centre))
+            > self.radius + other.radius
+    }
+
+    /// The deepest penetration between the two links' pieces (m), 0 when none penetrates.
+    fn depth(&self, other: &Placed) -> f64 {
+        let mut deepest: f64 = 0.0;
+        for a in &self.link.pieces {
+            for b in &other.link.pieces {
+                let (pa, pb) = (self.pose * a.local, other.pose * b.local);
+                deepest = deepest.max(penetration_depth((&pa, &a.shape), (&pb, &b.shape)));
+            }
+        }
+        deepest
+    }
+}
+
+/// The penetration depth of two convex pieces placed in the world (m): the shortest translation
+/// that separates them, 0 when they are apart or only touch. By the separating-axis theorem:
+/// the smallest overlap of their projections onto the face normals of either and the cross
+/// products of an edge of each, which include the normal of the nearest face of their Minkowski
+/// difference. (parry's own `contact` runs EPA, which on polyhedra can stop early: it gives 3.5
+/// mm for two 10 mm bars overlapping by 5 mm, and 0 for two coincident ones.)
+pub fn penetration_depth(
+    (pose_a, a): (&Isometry3<f64>, &ConvexPolyhedron),
+    (pose_b, b): (&Isometry3<f64>, &ConvexPolyhedron),
+) -> f64 {
+    let points = |pose: &Isometry3<f64>, s: &ConvexPolyhedron| -> Vec<Vector3<f64>> {
+        s.points().iter().map(|p| (pose * p).coords).collect()
+    };
+    let (points_a, points_b) = (points(pose_a, a), points(pose_b, b));
+    let normals = |pose: &Isometry3<f64>, s: &ConvexPolyhedron| -> Vec<Vector3<f64>> {
+        s.faces().iter().map(|f| pose.rotation * f.normal.into_inner()).collect()
+    };
+    let edges = |pose: &Isometry3<f64>, s: &ConvexPolyhedron| -> Vec<Vector3<f64>> {
+        s.edges().iter().map(|e| pose.rotation * e.dir.into_inner()).collect()
+    };
+    let edges_b = edges(pose_b, b);
+    let crosses = edges(pose_a, a).into_iter().flat_map(|u| {
+        edges_b.iter().filter_map(move |v| {
+            let c = u.cross(v);
+            // Parallel edges add no axis (their plane's normal is among the faces').
+            (c.norm() > 1e-9).then(|| c.normalize())
+        })
+    });
+    let range = |points: &[Vector3<f64>], axis: &Vector3<f64>| {
+        points
+            .iter()
+            .map(|p| p.dot(axis))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)))
+    };
+    let overlap = |axis: Vector3<f64>| {
+        let ((lo_a, hi_a), (lo_b, hi_b)) = (range(&points_a, &axis), range(&points_b, &axis));
+        (hi_a - lo_b).min(hi_b - lo_a)
+    };
+    normals(pose_a, a)
+        .into_iter()
+        .chain(normals(pose_b, b))
+        .chain(crosses)
+        .map(overlap)
+        .fold(f64::INFINITY, f64::min)
+        .max(0.0)
+}
+
+/// The smallest ball about the centre of `link`'s bounding box that holds its points, in its
+/// own frame.
+fn bounding_ball(link: &Link) -> (Point3<f64>, f64) {
+    let points: Vec<Point3<f64>> = link
+        .pieces
+        .iter()
+        .flat_map(|p| p.shape.points().iter().map(move |v| p.local * v))
+        .collect();
+    let Some(first) = points.first() else { return (Point3::origin(), 0.0) };
+    let (lo, hi) = points.iter().fold((*first, *first), |(lo, hi), v| (lo.inf(v), hi.sup(v)));
+    let centre = nalgebra::center(&lo, &hi);
+    let radius = points.iter().map(|v| nalgebra::distance(v, &centre)).fold(0.0, f64::max);
+    (centre, radius)
+}
+
+/// The pairs of links of `hand`, with the palm at `wrist` and joint values `joints[chain][joint]`,
+/// that overlap by more than [`OVERLAP_TOLERANCE`], except the pairs that meet at a joint (module
+/// documentation). In the order of the hand file.
+pub fn link_overlaps(hand: &Hand, wrist: &Isometry3<f64>, joints: &[Vec<f64>]) -> Vec<LinkOverlap> {
+    let poses = kinematics::forward(hand, wrist, joints);
+    let place = |link, pose, chain, parent_joint| {
+        let (centre, radius) = bounding_ball(link);
+        Placed { link, pose, chain, parent_joint, centre, radius }
+    };
+    let mut placed = vec![place(&hand.palm, poses.palm, None, None)];
+    for (c, chain) in hand.chains.iter().enumerate() {
+        for (link, pose) in chain.links.iter().zip(&poses.chains[c].links) {
+            let parent_joint =
+                chain.links.iter().filter_map(|l| l.joint).filter(|&j| Some(j) < link.joint).max();
+            placed.push(place(link, *pose, Some(c), parent_joint));
+        }
+    }
+    let mut overlaps = Vec::new();
+    for (i, a) in placed.iter().enumerate() {
+        for b in &placed[i + 1..] {
+            if a.adjacent(b) || a.apart(b) {
+                continue;
+            }
+            let depth = a.depth(b);
+            if depth > OVERLAP_TOLERANCE {
+                overlaps
+                    .push(LinkOverlap { links: [a.link.name.clone(), b.link.name.clone()], depth });
+            }
+        }
+    }
+    overlaps
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::test_fixtures::{bar, cuboid, dof, hand, revolute};
+    use crate::model::{Chain, ConvexPiece};
+    use nalgebra::UnitQuaternion;
+    use parry3d_f64::shape::Cuboid;
+
+    /// A finger of one 100 mm bar along +x from `base`, turning about z.
+    fn finger(name: &str, base: Isometry3<f64>, dof: usize) -> Chain {
+        Chain {
+            name: name.into(),
+            base,
+            joints: vec![revolute(&format!("{name} joint"), 0.1, dof, 1.0, (0.0, 2.0))],
+            links: vec![bar(&format!("{name} bar"), 0, 0.1)],
+            closing: None,
+        }
+    }
+
+    fn at(x: f64, y: f64, z: f64) -> Isometry3<f64> {
+        Isometry3::translation(x, y, z)
+    }
+
+    /// Two 10 mm square bars side by side, `gap` apart in y (negative: overlapping), 20 mm
+    /// above the palm so that neither meets it.
+    fn two_fingers(gap: f64) -> Hand {
+        let dofs = vec![dof("a", 0.0, 2.0, false), dof("b", 0.0, 2.0, false)];
+        let chains =
+            vec![finger("A", at(0.0, 0.0, 0.02), 0), finger("B", at(0.0, 0.01 + gap, 0.02), 1)];
+        hand(dofs, chains)
+    }
+
+    #[test]
+    fn side_by_side_bars_overlap_by_their_shared_width() {
+        let joints = vec![vec![0.0], vec![0.0]];
+        let wrist = Isometry3::identity();
+        for (gap, depth) in [(-0.003, 0.003), (-0.01, 0.01), (-0.0071, 0.0071)] {
+            let found = link_overlaps(&two_fingers(gap), &wrist, &joints);
+            assert_eq!(found.len(), 1, "gap {gap}: {found:?}");
+            assert_eq!(found[0].links, ["A bar".to_string(), "B bar".to_string()]);
+            assert!((found[0].depth - depth).abs() < 1e-9, "gap {gap}: {found:?}");
+        }
+        // Apart, touching, or within the tolerance: nothing.
+        for gap in [0.001, 0.0, -0.5e-6] {
+            assert!(link_overlaps(&two_fingers(gap), &wrist, &joints).is_empty(), "gap {gap}");
+        }
+        // Turning B's bar away by 90° clears A's: the overlap follows the joints.
+        assert!(link_overlaps(&two_fingers(-0.003), &wrist, &[vec![0.0], vec![1.6]]).is_empty());
+    }
+
+    #[test]
+    fn links_that_meet_at_a_joint_are_not_reported_but_others_in_the_chain_are() {
+        // Three bars, each 30 mm longer than its joint's `a`, so that each overlaps the one it
+        // hangs from by 30 mm along its length; the first also reaches into the palm's cube.
+        let joint = |name: &str| revolute(name, 0.05, 0, 1.0, (0.0, 4.0));
+        let chain = Chain {
+            name: "finger".into(),
+            base: at(0.0, 0.0, -0.01),
+            joints: vec![joint("j0"), joint("j1"), joint("j2")],
+            links: vec![bar("bar 0", 0, 0.08), bar("bar 1", 1, 0.08), bar("bar 2", 2, 0.08)],
+            closing: None,
+        };
+        let h = hand(vec![dof("q", 0.0, 4.0, false)], vec![chain]);
+        let straight = vec![vec![0.0, 0.0, 0.0]];
+        assert!(link_overlaps(&h, &Isometry3::identity(), &straight).is_empty());
+        // Folded back at the middle joint, the second bar reaches 5 mm into the palm's 10 mm
+        // cube (x from 0), and the third lies on the first (x from −50 to 30 mm over −30 to 50
+        // mm, the same 10 mm square section) and through the palm's cube.
+        let folded = vec![vec![0.0, std::f64::consts::PI, 0.0]];
+        let found = link_overlaps(&h, &Isometry3::identity(), &folded);
+        let pairs: Vec<([&str; 2], f64)> =
+            found.iter().map(|o| (o.links.each_ref().map(|l| l.as_str()), o.depth)).collect();
+        let expected =
+            [(["palm", "bar 1"], 0.005), (["palm", "bar 2"], 0.01), (["bar 0", "bar 2"], 0.01)];
+        assert_eq!(pairs.len(), expected.len(), "{found:?}");
+        for ((links, depth), (want, want_depth)) in pairs.iter().zip(expected) {
+            assert!(*links == want && (depth - want_depth).abs() < 1e-9, "{found:?}");
+        }
+    }
+
+    #[test]
+    fn the_barrett_fingers_reach_into_the_palm_only_at_their_closed_limit() {
+        let h = Hand::load(std::path::Path::new("hands/barrett.toml")).unwrap();
+        assert!(h.warnings.is_empty(), "{:?}", h.warnings);
+        let at_flexion = |q: f64| {
+            let mut dofs: Vec<f64> = h.dofs.iter().map(|d| d.default).collect();
+            for &dof in &h.closing_dofs() {
+                dofs[dof] = q;
+            }
+            crate::kinematics::joint_values(&h, &dofs)
+        };
+        let wrist = Isometry3::identity();
+        assert!(link_overlaps(&h, &wrist, &at_flexion(0.0)).is_empty());
+        assert!(link_overlaps(&h, &wrist, &at_flexion(1.5)).is_empty());
+        let closed = link_overlaps(&h, &wrist, &at_flexion(144f64.to_radians()));
+        let pairs: Vec<[&str; 2]> =
+            closed.iter().map(|o| o.links.each_ref().map(|l| l.as_str())).collect();
+        let expected =
+            ["F1 distal link", "F2 distal link", "F3 distal link"].map(|link| ["palm", link]);
+        assert_eq!(pairs, expected, "{closed:?}");
+        assert!(closed.iter().all(|o| o.depth > 0.015 && o.depth < 0.016), "{closed:?}");
+    }
+
+    #[test]
+    fn a_hand_whose_fingers_overlap_when_open_warns_on_loading() {
+        let text = std::fs::read_to_string("hands/barrett.toml").unwrap();
+        // F2's base moved onto F1's side, 10 mm from it: their 25 mm wide proximal links
+        // overlap by 15 mm.
+        let moved = text.replace(
+            "base = { translation = [-25, 0, -1] }",
+            "base = { translation = [15, 0, -1], rotate_deg = [[0, 180, 0]] }",
+        );
+        assert_ne!(moved, text);
+        let dir = std::env::temp_dir().join(format!("grasp-opt-overlap-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("barrett.toml");
+        std::fs::write(&path, moved).unwrap();
+        let h = Hand::load(&path);
+        std::fs::remove_dir_all(&dir).unwrap();
+        let warnings = h.unwrap().warnings;
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        assert!(
+            warnings[0].contains("`F1 proximal link` and `F2 proximal link`, by 15.00 mm"),
+            "{warnings:?}"
+        );
+    }
+
+    /// The penetration depth of two boxes (half-sizes about their poses) by parry's
+    /// cuboid–cuboid contact, its own separating-axis test: a second implementation.
+    fn box_depth(a: (&Isometry3<f64>, Vector3<f64>), b: (&Isometry3<f64>, Vector3<f64>)) -> f64 {
+        let (box_a, box_b) = (Cuboid::new(a.1), Cuboid::new(b.1));
+        match parry3d_f64::query::contact(a.0, &box_a, b.0, &box_b, 0.0) {
+            Ok(Some(c)) => (-c.dist).max(0.0),
+            _ => 0.0,
+        }
+    }
+
+    /// A finger whose one link is a box of half-sizes `half` about the chain base, `base` in the
+    /// palm frame (its joint turns by 0 with no offset).
+    fn box_finger(name: &str, base: Isometry3<f64>, half: Vector3<f64>) -> Chain {
+        let link = Link {
+            name: name.into(),
+            joint: Some(0),
+            pieces: vec![ConvexPiece {
+                local: Isometry3::identity(),
+                shape: cuboid((-half).into(), half.into()),
+            }],
+            material: "rubber".into(),
+        };
+        let joints = vec![revolute(&format!("{name} joint"), 0.0, 0, 0.0, (0.0, 1.0))];
+        Chain { name: name.into(), base, joints, links: vec![link], closing: None }
+    }
+
+    fn vector((x, y, z): (f64, f64, f64)) -> Vector3<f64> {
+        Vector3::new(x, y, z)
+    }
+
+    proptest::proptest! {
+        /// Two fingers' one-box links in random poses: the depth reported is parry's cuboid
+        /// depth, and nothing is reported for boxes apart.
+        #[test]
+        fn box_depth_matches_parrys_cuboid_depth(
+            half_a in (0.005..0.03f64, 0.005..0.03f64, 0.005..0.03f64),
+            half_b in (0.005..0.03f64, 0.005..0.03f64, 0.005..0.03f64),
+            shift in (-0.05..0.05f64, -0.05..0.05f64, -0.05..0.05f64),
+            turn_a in (-3.2..3.2f64, -3.2..3.2f64, -3.2..3.2f64),
+            turn_b in (-3.2..3.2f64, -3.2..3.2f64, -3.2..3.2f64),
+        ) {
+            let (half_a, half_b) = (vector(half_a), vector(half_b));
+            let pose_a = Isometry3::rotation(vector(turn_a));
+            let pose_b =
+                Isometry3::from_parts(vector(shift).into(), UnitQuaternion::new(vector(turn_b)));
+            let chains = vec![box_finger("A", pose_a, half_a), box_finger("B", pose_b, half_b)];
+            let h = hand(vec![dof("q", 0.0, 1.0, false)], chains);
+            let found = link_overlaps(&h, &Isometry3::identity(), &[vec![0.0], vec![0.0]]);
+            let expected = box_depth((&pose_a, half_a), (&pose_b, half_b));
+            let reported = found.iter().map(|o| o.depth).fold(0.0, f64::max);
+            if expected > 1e-6 {
+                proptest::prop_assert!(
+                    (reported - expected).abs() < 1e-9,
+                    "cuboids {expected}, reported {reported}: {found:?}"
+                );
+            } else if expected == 0.0 {
+                proptest::prop_assert!(found.is_empty(), "apart, reported {found:?}");
+            }
+        }
+    }
+}
