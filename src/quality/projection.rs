@@ -267,7 +267,7 @@ impl WrenchSpace {
     /// measures it): the hull of their coordinates in an orthonormal basis of the span, its
     /// facets lifted back to 6-D, and one equation per direction the span lacks. A set of rank
     /// 2 or less has no halfspaces, only its equations (its slices are then at best flat: see
-    /// [`slice`]). Why not, when the hull within the span cannot be built.
+    /// [`slice()`]). Why not, when the hull within the span cannot be built.
     pub fn of_flat(wrenches: &[Vector6<f64>]) -> Result<WrenchSpace, String> {
         let (origin, basis) =
             super::hull::affine_span(wrenches, super::metrics::rank_tol(wrenches))
