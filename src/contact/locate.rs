@@ -390,13 +390,13 @@ impl ChainReach {
 
 /// A box holding every point of a link, in the link's own frame: its points' bounding box.
 #[derive(Debug, Clone, Copy)]
-struct LinkBox {
+pub(crate) struct LinkBox {
     centre: Point3<f64>,
     half: Vector3<f64>,
 }
 
 impl LinkBox {
-    fn of(link: &Link) -> LinkBox {
+    pub(crate) fn of(link: &Link) -> LinkBox {
         let frame = Isometry3::identity();
         let (mut lo, mut hi) = (Point3::origin(), Point3::origin());
         for (i, v) in link_points(link, &frame).enumerate() {
@@ -406,7 +406,7 @@ impl LinkBox {
     }
 
     /// The box with its link placed at `pose` in some frame.
-    fn placed(&self, pose: &Isometry3<f64>) -> PlacedBox {
+    pub(crate) fn placed(&self, pose: &Isometry3<f64>) -> PlacedBox {
         let axes = pose.rotation.to_rotation_matrix().into_inner();
         PlacedBox {
             centre: pose * self.centre,
@@ -418,7 +418,7 @@ impl LinkBox {
 /// A link's box ([`LinkBox`]) placed in some frame: its centre, and its three half-axes (its
 /// corners are the centre plus or minus each half-axis).
 #[derive(Debug, Clone, Copy)]
-struct PlacedBox {
+pub(crate) struct PlacedBox {
     centre: Point3<f64>,
     half_axes: [Vector3<f64>; 3],
 }
@@ -427,6 +427,26 @@ impl PlacedBox {
     /// Half the box's diagonal: no point of the box lies farther from its centre.
     fn radius(&self) -> f64 {
         self.half_axes.iter().map(|a| a.norm_squared()).sum::<f64>().sqrt()
+    }
+
+    /// Whether the two boxes are apart: their balls about the centres are, or some axis among
+    /// the boxes' own three each and the nine cross products of one of each separates their
+    /// projections (the separating-axis test).
+    pub(crate) fn apart(&self, other: &PlacedBox) -> bool {
+        let between = other.centre - self.centre;
+        // Their balls first: most boxes are far apart.
+        if between.norm() > self.radius() + other.radius() {
+            return true;
+        }
+        let reach = |axes: &[Vector3<f64>; 3], l: &Vector3<f64>| -> f64 {
+            axes.iter().map(|a| a.dot(l).abs()).sum()
+        };
+        let separates = |l: Vector3<f64>| {
+            between.dot(&l).abs() > reach(&self.half_axes, &l) + reach(&other.half_axes, &l)
+        };
+        let crosses =
+            self.half_axes.iter().flat_map(|a| other.half_axes.iter().map(|b| a.cross(b)));
+        self.half_axes.iter().chain(&other.half_axes).copied().chain(crosses).any(separates)
     }
 }
 
@@ -556,7 +576,10 @@ pub fn locate(
         state.history.push_front(Previous { static_margins, fingers: traces });
     }
     let overlaps = match infeasible {
-        None => super::overlap::link_overlaps(hand, &config.wrist, &joints),
+        None => {
+            let boxes: Vec<&[LinkBox]> = reaches.iter().map(|r| r.boxes.as_slice()).collect();
+            super::overlap::overlaps_with_boxes(hand, &config.wrist, &joints, &palm.1, &boxes)
+        }
         Some(_) => Vec::new(),
     };
     Located { dofs, joints, infeasible, fingers, queries: clearance.queries, overlaps }

@@ -8,9 +8,10 @@
 //! palm for a chain's first link) or against a link on the same joint: they meet at the joint by
 //! design (the shipped models' boxes overlap there by up to 11 mm).
 
+use super::locate::{LinkBox, PlacedBox};
 use crate::kinematics;
 use crate::model::{Hand, Link};
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Vector3};
 use parry3d_f64::shape::ConvexPolyhedron;
 
 /// Two links overlap when their penetration depth ([`penetration_depth`]) exceeds this (m): links that
@@ -49,8 +50,8 @@ struct Placed<'a> {
     /// link (`None` when it hangs from the palm).
     parent_joint: Option<usize>,
     /// A ball holding every point of the link, in the link's frame.
-    centre: Point3<f64>,
-    radius: f64,
+    /// A box holding every point of the link, placed in the world.
+    bounds: PlacedBox,
 }
 
 impl Placed<'_> {
@@ -70,10 +71,9 @@ impl Placed<'_> {
         same_joint || hangs_from(self, other) || hangs_from(other, self)
     }
 
-    /// Whether the two links' balls are apart: then they cannot overlap.
+    /// Whether the two links' boxes are apart: then they cannot overlap.
     fn apart(&self, other: &Placed) -> bool {
-        nalgebra::distance(&(self.pose * self.centre), &(other.pose * other.centre))
-            > self.radius + other.radius
+        self.bounds.apart(&other.bounds)
     }
 
     /// The deepest penetration between the two links' pieces (m), 0 when none penetrates.
@@ -82,7 +82,13 @@ impl Placed<'_> {
         for a in &self.link.pieces {
             for b in &other.link.pieces {
                 let (pa, pb) = (self.pose * a.local, other.pose * b.local);
-                deepest = deepest.max(penetration_depth((&pa, &a.shape), (&pb, &b.shape)));
+                // GJK's yes or no first: the separating-axis depth costs the product of the two
+                // pieces' edge counts (a DLR fingertip has 216), and most pieces are apart.
+                if parry3d_f64::query::intersection_test(&pa, &a.shape, &pb, &b.shape)
+                    .unwrap_or(true)
+                {
+                    deepest = deepest.max(penetration_depth((&pa, &a.shape), (&pb, &b.shape)));
+                }
             }
         }
         deepest
@@ -136,36 +142,39 @@ pub fn penetration_depth(
         .max(0.0)
 }
 
-/// The smallest ball about the centre of `link`'s bounding box that holds its points, in its
-/// own frame.
-fn bounding_ball(link: &Link) -> (Point3<f64>, f64) {
-    let points: Vec<Point3<f64>> = link
-        .pieces
-        .iter()
-        .flat_map(|p| p.shape.points().iter().map(move |v| p.local * v))
-        .collect();
-    let Some(first) = points.first() else { return (Point3::origin(), 0.0) };
-    let (lo, hi) = points.iter().fold((*first, *first), |(lo, hi), v| (lo.inf(v), hi.sup(v)));
-    let centre = nalgebra::center(&lo, &hi);
-    let radius = points.iter().map(|v| nalgebra::distance(v, &centre)).fold(0.0, f64::max);
-    (centre, radius)
-}
-
 /// The pairs of links of `hand`, with the palm at `wrist` and joint values `joints[chain][joint]`,
 /// that overlap by more than [`OVERLAP_TOLERANCE`], except the pairs that meet at a joint (module
 /// documentation). In the order of the hand file.
 pub fn link_overlaps(hand: &Hand, wrist: &Isometry3<f64>, joints: &[Vec<f64>]) -> Vec<LinkOverlap> {
+    let boxes: Vec<Vec<LinkBox>> =
+        hand.chains.iter().map(|c| c.links.iter().map(LinkBox::of).collect()).collect();
+    let boxes: Vec<&[LinkBox]> = boxes.iter().map(|b| b.as_slice()).collect();
+    overlaps_with_boxes(hand, wrist, joints, &LinkBox::of(&hand.palm), &boxes)
+}
+
+/// [`link_overlaps`] with the links' boxes given: the palm's, and per chain its links' (the
+/// locator keeps them for the hand).
+pub(crate) fn overlaps_with_boxes(
+    hand: &Hand,
+    wrist: &Isometry3<f64>,
+    joints: &[Vec<f64>],
+    palm_box: &LinkBox,
+    chain_boxes: &[&[LinkBox]],
+) -> Vec<LinkOverlap> {
     let poses = kinematics::forward(hand, wrist, joints);
-    let place = |link, pose, chain, parent_joint| {
-        let (centre, radius) = bounding_ball(link);
-        Placed { link, pose, chain, parent_joint, centre, radius }
-    };
-    let mut placed = vec![place(&hand.palm, poses.palm, None, None)];
+    let mut placed = vec![Placed {
+        link: &hand.palm,
+        pose: poses.palm,
+        chain: None,
+        parent_joint: None,
+        bounds: palm_box.placed(&poses.palm),
+    }];
     for (c, chain) in hand.chains.iter().enumerate() {
-        for (link, pose) in chain.links.iter().zip(&poses.chains[c].links) {
+        for (k, (link, pose)) in chain.links.iter().zip(&poses.chains[c].links).enumerate() {
             let parent_joint =
                 chain.links.iter().filter_map(|l| l.joint).filter(|&j| Some(j) < link.joint).max();
-            placed.push(place(link, *pose, Some(c), parent_joint));
+            let bounds = chain_boxes[c][k].placed(pose);
+            placed.push(Placed { link, pose: *pose, chain: Some(c), parent_joint, bounds });
         }
     }
     let mut overlaps = Vec::new();
