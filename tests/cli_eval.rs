@@ -427,3 +427,33 @@ fn eval_reports_links_that_overlap() {
     let v = json(&grasp_opt(&["eval", "starts/paper-barrett-2.toml", "--json"]));
     assert_eq!(v["link_overlaps"], serde_json::json!([]), "{v}");
 }
+
+/// A closing DOF shared by two chains with breakaway (the gripper's self-centring jaws) shows
+/// each chain's stop where they differ: 5 mm off the box's centre, the jaws stop 10 mm apart.
+/// JSON gives every finger's `stop`; the DOF reports the most closed.
+#[test]
+fn eval_shows_each_jaws_stop_of_a_shared_closing_dof() {
+    let path = "tests/data/gripper-box-off-centre.toml";
+    let out = grasp_opt(&["eval", path]);
+    let shown = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        shown
+            .contains("grip            19.900 mm  (stops: left jaw 9.900 mm, right jaw 19.900 mm)"),
+        "{shown}"
+    );
+    let v = json(&grasp_opt(&["eval", path, "--json"]));
+    let stops: Vec<f64> = v["fingers"]
+        .as_array()
+        .expect("fingers")
+        .iter()
+        .map(|f| f["stop"].as_f64().expect("stop"))
+        .collect();
+    assert_eq!(stops.len(), 2, "{v}");
+    assert!((stops[1] - stops[0] - 0.010).abs() < 2e-6, "{stops:?}");
+    assert_eq!(v["dofs"]["grip"].as_f64(), Some(stops[1]), "{v}");
+    // Centred, the two stops are the same and the line shows the one value.
+    let centred = grasp_opt(&["eval", "starts/gripper-box.toml"]);
+    let shown = String::from_utf8_lossy(&centred.stdout);
+    assert!(shown.contains("grip            14.900 mm\n"), "{shown}");
+}

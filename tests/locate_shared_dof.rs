@@ -80,6 +80,8 @@ fn rigid_jaws_stop_together_at_the_first_contact() {
     for (l, dx) in runs.iter().zip(DXS) {
         // The joints are the coupling of the one `grip` value.
         assert_eq!(l.joints, kinematics::joint_values(&grasp.hand, &l.dofs), "dx {dx}");
+        // Each jaw's own stop is that value too: both are held where the first stopped.
+        assert!(l.fingers.iter().all(|f| f.stop == l.dofs[0]), "dx {dx}: {:?}", l.fingers);
         if dx != 0.0 {
             // One jaw touches, 10 mm before the centred grip; the other stays short of the box.
             assert_eq!(touching(l), 1, "dx {dx}: {:?}", l.fingers);
@@ -99,6 +101,16 @@ fn self_centring_jaws_both_touch_and_report_the_most_closed() {
         if dx != 0.0 {
             // The far jaw travels 10 mm more; `grip` reports it.
             assert!((l.dofs[0] - centred - 0.01).abs() < 1e-5, "dx {dx}: grip {}", l.dofs[0]);
+            // Each jaw keeps its own stop, twice the offset apart; the larger is `grip`.
+            let (near, far) = (
+                l.fingers[0].stop.min(l.fingers[1].stop),
+                l.fingers[0].stop.max(l.fingers[1].stop),
+            );
+            assert!(
+                (far - near - 2.0 * dx.abs()).abs() < 1e-5 && far == l.dofs[0],
+                "dx {dx}: {:?}",
+                l.fingers
+            );
             assert_ne!(l.joints, kinematics::joint_values(&grasp.hand, &l.dofs), "dx {dx}");
         }
     }

@@ -68,6 +68,7 @@ pub fn to_json(grasp: &GraspFile, e: &Evaluation) -> serde_json::Value {
                 "stopped_by": f.stopped_by.iter().map(|&k| &chain.links[k].name).collect::<Vec<_>>(),
                 "reached_limit": f.reached_limit,
                 "unconverged": f.unconverged,
+                "stop": f.stop,
             })
         })
         .collect();
@@ -104,15 +105,29 @@ pub fn to_text(grasp: &GraspFile, e: &Evaluation) -> String {
         let _ = writeln!(out, "infeasible: {reason}");
     }
     let _ = writeln!(out, "joint values (deg / mm):");
-    for (d, v) in grasp.hand.dofs.iter().zip(&e.located.dofs) {
-        let _ = match grasp.hand.dof_kind(grasp.hand.dof_index(&d.name).unwrap_or(0)) {
-            crate::model::JointKind::Revolute => {
-                writeln!(out, "  {:<12} {:>9.3}°", d.name, v.to_degrees())
-            }
-            crate::model::JointKind::Prismatic => {
-                writeln!(out, "  {:<12} {:>9.3} mm", d.name, v * 1e3)
-            }
+    for (i, (d, v)) in grasp.hand.dofs.iter().zip(&e.located.dofs).enumerate() {
+        let shown = |v: f64| match grasp.hand.dof_kind(i) {
+            crate::model::JointKind::Revolute => format!("{:>9.3}°", v.to_degrees()),
+            crate::model::JointKind::Prismatic => format!("{:>9.3} mm", v * 1e3),
         };
+        // A DOF that closes several chains shows one value; with breakaway each chain keeps its
+        // own stop, so those are shown beside it where they differ.
+        let chains: Vec<_> = e
+            .located
+            .fingers
+            .iter()
+            .filter(|f| grasp.hand.chains[f.chain].closing.is_some_and(|c| c.dof == i))
+            .collect();
+        let own = if chains.len() > 1 && chains.iter().any(|f| f.stop != *v) {
+            let each: Vec<String> = chains
+                .iter()
+                .map(|f| format!("{} {}", grasp.hand.chains[f.chain].name, shown(f.stop).trim()))
+                .collect();
+            format!("  (stops: {})", each.join(", "))
+        } else {
+            String::new()
+        };
+        let _ = writeln!(out, "  {:<12} {}{own}", d.name, shown(*v));
     }
     for f in &e.located.fingers {
         let chain = &grasp.hand.chains[f.chain].name;

@@ -177,6 +177,11 @@ pub struct FingerOutcome {
     pub reached_limit: bool,
     /// The last stage ran out of samples ([`MAX_STAGE_SAMPLES`]) before converging.
     pub unconverged: bool,
+    /// The closing DOF's value where this chain stopped (rad or m). A DOF that closes several
+    /// chains reports one value in [`Located::dofs`]: without breakaway every chain is held where
+    /// the first stopped, so this is that value; with breakaway each chain keeps its own stop,
+    /// and the DOF reports the most closed.
+    pub stop: f64,
 }
 
 /// The result of [`locate`].
@@ -561,7 +566,7 @@ pub fn locate(
         if let Some(reason) = &outcome.1 {
             infeasible.get_or_insert_with(|| reason.clone());
         }
-        stops.push((c, closing.dof, context.direction, context.direction * outcome.2));
+        stops.push((c, closing.dof, context.direction, context.direction * outcome.0.stop));
         fingers.push(outcome.0);
         traces.push(chain_traces);
     }
@@ -616,6 +621,7 @@ fn hold_shared_dofs(
             fingers[i].stopped_by.clear();
             fingers[i].reached_limit = false;
             fingers[i].unconverged = false;
+            fingers[i].stop = value;
         }
         dofs[dof] = direction * reported;
     }
@@ -788,8 +794,8 @@ struct FingerContext<'a> {
     direction: f64,
 }
 
-/// One finger's result: outcome, infeasibility reason, final closing DOF value.
-type FingerResult = (FingerOutcome, Option<String>, f64);
+/// One finger's result: outcome and infeasibility reason.
+type FingerResult = (FingerOutcome, Option<String>);
 
 /// A stage's result: where it stopped (`u`), which link stopped it, and its new trace.
 struct StageResult {
@@ -829,6 +835,7 @@ impl FingerContext<'_> {
             stopped_by: Vec::new(),
             reached_limit: false,
             unconverged: false,
+            stop: 0.0,
         };
         let mut traces = Vec::new();
         let mut u = 0.0;
@@ -854,7 +861,8 @@ impl FingerContext<'_> {
                     "link `{}` penetrates the object in the open configuration",
                     self.chain.links[k].name
                 );
-                return ((outcome, Some(reason), self.dof_value(u)), traces);
+                outcome.stop = self.dof_value(u);
+                return ((outcome, Some(reason)), traces);
             }
             let Some(k) = result.stopped_by else {
                 outcome.reached_limit = !result.unconverged;
@@ -870,7 +878,8 @@ impl FingerContext<'_> {
             // Breakaway: freeze the joints up to the stopped link; the later joints go on.
             moving = later;
         }
-        ((outcome, None, self.dof_value(u)), traces)
+        outcome.stop = self.dof_value(u);
+        ((outcome, None), traces)
     }
 
     /// Sets the moving joints to their coupled values at parameter `u`.
