@@ -342,3 +342,42 @@ fn a_slice_across_a_flat_space_that_its_halfspaces_empty_is_empty() {
     let v = Hull::<3>::new(&tau0.vertices).expect("box").volume();
     assert!((v - 0.9 * 4.0).abs() < 1e-9, "{v}");
 }
+
+/// Sets of rank 2, 1 and 0 are sliced within their span too, so each slice says flat or empty,
+/// not "flat or empty". The diamond ±fx, ±fy holds the origin: every slice is flat. Shifted by
+/// fx = 2 (fx from 1 to 3), its f = 0 slice is empty, though the span's equations (fz = 0,
+/// τ = 0) hold there: its own edges exclude fx = 0. The same for the segment of ±fx, and, shifted
+/// by 2, for one wrench (fx = 2) repeated.
+#[test]
+fn slices_of_sets_of_rank_two_or_less_are_flat_or_empty_not_both() {
+    let axis = |i: usize, v: f64| Vector6::from_fn(|k, _| if k == i { v } else { 0.0 });
+    let shift = axis(0, 2.0);
+    let diamond = vec![axis(0, 1.0), axis(0, -1.0), axis(1, 1.0), axis(1, -1.0)];
+    let segment = vec![axis(0, 1.0), axis(0, -1.0), axis(0, 0.5)];
+    let point = vec![Vector6::zeros(); 3];
+    for (name, set, rank) in [("diamond", diamond, 2), ("segment", segment, 1), ("point", point, 0)]
+    {
+        let dims = format!("{rank} of 6");
+        // (The point at the origin has no size to measure "flat" by; only its shifted copy.)
+        let unshifted = if rank == 0 { Vec::new() } else { projections(&set).slices };
+        for s in &unshifted {
+            let r = s.reason.as_deref().unwrap_or_default();
+            assert!(
+                s.polytope.is_none() && r.starts_with("the slice is flat:"),
+                "{name} {:?} {r}",
+                s.kind
+            );
+            assert!(r.contains(&dims), "{name} {r}");
+        }
+        let moved: Vec<Vector6<f64>> = set.iter().map(|w| w + shift).collect();
+        for s in &projections(&moved).slices {
+            let r = s.reason.as_deref().unwrap_or_default();
+            let expected = match s.kind {
+                SliceKind::ForceZero => "the slice is empty",
+                _ => "the slice is flat:",
+            };
+            assert!(s.polytope.is_none() && r.starts_with(expected), "{name} {:?}: {r}", s.kind);
+            assert!(r.contains(&dims), "{name} {r}");
+        }
+    }
+}

@@ -265,15 +265,18 @@ impl WrenchSpace {
 
     /// The space of wrenches that span fewer than 6 dimensions (rank measured as the quality
     /// measures it): the hull of their coordinates in an orthonormal basis of the span, its
-    /// facets lifted back to 6-D, and one equation per direction the span lacks. A set of rank
-    /// 2 or less has no halfspaces, only its equations (its slices are then at best flat: see
-    /// [`slice()`]). Why not, when the hull within the span cannot be built.
+    /// facets lifted back to 6-D, and one equation per direction the span lacks. In a span of
+    /// one dimension the hull is a segment, its facets its two ends; a set of rank 0 (one
+    /// wrench, however often repeated) is its equations alone. Why not, when the hull within the
+    /// span cannot be built.
     pub fn of_flat(wrenches: &[Vector6<f64>]) -> Result<WrenchSpace, String> {
         let (origin, basis) =
             super::hull::affine_span(wrenches, super::metrics::rank_tol(wrenches))
                 .ok_or("no wrenches")?;
         let halfspaces = match basis.len() {
-            0..=2 => Ok(Vec::new()),
+            0 => Ok(Vec::new()),
+            1 => Ok(segment_in_span(wrenches, &origin, &basis[0])),
+            2 => hull_in_span::<2>(wrenches, &origin, &basis),
             3 => hull_in_span::<3>(wrenches, &origin, &basis),
             4 => hull_in_span::<4>(wrenches, &origin, &basis),
             5 => hull_in_span::<5>(wrenches, &origin, &basis),
@@ -314,6 +317,20 @@ fn hull_in_span<const K: usize>(
         (n, f.offset + n.dot(origin))
     });
     Ok(lifted.collect())
+}
+
+/// The two ends of the segment that `wrenches` span along the unit `direction` from `origin`,
+/// as 6-D halfspaces `n·w ≤ b` (n = ±direction).
+fn segment_in_span(
+    wrenches: &[Vector6<f64>],
+    origin: &Vector6<f64>,
+    direction: &Vector6<f64>,
+) -> Vec<(Vector6<f64>, f64)> {
+    let along = wrenches.iter().map(|w| direction.dot(&(w - origin)));
+    let (lo, hi) =
+        along.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| (lo.min(t), hi.max(t)));
+    let at = direction.dot(origin);
+    vec![(*direction, hi + at), (-direction, -(lo + at))]
 }
 
 /// The four slices of a built hull (`wrenches` are its input points, for `w_min`).
@@ -419,13 +436,9 @@ pub fn slice(
     if !across.is_empty() {
         // Flat: empty exactly when the halfspaces, the equations (each as two halfspaces) and
         // the box |x_i| ≤ radius (where the dropped halfspaces hold) leave no point, where the
-        // largest ball they admit has a negative radius. A set of rank 2 or less has no
-        // halfspaces: its slice is empty where the equations alone leave no point (the span
-        // misses the slice's plane), else flat or empty.
-        let mut hs = match unit_halfspaces(&normals, &offsets) {
-            Ok(hs) => hs,
-            Err(empty) => return none(empty),
-        };
+        // largest ball they admit has a negative radius. (A set of rank 0 has no halfspaces: its
+        // equations are the whole set.)
+        let Ok(mut hs) = unit_halfspaces(&normals, &offsets) else { return none(misses()) };
         hs.extend(across.iter().flat_map(|&(g, e)| [(g, e), (-g, -e)]));
         hs.extend((0..3).flat_map(|i| {
             let axis = Vector3::ith(i, 1.0);
@@ -435,10 +448,11 @@ pub fn slice(
         let dims = spans_only(space.dimensions());
         return none(match empty {
             Some(true) => misses(),
-            Some(false) if !space.halfspaces.is_empty() => {
-                format!("the slice is flat: {dims}, and the slice cuts across it")
-            }
-            _ => format!("the slice is flat or empty: {dims}, and the slice cuts across it"),
+            Some(false) => format!("the slice is flat: {dims}, and the slice cuts across it"),
+            None => format!(
+                "the slice is flat or empty: {dims}, and the slice cuts across it (the linear \
+                 program that tells which failed)"
+            ),
         });
     }
     match intersect_halfspaces(&normals, &offsets) {
