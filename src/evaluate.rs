@@ -3,9 +3,12 @@
 
 use crate::contact::analyse::{self, AnalyseOptions, Analysis};
 use crate::contact::locate::{self, Configuration, LocateOptions, Located, LocatorState};
+use crate::contact::overlap::{self, LinkOverlap};
 use crate::contact_set::ContactSet;
 use crate::model::grasp::GraspFile;
+use crate::model::Hand;
 use crate::quality::{self, Quality, QualityOptions};
+use nalgebra::Isometry3;
 use std::time::{Duration, Instant};
 
 /// Contact points up to this fraction beyond the contact threshold belong to a patch (1 µm at the
@@ -41,6 +44,18 @@ pub struct Evaluation {
     pub locate_time: Duration,
     /// Time spent analysing contacts and measuring quality.
     pub quality_time: Duration,
+}
+
+impl Evaluation {
+    /// The links of `hand` that overlap each other in this evaluation, made with the palm at
+    /// `wrist` ([`overlap::link_overlaps`]); none for an infeasible pose. Measured for the grasps
+    /// a command reports, not inside the optimiser's loop.
+    pub fn link_overlaps(&self, hand: &Hand, wrist: &Isometry3<f64>) -> Vec<LinkOverlap> {
+        match self.located.infeasible {
+            None => overlap::link_overlaps(hand, wrist, &self.located.joints),
+            Some(_) => Vec::new(),
+        }
+    }
 }
 
 /// Evaluates the grasp of `grasp` at `config` (its own pose and DOFs, or an optimiser's).

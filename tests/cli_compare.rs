@@ -445,7 +445,7 @@ fn compare_reports_links_that_overlap() {
     assert!(out.status.success(), "{warned}");
     assert!(warned.contains("links overlap with the fingers open"), "{warned}");
     assert!(warned.contains("`F1 proximal link` and `F2 proximal link`, by 15.00 mm"), "{warned}");
-    assert!(shown.contains("Barrett BH8: at its best grasp (seed_index"), "{shown}");
+    assert!(shown.contains("Barrett BH8: links overlap at its best grasp (seed_index"), "{shown}");
     assert!(shown.contains("`F1 proximal link` and `F2 proximal link`, by"), "{shown}");
 
     let j = compare_json(&[&args[..], &["--hands", hand, "hands/barrett.toml", "--json"]].concat());

@@ -97,6 +97,6 @@ fn grid_notes_links_that_overlap_at_its_best_point() {
     ]);
     let shown = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(shown.contains("note: links overlap there"), "{shown}");
+    assert!(shown.contains("note: links overlap at the best point"), "{shown}");
     assert!(shown.contains("`F1 proximal link` and `F2 proximal link`, by"), "{shown}");
 }

@@ -433,7 +433,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
                     volume: if feasible { q.volume } else { 0.0 },
                     dofs: dofs_by_name(&hands[h], &r.optimum.located.dofs),
                     reason: no_closure_reason(&r.optimum),
-                    link_overlaps: r.optimum.located.overlaps.clone(),
+                    link_overlaps: r.optimum.link_overlaps(&hands[h], &r.optimum_config.wrist),
                     evaluations: r.outcome.evaluations + settle_evaluations,
                     elapsed_s: start.elapsed().as_secs_f64(),
                     config: r.optimum_config,
@@ -601,8 +601,8 @@ fn table(args: &CompareArgs, rows: &[HandRow], elapsed: f64) -> String {
         if let Some(run) = best.map(|b| &r.runs[b]).filter(|run| !run.link_overlaps.is_empty()) {
             let _ = writeln!(
                 out,
-                "{}: at its best grasp (seed_index {}) links overlap, as the fingers close against \
-                 the object alone: {}",
+                "{}: links overlap at its best grasp (seed_index {} in --json; the hand is not \
+                 checked against itself): {}",
                 r.hand,
                 run.seed_index,
                 crate::contact::overlap::listed(&run.link_overlaps)

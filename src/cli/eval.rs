@@ -1,6 +1,6 @@
 //! `grasp-opt eval`: evaluate one grasp.
 
-use crate::contact::locate::{ContactSearch, LocatorState, MAX_STAGE_SAMPLES};
+use crate::contact::locate::{Configuration, ContactSearch, LocatorState, MAX_STAGE_SAMPLES};
 use crate::evaluate::{evaluate, Evaluation};
 use crate::model::grasp::GraspFile;
 use crate::quality::QualityOptions;
@@ -31,7 +31,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         &QualityOptions::default(),
         &mut LocatorState::default(),
     );
-    let text = if args.json { super::json_text(&to_json(&grasp, &e)) } else { to_text(&grasp, &e) };
+    let (json, text) = (to_json(&grasp, &grasp.config, &e), to_text(&grasp, &grasp.config, &e));
+    let text = if args.json { super::json_text(&json) } else { text };
     super::print_out(&text)
 }
 
@@ -40,8 +41,9 @@ pub fn dofs_by_name(hand: &crate::model::Hand, values: &[f64]) -> BTreeMap<Strin
     hand.dofs.iter().zip(values).map(|(d, v)| (d.name.clone(), *v)).collect()
 }
 
-/// The JSON form of an evaluation (shared by `eval --json` and the optimiser's report).
-pub fn to_json(grasp: &GraspFile, e: &Evaluation) -> serde_json::Value {
+/// The JSON form of an evaluation at `config` (shared by `eval --json` and the optimiser's
+/// report).
+pub fn to_json(grasp: &GraspFile, config: &Configuration, e: &Evaluation) -> serde_json::Value {
     let dofs = dofs_by_name(&grasp.hand, &e.located.dofs);
     let contacts: Vec<serde_json::Value> = e
         .analysis
@@ -79,7 +81,7 @@ pub fn to_json(grasp: &GraspFile, e: &Evaluation) -> serde_json::Value {
         "dofs": dofs,
         "joints": e.located.joints,
         "fingers": fingers,
-        "link_overlaps": e.located.overlaps,
+        "link_overlaps": e.link_overlaps(&grasp.hand, &config.wrist),
         "contacts": contacts,
         "contact_set": e.contact_set.to_json(),
         "force_closure": e.quality.force_closure,
@@ -96,8 +98,8 @@ pub fn to_json(grasp: &GraspFile, e: &Evaluation) -> serde_json::Value {
     })
 }
 
-/// The readable form of an evaluation.
-pub fn to_text(grasp: &GraspFile, e: &Evaluation) -> String {
+/// The readable form of an evaluation at `config`.
+pub fn to_text(grasp: &GraspFile, config: &Configuration, e: &Evaluation) -> String {
     use std::fmt::Write;
     let mut out = String::new();
     let _ = writeln!(out, "{} on {}", grasp.hand.name, grasp.object.name);
@@ -150,13 +152,14 @@ pub fn to_text(grasp: &GraspFile, e: &Evaluation) -> String {
             };
         }
     }
-    if !e.located.overlaps.is_empty() {
+    let overlaps = e.link_overlaps(&grasp.hand, &config.wrist);
+    if !overlaps.is_empty() {
         let _ = writeln!(
             out,
-            "  note: links overlap (each finger closes against the object alone, not against the \
-             palm or the other fingers):"
+            "  note: links overlap (the hand is not checked against itself: each finger closes \
+             against the object alone):"
         );
-        for o in &e.located.overlaps {
+        for o in &overlaps {
             let _ = writeln!(out, "        {o}");
         }
     }

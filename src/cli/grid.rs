@@ -187,8 +187,8 @@ pub fn run_grid(
                 epsilon: if feasible { e.quality.epsilon } else { 0.0 },
                 volume: if feasible { e.quality.volume } else { 0.0 },
                 contacts: e.analysis.contacts.len(),
+                link_overlaps: e.link_overlaps(&grasp.hand, &config.wrist),
                 reason: e.quality.reason,
-                link_overlaps: e.located.overlaps,
             }
         })
         .collect();
@@ -354,7 +354,8 @@ fn to_text(grasp: &GraspFile, grid: &Grid, path: &Path, elapsed: f64) -> String 
             if !p.link_overlaps.is_empty() {
                 let _ = writeln!(
                     out,
-                    "note: links overlap there, as the fingers close against the object alone: {}",
+                    "note: links overlap at the best point (the hand is not checked against \
+                     itself): {}",
                     crate::contact::overlap::listed(&p.link_overlaps)
                 );
             }

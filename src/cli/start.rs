@@ -135,7 +135,7 @@ fn report_json(
     e: &crate::evaluate::Evaluation,
     config: &Configuration,
 ) -> serde_json::Value {
-    let mut v = to_json(grasp, e);
+    let mut v = to_json(grasp, config, e);
     v["pose"] = super::pose_json(&config.wrist);
     v
 }
@@ -154,7 +154,7 @@ fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed
             "wrist: translation ({:.2}, {:.2}, {:.2}) mm, rotation vector ({:.2}, {:.2}, {:.2})°",
             t.x, t.y, t.z, rv.x, rv.y, rv.z
         );
-        out.push_str(&to_text(grasp, e));
+        out.push_str(&to_text(grasp, c, e));
     }
     let _ = writeln!(out, "== search ==");
     let _ = writeln!(

@@ -199,10 +199,6 @@ pub struct Located {
     pub fingers: Vec<FingerOutcome>,
     /// Clearance (distance) queries made by this call.
     pub queries: usize,
-    /// Links of the hand that overlap each other at the final joint values (fingers close
-    /// against the object alone): [`super::overlap::link_overlaps`]. Empty for an infeasible
-    /// pose.
-    pub overlaps: Vec<super::overlap::LinkOverlap>,
 }
 
 /// How many previous calls' samples a warm search draws on (an optimiser's next point is often
@@ -580,14 +576,7 @@ pub fn locate(
         }
         state.history.push_front(Previous { static_margins, fingers: traces });
     }
-    let overlaps = match infeasible {
-        None => {
-            let boxes: Vec<&[LinkBox]> = reaches.iter().map(|r| r.boxes.as_slice()).collect();
-            super::overlap::overlaps_with_boxes(hand, &config.wrist, &joints, &palm.1, &boxes)
-        }
-        Some(_) => Vec::new(),
-    };
-    Located { dofs, joints, infeasible, fingers, queries: clearance.queries, overlaps }
+    Located { dofs, joints, infeasible, fingers, queries: clearance.queries }
 }
 
 /// A closing DOF drives all its chains together. Without breakaway it has one value, where the

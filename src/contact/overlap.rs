@@ -6,7 +6,9 @@
 //! overlaps after the fact, so that a grasp the hand could not take is reported, not hidden. A
 //! link is not checked against the link it hangs from (the previous link of its chain, or the
 //! palm for a chain's first link) or against a link on the same joint: they meet at the joint by
-//! design (the shipped models' boxes overlap there by up to 11 mm).
+//! design (the shipped models' boxes overlap there by up to 11 mm). Every chain hangs from the
+//! palm, so links of two chains are always checked (a finger written as two chains, the second
+//! repeating the first one's joints, is two fingers here).
 
 use super::locate::{LinkBox, PlacedBox};
 use crate::kinematics;
@@ -28,10 +30,14 @@ pub struct LinkOverlap {
 }
 
 impl std::fmt::Display for LinkOverlap {
-    /// "`palm` and `F1 distal link`, by 15.43 mm".
+    /// "`palm` and `F1 distal link`, by 15.43 mm"; under 0.1 mm in µm ("by 3.0 µm").
     fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
         let [a, b] = &self.links;
-        write!(f, "`{a}` and `{b}`, by {:.2} mm", self.depth * 1e3)
+        if self.depth >= 1e-4 {
+            write!(f, "`{a}` and `{b}`, by {:.2} mm", self.depth * 1e3)
+        } else {
+            write!(f, "`{a}` and `{b}`, by {:.1} µm", self.depth * 1e6)
+        }
     }
 }
 
@@ -97,10 +103,16 @@ impl Placed<'_> {
 
 /// The penetration depth of two convex pieces placed in the world (m): the shortest translation
 /// that separates them, 0 when they are apart or only touch. By the separating-axis theorem:
-/// the smallest overlap of their projections onto the face normals of either and the cross
-/// products of an edge of each, which include the normal of the nearest face of their Minkowski
-/// difference. (parry's own `contact` runs EPA, which on polyhedra can stop early: it gives 3.5
-/// mm for two 10 mm bars overlapping by 5 mm, and 0 for two coincident ones.)
+/// the smallest overlap of their projections onto the normals of the faces of their Minkowski
+/// difference, which are the face normals of either and the cross products of those pairs of
+/// an edge of each whose arcs on the sphere of normals (from one adjacent face's normal to the
+/// other's) cross: a test per pair of edges, and one projection per face of the difference, not
+/// one per pair. parry merges a piece's faces whose normals differ by up to about 2e-4 rad, so
+/// on thin pieces (under a millimetre) the depth can come out up to tens of µm high, never low:
+/// every axis's overlap bounds it from above. Pieces with more than [`EXACT_EDGE_PAIRS`] pairs
+/// of edges get an upper bound ([`bounded_depth`]). (parry's own `contact` runs EPA, which on
+/// polyhedra can stop early: it gives 3.5 mm for two 10 mm bars overlapping by 5 mm, and 0 for
+/// two coincident ones.)
 pub fn penetration_depth(
     (pose_a, a): (&Isometry3<f64>, &ConvexPolyhedron),
     (pose_b, b): (&Isometry3<f64>, &ConvexPolyhedron),
@@ -112,17 +124,76 @@ pub fn penetration_depth(
     let normals = |pose: &Isometry3<f64>, s: &ConvexPolyhedron| -> Vec<Vector3<f64>> {
         s.faces().iter().map(|f| pose.rotation * f.normal.into_inner()).collect()
     };
-    let edges = |pose: &Isometry3<f64>, s: &ConvexPolyhedron| -> Vec<Vector3<f64>> {
-        s.edges().iter().map(|e| pose.rotation * e.dir.into_inner()).collect()
+    if a.edges().len() * b.edges().len() > EXACT_EDGE_PAIRS {
+        return bounded_depth((pose_a, a), (pose_b, b), &points_a, &points_b);
+    }
+    let (normals_a, normals_b) = (normals(pose_a, a), normals(pose_b, b));
+    // Each edge as its direction and its two faces' normals (B's negated, for A − B). An edge
+    // inside a merged face has one face on both sides: an empty arc, which crosses none.
+    let edges = |pose: &Isometry3<f64>, s: &ConvexPolyhedron, normals: &[Vector3<f64>], sign| {
+        let face = |f: u32| normals.get(f as usize).map_or(Vector3::zeros(), |n| sign * n);
+        s.edges()
+            .iter()
+            .map(|e| (pose.rotation * e.dir.into_inner(), face(e.faces[0]), face(e.faces[1])))
+            .collect::<Vec<_>>()
     };
-    let edges_b = edges(pose_b, b);
-    let crosses = edges(pose_a, a).into_iter().flat_map(|u| {
-        edges_b.iter().filter_map(move |v| {
-            let c = u.cross(v);
+    let edges_a = edges(pose_a, a, &normals_a, 1.0);
+    let edges_b = edges(pose_b, b, &normals_b, -1.0);
+    let crosses = edges_a.iter().flat_map(|&(u, na, nb)| {
+        edges_b.iter().filter_map(move |&(v, nc, nd)| {
+            // The arcs na–nb and nc–nd cross when each arc's ends lie on both sides of the
+            // other's great circle, and on the same hemisphere (Gregorius, "The separating
+            // axis test between convex polyhedra", GDC 2013).
+            let (bxa, dxc) = (nb.cross(&na), nd.cross(&nc));
+            let (cba, dba, adc, bdc) = (nc.dot(&bxa), nd.dot(&bxa), na.dot(&dxc), nb.dot(&dxc));
+            let crossing = cba * dba < 0.0 && adc * bdc < 0.0 && cba * bdc > 0.0;
+            let c = u.cross(&v);
             // Parallel edges add no axis (their plane's normal is among the faces').
-            (c.norm() > 1e-9).then(|| c.normalize())
+            (crossing && c.norm() > 1e-9).then(|| c.normalize())
         })
     });
+    let axes = normals_a.iter().chain(&normals_b).copied().chain(crosses);
+    smallest_overlap(axes, &points_a, &points_b)
+}
+
+/// Pieces with more pairs of edges than this (a 216-edge DLR fingertip against another has
+/// 46 656) get [`bounded_depth`]: the exact test's cost grows with the pairs (two spheres of
+/// 256 segments took 50 s).
+pub const EXACT_EDGE_PAIRS: usize = 1_000_000;
+
+/// An upper bound of the penetration depth of two large pieces (m): the smallest overlap along
+/// their own frames' axes, the line between their points' centres and parry's contact normal.
+/// Each axis's overlap bounds the depth from above; for round pieces the line between centres is
+/// close to the best.
+fn bounded_depth(
+    (pose_a, a): (&Isometry3<f64>, &ConvexPolyhedron),
+    (pose_b, b): (&Isometry3<f64>, &ConvexPolyhedron),
+    points_a: &[Vector3<f64>],
+    points_b: &[Vector3<f64>],
+) -> f64 {
+    let centre =
+        |points: &[Vector3<f64>]| points.iter().sum::<Vector3<f64>>() / points.len() as f64;
+    let between = centre(points_b) - centre(points_a);
+    let contact = parry3d_f64::query::contact(pose_a, a, pose_b, b, 0.0).ok().flatten();
+    let frame = |pose: &Isometry3<f64>| {
+        let r = pose.rotation.to_rotation_matrix().into_inner();
+        [r.column(0).into_owned(), r.column(1).into_owned(), r.column(2).into_owned()]
+    };
+    let axes = frame(pose_a)
+        .into_iter()
+        .chain(frame(pose_b))
+        .chain(contact.map(|c| c.normal1.into_inner()))
+        .chain(between.try_normalize(1e-12));
+    smallest_overlap(axes, points_a, points_b)
+}
+
+/// The smallest overlap of the projections of `points_a` and `points_b` onto any of the unit
+/// `axes` (m), 0 when some axis separates them.
+fn smallest_overlap(
+    axes: impl Iterator<Item = Vector3<f64>>,
+    points_a: &[Vector3<f64>],
+    points_b: &[Vector3<f64>],
+) -> f64 {
     let range = |points: &[Vector3<f64>], axis: &Vector3<f64>| {
         points
             .iter()
@@ -130,50 +201,29 @@ pub fn penetration_depth(
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)))
     };
     let overlap = |axis: Vector3<f64>| {
-        let ((lo_a, hi_a), (lo_b, hi_b)) = (range(&points_a, &axis), range(&points_b, &axis));
+        let ((lo_a, hi_a), (lo_b, hi_b)) = (range(points_a, &axis), range(points_b, &axis));
         (hi_a - lo_b).min(hi_b - lo_a)
     };
-    normals(pose_a, a)
-        .into_iter()
-        .chain(normals(pose_b, b))
-        .chain(crosses)
-        .map(overlap)
-        .fold(f64::INFINITY, f64::min)
-        .max(0.0)
+    axes.map(overlap).fold(f64::INFINITY, f64::min).max(0.0)
 }
 
 /// The pairs of links of `hand`, with the palm at `wrist` and joint values `joints[chain][joint]`,
 /// that overlap by more than [`OVERLAP_TOLERANCE`], except the pairs that meet at a joint (module
 /// documentation). In the order of the hand file.
 pub fn link_overlaps(hand: &Hand, wrist: &Isometry3<f64>, joints: &[Vec<f64>]) -> Vec<LinkOverlap> {
-    let boxes: Vec<Vec<LinkBox>> =
-        hand.chains.iter().map(|c| c.links.iter().map(LinkBox::of).collect()).collect();
-    let boxes: Vec<&[LinkBox]> = boxes.iter().map(|b| b.as_slice()).collect();
-    overlaps_with_boxes(hand, wrist, joints, &LinkBox::of(&hand.palm), &boxes)
-}
-
-/// [`link_overlaps`] with the links' boxes given: the palm's, and per chain its links' (the
-/// locator keeps them for the hand).
-pub(crate) fn overlaps_with_boxes(
-    hand: &Hand,
-    wrist: &Isometry3<f64>,
-    joints: &[Vec<f64>],
-    palm_box: &LinkBox,
-    chain_boxes: &[&[LinkBox]],
-) -> Vec<LinkOverlap> {
     let poses = kinematics::forward(hand, wrist, joints);
     let mut placed = vec![Placed {
         link: &hand.palm,
         pose: poses.palm,
         chain: None,
         parent_joint: None,
-        bounds: palm_box.placed(&poses.palm),
+        bounds: LinkBox::of(&hand.palm).placed(&poses.palm),
     }];
     for (c, chain) in hand.chains.iter().enumerate() {
-        for (k, (link, pose)) in chain.links.iter().zip(&poses.chains[c].links).enumerate() {
+        for (link, pose) in chain.links.iter().zip(&poses.chains[c].links) {
             let parent_joint =
                 chain.links.iter().filter_map(|l| l.joint).filter(|&j| Some(j) < link.joint).max();
-            let bounds = chain_boxes[c][k].placed(pose);
+            let bounds = LinkBox::of(link).placed(pose);
             placed.push(Placed { link, pose: *pose, chain: Some(c), parent_joint, bounds });
         }
     }
@@ -198,7 +248,7 @@ mod tests {
     use super::*;
     use crate::contact::test_fixtures::{bar, cuboid, dof, hand, revolute};
     use crate::model::{Chain, ConvexPiece};
-    use nalgebra::UnitQuaternion;
+    use nalgebra::{Point3, UnitQuaternion};
     use parry3d_f64::shape::Cuboid;
 
     /// A finger of one 100 mm bar along +x from `base`, turning about z.
@@ -350,6 +400,52 @@ mod tests {
         Vector3::new(x, y, z)
     }
 
+    #[test]
+    fn depths_under_a_tenth_of_a_millimetre_are_shown_in_micrometres() {
+        let overlap = |depth| LinkOverlap { links: ["a".into(), "b".into()], depth };
+        assert_eq!(overlap(0.015431).to_string(), "`a` and `b`, by 15.43 mm");
+        assert_eq!(overlap(3e-6).to_string(), "`a` and `b`, by 3.0 µm");
+        assert_eq!(
+            listed(&[overlap(1e-4), overlap(2.5e-5)]),
+            "`a` and `b`, by 0.10 mm; `a` and `b`, by 25.0 µm"
+        );
+    }
+
+    /// A UV sphere of `radius` (64 × 32 segments) as a convex piece.
+    fn ball(radius: f64) -> ConvexPolyhedron {
+        let mut points = vec![Point3::new(0.0, 0.0, radius), Point3::new(0.0, 0.0, -radius)];
+        for i in 1..32 {
+            let polar = std::f64::consts::PI * i as f64 / 32.0;
+            for j in 0..64 {
+                let azimuth = std::f64::consts::TAU * j as f64 / 64.0;
+                let (s, c) = (polar.sin(), polar.cos());
+                points.push(Point3::new(s * azimuth.cos(), s * azimuth.sin(), c) * radius);
+            }
+        }
+        ConvexPolyhedron::from_convex_hull(&points).expect("a ball")
+    }
+
+    #[test]
+    fn fine_pieces_get_an_upper_bound_close_to_the_depth() {
+        let (a, b) = (ball(0.01), ball(0.008));
+        assert!(a.edges().len() * b.edges().len() > EXACT_EDGE_PAIRS);
+        let towards = Vector3::new(1.0, 2.0, -0.5).normalize();
+        let pose_a = Isometry3::translation(0.01, 0.0, 0.0);
+        for gap in [0.012, 0.015, 0.0179] {
+            let pose_b = Isometry3::from_parts(
+                (pose_a.translation.vector + towards * gap).into(),
+                UnitQuaternion::new(Vector3::new(0.3, -0.2, 0.1)),
+            );
+            // Two true balls overlap by 18 mm − gap; the facets (at most 0.012 mm inside the
+            // spheres) can take off a little.
+            let depth = penetration_depth((&pose_a, &a), (&pose_b, &b));
+            let exact = 0.018 - gap;
+            assert!(depth <= exact + 1e-12 && depth > exact - 3e-5, "gap {gap}: {depth}");
+        }
+        let apart = Isometry3::translation(0.01 + 0.0181, 0.0, 0.0);
+        assert_eq!(penetration_depth((&pose_a, &a), (&apart, &b)), 0.0);
+    }
+
     proptest::proptest! {
         /// Two fingers' one-box links in random poses: the depth reported is parry's cuboid
         /// depth, and nothing is reported for boxes apart.
@@ -378,6 +474,42 @@ mod tests {
             } else if expected == 0.0 {
                 proptest::prop_assert!(found.is_empty(), "apart, reported {found:?}");
             }
+        }
+
+        /// Two random convex pieces (hulls of 5 to 14 random points) in random poses: the depth
+        /// is the distance from the origin to the boundary of their Minkowski difference (the
+        /// hull, by the project's own Quickhull, of every point of one minus every point of the
+        /// other), and 0 where the origin lies outside it.
+        #[test]
+        fn depth_is_the_minkowski_difference_s_inner_distance(
+            cloud_a in proptest::collection::vec((-0.02..0.02f64, -0.02..0.02f64, -0.02..0.02f64), 5..15),
+            cloud_b in proptest::collection::vec((-0.02..0.02f64, -0.02..0.02f64, -0.02..0.02f64), 5..15),
+            shift in (-0.03..0.03f64, -0.03..0.03f64, -0.03..0.03f64),
+            turn_b in (-3.2..3.2f64, -3.2..3.2f64, -3.2..3.2f64),
+        ) {
+            let hull_of = |cloud: &[(f64, f64, f64)]| {
+                let points: Vec<Point3<f64>> = cloud.iter().map(|&p| vector(p).into()).collect();
+                ConvexPolyhedron::from_convex_hull(&points)
+            };
+            let (Some(a), Some(b)) = (hull_of(&cloud_a), hull_of(&cloud_b)) else {
+                return Ok(());
+            };
+            let pose_a = Isometry3::identity();
+            let pose_b =
+                Isometry3::from_parts(vector(shift).into(), UnitQuaternion::new(vector(turn_b)));
+            let depth = penetration_depth((&pose_a, &a), (&pose_b, &b));
+            let differences: Vec<nalgebra::SVector<f64, 3>> = a
+                .points()
+                .iter()
+                .flat_map(|p| b.points().iter().map(move |q| p.coords - (pose_b * q).coords))
+                .collect();
+            let hull = crate::quality::Hull::<3>::new(&differences).expect("a solid difference");
+            let inner = hull.facets().iter().map(|f| f.offset).fold(f64::INFINITY, f64::min);
+            let expected = inner.max(0.0);
+            proptest::prop_assert!(
+                (depth - expected).abs() < 1e-9,
+                "depth {depth}, Minkowski difference {expected}"
+            );
         }
     }
 }

@@ -742,8 +742,8 @@ fn open_overlap_warning(hand: &Hand) -> Option<String> {
     let overlaps = overlap::link_overlaps(hand, &Isometry3::identity(), &joints);
     (!overlaps.is_empty()).then(|| {
         format!(
-            "links overlap with the fingers open and the other DOFs at their defaults: {}; \
-             check the links' geometry and the chains' bases",
+            "links overlap with the fingers open and the other DOFs at their defaults: {}; most \
+             grasps would report them: check the links' geometry and the chains' bases",
             overlap::listed(&overlaps)
         )
     })
