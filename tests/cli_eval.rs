@@ -347,6 +347,22 @@ fn a_search_that_ends_without_force_closure_says_why() {
     }
 }
 
+/// A force-closure seed that no pose the search tried beats says so: CMA-ES from grasp 2 (its
+/// Gaussian samples tilt every line contact into a point) stays at ε 0.1504; Nelder–Mead, whose
+/// first steps move one coordinate at a time, improves on it and gets no note.
+#[test]
+fn a_search_that_cannot_beat_its_seed_says_so() {
+    let args = ["--start", "starts/paper-barrett-2.toml", "--method", "cma-es", "--json"];
+    let j = json(&grasp_opt(&args));
+    assert_eq!(j["initial"]["epsilon"], j["optimum"]["epsilon"], "{j}");
+    let note = j["note"].as_str().unwrap_or_default();
+    assert!(note.starts_with("no pose the search tried beat the seed"), "{note}");
+    assert!(note.contains("try --method nelder-mead"), "{note}");
+    let j = json(&grasp_opt(&["--start", "starts/paper-barrett-2.toml", "--json"]));
+    assert!(j["optimum"]["epsilon"].as_f64() > j["initial"]["epsilon"].as_f64(), "{j}");
+    assert_eq!(j["note"], serde_json::Value::Null, "{j}");
+}
+
 /// `eval --json` tells how each finger's closing ended (the links that stopped it, its limit,
 /// an unconverged search), and the text notes a search that ran out of samples (a gripper whose
 /// jaws travel ±1e9 mm cannot cross that travel in 200 samples) and a finger that closed to its

@@ -214,7 +214,7 @@ fn ending_note(r: &GraspOptimum, settings: &Settings) -> Option<String> {
     }
     let q = &e.quality;
     if q.force_closure {
-        return None;
+        return unimproved_seed_note(r, settings);
     }
     let why = q.reason.as_deref().unwrap_or("not force closure");
     let flat = "before force closure the cost is minus the signed distance, which is 0 there, so \
@@ -241,6 +241,31 @@ fn ending_note(r: &GraspOptimum, settings: &Settings) -> Option<String> {
         Method::CmaEs => "another --seed (CMA-ES draws other samples) or another seed pose",
     };
     Some(format!("the search ended without force closure ({why}): {ended}; try {more}{other}"))
+}
+
+/// A note when a force-closure seed is also the optimum although the search tried other poses:
+/// the seed may be a local optimum, or lie where only exact alignments do better. A flat link
+/// face or edge touches a face in a plane or a line only at exact alignment, and any tilt makes
+/// it a point, so CMA-ES, which moves every coordinate at once, never keeps one (from
+/// `starts/paper-barrett-2.toml` it stays at the seed's ε 0.1504, where Nelder–Mead, whose first
+/// steps move one coordinate at a time, reaches 0.1552). What to try names the other method and
+/// a smaller rotation step (CMA-ES from `starts/gripper-box.toml` with `step_deg = 0.01`: ε
+/// 0.4190 → 0.4957).
+fn unimproved_seed_note(r: &GraspOptimum, settings: &Settings) -> Option<String> {
+    let at_seed = r.outcome.best_x.iter().all(|&v| v == 0.0);
+    if !at_seed || r.outcome.evaluations <= 1 {
+        return None;
+    }
+    let other = match settings.method {
+        Method::CmaEs => "--method nelder-mead (its first steps change one coordinate at a time)",
+        Method::NelderMead => "--method cma-es",
+    };
+    Some(format!(
+        "no pose the search tried beat the seed, so the optimum is the seed: a local optimum, or \
+         one that only poses in exact alignment improve on (a flat link touches a face in a line \
+         or a plane only at exact alignment, and any tilt makes it a point); try {other}, or a \
+         smaller step_deg in the start file's [optimise]"
+    ))
 }
 
 /// A signed distance this small (in the wrench space's units, where each primitive wrench has a
