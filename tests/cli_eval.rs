@@ -357,7 +357,17 @@ fn a_search_that_cannot_beat_its_seed_says_so() {
     assert_eq!(j["initial"]["epsilon"], j["optimum"]["epsilon"], "{j}");
     let note = j["note"].as_str().unwrap_or_default();
     assert!(note.starts_with("no pose the search tried beat the seed"), "{note}");
-    assert!(note.contains("try --method nelder-mead"), "{note}");
+    assert!(note.contains("--method nelder-mead (its first steps"), "{note}");
+    assert!(note.contains("variables = [\"x\", \"y\", \"z\"]"), "{note}");
+    // CMA-ES runs to its budget, and the note says so.
+    assert!(note.contains("in its 400 evaluations (its budget)"), "{note}");
+    // A budget too small for Nelder–Mead's first simplex: the note says to give more.
+    let args = ["--start", "starts/barrett-box.toml", "--max-evaluations", "3", "--json"];
+    let j = json(&grasp_opt(&args));
+    let note = j["note"].as_str().unwrap_or_default();
+    assert!(note.contains("in its 3 evaluations (its budget)"), "{note}");
+    assert!(note.contains("try more evaluations (--max-evaluations)"), "{note}");
+    assert!(!note.contains("--method"), "{note}");
     let j = json(&grasp_opt(&["--start", "starts/paper-barrett-2.toml", "--json"]));
     assert!(j["optimum"]["epsilon"].as_f64() > j["initial"]["epsilon"].as_f64(), "{j}");
     assert_eq!(j["note"], serde_json::Value::Null, "{j}");

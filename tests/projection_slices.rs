@@ -381,3 +381,42 @@ fn slices_of_sets_of_rank_two_or_less_are_flat_or_empty_not_both() {
         }
     }
 }
+
+/// A flat slice's verdict does not depend on the wrenches' scale (the linear program once read a
+/// non-empty slice as empty at 1e-3), nor fail on a set whose thinnest direction the quality
+/// counts and the hull within the span does not (a review's cases).
+#[test]
+fn flat_slice_verdicts_hold_at_every_scale_and_thickness() {
+    use grasp_opt::quality::projection::{slice, WrenchSpace};
+    let w = |f: [f64; 3], t: [f64; 3]| Vector6::new(f[0], f[1], f[2], t[0], t[1], t[2]);
+    for scale in [1e-4, 1e-3, 1.0, 1e6] {
+        // (±e1 | ±e1), (±e2 | ±e3): rank 2. At force (s/4, s/4, 0) the weights .375, .125, .375,
+        // .125 give a torque; at (s, s, 0) no weights do.
+        let set: Vec<Vector6<f64>> = [
+            w([1.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
+            w([-1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+            w([0.0, 1.0, 0.0], [0.0, 0.0, 1.0]),
+            w([0.0, -1.0, 0.0], [0.0, 0.0, -1.0]),
+        ]
+        .iter()
+        .map(|v| v * scale)
+        .collect();
+        let space = WrenchSpace::of_flat(&set).expect("a flat space");
+        for (fixed, expected) in [(0.25, "the slice is flat:"), (1.0, "the slice is empty")] {
+            let at = Vector3::new(fixed, fixed, 0.0) * scale;
+            let s = slice(&space, SliceKind::ForceAtWorst, at, 0.0, 2f64.sqrt() * scale);
+            let r = s.reason.as_deref().unwrap_or_default();
+            assert!(r.starts_with(expected), "scale {scale}, force {at:?}: {r}");
+        }
+    }
+    // ±b1 and h·b2, h = 7e-11: rank 2 to the quality, rank 1 to a hull in the span's own
+    // coordinates; every slice gets a verdict.
+    let b1 = Vector6::repeat(1.0) / 6f64.sqrt();
+    let b2 = Vector6::new(1.0, -1.0, 1.0, -1.0, 1.0, -1.0) / 6f64.sqrt();
+    let thin = vec![-b1, b1, b2 * 7e-11];
+    for s in &projections(&thin).slices {
+        let r = s.reason.as_deref().unwrap_or_default();
+        let decided = r.starts_with("the slice is flat:") || r.starts_with("the slice is empty");
+        assert!(decided, "{:?}: {r}", s.kind);
+    }
+}

@@ -108,9 +108,10 @@ pub fn to_text(grasp: &GraspFile, config: &Configuration, e: &Evaluation) -> Str
     }
     let _ = writeln!(out, "joint values (deg / mm):");
     for (i, (d, v)) in grasp.hand.dofs.iter().zip(&e.located.dofs).enumerate() {
+        // (+ 0.0 shows a closing DOF stopped at its open end 0 as 0, not −0.)
         let shown = |v: f64| match grasp.hand.dof_kind(i) {
-            crate::model::JointKind::Revolute => format!("{:>9.3}°", v.to_degrees()),
-            crate::model::JointKind::Prismatic => format!("{:>9.3} mm", v * 1e3),
+            crate::model::JointKind::Revolute => format!("{:>9.3}°", v.to_degrees() + 0.0),
+            crate::model::JointKind::Prismatic => format!("{:>9.3} mm", v * 1e3 + 0.0),
         };
         // A DOF that closes several chains shows one value; with breakaway each chain keeps its
         // own stop, so those are shown beside it where they differ.
@@ -120,7 +121,7 @@ pub fn to_text(grasp: &GraspFile, config: &Configuration, e: &Evaluation) -> Str
             .iter()
             .filter(|f| grasp.hand.chains[f.chain].closing.is_some_and(|c| c.dof == i))
             .collect();
-        let own = if chains.len() > 1 && chains.iter().any(|f| f.stop != *v) {
+        let own = if chains.len() > 1 && chains.iter().any(|f| shown(f.stop) != shown(*v)) {
             let each: Vec<String> = chains
                 .iter()
                 .map(|f| format!("{} {}", grasp.hand.chains[f.chain].name, shown(f.stop).trim()))

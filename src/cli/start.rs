@@ -256,15 +256,22 @@ fn unimproved_seed_note(r: &GraspOptimum, settings: &Settings) -> Option<String>
     if !at_seed || r.outcome.evaluations <= 1 {
         return None;
     }
+    let (budget, more) = if r.outcome.termination == MAX_EVALUATIONS_REACHED {
+        let n = r.outcome.evaluations;
+        (format!(" in its {n} evaluations (its budget)"), "more evaluations (--max-evaluations), ")
+    } else {
+        (String::new(), "")
+    };
     let other = match settings.method {
-        Method::CmaEs => "--method nelder-mead (its first steps change one coordinate at a time)",
-        Method::NelderMead => "--method cma-es",
+        Method::CmaEs => "--method nelder-mead (its first steps change one coordinate at a time), ",
+        Method::NelderMead => "",
     };
     Some(format!(
-        "no pose the search tried beat the seed, so the optimum is the seed: a local optimum, or \
-         one that only poses in exact alignment improve on (a flat link touches a face in a line \
-         or a plane only at exact alignment, and any tilt makes it a point); try {other}, or a \
-         smaller step_deg in the start file's [optimise]"
+        "no pose the search tried beat the seed{budget}, so the optimum is the seed: a local \
+         optimum, or one that only poses in exact alignment improve on (a flat link touches a \
+         face in a line or a plane only at exact alignment, and any tilt makes it a point); try \
+         {more}{other}optimising the translations alone (variables = [\"x\", \"y\", \"z\"] in \
+         the start file's [optimise], which keeps the alignment), or a smaller step_deg there"
     ))
 }
 

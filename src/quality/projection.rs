@@ -270,19 +270,30 @@ impl WrenchSpace {
     /// wrench, however often repeated) is its equations alone. Why not, when the hull within the
     /// span cannot be built.
     pub fn of_flat(wrenches: &[Vector6<f64>]) -> Result<WrenchSpace, String> {
-        let (origin, basis) =
+        let (origin, mut basis) =
             super::hull::affine_span(wrenches, super::metrics::rank_tol(wrenches))
                 .ok_or("no wrenches")?;
-        let halfspaces = match basis.len() {
-            0 => Ok(Vec::new()),
-            1 => Ok(segment_in_span(wrenches, &origin, &basis[0])),
-            2 => hull_in_span::<2>(wrenches, &origin, &basis),
-            3 => hull_in_span::<3>(wrenches, &origin, &basis),
-            4 => hull_in_span::<4>(wrenches, &origin, &basis),
-            5 => hull_in_span::<5>(wrenches, &origin, &basis),
-            _ => return Err("the wrenches span 6 dimensions".into()),
-        }
-        .map_err(|e| e.to_string())?;
+        let halfspaces = loop {
+            let hull = match basis.len() {
+                0 => Ok(Vec::new()),
+                1 => Ok(segment_in_span(wrenches, &origin, &basis[0])),
+                2 => hull_in_span::<2>(wrenches, &origin, &basis),
+                3 => hull_in_span::<3>(wrenches, &origin, &basis),
+                4 => hull_in_span::<4>(wrenches, &origin, &basis),
+                5 => hull_in_span::<5>(wrenches, &origin, &basis),
+                _ => return Err("the wrenches span 6 dimensions".into()),
+            };
+            match hull {
+                // The hull measures rank against the scale of the span's own coordinates, up to
+                // √6 × the wrenches' (a rank-2 set 1e-10 thick read as rank 1 there): the
+                // span's leading directions (the greedy basis spreads most along the first)
+                // then hold it.
+                Err(HullError::RankDeficient { rank, .. }) if rank < basis.len() => {
+                    basis.truncate(rank)
+                }
+                other => break other.map_err(|e| e.to_string())?,
+            }
+        };
         // The missing directions, one at a time.
         let mut span = basis;
         let mut equations = Vec::new();
@@ -760,8 +771,12 @@ fn chebyshev_centre(hs: &[(Vector3<f64>, f64)]) -> Option<(Vector3<f64>, f64)> {
         DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
     };
     let m = hs.len();
+    // Solved in units of the largest offset, so that the solver's absolute tolerances mean the
+    // same at every scale of the wrenches (at 1e-3 a non-empty slice once read as empty).
+    let largest = hs.iter().map(|(_, b)| b.abs()).fold(0.0, f64::max);
+    let scale = if largest > 0.0 && largest.is_finite() { largest } else { 1.0 };
     // Variables (x, y, z, r); rows: h·x + r ≤ b for each halfspace; r ≤ R (keeps it bounded).
-    let bound = hs.iter().map(|(_, b)| b.abs()).fold(0.0, f64::max) * 10.0 + 1.0;
+    let bound = 11.0;
     let mut colptr = vec![0];
     let mut rowval = Vec::new();
     let mut nzval = Vec::new();
@@ -782,7 +797,7 @@ fn chebyshev_centre(hs: &[(Vector3<f64>, f64)]) -> Option<(Vector3<f64>, f64)> {
     let a = CscMatrix::new(m + 1, 4, colptr, rowval, nzval);
     let p = CscMatrix::zeros((4, 4));
     let q = vec![0.0, 0.0, 0.0, -1.0];
-    let mut b: Vec<f64> = hs.iter().map(|(_, b)| *b).collect();
+    let mut b: Vec<f64> = hs.iter().map(|(_, b)| b / scale).collect();
     b.push(bound);
     let cones = [NonnegativeConeT(m + 1)];
     let settings = DefaultSettings { verbose: false, max_iter: 200, ..DefaultSettings::default() };
@@ -791,13 +806,13 @@ fn chebyshev_centre(hs: &[(Vector3<f64>, f64)]) -> Option<(Vector3<f64>, f64)> {
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {
             let x = &solver.solution.x;
-            let c = Vector3::new(x[0], x[1], x[2]);
-            // Re-measure the radius exactly at the centre found.
+            let c = Vector3::new(x[0], x[1], x[2]) * scale;
+            // Re-measure the radius exactly at the centre found, in the offsets' units.
             let r = hs.iter().map(|(h, b)| b - h.dot(&c)).fold(f64::INFINITY, f64::min);
             Some((c, r))
         }
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-            Some((Vector3::zeros(), -1.0))
+            Some((Vector3::zeros(), -scale))
         }
         _ => None,
     }
