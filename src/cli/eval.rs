@@ -31,8 +31,11 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         &QualityOptions::default(),
         &mut LocatorState::default(),
     );
-    let (json, text) = (to_json(&grasp, &grasp.config, &e), to_text(&grasp, &grasp.config, &e));
-    let text = if args.json { super::json_text(&json) } else { text };
+    let text = if args.json {
+        super::json_text(&to_json(&grasp, &grasp.config, &e))
+    } else {
+        to_text(&grasp, &grasp.config, &e)
+    };
     super::print_out(&text)
 }
 

@@ -248,9 +248,10 @@ fn ending_note(r: &GraspOptimum, settings: &Settings) -> Option<String> {
 /// face or edge touches a face in a plane or a line only at exact alignment, and any tilt makes
 /// it a point, so CMA-ES, which moves every coordinate at once, never keeps one (from
 /// `starts/paper-barrett-2.toml` it stays at the seed's ε 0.1504, where Nelder–Mead, whose first
-/// steps move one coordinate at a time, reaches 0.1552). What to try names the other method and
-/// a smaller rotation step (CMA-ES from `starts/gripper-box.toml` with `step_deg = 0.01`: ε
-/// 0.4190 → 0.4957).
+/// steps move one coordinate at a time, reaches 0.1552). What to try: more evaluations when the
+/// budget ended the search, Nelder–Mead for CMA-ES, the translations alone (CMA-ES from grasp 2:
+/// 0.1559), a smaller rotation step (CMA-ES from `starts/gripper-box.toml` with `step_deg =
+/// 0.01`: ε 0.4190 → 0.4957).
 fn unimproved_seed_note(r: &GraspOptimum, settings: &Settings) -> Option<String> {
     let at_seed = r.outcome.best_x.iter().all(|&v| v == 0.0);
     if !at_seed || r.outcome.evaluations <= 1 {

@@ -16,8 +16,8 @@ use crate::model::{Hand, Link};
 use nalgebra::{Isometry3, Vector3};
 use parry3d_f64::shape::ConvexPolyhedron;
 
-/// Two links overlap when their penetration depth ([`penetration_depth`]) exceeds this (m): links that
-/// only touch (the Barrett's proximal links meet at 0 at their closed limit) do not.
+/// Two links overlap when their penetration depth ([`penetration_depth`]) exceeds this (m):
+/// links that only touch (the Barrett's proximal links meet at 0 at their closed limit) do not.
 pub const OVERLAP_TOLERANCE: f64 = 1e-6;
 
 /// Two links of the hand that overlap, and by how much.
@@ -55,7 +55,6 @@ struct Placed<'a> {
     /// The joint of its chain's links it hangs from: the nearest earlier joint that carries a
     /// link (`None` when it hangs from the palm).
     parent_joint: Option<usize>,
-    /// A ball holding every point of the link, in the link's frame.
     /// A box holding every point of the link, placed in the world.
     bounds: PlacedBox,
 }
