@@ -356,7 +356,7 @@ fn a_search_that_cannot_beat_its_seed_says_so() {
     let j = json(&grasp_opt(&args));
     assert_eq!(j["initial"]["epsilon"], j["optimum"]["epsilon"], "{j}");
     let note = j["note"].as_str().unwrap_or_default();
-    assert!(note.starts_with("no pose the search tried beat the seed"), "{note}");
+    assert!(note.starts_with("no pose the search tried beat the seed by more than"), "{note}");
     assert!(note.contains("--method nelder-mead (its first steps"), "{note}");
     assert!(note.contains("variables = [\"x\", \"y\", \"z\"]"), "{note}");
     // CMA-ES runs to its budget, and the note says so.
@@ -368,6 +368,21 @@ fn a_search_that_cannot_beat_its_seed_says_so() {
     assert!(note.contains("in its 3 evaluations (its budget)"), "{note}");
     assert!(note.contains("try more evaluations (--max-evaluations)"), "{note}");
     assert!(!note.contains("--method"), "{note}");
+    // The gripper on the box moved along its jaws: a pose 6e-15 from the seed's ε is no gain.
+    let dir = tempfile::tempdir_in(root().join("starts")).expect("dir");
+    let gripper = std::fs::read_to_string(root().join("starts/gripper-box.toml")).expect("read");
+    let along = gripper
+        .replace("variables = [\"x\", \"y\", \"z\", \"rx\", \"ry\", \"rz\"]", "variables = [\"x\"]")
+        .replace("\"../", "\"../../");
+    assert!(along.contains("variables = [\"x\"]"), "{along}");
+    let start = dir.path().join("along.toml");
+    std::fs::write(&start, along).expect("write");
+    let j = json(&grasp_opt(&["--start", start.to_str().expect("utf-8"), "--json"]));
+    let note = j["note"].as_str().unwrap_or_default();
+    assert!(
+        note.starts_with("no pose the search tried beat the seed by more than rounding"),
+        "{j}"
+    );
     let j = json(&grasp_opt(&["--start", "starts/paper-barrett-2.toml", "--json"]));
     assert!(j["optimum"]["epsilon"].as_f64() > j["initial"]["epsilon"].as_f64(), "{j}");
     assert_eq!(j["note"], serde_json::Value::Null, "{j}");

@@ -243,8 +243,9 @@ fn ending_note(r: &GraspOptimum, settings: &Settings) -> Option<String> {
     Some(format!("the search ended without force closure ({why}): {ended}; try {more}{other}"))
 }
 
-/// A note when a force-closure seed is also the optimum although the search tried other poses:
-/// the seed may be a local optimum, or lie where only exact alignments do better. A flat link
+/// A note when no pose the search tried beat a force-closure seed by more than
+/// [`ROUNDING_GAIN`] (the optimum is the seed, or a pose of the same cost to rounding: the
+/// gripper on the box moved 5 mm along its jaws, 6e-15 apart): the seed may be a local optimum, or lie where only exact alignments do better. A flat link
 /// face or edge touches a face in a plane or a line only at exact alignment, and any tilt makes
 /// it a point, so CMA-ES, which moves every coordinate at once, never keeps one (from
 /// `starts/paper-barrett-2.toml` it stays at the seed's ε 0.1504, where Nelder–Mead, whose first
@@ -253,8 +254,13 @@ fn ending_note(r: &GraspOptimum, settings: &Settings) -> Option<String> {
 /// 0.1559), a smaller rotation step (CMA-ES from `starts/gripper-box.toml` with `step_deg =
 /// 0.01`: ε 0.4190 → 0.4957).
 fn unimproved_seed_note(r: &GraspOptimum, settings: &Settings) -> Option<String> {
-    let at_seed = r.outcome.best_x.iter().all(|&v| v == 0.0);
-    if !at_seed || r.outcome.evaluations <= 1 {
+    let (initial, best) = (r.outcome.initial_cost, r.outcome.best_cost);
+    let improved = if initial.is_finite() {
+        initial - best > ROUNDING_GAIN * initial.abs()
+    } else {
+        best.is_finite()
+    };
+    if improved || r.outcome.evaluations <= 1 {
         return None;
     }
     let (budget, more) = if r.outcome.termination == MAX_EVALUATIONS_REACHED {
@@ -268,13 +274,18 @@ fn unimproved_seed_note(r: &GraspOptimum, settings: &Settings) -> Option<String>
         Method::NelderMead => "",
     };
     Some(format!(
-        "no pose the search tried beat the seed{budget}, so the optimum is the seed: a local \
-         optimum, or one that only poses in exact alignment improve on (a flat link touches a \
+        "no pose the search tried beat the seed by more than rounding{budget}: it is a local \
+         optimum, or one that only \
+         poses in exact alignment improve on (a flat link touches a \
          face in a line or a plane only at exact alignment, and any tilt makes it a point); try \
          {more}{other}optimising the translations alone (variables = [\"x\", \"y\", \"z\"] in \
          the start file's [optimise], which keeps the alignment), or a smaller step_deg there"
     ))
 }
+
+/// A gain of the cost below this fraction of the seed's is rounding (the fast ε is good to about
+/// 1e-12 of it), for [`unimproved_seed_note`].
+const ROUNDING_GAIN: f64 = 1e-9;
 
 /// A signed distance this small (in the wrench space's units, where each primitive wrench has a
 /// unit normal force) counts as 0 for [`ending_note`]: the quality reports a set whose origin
