@@ -287,6 +287,8 @@ fn a_seed_the_search_cannot_leave_is_explained() {
     let out = grasp_opt(&["--start", "starts/paper-barrett-2.toml", "--max-evaluations", "20"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(!stdout.contains("stayed at the seed") && !stdout.contains("without force closure"));
+    // In 20 evaluations its moves along the handset's prism gain only rounding, and the note
+    // says that instead; with the default budget it gains and there is no note.
     let j = json(&grasp_opt(&[
         "--start",
         "starts/paper-barrett-2.toml",
@@ -294,6 +296,14 @@ fn a_seed_the_search_cannot_leave_is_explained() {
         "20",
         "--json",
     ]));
+    let note = j["note"].as_str().unwrap_or_default();
+    assert!(
+        note.starts_with(
+            "no pose the search tried beat the seed by more than rounding in its 20 evaluations"
+        ),
+        "{note}"
+    );
+    let j = json(&grasp_opt(&["--start", "starts/paper-barrett-2.toml", "--json"]));
     assert!(j["note"].is_null(), "{}", j["note"]);
 }
 
