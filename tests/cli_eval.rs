@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 mod common;
 
-use common::cli::{grasp_opt, success_json as json};
+use common::cli::{grasp_opt, success_json as json, success_text};
 use std::process::Output;
 
 fn root() -> &'static Path {
@@ -463,9 +463,7 @@ fn a_written_optimums_dofs_read_back_exactly() {
 #[test]
 fn eval_reports_links_that_overlap() {
     let path = "tests/data/barrett-phone-far.toml";
-    let out = grasp_opt(&["eval", path]);
-    let shown = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let shown = success_text(&grasp_opt(&["eval", path]));
     assert!(shown.contains("note: links overlap"), "{shown}");
     assert!(shown.contains("`palm` and `F3 distal link`, by 15.43 mm"), "{shown}");
     let v = json(&grasp_opt(&["eval", path, "--json"]));
@@ -485,9 +483,7 @@ fn eval_reports_links_that_overlap() {
 #[test]
 fn eval_shows_each_jaws_stop_of_a_shared_closing_dof() {
     let path = "tests/data/gripper-box-off-centre.toml";
-    let out = grasp_opt(&["eval", path]);
-    let shown = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let shown = success_text(&grasp_opt(&["eval", path]));
     assert!(
         shown
             .contains("grip            19.900 mm  (stops: left jaw 9.900 mm, right jaw 19.900 mm)"),

@@ -245,9 +245,9 @@ fn ending_note(r: &GraspOptimum, settings: &Settings) -> Option<String> {
 
 /// A note when no pose the search tried beat a force-closure seed by more than
 /// [`ROUNDING_GAIN`] (the optimum is the seed, or a pose of the same cost to rounding: the
-/// gripper on the box moved 5 mm along its jaws, 6e-15 apart): the seed may be a local optimum, or lie where only exact alignments do better. A flat link
-/// face or edge touches a face in a plane or a line only at exact alignment, and any tilt makes
-/// it a point, so CMA-ES, which moves every coordinate at once, never keeps one (from
+/// gripper on the box moved 5 mm along its jaws, 6e-15 apart): the seed may be a local optimum,
+/// or lie where only exact alignments do better. A flat link face or edge touches a face in a
+/// plane or a line only at exact alignment, and any tilt makes it a point, so CMA-ES, which moves every coordinate at once, never keeps one (from
 /// `starts/paper-barrett-2.toml` it stays at the seed's ε 0.1504, where Nelder–Mead, whose first
 /// steps move one coordinate at a time, reaches 0.1552). What to try: more evaluations when the
 /// budget ended the search, Nelder–Mead for CMA-ES, the translations alone (CMA-ES from grasp 2:

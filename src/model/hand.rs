@@ -136,6 +136,18 @@ pub struct Closing {
     pub direction: f64,
 }
 
+impl Closing {
+    /// The end of the closing DOF's range `[min, max]` the finger closes from: `min` when it
+    /// closes toward the max, else `max`.
+    pub fn open_end(&self, min: f64, max: f64) -> f64 {
+        if self.direction >= 0.0 {
+            min
+        } else {
+            max
+        }
+    }
+}
+
 impl Chain {
     /// Indices of the joints of this chain driven by the closing DOF (for the Barrett hand the
     /// proximal joint and its coupled distal joint), in order from the base.
@@ -179,7 +191,7 @@ impl Hand {
         let mut dofs = dofs.to_vec();
         for closing in self.chains.iter().filter_map(|c| c.closing.as_ref()) {
             let dof = &self.dofs[closing.dof];
-            dofs[closing.dof] = if closing.direction >= 0.0 { dof.min } else { dof.max };
+            dofs[closing.dof] = closing.open_end(dof.min, dof.max);
         }
         dofs
     }
@@ -702,8 +714,7 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         // A closing DOF starts each search at the open end of its range, whatever its default.
         let closes = chains.iter().filter_map(|c| c.closing).find(|c| c.dof == i);
         if let (Some(_), Some(c)) = (given, closes) {
-            let open = if c.direction >= 0.0 { min } else { max };
-            if (default - open).abs() > 1e-12 {
+            if (default - c.open_end(min, max)).abs() > 1e-12 {
                 warnings.push(format!(
                     "dofs[{i}].default: `{name}` is a closing DOF, which the contact locator \
                      closes from the open end of its range every time, so its default does nothing"
@@ -734,7 +745,7 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
 }
 
 /// A warning when links of `hand` overlap with the fingers open and the other DOFs at their
-/// defaults: every grasp would report them, so the links' geometry or the chains' bases are
+/// defaults: most grasps would report them, so the links' geometry or the chains' bases are
 /// likely wrong.
 fn open_overlap_warning(hand: &Hand) -> Option<String> {
     let defaults: Vec<f64> = hand.dofs.iter().map(|d| d.default).collect();

@@ -18,6 +18,12 @@ pub fn success_json(out: &Output) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).expect("one JSON value")
 }
 
+/// The stdout of a run that must have succeeded, as text.
+pub fn success_text(out: &Output) -> String {
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
 /// The warnings a run printed on stderr (its `warning: …` lines).
 pub fn warnings(out: &Output) -> Vec<String> {
     let err = String::from_utf8_lossy(&out.stderr);
