@@ -445,6 +445,22 @@ mod tests {
         assert_eq!(penetration_depth((&pose_a, &a), (&apart, &b)), 0.0);
     }
 
+    /// Whether every face of `piece` holds its vertices on its plane (to 1e-12 m): parry merges
+    /// triangles whose normals differ by up to about 2e-4 rad into one face.
+    fn flat_faces(piece: &ConvexPolyhedron) -> bool {
+        let around = piece.vertices_adj_to_face();
+        piece.faces().iter().all(|f| {
+            let first = f.first_vertex_or_edge as usize;
+            let ids = &around[first..first + f.num_vertices_or_edges as usize];
+            let at = |i: &u32| piece.points()[*i as usize].coords.dot(&f.normal);
+            let (lo, hi) = ids
+                .iter()
+                .map(at)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
+            hi - lo <= 1e-12
+        })
+    }
+
     proptest::proptest! {
         /// Two fingers' one-box links in random poses: the depth reported is parry's cuboid
         /// depth, and nothing is reported for boxes apart.
@@ -505,10 +521,19 @@ mod tests {
             let hull = crate::quality::Hull::<3>::new(&differences).expect("a solid difference");
             let inner = hull.facets().iter().map(|f| f.offset).fold(f64::INFINITY, f64::min);
             let expected = inner.max(0.0);
+            // Never below the exact depth; equal to it unless parry merged triangles that are
+            // not quite coplanar into one face, whose normal then misses the exact axis (the
+            // module's thin-piece caveat).
             proptest::prop_assert!(
-                (depth - expected).abs() < 1e-9,
-                "depth {depth}, Minkowski difference {expected}"
+                depth > expected - 1e-12,
+                "depth {depth} below the Minkowski difference's {expected}"
             );
+            if flat_faces(&a) && flat_faces(&b) {
+                proptest::prop_assert!(
+                    (depth - expected).abs() < 1e-9,
+                    "depth {depth}, Minkowski difference {expected}"
+                );
+            }
         }
     }
 }
