@@ -86,7 +86,7 @@
 
 use super::clearance::{Clearance, Memory};
 use crate::kinematics;
-use crate::model::{Chain, Hand, Joint, JointKind, Link, Object};
+use crate::model::{Chain, Closing, Hand, Joint, JointKind, Link, Object};
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use std::sync::Arc;
 
@@ -554,7 +554,7 @@ pub fn locate(
             reach: &reaches[c],
             motion: &motion,
             options,
-            dof: closing.dof,
+            closing: *closing,
             direction: if closing.direction >= 0.0 { 1.0 } else { -1.0 },
         };
         let (outcome, chain_traces) =
@@ -779,7 +779,9 @@ struct FingerContext<'a> {
     reach: &'a ChainReach,
     motion: &'a Motion<'a>,
     options: &'a LocateOptions,
-    dof: usize,
+    /// The chain's closing DOF and the end of its range it closes from.
+    closing: Closing,
+    /// The closing direction as ±1 (the closing's direction, normalised).
     direction: f64,
 }
 
@@ -798,9 +800,8 @@ struct StageResult {
 impl FingerContext<'_> {
     /// The closing DOF value at parameter `u`.
     fn dof_value(&self, u: f64) -> f64 {
-        let dof = &self.hand.dofs[self.dof];
-        let open = if self.direction > 0.0 { dof.min } else { dof.max };
-        open + self.direction * u
+        let dof = &self.hand.dofs[self.closing.dof];
+        self.closing.open_end(dof.min, dof.max) + self.direction * u
     }
 
     /// Closes the finger of chain `c` in stages; `joints` holds its joint values on entry (the
@@ -814,11 +815,11 @@ impl FingerContext<'_> {
         clearance: &mut Clearance,
         check_open: bool,
     ) -> (FingerResult, Vec<StageTrace>) {
-        let dof = &self.hand.dofs[self.dof];
+        let dof = &self.hand.dofs[self.closing.dof];
         let span = dof.max - dof.min;
         let base = self.motion.pose.wrist * self.chain.base;
         let mut moving: Vec<bool> =
-            self.chain.joints.iter().map(|j| j.dof == self.dof && j.ratio != 0.0).collect();
+            self.chain.joints.iter().map(|j| j.dof == self.closing.dof && j.ratio != 0.0).collect();
         let mut outcome = FingerOutcome {
             chain: c,
             stopped_by: Vec::new(),
@@ -1036,7 +1037,7 @@ impl StageSearch<'_, '_> {
                     let dofs = finger.reach.displacement_after(
                         finger.chain,
                         self.first_moving,
-                        finger.dof,
+                        finger.closing.dof,
                         &self.links,
                         &origin.pose.dofs,
                         &finger.motion.pose.dofs,
