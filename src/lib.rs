@@ -15,5 +15,6 @@ pub mod model;
 pub mod optimise;
 pub mod quality;
 pub mod render;
+pub mod text;
 
 pub use error::{Error, Result};

@@ -62,7 +62,7 @@ fn an_inside_out_part_is_flipped_unless_it_is_a_cavity() {
     let a = analyse_mesh(&v, t).unwrap();
     assert!(near(a.volume, 1.125, 1e-12), "{}", a.volume);
     assert_eq!(a.warnings.len(), 1, "{:?}", a.warnings);
-    assert!(a.warnings[0].contains("1 of the mesh's 2 separate parts were inside out"));
+    assert!(a.warnings[0].contains("1 of the mesh's 2 separate parts was inside out"));
     let (v, t) = cube_and_inverted_cube([0.5, 0.5, 0.5]);
     let a = analyse_mesh(&v, t.clone()).unwrap();
     assert!(near(a.volume, 0.875, 1e-12), "{}", a.volume);
@@ -79,10 +79,7 @@ fn an_inside_out_part_is_flipped_unless_it_is_a_cavity() {
     one[12].swap(1, 2);
     let a = analyse_mesh(&v, one).unwrap();
     assert!(near(a.volume, 0.875, 1e-12), "{}", a.volume);
-    assert_eq!(
-        a.warnings,
-        vec!["1 triangles were inconsistently oriented and have been re-oriented"]
-    );
+    assert_eq!(a.warnings, vec!["1 triangle was inconsistently oriented and has been re-oriented"]);
 }
 
 /// A mesh in mm read as metres (the box, 100 m tall) loads with a warning naming the unit.
@@ -255,7 +252,7 @@ fn zero_area_triangles_are_dropped_only_where_that_closes_the_mesh() {
     assert!(near(a.volume, 1.0, 1e-12), "{}", a.volume);
     assert!((a.center_of_mass - Point3::new(0.5, 0.5, 0.5)).norm() < 1e-12);
     assert_eq!(a.triangles.len(), 12);
-    assert!(a.warnings.iter().any(|w| w.contains("1 triangles of zero area were dropped")));
+    assert!(a.warnings.iter().any(|w| w.contains("1 triangle of zero area was dropped")));
     // The T-junction: face z = 0 ([0, 2, 3, 1] as [0, 2, 3], [0, 3, 1]) re-triangulated through
     // the midpoint m of edge 0–1, and the sliver 0–m–1 closing the crack against face y = 0.
     let bottom = t.iter().position(|tri| *tri == [0, 3, 1]).unwrap();
@@ -268,6 +265,61 @@ fn zero_area_triangles_are_dropped_only_where_that_closes_the_mesh() {
     assert!(needed.closed, "{:?}", needed.warnings);
     assert!(near(needed.volume, 1.0, 1e-12));
     assert!(needed.warnings.iter().all(|w| !w.contains("zero area")), "{:?}", needed.warnings);
+}
+
+/// A triangle listed twice (same vertices, same cyclic order, here rotated) is dropped with a
+/// warning and the cube stays closed with its true volume.
+#[test]
+fn repeated_triangles_are_dropped() {
+    let (v, mut t) = unit_cube();
+    let [a, b, c] = t[3];
+    t.push([b, c, a]);
+    t.push(t[7]);
+    let m = analyse_mesh(&v, t).unwrap();
+    assert!(m.closed, "{:?}", m.warnings);
+    assert_eq!(m.triangles.len(), 12);
+    assert!(near(m.volume, 1.0, 1e-12), "{}", m.volume);
+    assert_eq!(
+        m.warnings,
+        vec!["2 triangles repeating an earlier one (the same vertices in the same order) were dropped"]
+    );
+}
+
+/// Two unit cubes that share one edge (a "bowtie"): the shared edge is used by four triangles,
+/// so the mesh is not a 2-manifold, but each edge runs as often one way as the other, so the
+/// volume (2) and the centre of mass (the shared edge's midpoint) are exact, not the fallback's
+/// convex hull (whose volume would be 4).
+#[test]
+fn two_cubes_sharing_an_edge_get_their_exact_volume() {
+    let (mut v, mut t) = unit_cube();
+    let (other, faces) = unit_cube();
+    // The second cube is the first moved by (1, 1, 0); its vertices 0 and 4 (at (1, 1, 0) and
+    // (1, 1, 1)) are the first cube's 3 and 7.
+    let mut index = Vec::new();
+    for p in &other {
+        let q = p + Vector3::new(1.0, 1.0, 0.0);
+        match v.iter().position(|w| *w == q) {
+            Some(i) => index.push(i as u32),
+            None => {
+                v.push(q);
+                index.push((v.len() - 1) as u32);
+            }
+        }
+    }
+    t.extend(faces.iter().map(|f| f.map(|i| index[i as usize])));
+    let m = analyse_mesh(&v, t).unwrap();
+    assert!(!m.closed);
+    assert!(near(m.volume, 2.0, 1e-12), "{}", m.volume);
+    assert!((m.center_of_mass - Point3::new(1.0, 1.0, 0.5)).norm() < 1e-12, "{}", m.center_of_mass);
+    assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
+    assert!(
+        m.warnings[0].contains(
+            "1 of 35 edges is not shared by exactly two triangles (0 open boundary edges"
+        ) && m.warnings[0].contains("is used 4 times")
+            && m.warnings[0].contains("exact (2 m³)"),
+        "{}",
+        m.warnings[0]
+    );
 }
 
 #[test]

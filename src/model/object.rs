@@ -22,6 +22,7 @@ use parry3d_f64::shape::{ConvexPolyhedron, TriMesh, TriMeshFlags};
 use super::fields::{self, Tab};
 use super::material::MaterialTable;
 use super::mesh_io;
+use crate::text::{are, count, has, sci, were};
 use crate::{Error, Result};
 
 /// An object to grasp: immutable once loaded.
@@ -451,6 +452,40 @@ fn winding_number(
     solid_angle / (4.0 * std::f64::consts::PI)
 }
 
+/// The volume and centre of mass of a mesh that is not a 2-manifold but whose every edge is
+/// traversed as often in one direction as in the other (`edges` as [`edge_uses`] gives them): a
+/// closed oriented surface, whose signed tetrahedra give the exact volume. `None` when some edge
+/// is unbalanced or the volume is zero (at the scale `diag`).
+fn balanced_volume(
+    vertices: &[Point3<f64>],
+    tris: &[[u32; 3]],
+    edges: &HashMap<(u32, u32), Vec<(usize, bool)>>,
+    reference: &Point3<f64>,
+    diag: f64,
+) -> Option<(f64, Point3<f64>)> {
+    let balanced = edges
+        .values()
+        .all(|uses| 2 * uses.iter().filter(|(_, forward)| *forward).count() == uses.len());
+    if !balanced {
+        return None;
+    }
+    let (vol, moment) = signed_volume(vertices, tris, reference);
+    (vol.abs() > 1e-12 * diag * diag * diag).then(|| (vol.abs(), reference + moment / vol))
+}
+
+/// Drops every triangle that repeats an earlier one: the same three vertices in the same cyclic
+/// order (a file that lists a face twice). Returns how many were dropped. A triangle and its
+/// reverse are both kept: together they are a two-sided sheet, not a repeat.
+fn drop_repeated_triangles(tris: &mut Vec<[u32; 3]>) -> usize {
+    let before = tris.len();
+    let mut seen = std::collections::HashSet::with_capacity(before);
+    tris.retain(|t| {
+        let first = (0..3).min_by_key(|&k| t[k]).unwrap_or(0);
+        seen.insert([t[first], t[(first + 1) % 3], t[(first + 2) % 3]])
+    });
+    before - tris.len()
+}
+
 /// The triangles that use each undirected edge (low index, high index): (triangle, whether it
 /// runs from low to high).
 fn edge_uses(tris: &[[u32; 3]]) -> HashMap<(u32, u32), Vec<(usize, bool)>> {
@@ -479,7 +514,20 @@ pub fn analyse_mesh(
     let mut tris: Vec<[u32; 3]> =
         triangles.into_iter().filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2]).collect();
     if n0 > tris.len() {
-        warnings.push(format!("{} triangles with a repeated vertex were dropped", n0 - tris.len()));
+        let dropped = n0 - tris.len();
+        warnings.push(format!(
+            "{} with a repeated vertex {} dropped",
+            count(dropped, "triangle", "triangles"),
+            were(dropped)
+        ));
+    }
+    let distinct = drop_repeated_triangles(&mut tris);
+    if distinct > 0 {
+        warnings.push(format!(
+            "{} repeating an earlier one (the same vertices in the same order) {} dropped",
+            count(distinct, "triangle", "triangles"),
+            were(distinct)
+        ));
     }
     if tris.is_empty() && n0 > 0 {
         return Err(format!(
@@ -528,9 +576,11 @@ pub fn analyse_mesh(
             tris.iter().zip(&areas).filter(|(_, &a)| a > zero_area).map(|(t, _)| *t).collect();
         let kept_edges = edge_uses(&kept);
         if kept_edges.values().all(|u| u.len() == 2) {
+            let dropped = tris.len() - kept.len();
             warnings.push(format!(
-                "{} triangles of zero area were dropped (the mesh is closed without them)",
-                tris.len() - kept.len()
+                "{} of zero area {} dropped (the mesh is closed without them)",
+                count(dropped, "triangle", "triangles"),
+                were(dropped)
             ));
             tris = kept;
             areas.retain(|&a| a > zero_area);
@@ -546,11 +596,14 @@ pub fn analyse_mesh(
         let (e, n) =
             bad.iter().min_by_key(|(e, _)| **e).map(|(e, n)| (**e, *n)).unwrap_or(((0, 0), 0));
         problem = format!(
-            "{} of {} edges are not shared by exactly two triangles ({boundary} open boundary edges; e.g. the edge between vertices {} and {}, numbered from 0, is used {n} times)",
+            "{} of {} edges {} not shared by exactly two triangles ({}; e.g. the edge between vertices {} and {}, numbered from 0, is used {})",
             bad.len(),
             edges.len(),
+            are(bad.len()),
+            count(boundary, "open boundary edge", "open boundary edges"),
             e.0,
-            e.1
+            e.1,
+            count(n, "time", "times")
         );
     }
     if closed {
@@ -615,16 +668,21 @@ pub fn analyse_mesh(
             }
             if reoriented > 0 {
                 warnings.push(format!(
-                    "{reoriented} triangles were inconsistently oriented and have been re-oriented"
+                    "{} {} inconsistently oriented and {} been re-oriented",
+                    count(reoriented, "triangle", "triangles"),
+                    were(reoriented),
+                    has(reoriented)
                 ));
             }
             match orient_parts(vertices, &mut tris, &components, &reference) {
                 Some(n) if n == components.len() => warnings.push(INSIDE_OUT.into()),
                 Some(n) if n > 0 => warnings.push(format!(
-                    "{n} of the mesh's {} separate parts were inside out (a part inside an odd \
-                     number of others is a cavity and faces inward, any other outward); they \
-                     have been flipped",
-                    components.len()
+                    "{n} of the mesh's {} separate parts {} inside out (a part inside an odd \
+                     number of others is a cavity and faces inward, any other outward); {} \
+                     been flipped",
+                    components.len(),
+                    were(n),
+                    if n == 1 { "it has" } else { "they have" }
                 )),
                 // Nothing to flip, or too many parts to tell: the whole mesh is flipped below
                 // if it is inside out.
@@ -645,10 +703,21 @@ pub fn analyse_mesh(
         }
         if vol <= 1e-12 * diag * diag * diag {
             return Err(format!(
-                "the mesh is degenerate: it is closed but encloses no volume ({vol:e} m³)"
+                "the mesh is degenerate: it is closed but encloses no volume ({} m³)",
+                sci(vol)
             ));
         }
         (vol, reference + moment / vol)
+    } else if let Some((vol, com)) = balanced_volume(vertices, &tris, &edges, &reference, diag) {
+        // Not a 2-manifold, but a closed oriented surface all the same (two closed parts that
+        // share an edge or a vertex): the divergence theorem holds as for a closed mesh.
+        warnings.push(format!(
+            "the mesh is not a closed manifold: {problem}; but every edge is traversed as often \
+             in each direction, so the triangles close up and the volume and centre of mass are \
+             exact ({} m³); a link inside it cannot be told from one outside",
+            sci(vol)
+        ));
+        (vol, com)
     } else {
         // Fallback: area-weighted surface centroid and the convex hull's volume.
         let mut c = Vector3::zeros();
@@ -663,7 +732,8 @@ pub fn analyse_mesh(
             Err(_) => 0.0,
         };
         warnings.push(format!(
-            "the mesh is not a closed manifold: {problem}; the centre of mass is the area-weighted surface centroid and the volume is that of the convex hull ({hull_volume:e} m³)"
+            "the mesh is not a closed manifold: {problem}; the centre of mass is the area-weighted surface centroid and the volume is that of the convex hull ({} m³)",
+            sci(hull_volume)
         ));
         (hull_volume, com)
     };
