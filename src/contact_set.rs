@@ -16,6 +16,19 @@ pub const DEFAULT_CONE_EDGES: usize = 8;
 /// the 6-D hull's cost grows steeply with the wrench count (256 edges take about 25 s).
 pub const MAX_CONE_EDGES: usize = 64;
 
+/// Checks a number of friction pyramid edges (3 to [`MAX_CONE_EDGES`]).
+pub fn check_cone_edges(m: u64) -> std::result::Result<usize, String> {
+    match usize::try_from(m) {
+        Ok(m) if (3..=MAX_CONE_EDGES).contains(&m) => Ok(m),
+        _ => Err(cone_edges_error(m)),
+    }
+}
+
+/// The one message every place that sets the number of pyramid edges gives for a bad one.
+pub fn cone_edges_error(found: impl std::fmt::Display) -> String {
+    format!("expected a whole number from 3 to {MAX_CONE_EDGES}, found {found}")
+}
+
 /// One point contact with Coulomb friction.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointContact {
@@ -62,6 +75,11 @@ pub const MAX_PLAUSIBLE_TORQUE_RADIUS_RATIO: f64 = 1e3;
 /// the forces falls to the hull's and the fast method's tolerances (at 3e-9, ε came out 4.6 %
 /// off in a cross-check against Qhull; at 1e-6 every set checked agreed).
 pub const MIN_PLAUSIBLE_TORQUE_RADIUS_RATIO: f64 = 1e-6;
+
+/// A torque origin farther from every contact than this multiple of the contacts' extent (their
+/// largest distance from their centroid) gets a warning: the torques are then mostly the lever
+/// to that far point, and ε measures the grasp about it, not about the object.
+pub const FAR_TORQUE_ORIGIN_RATIO: f64 = 10.0;
 
 /// Parses JSON text like `serde_json::from_str::<Value>`, except that an object giving one key
 /// twice is an error (serde_json keeps the last, so `"mu": 0.5, "mu": 0` silently measured with
@@ -221,28 +239,10 @@ impl ContactSet {
         let cone_edges = match obj.get("cone_edges") {
             None => DEFAULT_CONE_EDGES,
             Some(v) => {
-                let m = v.as_u64().ok_or_else(|| {
-                    Error::invalid(
-                        path,
-                        "cone_edges",
-                        format!("expected a whole number >= 3, found {v}"),
-                    )
-                })?;
-                if m < 3 {
-                    return Err(Error::invalid(
-                        path,
-                        "cone_edges",
-                        format!("must be at least 3, found {m}"),
-                    ));
-                }
-                if m > MAX_CONE_EDGES as u64 {
-                    return Err(Error::invalid(
-                        path,
-                        "cone_edges",
-                        format!("must be at most {MAX_CONE_EDGES}, found {m}"),
-                    ));
-                }
-                m as usize
+                let m = v
+                    .as_u64()
+                    .ok_or_else(|| Error::invalid(path, "cone_edges", cone_edges_error(v)))?;
+                check_cone_edges(m).map_err(|e| Error::invalid(path, "cone_edges", e))?
             }
         };
         let torque_origin = match obj.get("torque_origin") {
@@ -345,7 +345,8 @@ impl ContactSet {
     /// each contact whose μ is above
     /// [`MAX_PLAUSIBLE_MU`](crate::model::material::MAX_PLAUSIBLE_MU), and a torque radius above
     /// [`MAX_PLAUSIBLE_TORQUE_RADIUS_RATIO`] times the contacts' reach or below
-    /// [`MIN_PLAUSIBLE_TORQUE_RADIUS_RATIO`] of it. The set is measured as it is.
+    /// [`MIN_PLAUSIBLE_TORQUE_RADIUS_RATIO`] of it, and a torque origin farther from every
+    /// contact than [`FAR_TORQUE_ORIGIN_RATIO`] times their extent. The set is measured as it is.
     pub fn warnings(&self, path: &Path) -> Vec<String> {
         let mut out: Vec<String> = self
             .contacts
@@ -353,28 +354,51 @@ impl ContactSet {
             .enumerate()
             .filter_map(|(i, c)| implausible_mu(path, &format!("contacts[{i}].mu"), c.mu))
             .collect();
-        let reach = reach(&self.contacts, &self.torque_origin);
-        if reach > 0.0 && self.torque_radius > MAX_PLAUSIBLE_TORQUE_RADIUS_RATIO * reach {
+        let origin_reach = reach(&self.contacts, &self.torque_origin);
+        if origin_reach > 0.0
+            && self.torque_radius > MAX_PLAUSIBLE_TORQUE_RADIUS_RATIO * origin_reach
+        {
             let message = format!(
                 "{} is over {MAX_PLAUSIBLE_TORQUE_RADIUS_RATIO} times the largest contact \
                  distance from the torque origin ({}): the torques, divided by it, are next to \
                  nothing and ε measures the forces alone; expected a length of the object's \
                  size; computing with it anyway",
                 crate::error::shown(self.torque_radius),
-                crate::error::shown(reach)
+                crate::error::shown(origin_reach)
             );
             out.push(Error::invalid(path, "torque_radius", message).to_string());
         }
-        if self.torque_radius < MIN_PLAUSIBLE_TORQUE_RADIUS_RATIO * reach {
+        if self.torque_radius < MIN_PLAUSIBLE_TORQUE_RADIUS_RATIO * origin_reach {
             let message = format!(
                 "{} is under {MIN_PLAUSIBLE_TORQUE_RADIUS_RATIO:e} of the largest contact distance \
                  from the torque origin ({}): the torques, divided by it, dwarf the forces, which \
                  fall to the quality's tolerances, so ε and v may lose digits; expected a length \
                  of the object's size; computing with it anyway",
                 crate::error::shown(self.torque_radius),
-                crate::error::shown(reach)
+                crate::error::shown(origin_reach)
             );
             out.push(Error::invalid(path, "torque_radius", message).to_string());
+        }
+        let n = self.contacts.len() as f64;
+        let centroid =
+            Point3::from(self.contacts.iter().map(|c| c.position.coords).sum::<Vector3<f64>>() / n);
+        let extent = reach(&self.contacts, &centroid);
+        let nearest = self
+            .contacts
+            .iter()
+            .map(|c| (c.position - self.torque_origin).norm())
+            .fold(f64::INFINITY, f64::min);
+        if extent > 0.0 && nearest > FAR_TORQUE_ORIGIN_RATIO * extent {
+            let message = format!(
+                "is {} from the nearest contact, over {FAR_TORQUE_ORIGIN_RATIO} times the \
+                 contacts' extent ({}, their largest distance from their centroid): the torques \
+                 are then mostly the lever to that far point, and ε measures the grasp about it; \
+                 expected a point in the object, usually its centre of mass; computing with it \
+                 anyway",
+                crate::text::sci(nearest),
+                crate::text::sci(extent)
+            );
+            out.push(Error::invalid(path, "torque_origin", message).to_string());
         }
         out
     }

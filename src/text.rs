@@ -56,6 +56,24 @@ pub fn sci(x: f64) -> String {
     format!("{mantissa}e{exponent}")
 }
 
+/// `x` with a sign and `decimals` decimals, where a value that rounds to zero reads "+0.000"
+/// rather than "-0.000" (a normal's component of -1e-17 is no direction).
+pub fn signed_fixed(x: f64, decimals: usize) -> String {
+    let text = format!("{x:+.decimals$}");
+    if text.starts_with('-') && text[1..].chars().all(|c| c == '0' || c == '.') {
+        format!("+{}", &text[1..])
+    } else {
+        text
+    }
+}
+
+/// A 6-D wrench as "(f_x, f_y, f_z | τ_x, τ_y, τ_z)", each component by [`signed_fixed`] with
+/// four decimals.
+pub fn wrench(w: &[f64; 6]) -> String {
+    let part = |p: &[f64]| p.iter().map(|&x| signed_fixed(x, 4)).collect::<Vec<_>>().join(", ");
+    format!("({} | {})", part(&w[..3]), part(&w[3..]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -80,5 +98,18 @@ mod tests {
         assert_eq!(sci(0.0012346), "0.001235");
         assert_eq!(sci(0.0), "0");
         assert_eq!(sci(f64::INFINITY), "inf");
+    }
+
+    #[test]
+    fn signed_values_that_round_to_zero_read_plus_zero() {
+        assert_eq!(signed_fixed(-1e-17, 3), "+0.000");
+        assert_eq!(signed_fixed(-0.0, 3), "+0.000");
+        assert_eq!(signed_fixed(-0.0004, 3), "+0.000");
+        assert_eq!(signed_fixed(-0.0006, 3), "-0.001");
+        assert_eq!(signed_fixed(0.25, 2), "+0.25");
+        assert_eq!(
+            wrench(&[0.5, -0.0, 1.0, -0.25, 0.0, 1e-9]),
+            "(+0.5000, +0.0000, +1.0000 | -0.2500, +0.0000, +0.0000)"
+        );
     }
 }

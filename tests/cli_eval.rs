@@ -299,7 +299,8 @@ fn a_seed_the_search_cannot_leave_is_explained() {
     let note = j["note"].as_str().unwrap_or_default();
     assert!(
         note.starts_with(
-            "no pose the search tried beat the seed by more than rounding in its 20 evaluations"
+            "no pose the search tried in its 20 evaluations (its budget) beat the seed by more \
+             than rounding"
         ),
         "{note}"
     );
@@ -366,18 +367,28 @@ fn a_search_that_cannot_beat_its_seed_says_so() {
     let j = json(&grasp_opt(&args));
     assert_eq!(j["initial"]["epsilon"], j["optimum"]["epsilon"], "{j}");
     let note = j["note"].as_str().unwrap_or_default();
-    assert!(note.starts_with("no pose the search tried beat the seed by more than"), "{note}");
+    assert!(note.starts_with("no pose the search tried in its 400 evaluations"), "{note}");
     assert!(note.contains("--method nelder-mead (its first steps"), "{note}");
     assert!(note.contains("variables = [\"x\", \"y\", \"z\"]"), "{note}");
-    // CMA-ES runs to its budget, and the note says so.
+    // CMA-ES runs to its budget, and the note says so rather than calling the seed optimal.
     assert!(note.contains("in its 400 evaluations (its budget)"), "{note}");
+    assert!(!note.contains("it is a local optimum"), "{note}");
     // A budget too small for Nelder–Mead's first simplex: the note says to give more.
     let args = ["--start", "starts/barrett-box.toml", "--max-evaluations", "3", "--json"];
     let j = json(&grasp_opt(&args));
     let note = j["note"].as_str().unwrap_or_default();
     assert!(note.contains("in its 3 evaluations (its budget)"), "{note}");
+    assert!(note.contains("could tell whether the seed is a local optimum"), "{note}");
     assert!(note.contains("try more evaluations (--max-evaluations)"), "{note}");
     assert!(!note.contains("--method"), "{note}");
+    // A budget of one evaluation, or a tolerance that ends CMA-ES at once, measures the seed
+    // alone, and the note says so.
+    for extra in [&["--max-evaluations", "1"][..], &["--method", "cma-es", "--tolerance", "1e9"]] {
+        let args = [&["--start", "starts/barrett-box.toml", "--json"][..], extra].concat();
+        let j = json(&grasp_opt(&args));
+        let note = j["note"].as_str().unwrap_or_default();
+        assert!(note.starts_with("the search measured only the seed ("), "{extra:?}: {j}");
+    }
     // The gripper on the box moved along its jaws: a pose 6e-15 from the seed's ε is no gain.
     let dir = tempfile::tempdir_in(root().join("starts")).expect("dir");
     let gripper = std::fs::read_to_string(root().join("starts/gripper-box.toml")).expect("read");

@@ -65,6 +65,37 @@ fn grid_rejects_bad_coordinates_with_status_2() {
     assert_eq!(out.status.code(), Some(2));
 }
 
+/// `--step` and `--range` take one value for every varied coordinate or one per coordinate, so
+/// a translation and a rotation can be stepped in their own units.
+#[test]
+fn grid_steps_each_coordinate_by_its_own_step() {
+    let args = ["grid", "--start", "starts/paper-barrett-1.toml", "--vary", "x,rz", "--json"];
+    let per = ["--step", "0.01,0.05", "--range", "0.01,0.1"];
+    let out = grasp_opt(&[&args[..], &per].concat());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(j["step"], serde_json::json!([0.01, 0.05]), "{}", j["step"]);
+    assert_eq!(j["range"], serde_json::json!([0.01, 0.1]), "{}", j["range"]);
+    let points = j["points"].as_array().expect("points");
+    assert_eq!(points.len(), 3 * 5);
+    let xs: Vec<f64> = points.iter().map(|p| p["offset"][0].as_f64().expect("x")).collect();
+    let rzs: Vec<f64> = points.iter().map(|p| p["offset"][1].as_f64().expect("rz")).collect();
+    assert_eq!(xs.iter().cloned().fold(f64::MIN, f64::max), 0.01);
+    assert_eq!(rzs.iter().cloned().fold(f64::MIN, f64::max), 0.1);
+    assert!(rzs.contains(&0.05) && rzs.contains(&-0.05), "{rzs:?}");
+    // One value stands for both; the default half-width is 6 steps of each coordinate.
+    let out = grasp_opt(&[&args[..], &["--step", "0.02,0.5", "--range", "0"]].concat());
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(j["range"], serde_json::json!([0.0, 0.0]));
+    assert_eq!(j["grid_points"], 1);
+    // Three values for two coordinates is a usage error that says so.
+    let out = grasp_opt(&[&args[..], &["--step", "0.01,0.05,0.1"]].concat());
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--step has 3 values, and --vary names 2 coordinates"), "{err}");
+    assert!(err.contains("Usage: grasp-opt grid"), "{err}");
+}
+
 /// A hand whose fingers overlap (the Barrett's F2 moved onto F1's side of the palm): the grid's
 /// best point says which links overlap there.
 #[test]

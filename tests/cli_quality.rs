@@ -138,6 +138,25 @@ fn a_huge_torque_radius_warns_and_is_still_measured() {
     assert_eq!((code, warnings.len()), (0, 0), "{warnings:?}");
 }
 
+/// A torque origin far from every contact (ε then measures the grasp about that point) is
+/// measured as given, with a warning; one inside the contacts' extent warns of nothing.
+#[test]
+fn a_far_torque_origin_warns_and_is_still_measured() {
+    let set = |origin: &str| {
+        format!(
+            r#"{{"torque_origin": {origin}, "torque_radius": 1, "contacts": [{{"position": [1, 0, 0], "normal": [-1, 0, 0], "mu": 0.5}},
+            {{"position": [-1, 0, 0], "normal": [1, 0, 0], "mu": 0.5}}]}}"#
+        )
+    };
+    let (code, _, warnings) = quality_of("far.json", &set("[0, 0, 100]"), &["--json"]);
+    assert_eq!((code, warnings.len()), (0, 1), "{warnings:?}");
+    for needle in ["far.json", "torque_origin", "is 100 from", "over 10 times", "centre of mass"] {
+        assert!(warnings[0].contains(needle), "{needle:?} missing from {warnings:?}");
+    }
+    let (code, _, warnings) = quality_of("far.json", &set("[0, 0, 5]"), &["--json"]);
+    assert_eq!((code, warnings.len()), (0, 0), "{warnings:?}");
+}
+
 /// Contacts a whole 1e-200 from the torque origin: their distance is not squared to 0 (which
 /// made the default torque radius an error that said "which is 0").
 #[test]

@@ -79,11 +79,14 @@ fn cone_edges_have_one_limit_everywhere() {
         )
     };
     std::fs::write(&contacts, set(65)).unwrap();
-    fails(&["quality", "--contacts", contacts.to_str().unwrap()], &["cone_edges", "at most 64"]);
+    fails(
+        &["quality", "--contacts", contacts.to_str().unwrap()],
+        &["cone_edges", "from 3 to 64, found 65"],
+    );
     std::fs::write(&contacts, set(8)).unwrap();
     fails(
         &["quality", "--contacts", contacts.to_str().unwrap(), "--cone-edges", "65"],
-        &["3..=64"],
+        &["from 3 to 64, found 65", "Usage: grasp-opt quality"],
     );
     let grasp = grasp_file(dir.path(), "g.toml", WRIST, "", "[contact]\ncone_edges = 65\n");
     fails(&["eval", grasp.to_str().unwrap()], &["contact.cone_edges", "3 to 64"]);
@@ -593,7 +596,16 @@ fn grid_steps_that_cannot_make_a_grid_are_refused() {
     );
     fails(
         &["grid", "--start", start, "--vary", "x", "--step", "0.02", "--range", "0.01"],
-        &["--range 0.01 is less than one --step (0.02)"],
+        &["--range along x (0.01) is less than one --step (0.02)"],
+    );
+    // Within each coordinate's limits but far too many points: refused before any is made.
+    fails(
+        &["grid", "--start", start, "--vary", "x", "--step", "1e-9", "--range", "10"],
+        &["the grid has 20000000001 points, more than 100000"],
+    );
+    fails(
+        &["grid", "--start", start, "--vary", "x,rz", "--step", "1e-9,0.01", "--range", "10,0.01"],
+        &["the grid has 20000000001 × 3 = 60000000003 points"],
     );
     let seed = grasp_opt(&["grid", "--start", start, "--vary", "x", "--range", "0", "--json"]);
     assert_eq!(success_json(&seed)["points"].as_array().map(Vec::len), Some(1));

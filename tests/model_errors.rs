@@ -108,7 +108,12 @@ fn malformed_toml_names_the_line() {
 #[test]
 fn unknown_material() {
     let (p, e) = barrett_error("material = \"rubber\"", "material = \"unobtainium\"");
-    assert_invalid(&e, &p, "palm.material", &["unknown material `unobtainium`", "rubber"]);
+    assert_invalid(
+        &e,
+        &p,
+        "palm.material",
+        &["unknown material `unobtainium`", "built-in friction table", "rubber"],
+    );
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(root().join("objects/box.obj"), dir.path().join("box.obj")).unwrap();
     let p = write(dir.path(), "o.toml", "mesh = \"box.obj\"\nmaterial = \"cheese\"\nmass = 1\n");
@@ -440,6 +445,12 @@ fn other_field_errors() {
     let (p, e) =
         barrett_error("name = \"f2\"\nbreakaway = true", "name = \"f1\"\nbreakaway = true");
     assert_invalid(&e, &p, "dofs[2].name", &["twice"]);
+    // A closing DOF held to one value could never close its finger.
+    let (p, e) = barrett_error(
+        "name = \"f2\"\nbreakaway = true",
+        "name = \"f2\"\nbreakaway = true\nmin_deg = 30\nmax_deg = 30",
+    );
+    assert_invalid(&e, &p, "dofs[2].name", &["no range to close through", "30.0000°", "`closing`"]);
     // Limits that span more than a turn load, with a warning naming the joint.
     let text = barrett_text();
     let spread = "min_deg = 0\nmax_deg = 180\n\n[[chains.joints]]\nname = \"F1 proximal\"";

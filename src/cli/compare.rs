@@ -62,7 +62,7 @@ pub struct CompareArgs {
     #[arg(long, value_enum, default_value_t = ObjectiveKind::Epsilon)]
     pub objective: ObjectiveKind,
     /// Evaluation budget of each optimisation.
-    #[arg(long, default_value_t = 200, value_parser = super::at_least_one())]
+    #[arg(long, value_name = "N", default_value_t = 200, value_parser = super::evaluation_budget)]
     pub max_evaluations: usize,
     /// Contact search of the optimisations: warm reuses the clearance samples of the last
     /// poses; cold starts afresh (the same results, more clearance queries).

@@ -4,6 +4,7 @@ use crate::contact::locate::{Configuration, ContactSearch, LocatorState, MAX_STA
 use crate::evaluate::{evaluate, Evaluation};
 use crate::model::grasp::GraspFile;
 use crate::quality::QualityOptions;
+use crate::text::{signed_fixed, wrench};
 use crate::Result;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -109,7 +110,7 @@ pub fn to_text(grasp: &GraspFile, config: &Configuration, e: &Evaluation) -> Str
     if let Some(reason) = &e.located.infeasible {
         let _ = writeln!(out, "infeasible: {reason}");
     }
-    let _ = writeln!(out, "joint values (deg / mm):");
+    let _ = writeln!(out, "DOF values (deg / mm):");
     for (i, (d, v)) in grasp.hand.dofs.iter().zip(&e.located.dofs).enumerate() {
         // (+ 0.0 shows a closing DOF stopped at its open end 0 as 0, not −0.)
         let shown = |v: f64| match grasp.hand.dof_kind(i) {
@@ -176,13 +177,13 @@ pub fn to_text(grasp: &GraspFile, config: &Configuration, e: &Evaluation) -> Str
     for c in &e.analysis.contacts {
         let _ = writeln!(
             out,
-            "  {:<14} {:<5} μ={:.2} normal=({:+.3}, {:+.3}, {:+.3})",
+            "  {:<14} {:<5} μ={:.2} normal=({}, {}, {})",
             c.link,
             format!("{:?}", c.kind).to_lowercase(),
             c.mu,
-            c.normal.x,
-            c.normal.y,
-            c.normal.z
+            signed_fixed(c.normal.x, 3),
+            signed_fixed(c.normal.y, 3),
+            signed_fixed(c.normal.z, 3)
         );
         for p in &c.points {
             let _ = writeln!(
@@ -195,22 +196,17 @@ pub fn to_text(grasp: &GraspFile, config: &Configuration, e: &Evaluation) -> Str
         }
     }
     let q = &e.quality;
-    let _ = writeln!(out, "force closure: {}", if q.force_closure { "yes" } else { "no" });
-    let _ = writeln!(out, "epsilon:       {:.4}", q.epsilon);
-    let _ = writeln!(out, "volume:        {:.4}", q.volume);
-    let _ = writeln!(out, "signed dist.:  {:.4}", q.signed_distance);
-    let w = q.worst_wrench;
-    let _ = writeln!(
-        out,
-        "worst wrench:  ({:+.3}, {:+.3}, {:+.3} | {:+.3}, {:+.3}, {:+.3})",
-        w[0], w[1], w[2], w[3], w[4], w[5]
-    );
+    let _ = writeln!(out, "force closure:    {}", if q.force_closure { "yes" } else { "no" });
+    let _ = writeln!(out, "epsilon:          {:.4}", q.epsilon);
+    let _ = writeln!(out, "volume:           {:.4}", q.volume);
+    let _ = writeln!(out, "signed distance:  {:.4}", q.signed_distance);
+    let _ = writeln!(out, "worst wrench:     {}", wrench(&q.worst_wrench));
     if let Some(r) = &q.reason {
-        let _ = writeln!(out, "reason:        {r}");
+        let _ = writeln!(out, "reason:           {r}");
     }
     let _ = writeln!(
         out,
-        "time:          locate {:.2} ms ({} clearance queries), quality {:.2} ms",
+        "time:             locate {:.2} ms ({} clearance queries), quality {:.2} ms",
         e.locate_time.as_secs_f64() * 1e3,
         e.located.queries,
         e.quality_time.as_secs_f64() * 1e3

@@ -9,6 +9,7 @@ use crate::model::grasp::{GraspFile, MAX_GRID_RANGE, POSE_COORDINATES};
 use crate::optimise::objective::GraspProblem;
 use crate::optimise::objective::{is_rotation, shown_unit, shown_value};
 use crate::quality::QualityOptions;
+use crate::text::{count, sci, signed_fixed};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -28,15 +29,16 @@ pub struct GridArgs {
     #[arg(long, value_delimiter = ',', required = true)]
     pub vary: Vec<String>,
     /// Grid spacing, in the coordinates' SI units: metres for x, y, z and radians for rx, ry,
-    /// rz (one value for every varied coordinate: --vary x,rz --step 0.01 steps 10 mm and 0.57°);
-    /// at least 1e-9.
-    #[arg(long, default_value_t = 0.015, allow_negative_numbers = true)]
-    pub step: f64,
-    /// Half-width of the grid along each varied coordinate, in its units [default: 6 steps]: at
-    /// least one step (or 0, the seed alone), at most 10 m along x, y, z and one turn along rx,
-    /// ry, rz; the grid may have at most 100 000 points.
-    #[arg(long, allow_negative_numbers = true)]
-    pub range: Option<f64>,
+    /// rz; one value for every varied coordinate, or one per coordinate in --vary's order
+    /// (--vary x,rz --step 0.01,0.05 steps 10 mm and 2.9°); at least 1e-9.
+    #[arg(long, value_delimiter = ',', default_value = "0.015", allow_negative_numbers = true)]
+    pub step: Vec<f64>,
+    /// Half-width of the grid along each varied coordinate, in its units [default: 6 steps];
+    /// one value for every coordinate, or one per coordinate: at least one step (or 0, the seed
+    /// alone), at most 10 m along x, y, z and one turn along rx, ry, rz; the grid may have at
+    /// most 100 000 points.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub range: Vec<f64>,
     /// Contact search of the workers. Cold (the default) gives every point the result it has
     /// alone, whichever worker takes it in whatever order; warm (each worker reuses its own last
     /// points) takes fewer clearance queries and gives the same joints except, rarely, at a
@@ -92,8 +94,22 @@ pub struct Grid {
 /// locator's stops (about 1e-7 m) and the output cannot tell apart.
 pub const MIN_GRID_STEP: f64 = 1e-9;
 
-/// Checks the coordinate names and returns the offsets of every grid point.
-pub fn grid_offsets(vary: &[String], step: f64, range: f64) -> Result<Vec<Vec<f64>>> {
+/// `values` of `flag`, one per varied coordinate: a single value stands for every coordinate.
+pub fn per_coordinate(flag: &str, values: &[f64], vary: &[String]) -> Result<Vec<f64>> {
+    match values.len() {
+        1 => Ok(vec![values[0]; vary.len()]),
+        n if n == vary.len() => Ok(values.to_vec()),
+        n => Err(Error::Flag(format!(
+            "{flag} has {}, and --vary names {}: give one value for all, or one per coordinate",
+            count(n, "value", "values"),
+            count(vary.len(), "coordinate", "coordinates")
+        ))),
+    }
+}
+
+/// Checks the coordinate names, each coordinate's step and half-width (`steps[i]`, `ranges[i]`
+/// along `vary[i]`), and returns the offsets of every grid point.
+pub fn grid_offsets(vary: &[String], steps: &[f64], ranges: &[f64]) -> Result<Vec<Vec<f64>>> {
     if vary.is_empty() {
         return Err(Error::Flag("--vary needs at least one coordinate".into()));
     }
@@ -108,44 +124,60 @@ pub fn grid_offsets(vary: &[String], step: f64, range: f64) -> Result<Vec<Vec<f6
             return Err(Error::Flag(format!("--vary: `{v}` is given twice")));
         }
     }
-    if !(step.is_finite() && step >= MIN_GRID_STEP) {
-        return Err(Error::Flag(format!(
-            "--step must be a number of at least {MIN_GRID_STEP:e} (1 nm or 1 nrad), found {}",
-            crate::error::shown(step)
-        )));
-    }
-    if !(range.is_finite() && range >= 0.0) {
-        return Err(Error::Flag(format!("--range must be a non-negative number, found {range}")));
-    }
-    if range > 0.0 && range < step * (1.0 - 1e-9) {
-        return Err(Error::Flag(format!(
-            "--range {} is less than one --step ({}), so the grid would be the seed alone: give \
-             a smaller --step, or --range 0 for the seed alone",
-            crate::error::shown(range),
-            crate::error::shown(step)
-        )));
-    }
+    let shown = crate::error::shown;
     let (max_length, max_angle) = MAX_GRID_RANGE;
-    let rotation = vary.iter().any(|v| is_rotation(v));
-    let translation = vary.iter().any(|v| !is_rotation(v));
-    if (translation && range > max_length) || (rotation && range > max_angle) {
-        return Err(Error::Flag(format!(
-            "the grid's half-width (--range, default 6 steps) is {}: at most {max_length} m \
-             along x, y, z and {max_angle:.4} rad (one turn) along rx, ry, rz (--step and \
-             --range are in metres and radians)",
-            crate::error::shown(range)
-        )));
+    // Steps from the seed along each coordinate, counted before any point is made.
+    let mut half_counts: Vec<i64> = Vec::new();
+    for ((v, &step), &range) in vary.iter().zip(steps).zip(ranges) {
+        if !(step.is_finite() && step >= MIN_GRID_STEP) {
+            return Err(Error::Flag(format!(
+                "--step along {v} must be a number of at least {MIN_GRID_STEP:e} (1 nm or 1 \
+                 nrad), found {}",
+                shown(step)
+            )));
+        }
+        if !(range.is_finite() && range >= 0.0) {
+            return Err(Error::Flag(format!(
+                "--range along {v} must be a non-negative number, found {}",
+                shown(range)
+            )));
+        }
+        if range > 0.0 && range < step * (1.0 - 1e-9) {
+            return Err(Error::Flag(format!(
+                "--range along {v} ({}) is less than one --step ({}), so the grid would not move \
+                 along it: give a smaller --step, or --range 0 for the seed's value alone",
+                shown(range),
+                shown(step)
+            )));
+        }
+        let (limit, unit) =
+            if is_rotation(v) { (max_angle, "rad (one turn)") } else { (max_length, "m") };
+        if range > limit {
+            return Err(Error::Flag(format!(
+                "the grid's half-width along {v} (--range, default 6 steps) is {}: at most \
+                 {} {unit} (--step and --range are in metres and radians)",
+                shown(range),
+                sci(limit)
+            )));
+        }
+        half_counts.push((range / step + 1e-9).floor() as i64);
     }
-    let n = (range / step + 1e-9).floor() as i64;
-    let per_axis = (2 * n + 1) as f64;
-    if per_axis.powi(vary.len() as i32) > MAX_GRID_POINTS as f64 {
+    let sizes: Vec<f64> = half_counts.iter().map(|&n| (2 * n + 1) as f64).collect();
+    let points: f64 = sizes.iter().product();
+    if points > MAX_GRID_POINTS as f64 {
+        let product = if sizes.len() > 1 {
+            let each: Vec<String> = sizes.iter().map(|n| n.to_string()).collect();
+            format!("{} = ", each.join(" × "))
+        } else {
+            String::new()
+        };
         return Err(Error::Flag(format!(
-            "the grid has {per_axis}^{} points, more than {MAX_GRID_POINTS}: use a larger --step or a smaller --range",
-            vary.len()
+            "the grid has {product}{points} points, more than {MAX_GRID_POINTS}: use a larger \
+             --step or a smaller --range"
         )));
     }
     let mut offsets = vec![Vec::new()];
-    for _ in vary {
+    for (&n, &step) in half_counts.iter().zip(steps) {
         offsets = offsets
             .into_iter()
             .flat_map(|prefix: Vec<f64>| {
@@ -228,8 +260,13 @@ pub fn to_csv(grid: &Grid) -> String {
 
 /// Runs `grasp-opt grid`.
 pub fn run(args: &GridArgs) -> Result<()> {
-    let range = args.range.unwrap_or(6.0 * args.step);
-    let offsets = grid_offsets(&args.vary, args.step, range)?;
+    let steps = per_coordinate("--step", &args.step, &args.vary)?;
+    let ranges = if args.range.is_empty() {
+        steps.iter().map(|s| 6.0 * s).collect()
+    } else {
+        per_coordinate("--range", &args.range, &args.vary)?
+    };
+    let offsets = grid_offsets(&args.vary, &steps, &ranges)?;
     let grasp = super::load_grasp(&args.start)?;
     super::check_outputs(
         &[("--csv", args.csv.as_deref()), ("--out", args.out.as_deref())],
@@ -265,8 +302,8 @@ pub fn run(args: &GridArgs) -> Result<()> {
         let json = serde_json::json!({
             "start": args.start,
             "vary": grid.vary,
-            "step": args.step,
-            "range": range,
+            "step": steps,
+            "range": ranges,
             "points": grid.points,
             "grid_points": grid.points.len(),
             "feasible": feasible,
@@ -302,7 +339,7 @@ fn to_text(grasp: &GraspFile, grid: &Grid, path: &Path, elapsed: f64) -> String 
     for v in &grid.vary {
         let _ = write!(out, "{:>9}", format!("{v} {}", shown_unit(v)));
     }
-    let _ = writeln!(out, "  feasible  closure  epsilon   volume  contacts");
+    let _ = writeln!(out, "  feasible  closure  epsilon   volume  patches");
     for p in &grid.points {
         for (name, v) in grid.vary.iter().zip(&p.offset) {
             let _ = write!(out, "{:>9.2}", shown_value(name, *v));
@@ -326,8 +363,8 @@ fn to_text(grasp: &GraspFile, grid: &Grid, path: &Path, elapsed: f64) -> String 
     let closure = grid.points.iter().filter(|p| p.force_closure).count();
     let _ = writeln!(
         out,
-        "{} grid points: {} feasible ({} with contact), {} skipped, {} force closure; {:.2} s",
-        grid.points.len(),
+        "{}: {} feasible ({} with contact), {} skipped, {} force closure; {:.2} s",
+        count(grid.points.len(), "grid point", "grid points"),
         feasible,
         touching,
         grid.points.len() - feasible,
@@ -341,15 +378,17 @@ fn to_text(grasp: &GraspFile, grid: &Grid, path: &Path, elapsed: f64) -> String 
                 .vary
                 .iter()
                 .zip(&p.offset)
-                .map(|(n, v)| format!("{n} = {:+.2} {}", shown_value(n, *v), shown_unit(n)))
+                .map(|(n, v)| {
+                    format!("{n} = {} {}", signed_fixed(shown_value(n, *v), 2), shown_unit(n))
+                })
                 .collect();
             let _ = writeln!(
                 out,
-                "best: {} from the seed: epsilon {:.4}, volume {:.4}, {} contacts",
+                "best: {} from the seed: epsilon {:.4}, volume {:.4}, {}",
                 at.join(", "),
                 p.epsilon,
                 p.volume,
-                p.contacts
+                count(p.contacts, "contact patch", "contact patches")
             );
             if !p.link_overlaps.is_empty() {
                 let _ = writeln!(

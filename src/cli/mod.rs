@@ -48,8 +48,13 @@ pub enum Command {
 pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
-        // A parser error goes to stderr (exit 2); --help and --version go to stdout (exit 0),
-        // unless it cannot be written.
+        // A parser error goes to stderr (exit 2), with the usage line where the parser leaves it
+        // out (a bad flag value); --help and --version go to stdout (exit 0), unless it cannot
+        // be written.
+        Err(e) if e.use_stderr() => {
+            let _ = write!(std::io::stderr(), "{}", with_usage(&e.render().to_string()));
+            return e.exit_code();
+        }
         Err(e) => {
             let code = e.exit_code();
             return match e.print() {
@@ -105,6 +110,23 @@ impl Command {
             Command::Compare(_) => "compare",
             Command::Render(_) => "render",
         }
+    }
+}
+
+/// A parser error's text with the usage line of the subcommand on the command line put before
+/// its last line, where the parser did not print one.
+fn with_usage(message: &str) -> String {
+    if message.contains("Usage:") {
+        return message.to_string();
+    }
+    let cli = <Cli as clap::CommandFactory>::command();
+    let subcommand = std::env::args().skip(1).find_map(|a| {
+        cli.get_subcommands().find(|s| s.get_name() == a).map(|s| s.get_name().to_string())
+    });
+    let usage = usage(subcommand.as_deref());
+    match message.trim_end().rsplit_once("\n\n") {
+        Some((error, last)) => format!("{error}\n\n{usage}\n\n{last}\n"),
+        None => format!("{}\n\n{usage}\n", message.trim_end()),
     }
 }
 
@@ -338,6 +360,9 @@ fn check_outputs(
 }
 
 /// The parser of an evaluation budget (`--max-evaluations`): a whole number, at least 1.
-fn at_least_one() -> clap::builder::RangedU64ValueParser<usize> {
-    clap::builder::RangedU64ValueParser::<usize>::new().range(1..)
+fn evaluation_budget(text: &str) -> std::result::Result<usize, String> {
+    match text.trim().parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!("expected a whole number of at least 1, found `{text}`")),
+    }
 }

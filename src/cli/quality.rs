@@ -1,7 +1,8 @@
 //! `grasp-opt quality`.
 
-use crate::contact_set::{ContactSet, MAX_CONE_EDGES};
+use crate::contact_set::{check_cone_edges, cone_edges_error, ContactSet};
 use crate::quality::{evaluate, Quality, QualityOptions};
+use crate::text::wrench;
 use crate::Result;
 use std::path::PathBuf;
 
@@ -28,8 +29,8 @@ pub struct QualityArgs {
     pub json: bool,
     /// Friction pyramid edges per contact, overriding the file's `cone_edges`
     /// [file default: 8; 3 to 64].
-    #[arg(long, value_name = "M", value_parser = clap::value_parser!(u32).range(3..=MAX_CONE_EDGES as i64))]
-    pub cone_edges: Option<u32>,
+    #[arg(long, value_name = "M", value_parser = cone_edges)]
+    pub cone_edges: Option<usize>,
     /// Skip the hull volume (reported as 0).
     #[arg(long)]
     pub no_volume: bool,
@@ -40,7 +41,7 @@ pub fn run(args: &QualityArgs) -> Result<()> {
     let mut set = ContactSet::load(&args.contacts)?;
     super::warn(&set.warnings(&args.contacts));
     if let Some(m) = args.cone_edges {
-        set.cone_edges = m as usize;
+        set.cone_edges = m;
     }
     // Without the volume, the fast boundary search answers and the hull is not built.
     let q = if args.no_volume {
@@ -59,6 +60,13 @@ pub fn run(args: &QualityArgs) -> Result<()> {
     super::print_out(&text)
 }
 
+/// The parser of `--cone-edges`: a whole number from 3 to [`crate::contact_set::MAX_CONE_EDGES`],
+/// with the message a file's `cone_edges` gets.
+fn cone_edges(text: &str) -> std::result::Result<usize, String> {
+    let m = text.trim().parse::<u64>().map_err(|_| cone_edges_error(format!("`{text}`")))?;
+    check_cone_edges(m)
+}
+
 /// `x` to six decimal places, or to six in exponent form when that would hide it (1.1e-8 is
 /// not 0.000000) or print a long row of digits (a volume of 1.8e25).
 fn six_digits(x: f64) -> String {
@@ -70,7 +78,6 @@ fn six_digits(x: f64) -> String {
 }
 
 fn table(path: &std::path::Path, set: &ContactSet, q: &Quality) -> String {
-    let w = q.worst_wrench;
     let edges = set.cone_edges;
     let mut s = String::new();
     s += &format!("contact set      {}\n", path.display());
@@ -83,8 +90,8 @@ fn table(path: &std::path::Path, set: &ContactSet, q: &Quality) -> String {
     s += &format!("volume           {}\n", six_digits(q.volume));
     s += &format!("signed distance  {}\n", six_digits(q.signed_distance));
     s += &format!(
-        "worst wrench     ({:.4}, {:.4}, {:.4} | {:.4}, {:.4}, {:.4})  (force | torque/ρ; resisting −u is hardest)\n",
-        w[0], w[1], w[2], w[3], w[4], w[5]
+        "worst wrench     {}  (force | torque/ρ; resisting −u is hardest)\n",
+        wrench(&q.worst_wrench)
     );
     s += &format!("facets           {}\n", q.facets);
     if let Some(r) = &q.reason {

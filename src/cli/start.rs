@@ -27,7 +27,7 @@ pub struct StartArgs {
     #[arg(long, value_enum, default_value_t = ContactSearch::Warm)]
     pub contact_search: ContactSearch,
     /// Evaluation budget [default: the start file's, else 400].
-    #[arg(long, value_parser = super::at_least_one())]
+    #[arg(long, value_name = "N", value_parser = super::evaluation_budget)]
     pub max_evaluations: Option<usize>,
     /// Stopping tolerance: Nelder–Mead's spread of simplex costs; CMA-ES's search width in
     /// initial steps; 0 to 1e9, 0 stopping on the budget alone [default: the start file's, else
@@ -260,26 +260,35 @@ fn unimproved_seed_note(r: &GraspOptimum, settings: &Settings) -> Option<String>
     } else {
         best.is_finite()
     };
-    if improved || r.outcome.evaluations <= 1 {
+    if improved {
         return None;
     }
-    let (budget, more) = if r.outcome.termination == MAX_EVALUATIONS_REACHED {
-        let n = r.outcome.evaluations;
-        (format!(" in its {n} evaluations (its budget)"), "more evaluations (--max-evaluations), ")
-    } else {
-        (String::new(), "")
-    };
+    let n = r.outcome.evaluations;
+    if n <= 1 {
+        return Some(format!(
+            "the search measured only the seed ({}): its budget or tolerance ended it before any \
+             step; try more evaluations (--max-evaluations) or a smaller --tolerance",
+            r.outcome.termination
+        ));
+    }
     let other = match settings.method {
         Method::CmaEs => "--method nelder-mead (its first steps change one coordinate at a time), ",
         Method::NelderMead => "",
     };
+    let alignment = "optimising the translations alone (variables = [\"x\", \"y\", \"z\"] in \
+                     the start file's [optimise], which keeps the alignment), or a smaller \
+                     step_deg there";
+    if r.outcome.termination == MAX_EVALUATIONS_REACHED {
+        return Some(format!(
+            "no pose the search tried in its {n} evaluations (its budget) beat the seed by more \
+             than rounding: the budget ended it before it could tell whether the seed is a local \
+             optimum; try more evaluations (--max-evaluations), {other}or {alignment}"
+        ));
+    }
     Some(format!(
-        "no pose the search tried beat the seed by more than rounding{budget}: it is a local \
-         optimum, or one that only \
-         poses in exact alignment improve on (a flat link touches a \
-         face in a line or a plane only at exact alignment, and any tilt makes it a point); try \
-         {more}{other}optimising the translations alone (variables = [\"x\", \"y\", \"z\"] in \
-         the start file's [optimise], which keeps the alignment), or a smaller step_deg there"
+        "no pose the search tried beat the seed by more than rounding: it is a local optimum, or \
+         one that only poses in exact alignment improve on (a flat link touches a face in a line \
+         or a plane only at exact alignment, and any tilt makes it a point); try {other}{alignment}"
     ))
 }
 

@@ -36,7 +36,7 @@ use super::geometry::read_pose;
 use super::{Hand, JointKind, MaterialTable, Object};
 use crate::contact::analyse::DEFAULT_MERGE_DISTANCE;
 use crate::contact::locate::{Configuration, DEFAULT_THRESHOLD};
-use crate::contact_set::{DEFAULT_CONE_EDGES, MAX_CONE_EDGES};
+use crate::contact_set::{check_cone_edges, DEFAULT_CONE_EDGES};
 use crate::optimise::Method;
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
@@ -299,14 +299,8 @@ impl GraspFile {
                 merge_distance =
                     at_most("merge_mm", positive(&c, "merge_mm", v)?, MAX_MERGE_MM, what)?;
             }
-            if let Some(v) = c.whole_opt("cone_edges", 3)? {
-                if v > MAX_CONE_EDGES as u64 {
-                    return Err(c.err(
-                        "cone_edges",
-                        format!("expected a whole number from 3 to {MAX_CONE_EDGES}, found {v}"),
-                    ));
-                }
-                cone_edges = v as usize;
+            if let Some(v) = c.whole_opt("cone_edges", 0)? {
+                cone_edges = check_cone_edges(v).map_err(|e| c.err("cone_edges", e))?;
             }
         }
         let optimise = match tab.table_opt("optimise")? {

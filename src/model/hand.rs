@@ -713,6 +713,16 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         };
         // A closing DOF starts each search at the open end of its range, whatever its default.
         let closes = chains.iter().filter_map(|c| c.closing).find(|c| c.dof == i);
+        if closes.is_some() && max - min <= 1e-12 {
+            return Err(d.err(
+                "name",
+                format!(
+                    "`{name}` is a closing DOF with no range to close through (its joints allow \
+                     only {}); give it a range, or take `closing` off its chains to hold them fixed",
+                    shown(min)
+                ),
+            ));
+        }
         if let (Some(_), Some(c)) = (given, closes) {
             if (default - c.open_end(min, max)).abs() > 1e-12 {
                 warnings.push(format!(

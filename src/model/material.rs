@@ -253,9 +253,16 @@ impl MaterialTable {
         v
     }
 
-    /// An error message tail listing the known materials.
+    /// An error message tail listing the known materials and where they come from: the
+    /// built-in table, merged with the materials file where one is given.
     pub(crate) fn unknown_message(&self, name: &str) -> String {
-        format!("unknown material `{name}`; expected one of: {}", self.names().join(", "))
+        let from = match &self.source {
+            Some(path) => format!("the built-in friction table with {}", path.display()),
+            None => "the built-in friction table (a materials file adds pairs: `materials` in \
+                     a start or grasp file, --materials for compare)"
+                .into(),
+        };
+        format!("unknown material `{name}`; {from} has: {}", self.names().join(", "))
     }
 }
 

@@ -4,6 +4,7 @@
 use super::scene::{render_panels, sphere_faces, Label, Part, Scene, Segment, View};
 use super::{Drawing, Format};
 use crate::quality::projection::{Projections, Slice};
+use crate::text::signed_fixed;
 use nalgebra::{Point3, Vector3};
 
 /// The slice polytope's colour (translucent, so the ε ball shows through).
@@ -66,8 +67,11 @@ pub fn slice_caption(slice: &Slice) -> Vec<String> {
     let fixed = if slice.kind.free_is_force() { "τ" } else { "f" };
     let v = slice.fixed;
     let mut lines = vec![format!(
-        "{fixed} fixed at ({:+.3}, {:+.3}, {:+.3});  ε-ball radius {:.4}",
-        v.x, v.y, v.z, slice.ball_radius
+        "{fixed} fixed at ({}, {}, {});  ε-ball radius {:.4}",
+        signed_fixed(v.x, 3),
+        signed_fixed(v.y, 3),
+        signed_fixed(v.z, 3),
+        slice.ball_radius
     )];
     match (&slice.polytope, &slice.reason) {
         (Some(p), _) => {

@@ -7,6 +7,7 @@ use super::{draw_error, paint, Drawing, Format, Painter, FONT_FAMILY};
 use crate::evaluate::best_grasp;
 use crate::model::grasp::{MAX_GRID_RANGE, POSE_COORDINATES};
 use crate::optimise::objective::{is_rotation, shown_unit, shown_value};
+use crate::text::signed_fixed;
 use crate::{Error, Result};
 use nalgebra::{Point3, Vector3};
 use plotters::coord::Shift;
@@ -236,7 +237,9 @@ impl Painter for Surface<'_> {
             let at: Vec<String> = names
                 .iter()
                 .zip(&r.offset)
-                .map(|(n, v)| format!("{n} = {:+.1} {}", shown_value(n, *v), shown_unit(n)))
+                .map(|(n, v)| {
+                    format!("{n} = {} {}", signed_fixed(shown_value(n, *v), 1), shown_unit(n))
+                })
                 .collect();
             format!("best ε = {:.4} (v = {:.4}) at {}", r.epsilon, r.volume, at.join(", "))
         });
