@@ -56,14 +56,34 @@ pub fn sci(x: f64) -> String {
     format!("{mantissa}e{exponent}")
 }
 
-/// `x` with a sign and `decimals` decimals, where a value that rounds to zero reads "+0.000"
-/// rather than "-0.000" (a normal's component of -1e-17 is no direction).
-pub fn signed_fixed(x: f64, decimals: usize) -> String {
-    let text = format!("{x:+.decimals$}");
-    if text.starts_with('-') && text[1..].chars().all(|c| c == '0' || c == '.') {
-        format!("+{}", &text[1..])
+/// `x` with `decimals` decimals, where a value that rounds to zero reads "0.00" rather than
+/// "-0.00" (a coordinate of -1e-17 m is no side of the origin).
+pub fn fixed(x: f64, decimals: usize) -> String {
+    let text = format!("{x:.decimals$}");
+    match text.strip_prefix('-') {
+        Some(magnitude) if magnitude.chars().all(|c| c == '0' || c == '.') => magnitude.into(),
+        _ => text,
+    }
+}
+
+/// [`fixed`] without trailing zeros: "180", "0.785398" (a limit in a message).
+pub fn trimmed(x: f64, decimals: usize) -> String {
+    let text = fixed(x, decimals);
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
     } else {
         text
+    }
+}
+
+/// [`fixed`] with a sign: "+0.000" for a value that rounds to zero (a normal's component of
+/// -1e-17 is no direction).
+pub fn signed_fixed(x: f64, decimals: usize) -> String {
+    let text = fixed(x, decimals);
+    if text.starts_with('-') {
+        text
+    } else {
+        format!("+{text}")
     }
 }
 
@@ -107,6 +127,11 @@ mod tests {
         assert_eq!(signed_fixed(-0.0004, 3), "+0.000");
         assert_eq!(signed_fixed(-0.0006, 3), "-0.001");
         assert_eq!(signed_fixed(0.25, 2), "+0.25");
+        assert_eq!((trimmed(180.0, 6), trimmed(0.125125125, 6)), ("180".into(), "0.125125".into()));
+        assert_eq!(
+            (fixed(-0.001, 2), fixed(-0.01, 2), fixed(2.71, 1)),
+            ("0.00".into(), "-0.01".into(), "2.7".into())
+        );
         assert_eq!(
             wrench(&[0.5, -0.0, 1.0, -0.25, 0.0, 1e-9]),
             "(+0.5000, +0.0000, +1.0000 | -0.2500, +0.0000, +0.0000)"

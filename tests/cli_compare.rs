@@ -267,6 +267,10 @@ fn compare_takes_a_friction_table() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("no μ for `metal`") && err.contains("`cork`"), "{err}");
+    // The error names the materials file, where the pair goes.
+    let named = format!("the built-in one with {}", cork.display());
+    assert!(err.contains(&named), "{err}");
+    assert!(err.contains(&format!("add a [[pair]] for them to {}", cork.display())), "{err}");
 }
 
 /// A seed's walk to where the open hand clears the object takes steps scaled to the object, so

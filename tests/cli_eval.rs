@@ -515,3 +515,45 @@ fn eval_shows_each_jaws_stop_of_a_shared_closing_dof() {
     let shown = String::from_utf8_lossy(&centred.stdout);
     assert!(shown.contains("grip            14.900 mm\n"), "{shown}");
 }
+
+/// `eval` of every shipped start file prints no negative zero (a coordinate of -1e-17 mm is
+/// "0.00", a normal's component "+0.000"), and the counts agree with their nouns.
+#[test]
+fn eval_prints_no_negative_zeros() {
+    for entry in std::fs::read_dir(root().join("starts")).expect("starts") {
+        let path = entry.expect("entry").path();
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let text = success_text(&grasp_opt(&["eval", path.to_str().expect("utf-8")]));
+        for line in text.lines() {
+            let negative_zero =
+                line.split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-')).any(|w| {
+                    w.starts_with('-')
+                        && w.len() > 1
+                        && w[1..].chars().all(|c| c == '0' || c == '.')
+                });
+            assert!(!negative_zero, "{}: {line}", path.display());
+            assert!(!line.contains("1 patches") && !line.contains(" 1 points"), "{line}");
+        }
+    }
+}
+
+/// A pose whose palm starts inside the object says that no contact is analysed and what the
+/// DOF values shown are.
+#[test]
+fn an_infeasible_pose_says_what_its_values_are() {
+    let dir = tempfile::tempdir_in(root().join("starts")).expect("dir");
+    let text = std::fs::read_to_string(root().join("starts/barrett-can.toml")).expect("read");
+    let inside = text
+        .replace("translation = [0, 0, 117]", "translation = [0, 0, 0]")
+        .replace("\"../", "\"../../");
+    assert_ne!(inside, text);
+    let start = dir.path().join("inside.toml");
+    std::fs::write(&start, inside).expect("write");
+    let shown = success_text(&grasp_opt(&["eval", start.to_str().expect("utf-8")]));
+    let first = shown.lines().nth(1).unwrap_or_default();
+    assert!(first.starts_with("infeasible: link `"), "{shown}");
+    assert!(first.contains("(no contact is analysed; the DOF values are where"), "{shown}");
+    assert!(shown.contains("contacts (0 patches, 0 points):"), "{shown}");
+}

@@ -140,7 +140,7 @@ fn dofs_variables_and_names_are_given_once() {
     let g = grasp_file(dir.path(), "c.toml", WRIST, "", "[optimise]\nvariables = [\"x\", \"x\"]\n");
     fails(&["eval", g.to_str().unwrap()], &["optimise.variables[1]", "twice"]);
     let g = grasp_file(dir.path(), "d.toml", WRIST, "spread_deg = 500", "");
-    fails(&["eval", g.to_str().unwrap()], &["dofs.spread_deg", "500°", "180.000000]°"]);
+    fails(&["eval", g.to_str().unwrap()], &["dofs.spread_deg", "500°", "[0, 180]°"]);
 
     let barrett = std::fs::read_to_string(root().join("hands/barrett.toml")).unwrap();
     for (from, to, words) in [

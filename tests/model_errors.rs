@@ -772,18 +772,14 @@ fn a_plain_dof_value_is_in_radians_or_the_files_length_unit() {
         &g.err().unwrap_or_else(|| panic!("10 m is out of range")),
         &p,
         "dofs.width",
-        &[
-            "10 m is outside the DOF's range [0.000000, 0.020000] m",
-            "length_unit (m)",
-            "`width_mm`",
-        ],
+        &["10 m is outside the DOF's range [0, 0.02] m", "length_unit (m)", "`width_mm`"],
     );
     let (g, p) = grasp("length_unit = \"mm\"", "width = 30");
     assert_invalid(
         &g.err().unwrap_or_else(|| panic!("30 mm is out of range")),
         &p,
         "dofs.width",
-        &["30 mm is outside the DOF's range [0.000000, 20.000000] mm"],
+        &["30 mm is outside the DOF's range [0, 20] mm"],
     );
     let start = root().join("starts/paper-barrett-2.toml");
     let text = std::fs::read_to_string(&start)

@@ -17,6 +17,7 @@ use crate::optimise::objective::GraspProblem;
 use crate::optimise::seed::{grasp_frame, hand_seed_poses, SeedOptions};
 use crate::optimise::{Method, Settings};
 use crate::quality::QualityOptions;
+use crate::text::count;
 use crate::{Error, Result};
 use nalgebra::{Isometry3, Translation3, Unit, Vector3};
 use rayon::prelude::*;
@@ -581,11 +582,11 @@ fn table(args: &CompareArgs, rows: &[HandRow], elapsed: f64) -> String {
         if args.with_dofs { " over the wrist pose and each hand's non-closing DOFs" } else { "" };
     let _ = writeln!(
         out,
-        "{} per hand on {}{friction} ({}{dofs}, ≤ {} evaluations per seed, plus those that settle the seeds, all counted in `evaluations`); `time s` sums a hand's runs, which run in parallel: wall time {:.2} s",
-        super::counted(args.starts as u64, "seed"),
+        "{} per hand on {}{friction} ({}{dofs}, ≤ {} per seed, plus those that settle the seeds, all counted in `evaluations`); `time s` sums a hand's runs, which run in parallel: wall time {:.2} s",
+        count(args.starts, "seed", "seeds"),
         args.object.display(),
         args.method,
-        args.max_evaluations,
+        count(args.max_evaluations, "evaluation", "evaluations"),
         elapsed
     );
     let written: Vec<String> = rows

@@ -4,7 +4,7 @@ use crate::contact::locate::{Configuration, ContactSearch, LocatorState, MAX_STA
 use crate::evaluate::{evaluate, Evaluation};
 use crate::model::grasp::GraspFile;
 use crate::quality::QualityOptions;
-use crate::text::{signed_fixed, wrench};
+use crate::text::{count, fixed, signed_fixed, wrench};
 use crate::Result;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -108,14 +108,17 @@ pub fn to_text(grasp: &GraspFile, config: &Configuration, e: &Evaluation) -> Str
     let mut out = String::new();
     let _ = writeln!(out, "{} on {}", grasp.hand.name, grasp.object.name);
     if let Some(reason) = &e.located.infeasible {
-        let _ = writeln!(out, "infeasible: {reason}");
+        let _ = writeln!(
+            out,
+            "infeasible: {reason} (no contact is analysed; the DOF values are where each finger's \
+             closing search ended)"
+        );
     }
     let _ = writeln!(out, "DOF values (deg / mm):");
     for (i, (d, v)) in grasp.hand.dofs.iter().zip(&e.located.dofs).enumerate() {
-        // (+ 0.0 shows a closing DOF stopped at its open end 0 as 0, not −0.)
         let shown = |v: f64| match grasp.hand.dof_kind(i) {
-            crate::model::JointKind::Revolute => format!("{:>9.3}°", v.to_degrees() + 0.0),
-            crate::model::JointKind::Prismatic => format!("{:>9.3} mm", v * 1e3 + 0.0),
+            crate::model::JointKind::Revolute => format!("{:>9}°", fixed(v.to_degrees(), 3)),
+            crate::model::JointKind::Prismatic => format!("{:>9} mm", fixed(v * 1e3, 3)),
         };
         // A DOF that closes several chains shows one value; with breakaway each chain keeps its
         // own stop, so those are shown beside it where they differ.
@@ -170,9 +173,9 @@ pub fn to_text(grasp: &GraspFile, config: &Configuration, e: &Evaluation) -> Str
     }
     let _ = writeln!(
         out,
-        "contacts ({} patches, {} points):",
-        e.analysis.contacts.len(),
-        e.contact_set.contacts.len()
+        "contacts ({}, {}):",
+        count(e.analysis.contacts.len(), "patch", "patches"),
+        count(e.contact_set.contacts.len(), "point", "points")
     );
     for c in &e.analysis.contacts {
         let _ = writeln!(
@@ -188,10 +191,10 @@ pub fn to_text(grasp: &GraspFile, config: &Configuration, e: &Evaluation) -> Str
         for p in &c.points {
             let _ = writeln!(
                 out,
-                "      at ({:8.2}, {:8.2}, {:8.2}) mm",
-                p.x * 1e3,
-                p.y * 1e3,
-                p.z * 1e3
+                "      at ({:>8}, {:>8}, {:>8}) mm",
+                fixed(p.x * 1e3, 2),
+                fixed(p.y * 1e3, 2),
+                fixed(p.z * 1e3, 2)
             );
         }
     }

@@ -213,15 +213,6 @@ fn load_grasp(path: &std::path::Path) -> crate::Result<crate::model::grasp::Gras
     Ok(grasp)
 }
 
-/// `n` and `word`, plural unless `n` is 1: "1 seed", "8 seeds".
-pub(crate) fn counted(n: u64, word: &str) -> String {
-    if n == 1 {
-        format!("1 {word}")
-    } else {
-        format!("{n} {word}s")
-    }
-}
-
 /// The directory a path names its file in (`.` for a bare file name).
 pub(crate) fn directory_of(p: &Path) -> &Path {
     p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."))

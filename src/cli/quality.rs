@@ -2,7 +2,7 @@
 
 use crate::contact_set::{check_cone_edges, cone_edges_error, ContactSet};
 use crate::quality::{evaluate, Quality, QualityOptions};
-use crate::text::wrench;
+use crate::text::{sci, wrench};
 use crate::Result;
 use std::path::PathBuf;
 
@@ -55,7 +55,7 @@ pub fn run(args: &QualityArgs) -> Result<()> {
         t.push('\n');
         t
     } else {
-        table(&args.contacts, &set, &q)
+        table(&args.contacts, &set, &q, !args.no_volume)
     };
     super::print_out(&text)
 }
@@ -77,23 +77,28 @@ fn six_digits(x: f64) -> String {
     }
 }
 
-fn table(path: &std::path::Path, set: &ContactSet, q: &Quality) -> String {
+/// The readable form; without the hull (`hull_built` false, `--no-volume`) v and the facet count
+/// say so rather than print a 0 that reads as measured.
+fn table(path: &std::path::Path, set: &ContactSet, q: &Quality, hull_built: bool) -> String {
     let edges = set.cone_edges;
     let mut s = String::new();
     s += &format!("contact set      {}\n", path.display());
     s += &format!("contacts         {}\n", set.contacts.len());
     s += &format!("cone edges       {edges}\n");
-    s += &format!("torque radius    {}\n", set.torque_radius);
+    s += &format!("torque radius    {}\n", sci(set.torque_radius));
     s += &format!("wrenches         {}\n", q.wrenches);
     s += &format!("force closure    {}\n", if q.force_closure { "yes" } else { "no" });
     s += &format!("epsilon          {}\n", six_digits(q.epsilon));
-    s += &format!("volume           {}\n", six_digits(q.volume));
+    let volume =
+        if hull_built { six_digits(q.volume) } else { "not computed (--no-volume)".into() };
+    s += &format!("volume           {volume}\n");
     s += &format!("signed distance  {}\n", six_digits(q.signed_distance));
     s += &format!(
         "worst wrench     {}  (force | torque/ρ; resisting −u is hardest)\n",
         wrench(&q.worst_wrench)
     );
-    s += &format!("facets           {}\n", q.facets);
+    let facets = if hull_built { q.facets.to_string() } else { "none built (--no-volume)".into() };
+    s += &format!("facets           {facets}\n");
     if let Some(r) = &q.reason {
         s += &format!("reason           {r}\n");
     }

@@ -5,6 +5,7 @@ use crate::contact::locate::{Configuration, ContactSearch};
 use crate::model::grasp::{GraspFile, ObjectiveKind};
 use crate::optimise::objective::{GraspOptimum, GraspProblem, INFEASIBLE_COST};
 use crate::optimise::{Method, Settings, MAX_EVALUATIONS_REACHED};
+use crate::text::count;
 use crate::{Error, Result};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -162,8 +163,8 @@ fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed
         "{} over {}: {}, {} ({}), {} clearance queries, {:.2} s",
         settings.method,
         grasp.optimise.variables.join(", "),
-        super::counted(r.outcome.evaluations as u64, "evaluation"),
-        super::counted(r.outcome.iterations, "iteration"),
+        count(r.outcome.evaluations, "evaluation", "evaluations"),
+        count(r.outcome.iterations as usize, "iteration", "iterations"),
         r.outcome.termination,
         r.clearance_queries,
         elapsed

@@ -38,6 +38,7 @@ use crate::contact::analyse::DEFAULT_MERGE_DISTANCE;
 use crate::contact::locate::{Configuration, DEFAULT_THRESHOLD};
 use crate::contact_set::{check_cone_edges, DEFAULT_CONE_EDGES};
 use crate::optimise::Method;
+use crate::text::trimmed;
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -141,16 +142,30 @@ pub fn missing_friction_pair(
     hand: &Hand,
     object: &Object,
 ) -> Option<String> {
-    hand.links().map(|(_, _, link)| link).find(|link| materials.mu(&link.material, &object.material).is_none()).map(|link| {
-        format!(
-            "the friction table has no μ for `{}` (link `{}` of {}) on `{}` ({}); add a [[pair]] for them to the materials file",
-            link.material,
-            link.name,
-            hand.path.display(),
-            object.material,
-            object.path.display()
-        )
-    })
+    let (table, add_to) = match materials.source() {
+        Some(file) => (
+            format!("the friction table (the built-in one with {})", file.display()),
+            file.display().to_string(),
+        ),
+        None => (
+            "the built-in friction table".to_string(),
+            "a materials file (`materials` in a start or grasp file, --materials for compare)"
+                .to_string(),
+        ),
+    };
+    let link = hand
+        .links()
+        .map(|(_, _, link)| link)
+        .find(|link| materials.mu(&link.material, &object.material).is_none())?;
+    Some(format!(
+        "{table} has no μ for `{}` (link `{}` of {}) on `{}` ({}); add a [[pair]] for them to \
+         {add_to}",
+        link.material,
+        link.name,
+        hand.path.display(),
+        object.material,
+        object.path.display()
+    ))
 }
 
 /// A seed wrist farther than this (m) from the object's centre of mass gets a warning: no hand
@@ -264,9 +279,9 @@ impl GraspFile {
                     return Err(d.err(
                         key,
                         format!(
-                            "{raw}{symbol} is outside the DOF's range [{:.6}, {:.6}]{symbol}{hint}",
-                            dof.min / per_unit,
-                            dof.max / per_unit
+                            "{raw}{symbol} is outside the DOF's range [{}, {}]{symbol}{hint}",
+                            trimmed(dof.min / per_unit, 6),
+                            trimmed(dof.max / per_unit, 6)
                         ),
                     ));
                 }

@@ -12,6 +12,7 @@ use nalgebra::Point3;
 
 use crate::error::quoted;
 use crate::model::fields::finite_magnitude;
+use crate::text::{count, were};
 use crate::{Error, Result};
 
 /// A triangle mesh as read from a file, in the file's units.
@@ -235,8 +236,14 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
     }
     if elements > 0 {
         mesh.warnings.push(format!(
-            "{elements} line, point, curve or surface elements (`l`, `p`, `curv`, `curv2`, \
-             `surf`) were skipped: only faces (`f`) make the surface"
+            "{} (`l`, `p`, `curv`, `curv2`, `surf`) {} skipped: only faces (`f`) make the \
+             surface",
+            count(
+                elements,
+                "line, point, curve or surface element",
+                "line, point, curve or surface elements"
+            ),
+            were(elements)
         ));
     }
     if let Some(line) = extra {
