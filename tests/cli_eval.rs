@@ -554,6 +554,15 @@ fn an_infeasible_pose_says_what_its_values_are() {
     let shown = success_text(&grasp_opt(&["eval", start.to_str().expect("utf-8")]));
     let first = shown.lines().nth(1).unwrap_or_default();
     assert!(first.starts_with("infeasible: link `"), "{shown}");
-    assert!(first.contains("(no contact is analysed; the DOF values are where"), "{shown}");
+    assert!(first.contains("(the pose is not analysed: the fingers are left open"), "{shown}");
     assert!(shown.contains("contacts (0 patches, 0 points):"), "{shown}");
+    // The Barrett's fingers open at 0°, and no finger reports a stop.
+    for f in ["f1", "f2", "f3"] {
+        assert!(shown.contains(&format!("  {f:<12}     0.000°\n")), "{shown}");
+    }
+    let j = json(&grasp_opt(&["eval", start.to_str().expect("utf-8"), "--json"]));
+    for f in j["fingers"].as_array().expect("fingers") {
+        assert_eq!(f["stopped_by"], serde_json::json!([]), "{j}");
+        assert_eq!(f["reached_limit"], false, "{j}");
+    }
 }

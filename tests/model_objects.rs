@@ -99,6 +99,31 @@ fn a_huge_object_warns_of_its_unit() {
     assert!(load("box.toml").warnings.is_empty());
 }
 
+/// parry's convex hull of a plate thinner than about 5e-4 of its width comes out flat, which
+/// would put the far face outside the hull the clearance search bounds distances by: such an
+/// object gets no hull (the search uses the mesh alone); a plate ten times as thick keeps one.
+#[test]
+fn a_plate_too_thin_for_a_hull_gets_none() {
+    let dir = tempfile::tempdir().unwrap();
+    let (v, t) = unit_cube();
+    for (thickness, has_hull) in [(0.2, false), (2.0, true)] {
+        let mut obj = String::new();
+        for p in &v {
+            obj += &format!("v {} {} {}\n", p.x * 1000.0, p.y * thickness, p.z * 1000.0);
+        }
+        for f in &t {
+            obj += &format!("f {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1);
+        }
+        std::fs::write(dir.path().join("plate.obj"), obj).unwrap();
+        let text = "mesh = \"plate.obj\"\nlength_unit = \"mm\"\nmaterial = \"wood\"\nmass = 1\n";
+        let p = dir.path().join("plate.toml");
+        std::fs::write(&p, text).unwrap();
+        let o = Object::load(&p).unwrap();
+        assert!(o.closed, "{thickness} mm");
+        assert_eq!(o.hull.is_some(), has_hull, "{thickness} mm");
+    }
+}
+
 /// Beyond 1000 parts the nesting is not worked out: a correct hollow cube among 1000 small cubes
 /// keeps its cavity (the parts keep the file's orientation). A part that encloses no volume (a
 /// two-sided triangle) is not reported as inside out.

@@ -110,8 +110,8 @@ pub fn to_text(grasp: &GraspFile, config: &Configuration, e: &Evaluation) -> Str
     if let Some(reason) = &e.located.infeasible {
         let _ = writeln!(
             out,
-            "infeasible: {reason} (no contact is analysed; the DOF values are where each finger's \
-             closing search ended)"
+            "infeasible: {reason} (the pose is not analysed: the fingers are left open and no \
+             contact is sought)"
         );
     }
     let _ = writeln!(out, "DOF values (deg / mm):");

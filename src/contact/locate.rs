@@ -184,6 +184,20 @@ pub struct FingerOutcome {
     pub stop: f64,
 }
 
+impl FingerOutcome {
+    /// A finger of chain `chain` left open, its closing DOF at `open` (that of an infeasible
+    /// pose, which is not analysed).
+    fn open(chain: usize, open: f64) -> FingerOutcome {
+        FingerOutcome {
+            chain,
+            stopped_by: Vec::new(),
+            reached_limit: false,
+            unconverged: false,
+            stop: open,
+        }
+    }
+}
+
 /// The result of [`locate`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Located {
@@ -193,7 +207,8 @@ pub struct Located {
     /// breakaway).
     pub joints: Vec<Vec<f64>>,
     /// `Some(reason)` when the pose is infeasible: a link or the palm penetrates the object in the
-    /// open configuration.
+    /// open configuration. The pose is then not analysed: `dofs`, `joints` and `fingers` give
+    /// the open configuration (the search stops at the first such link).
     pub infeasible: Option<String>,
     /// One outcome per chain that has a closing DOF.
     pub fingers: Vec<FingerOutcome>,
@@ -538,6 +553,9 @@ pub fn locate(
             }
         };
         static_margins.push(sample);
+        if infeasible.is_some() {
+            break;
+        }
     }
 
     let mut fingers = Vec::new();
@@ -546,6 +564,11 @@ pub fn locate(
     let mut stops = Vec::new();
     for (c, chain) in hand.chains.iter().enumerate() {
         let Some(closing) = &chain.closing else { continue };
+        if infeasible.is_some() {
+            // An infeasible pose is not analysed: the fingers left stay open.
+            fingers.push(FingerOutcome::open(c, dofs[closing.dof]));
+            continue;
+        }
         let old_traces: Vec<&Vec<StageTrace>> =
             previous.iter().filter_map(|p| p.fingers.get(traces.len())).collect();
         let context = FingerContext {
@@ -557,16 +580,25 @@ pub fn locate(
             closing: *closing,
             direction: if closing.direction >= 0.0 { 1.0 } else { -1.0 },
         };
-        let (outcome, chain_traces) =
-            context.close(c, &mut joints[c], &old_traces, &mut clearance, infeasible.is_none());
+        let (outcome, chain_traces) = context.close(c, &mut joints[c], &old_traces, &mut clearance);
         if let Some(reason) = &outcome.1 {
-            infeasible.get_or_insert_with(|| reason.clone());
+            infeasible = Some(reason.clone());
         }
         stops.push((c, closing.dof, context.direction, context.direction * outcome.0.stop));
         fingers.push(outcome.0);
         traces.push(chain_traces);
     }
-    hold_shared_dofs(hand, &stops, &mut dofs, &mut joints, &mut fingers);
+    if infeasible.is_some() {
+        // Every finger open, those closed before a later one was found inside the object too.
+        joints = kinematics::joint_values(hand, &dofs);
+        for f in &mut fingers {
+            if let Some(closing) = hand.chains[f.chain].closing {
+                *f = FingerOutcome::open(f.chain, dofs[closing.dof]);
+            }
+        }
+    } else {
+        hold_shared_dofs(hand, &stops, &mut dofs, &mut joints, &mut fingers);
+    }
 
     state.total_queries += clearance.queries;
     state.memory = std::mem::take(&mut clearance.memory);
@@ -813,7 +845,6 @@ impl FingerContext<'_> {
         joints: &mut [f64],
         warm: &[&Vec<StageTrace>],
         clearance: &mut Clearance,
-        check_open: bool,
     ) -> (FingerResult, Vec<StageTrace>) {
         let dof = &self.hand.dofs[self.closing.dof];
         let span = dof.max - dof.min;
@@ -832,16 +863,7 @@ impl FingerContext<'_> {
         for stage in 0.. {
             let old: Vec<&StageTrace> =
                 warm.iter().filter_map(|traces| traces.get(stage)).collect();
-            let result = self.stage(
-                joints,
-                &moving,
-                &base,
-                u,
-                span,
-                &old,
-                clearance,
-                check_open && stage == 0,
-            );
+            let result = self.stage(joints, &moving, &base, u, span, &old, clearance, stage == 0);
             u = result.stop_u;
             self.set_moving(joints, &moving, u);
             traces.push(result.trace);

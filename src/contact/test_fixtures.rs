@@ -19,8 +19,30 @@ pub fn cuboid(min: [f64; 3], max: [f64; 3]) -> ConvexPolyhedron {
 
 /// A closed, outward-oriented box mesh as an object of plastic.
 pub fn box_object(min: [f64; 3], max: [f64; 3]) -> Object {
-    let hull = cuboid(min, max);
-    let (vertices, indices) = hull.to_trimesh();
+    // Written out rather than taken from `cuboid`'s hull, which parry makes flat for a box
+    // thinner than about 5e-4 of its size. Vertex 4x + 2y + z is corner (x, y, z) ∈ {0, 1}³.
+    let mut vertices = Vec::new();
+    for &x in &[min[0], max[0]] {
+        for &y in &[min[1], max[1]] {
+            for &z in &[min[2], max[2]] {
+                vertices.push(Point3::new(x, y, z));
+            }
+        }
+    }
+    let indices = vec![
+        [0, 1, 3],
+        [0, 3, 2],
+        [4, 7, 5],
+        [4, 6, 7],
+        [0, 4, 5],
+        [0, 5, 1],
+        [2, 3, 7],
+        [2, 7, 6],
+        [0, 2, 6],
+        [0, 6, 4],
+        [1, 5, 7],
+        [1, 7, 3],
+    ];
     let mesh =
         TriMesh::with_flags(vertices, indices, TriMeshFlags::ORIENTED).expect("valid box mesh");
     let center = Point3::from((nalgebra::Vector3::from(min) + nalgebra::Vector3::from(max)) / 2.0);

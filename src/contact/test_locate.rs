@@ -41,6 +41,7 @@ fn a_thin_plate_is_not_stepped_through() {
     let hand = one_link_hand();
     let object = box_object([0.02, 0.0499, -0.5], [0.5, 0.0501, 0.5]);
     let located = locate_once(&hand, &object);
+    assert!(located.infeasible.is_none(), "{:?}", located.infeasible);
     assert_eq!(located.fingers[0].stopped_by, vec![0]);
     assert!(located.dofs[0] < 0.5, "{}", located.dofs[0]);
 }

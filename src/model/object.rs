@@ -208,24 +208,32 @@ pub fn hull_of(mesh: &TriMesh, volume: f64) -> Option<Hull> {
     if mesh.indices().len() > HULL_MAX_TRIANGLES {
         return None;
     }
+    let mut used: Vec<u32> = mesh.indices().iter().flatten().copied().collect();
+    used.sort_unstable();
+    used.dedup();
+    let points: Vec<Point3<f64>> = used.iter().map(|&i| mesh.vertices()[i as usize]).collect();
     let convex = convex_polyhedron(mesh, volume);
     let is_convex = convex.is_some();
     let shape = match convex {
         Some(c) => c,
-        None => {
-            let mut used: Vec<u32> = mesh.indices().iter().flatten().copied().collect();
-            used.sort_unstable();
-            used.dedup();
-            let points: Vec<Point3<f64>> =
-                used.iter().map(|&i| mesh.vertices()[i as usize]).collect();
-            ConvexPolyhedron::from_convex_hull(&points)?
-        }
+        None => ConvexPolyhedron::from_convex_hull(&points)?,
     };
     const TOL: f64 = 1e-9;
     let aabb = mesh.local_aabb();
     let size = (aabb.maxs - aabb.mins).norm();
     let v = mesh.vertices();
     let corners = shape.vertices_adj_to_face();
+    // parry's hull drops a dimension thinner than about 5e-4 of the others (a plate 0.2 mm
+    // thick and a metre across comes out flat): a hull that leaves a vertex outside bounds no
+    // distance from below, so the object gets none.
+    let holds_every_vertex = shape.faces().iter().all(|f| {
+        let on = shape.points()[corners[f.first_vertex_or_edge as usize] as usize];
+        let b = f.normal.dot(&on.coords);
+        points.iter().all(|p| f.normal.dot(&p.coords) <= b + TOL * size)
+    });
+    if !holds_every_vertex {
+        return None;
+    }
     let on_surface = shape
         .faces()
         .iter()
