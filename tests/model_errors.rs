@@ -278,6 +278,9 @@ fn empty_and_degenerate_meshes() {
     let p = write(dir.path(), "h.toml", &hand);
     let e = Hand::load(&p).unwrap_err();
     assert_invalid(&e, &p, "palm.mesh", &["two.obj: its 2 vertices do not span a solid"]);
+    // A box 0.01 mm thick and 89 mm across: its hull comes out flat, and the message says why.
+    let (p, e) = barrett_error("box = [89, 89, 40]", "box = [89, 89, 0.01]");
+    assert_invalid(&e, &p, "palm.box", &["do not span a solid", "thinner than about 5e-4"]);
     // A piece a nanometre across: a unit mistake.
     let (p, e) = barrett_error(
         "box = [89, 89, 40]",

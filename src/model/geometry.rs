@@ -282,7 +282,10 @@ pub(crate) fn read_piece(tab: &Tab, source: &mut PieceSource) -> Result<ConvexPi
     let shape = solid_hull(&points).ok_or_else(|| {
         tab.err(
             key,
-            format!("{points_are} do not span a solid (their convex hull is flat or empty)"),
+            format!(
+                "{points_are} do not span a solid (their convex hull is flat or empty; the hull \
+                 flattens a piece thinner than about 5e-4 of its largest size)"
+            ),
         )
     })?;
     let aabb = shape.local_aabb();
