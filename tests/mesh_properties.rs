@@ -1,7 +1,8 @@
 //! Property tests of the mesh readers and the mass properties: a mesh written as OBJ, OFF or
 //! ASCII STL, with the variations exporters produce (line ends, a byte-order mark, comments,
 //! relative and `v/vt/vn` face numbers), reads back as itself; a closed mesh of separate boxes,
-//! some hollow, keeps its volume and centre of mass whichever parts or triangles come reversed.
+//! some hollow, keeps its volume and centre of mass whichever parts or triangles come reversed,
+//! when some triangles are listed twice, and when the boxes share edges (not a 2-manifold).
 
 use std::path::Path;
 
@@ -107,8 +108,88 @@ fn same_triangles(a: &Mesh, b: &Mesh) -> bool {
     corners(a) == corners(b)
 }
 
+/// The closed boxes of `parts`, each of the same height `height` (in eighths), placed corner to
+/// corner so that each shares its vertical edge at its low x and y with the previous one's at
+/// high x and y: a mesh that is not a 2-manifold (that edge has four triangles) but whose every
+/// edge is traversed as often each way. Its expected volume and centre of mass.
+fn edge_sharing_boxes(parts: &[Part], height: u32) -> (Mesh, f64, Point3<f64>) {
+    let (mut vertices, mut triangles) = (Vec::new(), Vec::new());
+    let (mut volume, mut moment) = (0.0, Vector3::zeros());
+    let mut lo = Vector3::zeros();
+    let mut previous: Option<u32> = None;
+    for p in parts {
+        let size =
+            Vector3::new(p.size[0] as f64 / 8.0, p.size[1] as f64 / 8.0, height as f64 / 8.0);
+        let base = vertices.len() as u32;
+        let (v, t) = cuboid(lo, size, base, false);
+        vertices.extend(v);
+        // Corners 0 and 4 (low x and y) are the previous box's 3 and 7 (high x and y).
+        let shared = |i: u32| match previous {
+            Some(prev) if i == base => prev + 3,
+            Some(prev) if i == base + 4 => prev + 7,
+            _ => i,
+        };
+        triangles.extend(t.into_iter().map(|t| t.map(shared)));
+        volume += size.product();
+        moment += size.product() * (lo + size / 2.0);
+        if p.hollow {
+            let (v, t) = cuboid(
+                lo + Vector3::repeat(0.125),
+                size - Vector3::repeat(0.25),
+                vertices.len() as u32,
+                true,
+            );
+            vertices.extend(v);
+            triangles.extend(t);
+            let cavity = (size - Vector3::repeat(0.25)).product();
+            volume -= cavity;
+            moment -= cavity * (lo + size / 2.0);
+        }
+        previous = Some(base);
+        lo += Vector3::new(size.x, size.y, 0.0);
+    }
+    ((vertices, triangles), volume, Point3::from(moment / volume))
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// A file that lists some triangles twice (in any rotation of their corners) gives the mesh
+    /// it would without them: closed, the same volume and centre of mass, and one warning.
+    #[test]
+    fn repeated_triangles_do_not_change_the_mass_properties(
+        parts in parts(),
+        repeats in prop::collection::vec((any::<prop::sample::Index>(), 0usize..3), 1..6),
+    ) {
+        let ((vertices, mut triangles), volume, centre, _) = build(&parts);
+        for (pick, turn) in &repeats {
+            let mut t = triangles[pick.index(triangles.len())];
+            t.rotate_left(*turn);
+            triangles.push(t);
+        }
+        let a = analyse_mesh(&vertices, triangles).unwrap();
+        prop_assert!(a.closed, "{:?}", a.warnings);
+        prop_assert!((a.volume - volume).abs() <= 1e-12 * volume, "{} against {volume}", a.volume);
+        prop_assert!((a.center_of_mass - centre).norm() <= 1e-12 * (1.0 + centre.coords.norm()));
+        prop_assert_eq!(a.warnings.len(), 1, "{:?}", a.warnings);
+        prop_assert!(a.warnings[0].starts_with(&format!("{} triangle", repeats.len())), "{:?}", a.warnings);
+    }
+
+    /// Boxes that share an edge (not a 2-manifold) keep their exact volume and centre of mass,
+    /// with the warning that says so; a single box is an ordinary closed mesh.
+    #[test]
+    fn boxes_sharing_an_edge_keep_their_exact_mass_properties(
+        parts in parts(),
+        height in 4u32..16,
+    ) {
+        let ((vertices, triangles), volume, centre) = edge_sharing_boxes(&parts, height);
+        let a = analyse_mesh(&vertices, triangles).unwrap();
+        prop_assert!((a.volume - volume).abs() <= 1e-12 * volume, "{} against {volume}", a.volume);
+        prop_assert!((a.center_of_mass - centre).norm() <= 1e-12 * (1.0 + centre.coords.norm()));
+        let balanced = a.warnings.iter().any(|w| w.contains("every edge is traversed as often"));
+        prop_assert_eq!(balanced, parts.len() > 1, "{:?}", a.warnings);
+        prop_assert_eq!(a.closed, parts.len() == 1);
+    }
 
     /// Hollow and solid boxes keep their volume and centre of mass when whole shells, the whole
     /// mesh, or one triangle of it come reversed.
