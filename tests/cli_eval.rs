@@ -316,13 +316,14 @@ fn a_seed_the_search_cannot_leave_is_explained() {
 #[test]
 fn a_search_that_ends_without_force_closure_says_why() {
     let flat = "span only 5 of 6 dimensions): before force closure the cost is minus the signed \
-                distance, which is 0 there, so the search had no slope to follow; try --method";
+                distance, which is 0 where the search ended, so it had no slope to follow there; \
+                try --method";
     let local = "): it converged where the origin is nearest the hull";
     let budget = "): it stopped at its evaluation budget; try more evaluations (--max-evaluations)";
     // CMA-ES is told to try another --seed, not itself; a budget spent on a flat says both.
     let cma = "another --seed (CMA-ES draws other samples)";
     let flat_budget = "): it stopped at its evaluation budget; before force closure the cost is \
-                       minus the signed distance, which is 0 there";
+                       minus the signed distance, which is 0 where the search ended";
     let cases = [
         ("starts/gripper-sphere.toml", "400", "nelder-mead", [flat, "or another seed"]),
         (
@@ -381,6 +382,24 @@ fn a_search_that_cannot_beat_its_seed_says_so() {
     assert!(note.contains("could tell whether the seed is a local optimum"), "{note}");
     assert!(note.contains("try more evaluations (--max-evaluations)"), "{note}");
     assert!(!note.contains("--method"), "{note}");
+    // A tolerance that ends Nelder–Mead after its first simplex tells nothing of an optimum.
+    let args = ["--start", "starts/barrett-box.toml", "--tolerance", "1e9", "--json"];
+    let j = json(&grasp_opt(&args));
+    let note = j["note"].as_str().unwrap_or_default();
+    let first = "the search stopped (Solver converged) after its first simplex, 7 evaluations, \
+                 before any step: its tolerance (1e9) ended it";
+    assert!(note.starts_with(first), "{note}");
+    // A seed of point contacts only is not told about alignment (the DLR hand on the phone).
+    let args = ["--start", "starts/dlr-phone.toml", "--max-evaluations", "4", "--json"];
+    let j = json(&grasp_opt(&args));
+    let note = j["note"].as_str().unwrap_or_default();
+    let points =
+        j["initial"]["contacts"].as_array().expect("contacts").iter().all(|c| c["kind"] == "point");
+    assert!(points, "{j}");
+    assert!(
+        note.contains("in its 4 evaluations (its budget)") && !note.contains("alignment"),
+        "{note}"
+    );
     // A budget of one evaluation, or a tolerance that ends CMA-ES at once, measures the seed
     // alone, and the note says so.
     for extra in [&["--max-evaluations", "1"][..], &["--method", "cma-es", "--tolerance", "1e9"]] {
@@ -389,7 +408,9 @@ fn a_search_that_cannot_beat_its_seed_says_so() {
         let note = j["note"].as_str().unwrap_or_default();
         assert!(note.starts_with("the search measured only the seed ("), "{extra:?}: {j}");
     }
-    // The gripper on the box moved along its jaws: a pose 6e-15 from the seed's ε is no gain.
+    // The gripper on the box moved along its jaws: a pose 6e-15 from the seed's ε is no gain, so
+    // the optimum is the seed; its first simplex (the seed and one probe) agreed within the
+    // tolerance, which ended the search there.
     let dir = tempfile::tempdir_in(root().join("starts")).expect("dir");
     let gripper = std::fs::read_to_string(root().join("starts/gripper-box.toml")).expect("read");
     let along = gripper
@@ -400,10 +421,21 @@ fn a_search_that_cannot_beat_its_seed_says_so() {
     std::fs::write(&start, along).expect("write");
     let j = json(&grasp_opt(&["--start", start.to_str().expect("utf-8"), "--json"]));
     let note = j["note"].as_str().unwrap_or_default();
-    assert!(
-        note.starts_with("no pose the search tried beat the seed by more than rounding"),
-        "{j}"
+    let first = "the search stopped (Solver converged) after its first simplex, 2 evaluations";
+    assert!(note.starts_with(first), "{note}");
+    assert_eq!(j["optimum_x"], serde_json::json!([0.0]), "{j}");
+    assert_eq!(j["optimum"]["epsilon"], j["initial"]["epsilon"], "{j}");
+    // Nelder–Mead from grasp 3 found a pose 2.5 mm away better by 1.3e-15 in ε (v 5 % lower): a
+    // gain within rounding keeps the seed.
+    let args = ["--start", "starts/paper-barrett-3.toml", "--max-evaluations", "60", "--json"];
+    let j = json(&grasp_opt(&args));
+    assert_eq!(
+        j["optimum_x"],
+        serde_json::json!([0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        "{}",
+        j["optimum_x"]
     );
+    assert_eq!(j["optimum"]["volume"], j["initial"]["volume"], "{j}");
     let j = json(&grasp_opt(&["--start", "starts/paper-barrett-2.toml", "--json"]));
     assert!(j["optimum"]["epsilon"].as_f64() > j["initial"]["epsilon"].as_f64(), "{j}");
     assert_eq!(j["note"], serde_json::Value::Null, "{j}");

@@ -186,8 +186,19 @@ fn a_small_object_shows_its_mass() {
     let o = run(&["info", p.to_str().unwrap()]);
     let s = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    // 1 mm³ of density 1000 kg/m³: 1e-6 kg, not "0.0000 kg".
+    // 1 mm³ of density 1000 kg/m³: 1e-6 kg, not "0.0000 kg", and its lengths with four
+    // significant digits, not "0.00050".
     assert!(s.contains("mass            1.0000e-6 kg"), "{s}");
+    assert!(s.contains("centre of mass  (5.000e-4, 5.000e-4, 5.000e-4) m"), "{s}");
+    assert!(s.contains("bounds          x 0…1.000e-3, y 0…1.000e-3"), "{s}");
+    // A huge mass (a metre cube of 1e9 kg/m³, the largest density taken) in scientific
+    // notation, not 10 digits; its lengths in metres as usual.
+    let text = "mesh = \"cube.obj\"\nmaterial = \"wood\"\ndensity = 1e9\n";
+    std::fs::write(&p, text).unwrap();
+    let o = run(&["info", p.to_str().unwrap()]);
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(s.contains("mass            1.0000e9 kg"), "{s}");
+    assert!(s.contains("centre of mass  (0.50000, 0.50000, 0.50000) m"), "{s}");
 }
 
 /// A line a link mesh's reader skipped (a typo such as `vv`) is a warning of the hand: `info`

@@ -306,7 +306,7 @@ fn repeated_triangles_are_dropped() {
     assert!(near(m.volume, 1.0, 1e-12), "{}", m.volume);
     assert_eq!(
         m.warnings,
-        vec!["2 triangles repeating an earlier one (the same vertices in the same order) were dropped"]
+        vec!["2 triangles repeating an earlier one (the same vertices in the same cyclic order) were dropped"]
     );
 }
 

@@ -158,6 +158,43 @@ fn surface_from_a_grid_csv() {
     assert!(svg_dir.join("surface-3d.svg").exists());
 }
 
+/// A surface with no best point says why in its caption: points that touch but are not force
+/// closure, or no feasible point at all.
+#[test]
+fn a_surface_without_force_closure_says_why() {
+    let dir = tempfile::tempdir().expect("dir");
+    let head = "y,z,feasible,force_closure,epsilon,volume,contacts\n";
+    let row = |y: f64, z: f64, feasible: bool| {
+        format!("{y},{z},{feasible},false,0,0,{}\n", if feasible { 2 } else { 0 })
+    };
+    for (name, feasible, caption) in [
+        ("touching", true, "no grid point is force closure"),
+        ("inside", false, "no feasible grid point"),
+    ] {
+        let mut text = head.to_string();
+        for y in [0.0, 0.01] {
+            for z in [0.0, 0.01] {
+                text.push_str(&row(y, z, feasible));
+            }
+        }
+        let csv = dir.path().join(format!("{name}.csv"));
+        std::fs::write(&csv, text).expect("csv");
+        let out_dir = dir.path().join(name);
+        let out = grasp_opt(&[
+            "render",
+            "--grid-csv",
+            csv.to_str().expect("utf-8"),
+            "--out",
+            out_dir.to_str().expect("utf-8"),
+            "--format",
+            "svg",
+        ]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let surface = std::fs::read_to_string(out_dir.join("surface.svg")).expect("surface.svg");
+        assert!(surface.contains(caption), "{name}: the caption should say {caption:?}");
+    }
+}
+
 #[test]
 fn bad_input_exits_2() {
     let dir = tempfile::tempdir().expect("dir");

@@ -209,9 +209,9 @@ pub fn to_text(grasp: &GraspFile, config: &Configuration, e: &Evaluation) -> Str
     }
     let _ = writeln!(
         out,
-        "time:             locate {:.2} ms ({} clearance queries), quality {:.2} ms",
+        "time:             locate {:.2} ms ({}), quality {:.2} ms",
         e.locate_time.as_secs_f64() * 1e3,
-        e.located.queries,
+        count(e.located.queries, "clearance query", "clearance queries"),
         e.quality_time.as_secs_f64() * 1e3
     );
     out

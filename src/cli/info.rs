@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use serde_json::{json, Value};
 
 use crate::model::{self, Hand, JointKind, Link, ModelKind, Object};
+use crate::text::fixed;
 use crate::Result;
 
 /// Arguments of `grasp-opt info`.
@@ -287,16 +288,43 @@ pub fn object_text(o: &Object) -> String {
         if o.closed { "closed" } else { "NOT closed" }
     );
     let _ = writeln!(s, "  volume          {:.6e} m³", o.volume);
-    // Four decimals for everyday masses, four significant digits for small ones (a 1 mm cube).
-    let mass = if o.mass >= 0.01 { format!("{:.4}", o.mass) } else { format!("{:.4e}", o.mass) };
+    // Four decimals for everyday masses, four significant digits for small and huge ones (a 1 mm
+    // cube, a mesh in millimetres read as metres).
+    let mass = if (0.01..1e6).contains(&o.mass) {
+        format!("{:.4}", o.mass)
+    } else {
+        format!("{:.4e}", o.mass)
+    };
     let _ = writeln!(s, "  mass            {mass} kg");
-    let z = |x: f64| if x.abs() < 5e-6 { 0.0 } else { x }; // no "-0.00000"
-    let _ = writeln!(s, "  centre of mass  ({:.5}, {:.5}, {:.5}) m", z(c.x), z(c.y), z(c.z));
-    let _ = writeln!(s, "  max radius ρ    {:.5} m", o.max_radius);
+    // Lengths in fixed decimals for objects of a millimetre to a kilometre, otherwise with four
+    // significant digits (a 2 µm object would read 0.00000 throughout).
+    let everyday = (1e-3..1e3).contains(&o.max_radius);
+    let length = |x: f64, decimals: usize| {
+        if everyday {
+            fixed(x, decimals)
+        } else if x.abs() < o.max_radius * 1e-9 {
+            "0".to_string() // no "-1.2e-22" for a coordinate that is 0 to rounding
+        } else {
+            format!("{x:.3e}")
+        }
+    };
     let _ = writeln!(
         s,
-        "  bounds          x {:.4}…{:.4}, y {:.4}…{:.4}, z {:.4}…{:.4} m",
-        lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]
+        "  centre of mass  ({}, {}, {}) m",
+        length(c.x, 5),
+        length(c.y, 5),
+        length(c.z, 5)
+    );
+    let _ = writeln!(s, "  max radius ρ    {} m", length(o.max_radius, 5));
+    let _ = writeln!(
+        s,
+        "  bounds          x {}…{}, y {}…{}, z {}…{} m",
+        length(lo[0], 4),
+        length(hi[0], 4),
+        length(lo[1], 4),
+        length(hi[1], 4),
+        length(lo[2], 4),
+        length(hi[2], 4)
     );
     for w in &o.warnings {
         let _ = writeln!(s, "  warning: {w}");

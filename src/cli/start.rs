@@ -1,9 +1,12 @@
 //! The main job: `grasp-opt --start starts/NAME.toml` optimises a grasp from its seed.
 
 use crate::cli::eval::{to_json, to_text};
+use crate::contact::analyse::ContactKind;
 use crate::contact::locate::{Configuration, ContactSearch};
 use crate::model::grasp::{GraspFile, ObjectiveKind};
-use crate::optimise::objective::{GraspOptimum, GraspProblem, INFEASIBLE_COST};
+use crate::optimise::objective::{
+    gains_beyond_rounding, GraspOptimum, GraspProblem, INFEASIBLE_COST,
+};
 use crate::optimise::{Method, Settings, MAX_EVALUATIONS_REACHED};
 use crate::text::count;
 use crate::{Error, Result};
@@ -122,7 +125,7 @@ pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
             "elapsed_s": elapsed,
             "locate_s": result.locate_time.as_secs_f64(),
             "quality_s": result.quality_time.as_secs_f64(),
-            "note": ending_note(&result, &settings),
+            "note": ending_note(&grasp, &result, &settings),
         });
         super::print_out(&super::json_text(&json))
     } else {
@@ -183,7 +186,7 @@ fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed
         r.initial.quality.volume,
         r.optimum.quality.volume
     );
-    if let Some(note) = ending_note(r, settings) {
+    if let Some(note) = ending_note(grasp, r, settings) {
         let _ = writeln!(out, "{note}");
     }
     out
@@ -197,10 +200,16 @@ fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed
 ///   flat and the search has no slope to follow; elsewhere the search converged short of force
 ///   closure. A search that used its whole budget says so first (and whether it ended on a flat).
 /// - What to try names the other method for Nelder–Mead, and another `--seed` for CMA-ES.
-fn ending_note(r: &GraspOptimum, settings: &Settings) -> Option<String> {
+fn ending_note(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings) -> Option<String> {
     let e = &r.optimum;
     let stuck = if e.located.infeasible.is_some() {
         Some("move the seed out of the object")
+    } else if e.contact_set.contacts.is_empty() && !grasp.object.closed {
+        // An open mesh has no inside: a hand wholly within it touches nothing.
+        Some(
+            "move the seed closer to the object, or out of it: its mesh is not closed, so a hand \
+             inside it is not found to be inside",
+        )
     } else if e.contact_set.contacts.is_empty() {
         Some("move the seed closer to the object")
     } else {
@@ -218,8 +227,8 @@ fn ending_note(r: &GraspOptimum, settings: &Settings) -> Option<String> {
         return unimproved_seed_note(r, settings);
     }
     let why = q.reason.as_deref().unwrap_or("not force closure");
-    let flat = "before force closure the cost is minus the signed distance, which is 0 there, so \
-                the search had no slope to follow";
+    let flat = "before force closure the cost is minus the signed distance, which is 0 where the \
+                search ended, so it had no slope to follow there";
     let on_flat = q.signed_distance.abs() <= FLAT_SIGNED_DISTANCE;
     let (ended, more) = if r.outcome.termination == MAX_EVALUATIONS_REACHED {
         let budget = "it stopped at its evaluation budget";
@@ -245,57 +254,87 @@ fn ending_note(r: &GraspOptimum, settings: &Settings) -> Option<String> {
 }
 
 /// A note when no pose the search tried beat a force-closure seed by more than
-/// [`ROUNDING_GAIN`] (the optimum is the seed, or a pose of the same cost to rounding: the
-/// gripper on the box moved 5 mm along its jaws, 6e-15 apart): the seed may be a local optimum,
-/// or lie where only exact alignments do better. A flat link face or edge touches a face in a
-/// plane or a line only at exact alignment, and any tilt makes it a point, so CMA-ES, which moves every coordinate at once, never keeps one (from
-/// `starts/paper-barrett-2.toml` it stays at the seed's ε 0.1504, where Nelder–Mead, whose first
-/// steps move one coordinate at a time, reaches 0.1552). What to try: more evaluations when the
-/// budget ended the search, Nelder–Mead for CMA-ES, the translations alone (CMA-ES from grasp 2:
-/// 0.1559), a smaller rotation step (CMA-ES from `starts/gripper-box.toml` with `step_deg =
-/// 0.01`: ε 0.4190 → 0.4957).
+/// [`ROUNDING_GAIN`](crate::optimise::objective::ROUNDING_GAIN) (the optimum is then the seed):
+/// - one evaluation, or a first simplex or generation and no step (a budget or tolerance that
+///   small), says the search tells nothing of a local optimum;
+/// - a budget that ended the search says so, and to give more;
+/// - otherwise the seed is a local optimum, or, where it touches in lines or planes, one that only
+///   exact alignments improve on. A flat link face or edge touches a face in a plane or a line
+///   only at exact alignment, and any tilt makes it a point, so CMA-ES, which moves every
+///   coordinate at once, never keeps one (from `starts/paper-barrett-2.toml` it stays at the
+///   seed's ε 0.1504, where Nelder–Mead, whose first steps move one coordinate at a time,
+///   reaches 0.1552); for those it suggests Nelder–Mead, the translations alone (CMA-ES from
+///   grasp 2: 0.1559) and a smaller rotation step (CMA-ES from `starts/gripper-box.toml` with
+///   `step_deg = 0.01`: ε 0.4190 → 0.4957).
 fn unimproved_seed_note(r: &GraspOptimum, settings: &Settings) -> Option<String> {
-    let (initial, best) = (r.outcome.initial_cost, r.outcome.best_cost);
-    let improved = if initial.is_finite() {
-        initial - best > ROUNDING_GAIN * initial.abs()
-    } else {
-        best.is_finite()
-    };
-    if improved {
+    if gains_beyond_rounding(r.outcome.initial_cost, r.outcome.best_cost) {
         return None;
     }
     let n = r.outcome.evaluations;
+    let termination = &r.outcome.termination;
     if n <= 1 {
         return Some(format!(
-            "the search measured only the seed ({}): its budget or tolerance ended it before any \
-             step; try more evaluations (--max-evaluations) or a smaller --tolerance",
-            r.outcome.termination
+            "the search measured only the seed ({termination}): its budget or tolerance ended it \
+             before any step; try more evaluations (--max-evaluations) or a smaller --tolerance"
         ));
     }
-    let other = match settings.method {
-        Method::CmaEs => "--method nelder-mead (its first steps change one coordinate at a time), ",
-        Method::NelderMead => "",
-    };
-    let alignment = "optimising the translations alone (variables = [\"x\", \"y\", \"z\"] in \
-                     the start file's [optimise], which keeps the alignment), or a smaller \
-                     step_deg there";
-    if r.outcome.termination == MAX_EVALUATIONS_REACHED {
+    let budget = termination == MAX_EVALUATIONS_REACHED;
+    if r.outcome.iterations == 0 && !budget {
         return Some(format!(
+            "the search stopped ({termination}) after its first {}, {}, before any step: its \
+             tolerance ({}) ended it, so it tells nothing of a local optimum; try a smaller \
+             --tolerance",
+            match settings.method {
+                Method::NelderMead => "simplex",
+                Method::CmaEs => "generation",
+            },
+            count(n, "evaluation", "evaluations"),
+            crate::text::sci(settings.tolerance)
+        ));
+    }
+    let aligned = r.initial.analysis.contacts.iter().any(|c| c.kind != ContactKind::Point);
+    let mut remedies = Vec::new();
+    if budget {
+        remedies.push("more evaluations (--max-evaluations)");
+    }
+    if settings.method == Method::CmaEs {
+        remedies.push("--method nelder-mead (its first steps change one coordinate at a time)");
+    }
+    if aligned {
+        remedies.push(
+            "optimising the translations alone (variables = [\"x\", \"y\", \"z\"] in the start \
+             file's [optimise], which keeps the alignment)",
+        );
+        remedies.push("a smaller step_deg there");
+    } else if !budget {
+        remedies.push("another seed pose");
+    }
+    let what = if budget {
+        format!(
             "no pose the search tried in its {n} evaluations (its budget) beat the seed by more \
              than rounding: the budget ended it before it could tell whether the seed is a local \
-             optimum; try more evaluations (--max-evaluations), {other}or {alignment}"
-        ));
-    }
-    Some(format!(
+             optimum"
+        )
+    } else if aligned {
         "no pose the search tried beat the seed by more than rounding: it is a local optimum, or \
          one that only poses in exact alignment improve on (a flat link touches a face in a line \
-         or a plane only at exact alignment, and any tilt makes it a point); try {other}{alignment}"
-    ))
+         or a plane only at exact alignment, and any tilt makes it a point)"
+            .to_string()
+    } else {
+        "no pose the search tried beat the seed by more than rounding: it is a local optimum"
+            .to_string()
+    };
+    Some(format!("{what}; try {}", listed(&remedies)))
 }
 
-/// A gain of the cost below this fraction of the seed's is rounding (the fast ε is good to about
-/// 1e-12 of it), for [`unimproved_seed_note`].
-const ROUNDING_GAIN: f64 = 1e-9;
+/// `items` as a list for a sentence: "a", "a or b", "a, b or c".
+fn listed(items: &[&str]) -> String {
+    match items.split_last() {
+        None => String::new(),
+        Some((last, [])) => last.to_string(),
+        Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+    }
+}
 
 /// A signed distance this small (in the wrench space's units, where each primitive wrench has a
 /// unit normal force) counts as 0 for [`ending_note`]: the quality reports a set whose origin

@@ -532,7 +532,7 @@ pub fn analyse_mesh(
     let distinct = drop_repeated_triangles(&mut tris);
     if distinct > 0 {
         warnings.push(format!(
-            "{} repeating an earlier one (the same vertices in the same order) {} dropped",
+            "{} repeating an earlier one (the same vertices in the same cyclic order) {} dropped",
             count(distinct, "triangle", "triangles"),
             were(distinct)
         ));
@@ -740,7 +740,8 @@ pub fn analyse_mesh(
             Err(_) => 0.0,
         };
         warnings.push(format!(
-            "the mesh is not a closed manifold: {problem}; the centre of mass is the area-weighted surface centroid and the volume is that of the convex hull ({} m³)",
+            "the mesh is not a closed manifold: {problem}; the centre of mass is the area-weighted surface centroid and the volume is that of \
+             the convex hull ({} m³); a link inside it cannot be told from one outside",
             sci(hull_volume)
         ));
         (hull_volume, com)

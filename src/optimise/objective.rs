@@ -189,9 +189,19 @@ impl GraspProblem<'_> {
             self.cost_of(&e, x)
         };
         let x0 = vec![0.0; self.variables.len()];
-        let outcome = minimise_with_progress(cost, &x0, settings, progress);
+        let mut outcome = minimise_with_progress(cost, &x0, settings, progress);
+        if !gains_beyond_rounding(outcome.initial_cost, outcome.best_cost) {
+            // A pose that beats the seed by rounding alone is no better: the seed is the optimum
+            // (Nelder–Mead from grasp 3 moved 2.5 mm for a gain of 1.3e-15 in ε, and v fell 5 %).
+            outcome.best_x = x0;
+            outcome.best_cost = outcome.initial_cost;
+        }
         let optimum_config = self.configuration(&outcome.best_x);
-        let optimum = timed(evaluate(self.grasp, &optimum_config, self.search, &full, &mut state));
+        let optimum = if outcome.best_x.iter().all(|&v| v == 0.0) {
+            initial.clone()
+        } else {
+            timed(evaluate(self.grasp, &optimum_config, self.search, &full, &mut state))
+        };
         let (locate_time, quality_time) = times.get();
         GraspOptimum {
             initial,
@@ -203,6 +213,20 @@ impl GraspProblem<'_> {
             locate_time,
             quality_time,
         }
+    }
+}
+
+/// A gain of the cost below this fraction of the seed's is rounding (the fast ε is good to about
+/// 1e-12 of it): the optimiser keeps the seed, and the report says no pose beat it.
+pub const ROUNDING_GAIN: f64 = 1e-9;
+
+/// Whether a search from a seed of cost `initial` to `best` gained more than rounding
+/// ([`ROUNDING_GAIN`]).
+pub fn gains_beyond_rounding(initial: f64, best: f64) -> bool {
+    if initial.is_finite() {
+        initial - best > ROUNDING_GAIN * initial.abs()
+    } else {
+        best.is_finite()
     }
 }
 

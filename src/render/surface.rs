@@ -243,7 +243,13 @@ impl Painter for Surface<'_> {
                 .collect();
             format!("best ε = {:.4} (v = {:.4}) at {}", r.epsilon, r.volume, at.join(", "))
         });
-        let caption = best_text.clone().unwrap_or_else(|| "no feasible grid point".into());
+        let caption = best_text.clone().unwrap_or_else(|| {
+            if table.rows.iter().any(|r| r.feasible) {
+                "no grid point is force closure".into()
+            } else {
+                "no feasible grid point".into()
+            }
+        });
         let cap_style = TextStyle::from((FONT_FAMILY, 13).into_font()).color(&BLACK);
         if names.len() == 2 {
             let (x0, x1, dx) = range(0);
