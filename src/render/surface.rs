@@ -169,6 +169,52 @@ impl GridTable {
     }
 }
 
+/// The distinct values of one varied coordinate of a [`GridTable`], in display units (mm, deg),
+/// sorted. Each point's cell reaches halfway to its neighbours, so an uneven grid (a CSV joined
+/// from two runs) is drawn as it is; a lone value gets a cell 1 unit wide.
+struct GridAxis {
+    values: Vec<f64>,
+}
+
+impl GridAxis {
+    /// Values closer than this (display units) are one grid line.
+    const SAME: f64 = 1e-9;
+
+    fn new(table: &GridTable, k: usize) -> GridAxis {
+        let name = &table.coordinates[k];
+        let mut values: Vec<f64> =
+            table.rows.iter().map(|r| shown_value(name, r.offset[k])).collect();
+        values.sort_by(f64::total_cmp);
+        values.dedup_by(|a, b| (*a - *b).abs() < Self::SAME);
+        GridAxis { values }
+    }
+
+    /// The index of the grid line at `x`.
+    fn index(&self, x: f64) -> Option<usize> {
+        self.values.iter().position(|v| (v - x).abs() < Self::SAME)
+    }
+
+    /// The cell of the point at `x`: from halfway to the previous value to halfway to the next
+    /// (the end cells as wide on their outer side as on their inner one).
+    fn cell(&self, x: f64) -> (f64, f64) {
+        let v = &self.values;
+        let i = self.index(x).unwrap_or(0);
+        let half_gap = |a: usize| (v[a + 1] - v[a]) / 2.0;
+        let (below, above) = match v.len() {
+            1 => (0.5, 0.5),
+            _ if i == 0 => (half_gap(0), half_gap(0)),
+            n if i == n - 1 => (half_gap(n - 2), half_gap(n - 2)),
+            _ => (half_gap(i - 1), half_gap(i)),
+        };
+        (v[i] - below, v[i] + above)
+    }
+
+    /// The span of all cells, for the chart's axis.
+    fn extent(&self) -> std::ops::Range<f64> {
+        self.cell(self.values[0]).0..self.cell(self.values[self.values.len() - 1]).1
+    }
+}
+
 /// A viridis-like colour map, t in [0, 1].
 pub fn colour_map(t: f64) -> RGBColor {
     const STOPS: [[f64; 3]; 5] = [
@@ -221,17 +267,6 @@ impl Painter for Surface<'_> {
         let e_max = table.rows.iter().map(|r| r.epsilon).fold(0.0, f64::max);
         let (upper, footer) = root.split_vertically(size.1.saturating_sub(24));
         let (main, bar) = upper.split_horizontally(size.0.saturating_sub(90));
-        let range = |k: usize| {
-            let v: Vec<f64> =
-                table.rows.iter().map(|r| shown_value(&names[k], r.offset[k])).collect();
-            let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let mut uniq = v.clone();
-            uniq.sort_by(f64::total_cmp);
-            uniq.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-            let step = if uniq.len() > 1 { (hi - lo) / (uniq.len() - 1) as f64 } else { 1.0 };
-            (lo, hi, step)
-        };
         let best_text = best.map(|b| {
             let r = &table.rows[b];
             let at: Vec<String> = names
@@ -252,14 +287,13 @@ impl Painter for Surface<'_> {
         });
         let cap_style = TextStyle::from((FONT_FAMILY, 13).into_font()).color(&BLACK);
         if names.len() == 2 {
-            let (x0, x1, dx) = range(0);
-            let (y0, y1, dy) = range(1);
+            let (x_axis, y_axis) = (GridAxis::new(table, 0), GridAxis::new(table, 1));
             let mut chart = ChartBuilder::on(&main)
                 .caption(title, (FONT_FAMILY, 18))
                 .margin(12)
                 .x_label_area_size(40)
                 .y_label_area_size(56)
-                .build_cartesian_2d(x0 - dx / 2.0..x1 + dx / 2.0, y0 - dy / 2.0..y1 + dy / 2.0)
+                .build_cartesian_2d(x_axis.extent(), y_axis.extent())
                 .map_err(draw_error)?;
             chart
                 .configure_mesh()
@@ -280,10 +314,8 @@ impl Painter for Surface<'_> {
                     } else {
                         colour_map(0.0)
                     };
-                    Rectangle::new(
-                        [(x - dx / 2.0, y - dy / 2.0), (x + dx / 2.0, y + dy / 2.0)],
-                        colour.filled(),
-                    )
+                    let ((x0, x1), (y0, y1)) = (x_axis.cell(x), y_axis.cell(y));
+                    Rectangle::new([(x0, y0), (x1, y1)], colour.filled())
                 }))
                 .map_err(draw_error)?;
             if let Some(b) = best {
@@ -297,13 +329,13 @@ impl Painter for Surface<'_> {
                     .map_err(draw_error)?;
             }
         } else {
-            let (x0, x1, dx) = range(0);
+            let x_axis = GridAxis::new(table, 0);
             let mut chart = ChartBuilder::on(&main)
                 .caption(title, (FONT_FAMILY, 18))
                 .margin(12)
                 .x_label_area_size(40)
                 .y_label_area_size(56)
-                .build_cartesian_2d(x0 - dx / 2.0..x1 + dx / 2.0, 0.0..(e_max * 1.1).max(1e-3))
+                .build_cartesian_2d(x_axis.extent(), 0.0..(e_max * 1.1).max(1e-3))
                 .map_err(draw_error)?;
             chart
                 .configure_mesh()
@@ -312,14 +344,22 @@ impl Painter for Surface<'_> {
                 .label_style((FONT_FAMILY, 12))
                 .draw()
                 .map_err(draw_error)?;
-            let mut pts: Vec<(f64, f64)> = table
+            // The curve joins neighbouring feasible points only: an infeasible one (ε 0, grey)
+            // breaks it, since it was not measured.
+            let mut pts: Vec<(f64, f64, bool)> = table
                 .rows
                 .iter()
-                .map(|r| (shown_value(&names[0], r.offset[0]), r.epsilon))
+                .map(|r| (shown_value(&names[0], r.offset[0]), r.epsilon, r.feasible))
                 .collect();
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let runs = pts.split(|p| !p.2).filter(|run| run.len() > 1);
             chart
-                .draw_series(std::iter::once(PathElement::new(pts.clone(), BLUE.stroke_width(2))))
+                .draw_series(runs.map(|run| {
+                    PathElement::new(
+                        run.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>(),
+                        BLUE.stroke_width(2),
+                    )
+                }))
                 .map_err(draw_error)?;
             chart
                 .draw_series(table.rows.iter().map(|r| {
@@ -377,22 +417,15 @@ pub fn surface_scene(table: &GridTable) -> Option<Scene> {
         return None;
     }
     let names = &table.coordinates;
-    let axis = |k: usize| {
-        let mut v: Vec<f64> =
-            table.rows.iter().map(|r| shown_value(&names[k], r.offset[k])).collect();
-        v.sort_by(f64::total_cmp);
-        v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-        v
-    };
-    let (xs, ys) = (axis(0), axis(1));
+    let (x_axis, y_axis) = (GridAxis::new(table, 0), GridAxis::new(table, 1));
+    let (xs, ys) = (&x_axis.values, &y_axis.values);
     if xs.len() < 2 || ys.len() < 2 {
         return None;
     }
-    let find = |v: &[f64], x: f64| v.iter().position(|a| (a - x).abs() < 1e-9);
     let mut cell: Vec<Option<(f64, bool)>> = vec![None; xs.len() * ys.len()];
     for r in &table.rows {
         let (x, y) = (shown_value(&names[0], r.offset[0]), shown_value(&names[1], r.offset[1]));
-        if let (Some(i), Some(j)) = (find(&xs, x), find(&ys, y)) {
+        if let (Some(i), Some(j)) = (x_axis.index(x), y_axis.index(y)) {
             cell[i * ys.len() + j] = Some((r.epsilon, r.feasible));
         }
     }
@@ -498,6 +531,68 @@ pub fn render_surface_3d(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A table of the given coordinates and rows (each: the offsets, whether feasible, ε).
+    fn table(coordinates: &[&str], rows: &[(&[f64], bool, f64)]) -> GridTable {
+        GridTable {
+            coordinates: coordinates.iter().map(|c| c.to_string()).collect(),
+            rows: rows
+                .iter()
+                .map(|&(offset, feasible, epsilon)| GridRow {
+                    offset: offset.to_vec(),
+                    feasible,
+                    force_closure: epsilon > 0.0,
+                    epsilon,
+                    volume: epsilon,
+                })
+                .collect(),
+        }
+    }
+
+    /// An uneven axis (a CSV joined from a 10 mm and a 5 mm grid) tiles its span: each cell ends
+    /// where the next begins, halfway between the points, and the end cells mirror their inner
+    /// halves. A lone value gets a cell 1 unit wide.
+    #[test]
+    fn grid_cells_reach_halfway_to_their_neighbours() {
+        let rows: Vec<(&[f64], bool, f64)> = vec![
+            (&[0.02], true, 0.1),
+            (&[0.0], true, 0.1),
+            (&[0.01], true, 0.1),
+            (&[0.015], true, 0.1),
+        ];
+        let axis = GridAxis::new(&table(&["y"], &rows), 0);
+        assert_eq!(axis.values, [0.0, 10.0, 15.0, 20.0]);
+        let cells: Vec<(f64, f64)> = axis.values.iter().map(|&v| axis.cell(v)).collect();
+        let expected = [(-5.0, 5.0), (5.0, 12.5), (12.5, 17.5), (17.5, 22.5)];
+        for (c, e) in cells.iter().zip(expected) {
+            assert!((c.0 - e.0).abs() < 1e-12 && (c.1 - e.1).abs() < 1e-12, "{cells:?}");
+        }
+        assert_eq!(axis.extent(), cells[0].0..cells[3].1);
+        let lone = GridAxis::new(&table(&["rz"], &[(&[0.1], true, 0.1)]), 0);
+        let (lo, hi) = lone.cell(lone.values[0]);
+        assert!((hi - lo - 1.0).abs() < 1e-12);
+    }
+
+    /// The 1-D curve joins feasible neighbours only: an infeasible point between them breaks it
+    /// in two (it had joined them through ε 0), and a lone feasible point is a dot, not a line.
+    #[test]
+    fn an_infeasible_point_breaks_the_curve() {
+        let polylines = |feasible: [bool; 6]| {
+            let rows: Vec<(&[f64], bool, f64)> = [[0.0], [0.01], [0.02], [0.03], [0.04], [0.05]]
+                .iter()
+                .zip(feasible)
+                .map(|(y, f)| (&y[..], f, if f { 0.2 } else { 0.0 }))
+                .collect();
+            let drawing = render_surface(&table(&["y"], &rows), "t", (400, 300), Format::Svg);
+            let Ok(Drawing::Svg(svg)) = drawing else { panic!("an SVG") };
+            // The curve's pieces: blue lines (the axes and ticks are black).
+            svg.lines().filter(|l| l.contains("<polyline") && l.contains("#0000FF")).count()
+        };
+        assert_eq!(polylines([true; 6]), 1);
+        assert_eq!(polylines([true, true, true, false, true, true]), 2);
+        assert_eq!(polylines([true, false, true, true, true, true]), 1);
+        assert_eq!(polylines([false; 6]), 0);
+    }
 
     #[test]
     fn parses_grid_csv_and_rejects_bad_rows() {
