@@ -1,8 +1,8 @@
 //! Object loading and mass properties.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use grasp_opt::model::mesh_io::read_mesh;
+use grasp_opt::model::mesh_io::{parse_obj, parse_off, read_mesh};
 use grasp_opt::model::object::analyse_mesh;
 use grasp_opt::model::Object;
 use nalgebra::{Point3, Vector3};
@@ -308,6 +308,32 @@ fn repeated_triangles_are_dropped() {
         m.warnings,
         vec!["2 triangles repeating an earlier one (the same vertices in the same cyclic order) were dropped"]
     );
+}
+
+/// A quad listed twice from different corners (`f 1 4 3 2` and `f 3 2 1 4`) fans into the same
+/// two triangles, which are dropped as repeats: the cube stays closed with its true volume (it
+/// had fanned into two other triangles, left the mesh open and fallen back to the hull).
+#[test]
+fn a_polygon_repeated_from_another_corner_is_dropped() {
+    let corners = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n";
+    let faces = "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
+    let text = format!("{corners}{faces}f 3 2 1 4\nf 7 8 5 6\n");
+    let obj = parse_obj(Path::new("cube.obj"), &grasp_opt::error::lines_of(&text)).unwrap();
+    let off_faces = "4 0 3 2 1\n4 4 5 6 7\n4 0 1 5 4\n4 1 2 6 5\n4 2 3 7 6\n4 3 0 4 7\n4 2 1 0 3\n";
+    let off = format!("OFF\n8 7 0\n{}{off_faces}", corners.replace("v ", ""));
+    let off = parse_off(Path::new("cube.off"), &off).unwrap();
+    for (mesh, repeats) in [(obj, 4), (off, 2)] {
+        let m = analyse_mesh(&mesh.vertices, mesh.triangles).unwrap();
+        assert!(m.closed, "{:?}", m.warnings);
+        assert!(near(m.volume, 1.0, 1e-12), "{}", m.volume);
+        assert_eq!(
+            m.warnings,
+            vec![format!(
+                "{repeats} triangles repeating an earlier one (the same vertices in the same \
+                 cyclic order) were dropped"
+            )]
+        );
+    }
 }
 
 /// Two unit cubes that share one edge (a "bowtie"): the shared edge is used by four triangles,

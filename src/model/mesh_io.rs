@@ -130,6 +130,17 @@ fn mesh_text(path: &Path) -> Result<String> {
     Ok(crate::error::lines_of(&String::from_utf8_lossy(&crate::error::read_bytes(path)?)))
 }
 
+/// The triangles of a polygon (vertex indices in order, at least 3), fanned from its lowest index
+/// so that a polygon listed twice from different starts (`f 1 2 3 4`, `f 3 4 1 2`) gives the same
+/// triangles, which the mesh check then drops as repeats. A triangle is kept as written (the
+/// check knows a triangle in any rotation).
+fn fan(polygon: &[u32]) -> impl Iterator<Item = [u32; 3]> + '_ {
+    let n = polygon.len();
+    let start = if n > 3 { (0..n).min_by_key(|&k| polygon[k]).unwrap_or(0) } else { 0 };
+    let at = move |j: usize| polygon[(start + j) % n];
+    (1..n.saturating_sub(1)).map(move |j| [at(0), at(j), at(j + 1)])
+}
+
 /// Reads a Wavefront OBJ file (see [`parse_obj`]).
 pub fn read_obj(path: &Path) -> Result<RawMesh> {
     parse_obj(path, &mesh_text(path)?)
@@ -138,7 +149,7 @@ pub fn read_obj(path: &Path) -> Result<RawMesh> {
 /// Parses OBJ text: every `v` line is a vertex (`v x y z`, with an optional `w` or colour
 /// `r g b`), in the file's order, and every `f` line a polygon of vertex numbers (1 for the
 /// first `v` line; negative ones count back from the last vertex defined before the face;
-/// `v/vt/vn` corners use their first number), fan-triangulated. A `#` starts a comment, also
+/// `v/vt/vn` corners use their first number), fan-triangulated from its lowest vertex number. A `#` starts a comment, also
 /// after a statement (`f 1 2 3 # lid`). The other OBJ statements (normals, texture
 /// coordinates, groups, materials, …) are skipped; line, point and free-form elements (`l`, `p`,
 /// `curv`, `curv2`, `surf`) with a warning, as they add no triangles; a line that starts with
@@ -202,9 +213,7 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<RawMesh> {
                     })
                     .collect();
                 match corners {
-                    Some(c) if c.len() >= 3 => {
-                        mesh.triangles.extend((1..c.len() - 1).map(|j| [c[0], c[j], c[j + 1]]))
-                    }
+                    Some(c) if c.len() >= 3 => mesh.triangles.extend(fan(&c)),
                     _ if total == 0 => {
                         let msg = format!("a face, but the file has no `v` lines, {}", found());
                         return Err(err(i + 1, msg, &unknown));
@@ -497,7 +506,7 @@ fn read_ascii_stl(path: &Path, bytes: &[u8]) -> Result<RawMesh> {
 }
 
 /// Reads an OFF file: `OFF`, then `nv nf ne`, `nv` vertex lines `x y z`, `nf` face lines
-/// `n i1 … in` (polygons are fan-triangulated). `#` starts a comment; extra colour columns are
+/// `n i1 … in` (polygons are fan-triangulated from their lowest index). `#` starts a comment; extra colour columns are
 /// ignored.
 pub fn read_off(path: &Path) -> Result<RawMesh> {
     parse_off(path, &mesh_text(path)?)
@@ -597,9 +606,7 @@ pub fn parse_off(path: &Path, text: &str) -> Result<RawMesh> {
             }
             idx.push(i as u32);
         }
-        for j in 1..n - 1 {
-            mesh.triangles.push([idx[0], idx[j], idx[j + 1]]);
-        }
+        mesh.triangles.extend(fan(&idx));
     }
     if let Some((l, s)) = lines.next() {
         return Err(err(
