@@ -16,17 +16,39 @@ use std::time::{Duration, Instant};
 /// of the locator's stop (about 1e-7 m of separation).
 pub const PREDICTION_SLACK: f64 = 0.01;
 
-/// The index of the best of some evaluated grasps, each given as (force closure, ε, v): the
-/// force-closure one with the largest ε, then the largest v (the first of equals); `None` when
-/// none is force closure. `grid` and the quality surface `render` draws from its CSV share it.
-pub fn best_grasp(grasps: impl IntoIterator<Item = (bool, f64, f64)>) -> Option<usize> {
-    let mut best: Option<(usize, f64, f64)> = None;
-    for (i, (closure, epsilon, volume)) in grasps.into_iter().enumerate() {
-        if closure && best.is_none_or(|(_, e, v)| (epsilon, volume) > (e, v)) {
-            best = Some((i, epsilon, volume));
-        }
-    }
-    best.map(|(i, _, _)| i)
+/// A difference of ε or v below this fraction of it is rounding (the fast ε is good to about
+/// 1e-12 of it): the optimiser keeps a seed that no pose beats by more, and [`best_grasp`] takes
+/// grasps this close as tied.
+pub const ROUNDING_GAIN: f64 = 1e-9;
+
+/// One evaluated grasp as [`best_grasp`] ranks it.
+#[derive(Debug, Clone, Copy)]
+pub struct Ranked {
+    /// Whether it is force closure (only those are ranked).
+    pub force_closure: bool,
+    /// ε.
+    pub epsilon: f64,
+    /// v.
+    pub volume: f64,
+    /// How far it is from the seed (any measure that is 0 at the seed; 0 for all where there is
+    /// no seed), the last tie-break.
+    pub distance: f64,
+}
+
+/// The index of the best of some evaluated grasps: the force-closure one with the largest ε, then
+/// the largest v, then the nearest the seed, then the first, where ε and v within
+/// [`ROUNDING_GAIN`] of the largest count as tied (a grid point 10 mm from the seed must not win
+/// on 3e-15 of ε); `None` when none is force closure. `grid`, `compare` and the quality surface
+/// `render` draws from `grid`'s CSV share it.
+pub fn best_grasp(grasps: impl IntoIterator<Item = Ranked>) -> Option<usize> {
+    let mut left: Vec<(usize, Ranked)> =
+        grasps.into_iter().enumerate().filter(|(_, g)| g.force_closure).collect();
+    let tied = |x: f64, top: f64| top - x <= ROUNDING_GAIN * top.abs();
+    let top = left.iter().map(|(_, g)| g.epsilon).fold(f64::NEG_INFINITY, f64::max);
+    left.retain(|(_, g)| tied(g.epsilon, top));
+    let top = left.iter().map(|(_, g)| g.volume).fold(f64::NEG_INFINITY, f64::max);
+    left.retain(|(_, g)| tied(g.volume, top));
+    left.iter().min_by(|a, b| a.1.distance.total_cmp(&b.1.distance)).map(|(i, _)| *i)
 }
 
 /// Everything one evaluation produces.
@@ -122,4 +144,34 @@ pub fn evaluate_with<T>(
         quality_time: start.elapsed(),
     };
     (evaluation, built)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ranked(force_closure: bool, epsilon: f64, volume: f64, distance: f64) -> Ranked {
+        Ranked { force_closure, epsilon, volume, distance }
+    }
+
+    /// ε first, v next, each with rounding-level differences tied, then the nearest the seed,
+    /// then the first; only force closure counts.
+    #[test]
+    fn the_best_grasp_ranks_eps_then_v_then_nearness() {
+        let seed = ranked(true, 0.339, 1.5, 0.0);
+        assert_eq!(best_grasp([]), None);
+        assert_eq!(best_grasp([ranked(false, 0.0, 0.0, 0.0)]), None);
+        // Not force closure: its (invalid) ε does not count.
+        assert_eq!(best_grasp([ranked(false, 0.9, 9.0, 0.0), seed]), Some(1));
+        // A lead of 3e-15 in ε is rounding: the seed, nearer, wins; 1e-8 of it is not.
+        assert_eq!(best_grasp([ranked(true, 0.339 + 3e-15, 1.5, 100.0), seed]), Some(1));
+        assert_eq!(best_grasp([ranked(true, 0.339 * (1.0 + 1e-8), 1.0, 100.0), seed]), Some(0));
+        // Tied ε: the larger v wins, however far; tied v too: the nearer; equal: the first.
+        assert_eq!(best_grasp([seed, ranked(true, 0.339, 1.6, 100.0)]), Some(1));
+        assert_eq!(best_grasp([ranked(true, 0.339, 1.5 + 1e-12, 4.0), seed]), Some(1));
+        assert_eq!(
+            best_grasp([ranked(true, 0.339, 1.5, 1.0), ranked(true, 0.339, 1.5, 1.0)]),
+            Some(0)
+        );
+    }
 }

@@ -131,3 +131,32 @@ fn grid_notes_links_that_overlap_at_its_best_point() {
     assert!(shown.contains("note: links overlap at the best point"), "{shown}");
     assert!(shown.contains("`F1 proximal link` and `F2 proximal link`, by"), "{shown}");
 }
+
+/// Grid points whose ε differ only by rounding are tied: along x by 10 mm from grasp 1 the
+/// point at −10 mm led the seed by 3e-15 in ε (v equal), and `grid` moved the grasp 10 mm for
+/// nothing. Tied in ε and v, the point nearest the seed wins.
+#[test]
+fn grid_points_tied_to_rounding_go_to_the_nearest_the_seed() {
+    let out = grasp_opt(&[
+        "grid",
+        "--start",
+        "starts/paper-barrett-1.toml",
+        "--vary",
+        "x",
+        "--step",
+        "0.01",
+        "--range",
+        "0.02",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let points = j["points"].as_array().expect("points");
+    let eps: Vec<f64> = points.iter().map(|p| p["epsilon"].as_f64().unwrap()).collect();
+    let top = eps.iter().copied().fold(0.0, f64::max);
+    let seed = points.iter().position(|p| p["offset"] == serde_json::json!([0.0])).unwrap();
+    // The case this guards: another point within rounding of the seed, with no larger v.
+    let tied: Vec<usize> = (0..eps.len()).filter(|&i| top - eps[i] <= 1e-9 * top).collect();
+    assert!(tied.len() > 1 && tied.contains(&seed), "{eps:?}");
+    assert_eq!(j["best"]["offset"], serde_json::json!([0.0]), "{}", j["best"]);
+}

@@ -7,7 +7,7 @@ use crate::contact::analyse::DEFAULT_MERGE_DISTANCE;
 use crate::contact::locate::{Configuration, ContactSearch, LocatorState, DEFAULT_THRESHOLD};
 use crate::contact::overlap::LinkOverlap;
 use crate::contact_set::DEFAULT_CONE_EDGES;
-use crate::evaluate::{best_grasp, evaluate, Evaluation};
+use crate::evaluate::{best_grasp, evaluate, Evaluation, Ranked};
 use crate::model::grasp::{
     missing_friction_pair, GraspFile, ObjectiveKind, OptimiseSection, MAX_LOCAL_REACH,
 };
@@ -120,6 +120,14 @@ pub struct Run {
     /// --json` gives it: `translation` (m) and `rotation_vector` (rad).
     #[serde(rename = "pose", serialize_with = "wrist_pose")]
     pub config: Configuration,
+}
+
+impl Run {
+    /// The run as [`best_grasp`] ranks it: runs start from different seeds, so no distance.
+    fn ranked(&self) -> Ranked {
+        let (force_closure, epsilon, volume) = (self.force_closure, self.epsilon, self.volume);
+        Ranked { force_closure, epsilon, volume, distance: 0.0 }
+    }
 }
 
 /// Serialises a configuration as its wrist pose ([`super::pose_json`]).
@@ -449,7 +457,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
             let runs: Vec<Run> =
                 runs.iter().filter(|(i, _)| *i == h).map(|(_, r)| r.clone()).collect();
             let eps: Vec<f64> = runs.iter().map(|r| r.epsilon).collect();
-            let best = best_grasp(runs.iter().map(|r| (r.force_closure, r.epsilon, r.volume)));
+            let best = best_grasp(runs.iter().map(Run::ranked));
             let grasp_file = match (&grasp_files, best) {
                 (Some(files), Some(b)) => {
                     let run = &runs[b];
@@ -598,7 +606,7 @@ fn table(args: &CompareArgs, rows: &[HandRow], elapsed: f64) -> String {
         let _ = writeln!(out, "best grasps written to {}", written.join(", "));
     }
     for r in rows {
-        let best = best_grasp(r.runs.iter().map(|r| (r.force_closure, r.epsilon, r.volume)));
+        let best = best_grasp(r.runs.iter().map(Run::ranked));
         if let Some(run) = best.map(|b| &r.runs[b]).filter(|run| !run.link_overlaps.is_empty()) {
             let _ = writeln!(
                 out,

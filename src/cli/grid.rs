@@ -4,10 +4,11 @@
 //! force closure and the largest ε (then v).
 
 use crate::contact::locate::{Configuration, ContactSearch, LocatorState};
-use crate::evaluate::{best_grasp, evaluate};
+use crate::evaluate::{best_grasp, evaluate, Ranked};
 use crate::model::grasp::{GraspFile, MAX_GRID_RANGE, POSE_COORDINATES};
-use crate::optimise::objective::GraspProblem;
-use crate::optimise::objective::{is_rotation, shown_unit, shown_value};
+use crate::optimise::objective::{
+    is_rotation, seed_distance, shown_unit, shown_value, GraspProblem,
+};
 use crate::quality::QualityOptions;
 use crate::text::{count, sci, signed_fixed};
 use crate::{Error, Result};
@@ -224,8 +225,12 @@ pub fn run_grid(
             }
         })
         .collect();
-    let best =
-        best_grasp(points.iter().map(|p| (p.feasible && p.force_closure, p.epsilon, p.volume)));
+    let best = best_grasp(points.iter().map(|p| Ranked {
+        force_closure: p.feasible && p.force_closure,
+        epsilon: p.epsilon,
+        volume: p.volume,
+        distance: seed_distance(vary, &p.offset),
+    }));
     Grid { vary: vary.to_vec(), points, best }
 }
 

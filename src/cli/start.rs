@@ -254,7 +254,7 @@ fn ending_note(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings) -> Opti
 }
 
 /// A note when no pose the search tried beat a force-closure seed by more than
-/// [`ROUNDING_GAIN`](crate::optimise::objective::ROUNDING_GAIN) (the optimum is then the seed):
+/// [`ROUNDING_GAIN`](crate::evaluate::ROUNDING_GAIN) (the optimum is then the seed):
 /// - one evaluation, or a first simplex or generation and no step (a budget or tolerance that
 ///   small), says the search tells nothing of a local optimum;
 /// - a budget that ended the search says so, and to give more;

@@ -4,7 +4,7 @@
 
 use super::{minimise_with_progress, Outcome, Progress, Settings};
 use crate::contact::locate::{Configuration, ContactSearch, LocatorState};
-use crate::evaluate::{evaluate, Evaluation};
+use crate::evaluate::{evaluate, Evaluation, ROUNDING_GAIN};
 use crate::model::grasp::{GraspFile, ObjectiveKind};
 use crate::quality::QualityOptions;
 use nalgebra::{Isometry3, Vector3};
@@ -216,12 +216,8 @@ impl GraspProblem<'_> {
     }
 }
 
-/// A gain of the cost below this fraction of the seed's is rounding (the fast ε is good to about
-/// 1e-12 of it): the optimiser keeps the seed, and the report says no pose beat it.
-pub const ROUNDING_GAIN: f64 = 1e-9;
-
 /// Whether a search from a seed of cost `initial` to `best` gained more than rounding
-/// ([`ROUNDING_GAIN`]).
+/// ([`ROUNDING_GAIN`]); if not, the optimiser keeps the seed and the report says no pose beat it.
 pub fn gains_beyond_rounding(initial: f64, best: f64) -> bool {
     if initial.is_finite() {
         initial - best > ROUNDING_GAIN * initial.abs()
@@ -233,6 +229,12 @@ pub fn gains_beyond_rounding(initial: f64, best: f64) -> bool {
 /// Whether the pose coordinate `name` is a rotation (`rx`, `ry`, `rz`), not a translation.
 pub fn is_rotation(name: &str) -> bool {
     name.starts_with('r')
+}
+
+/// How far a point `offset` (m / rad along the pose coordinates `names`) is from the seed, for
+/// ranking tied grid points: the squared length of its offset in mm and degrees.
+pub fn seed_distance(names: &[String], offset: &[f64]) -> f64 {
+    names.iter().zip(offset).map(|(n, &v)| shown_value(n, v).powi(2)).sum()
 }
 
 /// A variable's value for people: mm for translations (`x`, `y`, `z`), degrees for rotations

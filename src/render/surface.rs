@@ -4,9 +4,9 @@
 
 use super::scene::{render_panels, Label, Part, Scene, Segment, View};
 use super::{draw_error, paint, Drawing, Format, Painter, FONT_FAMILY};
-use crate::evaluate::best_grasp;
+use crate::evaluate::{best_grasp, Ranked};
 use crate::model::grasp::{MAX_GRID_RANGE, POSE_COORDINATES};
-use crate::optimise::objective::{is_rotation, shown_unit, shown_value};
+use crate::optimise::objective::{is_rotation, seed_distance, shown_unit, shown_value};
 use crate::text::signed_fixed;
 use crate::{Error, Result};
 use nalgebra::{Point3, Vector3};
@@ -165,7 +165,12 @@ impl GridTable {
 
     /// The best row, by the grid's own rule ([`best_grasp`]).
     pub fn best(&self) -> Option<usize> {
-        best_grasp(self.rows.iter().map(|r| (r.feasible && r.force_closure, r.epsilon, r.volume)))
+        best_grasp(self.rows.iter().map(|r| Ranked {
+            force_closure: r.feasible && r.force_closure,
+            epsilon: r.epsilon,
+            volume: r.volume,
+            distance: seed_distance(&self.coordinates, &r.offset),
+        }))
     }
 }
 
