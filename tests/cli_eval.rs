@@ -141,7 +141,11 @@ fn bad_grasp_files_are_clear_errors() {
     assert_error(&eval_text(&format!("{HEAD}wrist_pose = 1\n")), &["wrist_pose", "unknown key"]);
     assert_error(
         &eval_text(&format!("{HEAD}[optimise]\nvariables = [\"x\", \"f1\"]\n")),
-        &["optimise.variables[1]"],
+        &["optimise.variables[1]", "`f1` is a closing DOF", "not a variable"],
+    );
+    assert_error(
+        &eval_text(&format!("{HEAD}[optimise]\nvariables = [\"x\", \"f9\"]\n")),
+        &["optimise.variables[1]", "`f9` is neither a pose coordinate"],
     );
     for key in ["step_mm", "step_deg"] {
         assert_error(

@@ -160,3 +160,33 @@ fn grid_points_tied_to_rounding_go_to_the_nearest_the_seed() {
     assert!(tied.len() > 1 && tied.contains(&seed), "{eps:?}");
     assert_eq!(j["best"]["offset"], serde_json::json!([0.0]), "{}", j["best"]);
 }
+
+/// The table shows offsets with the decimals their step needs (a 1 µm step read "-0.00"
+/// throughout), and `--vary` takes names with spaces around them.
+#[test]
+fn the_table_shows_fine_steps_and_vary_takes_spaces() {
+    let out = grasp_opt(&[
+        "grid",
+        "--start",
+        "starts/paper-barrett-1.toml",
+        "--vary",
+        "x, y",
+        "--step",
+        "1e-6,0.01",
+        "--range",
+        "2e-6,0.01",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let rows: Vec<&str> = text.lines().skip(2).take(9).collect();
+    let firsts: Vec<&str> = rows.iter().map(|r| r.split_whitespace().next().unwrap()).collect();
+    assert_eq!(
+        firsts,
+        [
+            "-0.0020", "-0.0020", "-0.0020", "-0.0010", "-0.0010", "-0.0010", "0.0000", "0.0000",
+            "0.0000"
+        ]
+    );
+    let seconds: Vec<&str> = rows.iter().map(|r| r.split_whitespace().nth(1).unwrap()).collect();
+    assert_eq!(seconds[..3], ["-10.00", "0.00", "10.00"]);
+}

@@ -10,7 +10,7 @@ use crate::optimise::objective::{
     is_rotation, seed_distance, shown_unit, shown_value, GraspProblem,
 };
 use crate::quality::QualityOptions;
-use crate::text::{count, sci, signed_fixed};
+use crate::text::{count, fixed, sci, signed_fixed};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -27,7 +27,7 @@ pub struct GridArgs {
     pub start: PathBuf,
     /// The pose coordinates to vary, comma-separated: x, y, z (palm frame, m), rx, ry, rz
     /// (palm-frame rotation vector, rad).
-    #[arg(long, value_delimiter = ',', required = true)]
+    #[arg(long, value_delimiter = ',', required = true, value_parser = trimmed_name)]
     pub vary: Vec<String>,
     /// Grid spacing, in the coordinates' SI units: metres for x, y, z and radians for rx, ry,
     /// rz; one value for every varied coordinate, or one per coordinate in --vary's order
@@ -55,6 +55,19 @@ pub struct GridArgs {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub json: bool,
+}
+
+/// A `--vary` name without the spaces around it (`--vary "y, z"`).
+fn trimmed_name(name: &str) -> std::result::Result<String, String> {
+    Ok(name.trim().to_string())
+}
+
+/// The decimals that show offsets along a coordinate stepped by `step` (m or rad) in mm or
+/// degrees: 2, or as many as keep the step at 10 units of the last digit or more (a 1 µm step
+/// shows as 0.0010 mm, not 0.00).
+fn shown_decimals(name: &str, step: f64) -> usize {
+    let shown = shown_value(name, step).abs();
+    (2..=9).find(|&d| shown * 10f64.powi(d as i32) >= 10.0 - 1e-9).unwrap_or(9)
 }
 
 /// One evaluated grid point.
@@ -86,8 +99,8 @@ pub struct Grid {
     pub vary: Vec<String>,
     /// Every grid point, in row-major order (the last coordinate fastest).
     pub points: Vec<GridPoint>,
-    /// The index of the best point: force closure with the largest ε, then the largest v; `None`
-    /// if no point reaches force closure.
+    /// The index of the best point ([`best_grasp`]: force closure with the largest ε, then v,
+    /// then the nearest the seed); `None` if no point reaches force closure.
     pub best: Option<usize>,
 }
 
@@ -288,8 +301,7 @@ pub fn run(args: &GridArgs) -> Result<()> {
     if let (Some(out), Some(config)) = (&args.out, &best_config) {
         crate::cli::start::write_grasp(&grasp, config, "the best grid point", out)?;
     }
-    let feasible = grid.points.iter().filter(|p| p.feasible).count();
-    let closure = grid.points.iter().filter(|p| p.force_closure).count();
+    let counts = GridCounts::of(&grid);
     if args.json {
         let best = grid.best.map(|b| {
             let p = &grid.points[b];
@@ -311,14 +323,16 @@ pub fn run(args: &GridArgs) -> Result<()> {
             "range": ranges,
             "points": grid.points,
             "grid_points": grid.points.len(),
-            "feasible": feasible,
-            "force_closure": closure,
+            "feasible": counts.feasible,
+            "with_contact": counts.touching,
+            "skipped": grid.points.len() - counts.feasible,
+            "force_closure": counts.closure,
             "best": best,
             "elapsed_s": elapsed,
         });
         super::print_out(&super::json_text(&json))?;
     } else {
-        super::print_out(&to_text(&grasp, &grid, &args.start, elapsed))?;
+        super::print_out(&to_text(&grasp, &grid, &steps, &args.start, elapsed))?;
     }
     // The table (and CSV) are complete; without a best point there is no grasp file to write
     // (as `compare --out-dir` writes none for a hand without force closure).
@@ -331,8 +345,31 @@ pub fn run(args: &GridArgs) -> Result<()> {
     Ok(())
 }
 
-fn to_text(grasp: &GraspFile, grid: &Grid, path: &Path, elapsed: f64) -> String {
+/// How many grid points are feasible, feasible and touching, and force closure.
+struct GridCounts {
+    feasible: usize,
+    touching: usize,
+    closure: usize,
+}
+
+impl GridCounts {
+    fn of(grid: &Grid) -> GridCounts {
+        let points = &grid.points;
+        GridCounts {
+            feasible: points.iter().filter(|p| p.feasible).count(),
+            touching: points.iter().filter(|p| p.feasible && p.contacts > 0).count(),
+            closure: points.iter().filter(|p| p.force_closure).count(),
+        }
+    }
+}
+
+/// The table, the counts and the best point, offsets in mm and degrees with the decimals
+/// their `steps` need ([`shown_decimals`]).
+fn to_text(grasp: &GraspFile, grid: &Grid, steps: &[f64], path: &Path, elapsed: f64) -> String {
     use std::fmt::Write;
+    let decimals: Vec<usize> =
+        grid.vary.iter().zip(steps).map(|(n, &s)| shown_decimals(n, s)).collect();
+    let width = |d: usize| 9.max(d + 7);
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -341,13 +378,13 @@ fn to_text(grasp: &GraspFile, grid: &Grid, path: &Path, elapsed: f64) -> String 
         grasp.hand.name,
         grasp.object.name
     );
-    for v in &grid.vary {
-        let _ = write!(out, "{:>9}", format!("{v} {}", shown_unit(v)));
+    for (v, &d) in grid.vary.iter().zip(&decimals) {
+        let _ = write!(out, "{:>w$}", format!("{v} {}", shown_unit(v)), w = width(d));
     }
     let _ = writeln!(out, "  feasible  closure  epsilon   volume  patches");
     for p in &grid.points {
-        for (name, v) in grid.vary.iter().zip(&p.offset) {
-            let _ = write!(out, "{:>9.2}", shown_value(name, *v));
+        for ((name, v), &d) in grid.vary.iter().zip(&p.offset).zip(&decimals) {
+            let _ = write!(out, "{:>w$}", fixed(shown_value(name, *v), d), w = width(d));
         }
         if p.feasible {
             let _ = writeln!(
@@ -363,9 +400,7 @@ fn to_text(grasp: &GraspFile, grid: &Grid, path: &Path, elapsed: f64) -> String 
             let _ = writeln!(out, "  {:<8}  (skipped: a link starts inside the object)", "no");
         }
     }
-    let feasible = grid.points.iter().filter(|p| p.feasible).count();
-    let touching = grid.points.iter().filter(|p| p.feasible && p.contacts > 0).count();
-    let closure = grid.points.iter().filter(|p| p.force_closure).count();
+    let GridCounts { feasible, touching, closure } = GridCounts::of(grid);
     let _ = writeln!(
         out,
         "{}: {} feasible ({} with contact), {} skipped, {} force closure; {:.2} s",
@@ -383,8 +418,9 @@ fn to_text(grasp: &GraspFile, grid: &Grid, path: &Path, elapsed: f64) -> String 
                 .vary
                 .iter()
                 .zip(&p.offset)
-                .map(|(n, v)| {
-                    format!("{n} = {} {}", signed_fixed(shown_value(n, *v), 2), shown_unit(n))
+                .zip(&decimals)
+                .map(|((n, v), &d)| {
+                    format!("{n} = {} {}", signed_fixed(shown_value(n, *v), d), shown_unit(n))
                 })
                 .collect();
             let _ = writeln!(

@@ -406,7 +406,14 @@ fn read_optimise(o: &Tab, hand: &Hand) -> Result<OptimiseSection> {
             })?;
             let pose = POSE_COORDINATES.contains(&name);
             let closing = hand.closing_dofs().iter().any(|&d| hand.dofs[d].name == name);
-            if !pose && (hand.dof_index(name).is_none() || closing) {
+            if closing {
+                return Err(Error::invalid(
+                    o.path,
+                    format!("{field}[{i}]"),
+                    format!("`{name}` is a closing DOF: the contact locator finds its value, so it is not a variable"),
+                ));
+            }
+            if !pose && hand.dof_index(name).is_none() {
                 return Err(Error::invalid(
                     o.path,
                     format!("{field}[{i}]"),

@@ -96,11 +96,14 @@ impl GridTable {
                     .filter(|v| v.is_finite())
                     .ok_or_else(|| at(&format!("{column}: `{s}` is not a number")))
             };
+            // Any case: pandas writes `True` and `False`.
             let flag = |column: &str, s: &str| -> Result<bool> {
-                match s {
-                    "true" | "1" => Ok(true),
-                    "false" | "0" => Ok(false),
-                    _ => Err(at(&format!("{column}: `{s}` is not true or false"))),
+                if s == "1" || s.eq_ignore_ascii_case("true") {
+                    Ok(true)
+                } else if s == "0" || s.eq_ignore_ascii_case("false") {
+                    Ok(false)
+                } else {
+                    Err(at(&format!("{column}: `{s}` is not true or false")))
                 }
             };
             let (max_length, max_angle) = MAX_GRID_RANGE;
@@ -610,6 +613,10 @@ mod tests {
         assert_eq!(t.best(), Some(0));
         assert!(GridTable::parse("", p).is_err());
         assert!(GridTable::parse("a,b\n1,2\n", p).is_err());
+        // pandas' `to_csv` writes its booleans as True and False.
+        let pandas = "x,feasible,force_closure,epsilon,volume,contacts\n0,True,False,0,0,1\n";
+        let t = GridTable::parse(pandas, p).expect("parses");
+        assert!(t.rows[0].feasible && !t.rows[0].force_closure);
         let bad = "x,feasible,force_closure,epsilon,volume,contacts\n0,maybe,true,0.1,0.1,1\n";
         assert!(GridTable::parse(bad, p).is_err());
         let nan = "x,feasible,force_closure,epsilon,volume,contacts\nNaN,true,true,0.1,0.1,1\n";
