@@ -103,16 +103,65 @@ fn warm_and_cold_contact_search_give_the_same_runs() {
 }
 
 #[test]
-fn compare_rejects_zero_starts() {
+fn compare_rejects_zero_and_negative_starts() {
+    for (starts, words) in [("0", "from 1 to 1000, found 0"), ("-1", "invalid value '-1'")] {
+        let out = compare(&[
+            "--object",
+            "objects/box.toml",
+            "--hands",
+            "hands/gripper.toml",
+            "--starts",
+            starts,
+        ]);
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--starts") && err.contains(words), "{err}");
+    }
+}
+
+/// Two hand files of the same name (variants of one design) are told apart in the table by
+/// their files, and the columns stay aligned.
+#[test]
+fn hands_of_the_same_name_show_their_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let copy = dir.path().join("barrett-variant.toml");
+    std::fs::copy("hands/barrett.toml", &copy).unwrap();
+    let copy_s = copy.to_str().unwrap();
+    let args = ["--object", "objects/box.toml", "--starts", "1", "--max-evaluations", "5"];
+    let out = compare(
+        &[&args[..], &["--hands", "hands/barrett.toml", "hands/gripper.toml", copy_s]].concat(),
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[1].starts_with("Barrett BH8 (hands/barrett.toml) "), "{text}");
+    assert!(lines[2].starts_with("parallel gripper "), "{text}");
+    assert!(lines[3].starts_with(&format!("Barrett BH8 ({copy_s}) ")), "{text}");
+    let ends: Vec<usize> = lines[..4].iter().map(|l| l.chars().count()).collect();
+    assert!(ends.windows(2).all(|w| w[0] == w[1]), "aligned columns: {text}");
+}
+
+/// `--out-dir` says so when no hand reached force closure, so nothing was written.
+#[test]
+fn out_dir_warns_when_nothing_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("best");
     let out = compare(&[
         "--object",
-        "objects/box.toml",
+        "objects/phone.toml",
         "--hands",
-        "hands/gripper.toml",
+        "hands/dlr.toml",
         "--starts",
-        "0",
+        "1",
+        "--max-evaluations",
+        "1",
+        "--out-dir",
+        out_dir.to_str().unwrap(),
     ]);
-    assert_eq!(out.status.code(), Some(2));
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no hand reached force closure: no grasp written to"), "{err}");
+    assert_eq!(std::fs::read_dir(&out_dir).unwrap().count(), 0);
 }
 
 /// A hand file given twice to `--hands` would make two identical rows: an argument error

@@ -54,7 +54,7 @@ pub struct CompareArgs {
     #[arg(long)]
     pub with_dofs: bool,
     /// Seeds per hand (the same approach directions for every hand), 1 to 1000.
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = 8, allow_negative_numbers = true)]
     pub starts: usize,
     /// Optimisation method.
     #[arg(long, value_enum, default_value_t = Method::NelderMead)]
@@ -62,7 +62,9 @@ pub struct CompareArgs {
     /// What to maximise.
     #[arg(long, value_enum, default_value_t = ObjectiveKind::Epsilon)]
     pub objective: ObjectiveKind,
-    /// Evaluation budget of each optimisation.
+    /// Evaluation budget of each optimisation, beyond the few that settle its seed against the
+    /// object (all are counted in `evaluations`). Each stops earlier at the start files'
+    /// default tolerance, 1e-5.
     #[arg(long, value_name = "N", default_value_t = 200, value_parser = super::evaluation_budget)]
     pub max_evaluations: usize,
     /// Contact search of the optimisations: warm reuses the clearance samples of the last
@@ -558,22 +560,46 @@ pub fn run(args: &CompareArgs) -> Result<()> {
     } else {
         table(args, &rows, elapsed)
     };
-    super::print_out(&text)
+    super::print_out(&text)?;
+    if let Some(dir) = args.out_dir.as_ref().filter(|_| rows.iter().all(|r| r.grasp_file.is_none()))
+    {
+        super::warn(&[format!(
+            "no hand reached force closure: no grasp written to {}",
+            dir.display()
+        )]);
+    }
+    Ok(())
+}
+
+/// Each row's name in the table: the hand's name, with its file's where two hands share a name
+/// (variants of one design).
+fn labels(rows: &[HandRow]) -> Vec<String> {
+    rows.iter()
+        .map(|r| {
+            if rows.iter().filter(|o| o.hand == r.hand).count() > 1 {
+                format!("{} ({})", r.hand, r.file.display())
+            } else {
+                r.hand.clone()
+            }
+        })
+        .collect()
 }
 
 /// The comparison as a table, its footer and a note for each hand that never reached force
 /// closure.
 fn table(args: &CompareArgs, rows: &[HandRow], elapsed: f64) -> String {
     use std::fmt::Write;
+    let labels = labels(rows);
+    let w = labels.iter().map(|l| l.chars().count()).fold(22, usize::max);
     let mut out = format!(
-        "{:<22} {:>8} {:>9} {:>8} {:>8} {:>11} {:>8}\n",
+        "{:<w$} {:>8} {:>9} {:>8} {:>8} {:>11} {:>8}\n",
         "hand", "best ε", "median ε", "best v", "closure", "evaluations", "time s"
     );
-    for r in rows {
+    for (r, label) in rows.iter().zip(&labels) {
         let _ = writeln!(
             out,
-            "{:<22} {:>8.4} {:>9.4} {:>8.4} {:>7.0}% {:>11} {:>8.2}",
-            r.hand,
+            "{:<w$} {:>8.4} {:>9.4} {:>8.4} {:>7.0}% {:>11} {:>8.2}",
+            label,
             r.best_epsilon,
             r.median_epsilon,
             r.best_volume,
@@ -590,7 +616,7 @@ fn table(args: &CompareArgs, rows: &[HandRow], elapsed: f64) -> String {
         if args.with_dofs { " over the wrist pose and each hand's non-closing DOFs" } else { "" };
     let _ = writeln!(
         out,
-        "{} per hand on {}{friction} ({}{dofs}, ≤ {} per seed, plus those that settle the seeds, all counted in `evaluations`); `time s` sums a hand's runs, which run in parallel: wall time {:.2} s",
+        "{} per hand on {}{friction} ({}{dofs}, ≤ {} per seed, plus those that settle the seeds, all counted in `evaluations`); `time s` sums the wall times of a hand's runs, which run in parallel (so it grows when they share the cores): wall time {:.2} s",
         count(args.starts, "seed", "seeds"),
         args.object.display(),
         args.method,
@@ -605,14 +631,14 @@ fn table(args: &CompareArgs, rows: &[HandRow], elapsed: f64) -> String {
     if !written.is_empty() {
         let _ = writeln!(out, "best grasps written to {}", written.join(", "));
     }
-    for r in rows {
+    for (r, label) in rows.iter().zip(&labels) {
         let best = best_grasp(r.runs.iter().map(Run::ranked));
         if let Some(run) = best.map(|b| &r.runs[b]).filter(|run| !run.link_overlaps.is_empty()) {
             let _ = writeln!(
                 out,
                 "{}: links overlap at its best grasp (seed_index {} in --json; the hand is not \
                  checked against itself): {}",
-                r.hand,
+                label,
                 run.seed_index,
                 crate::contact::overlap::listed(&run.link_overlaps)
             );
@@ -621,7 +647,7 @@ fn table(args: &CompareArgs, rows: &[HandRow], elapsed: f64) -> String {
             let _ = writeln!(
                 out,
                 "{}: no seed reached force closure; the most common reason ({} of {} optima): {}",
-                r.hand,
+                label,
                 n.seeds,
                 r.runs.len(),
                 n.reason
