@@ -616,7 +616,7 @@ fn table(args: &CompareArgs, rows: &[HandRow], elapsed: f64) -> String {
         if args.with_dofs { " over the wrist pose and each hand's non-closing DOFs" } else { "" };
     let _ = writeln!(
         out,
-        "{} per hand on {}{friction} ({}{dofs}, ≤ {} per seed, plus those that settle the seeds, all counted in `evaluations`); `time s` sums the wall times of a hand's runs, which run in parallel (so it grows when they share the cores): wall time {:.2} s",
+        "{} per hand on {}{friction} ({}{dofs}, ≤ {} per seed, plus those that settle the seeds, all counted in `evaluations`); `time s` sums the wall times of a hand's runs, which run in parallel (so it grows when other work shares the cores): wall time {:.2} s",
         count(args.starts, "seed", "seeds"),
         args.object.display(),
         args.method,
