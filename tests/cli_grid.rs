@@ -190,3 +190,39 @@ fn the_table_shows_fine_steps_and_vary_takes_spaces() {
     let seconds: Vec<&str> = rows.iter().map(|r| r.split_whitespace().nth(1).unwrap()).collect();
     assert_eq!(seconds[..3], ["-10.00", "0.00", "10.00"]);
 }
+
+/// `--out` writes the best point as a grasp file that says where it came from (the command and
+/// the offset) and that `eval` measures as the grid did: grasp 3, 30 mm along x from grasp 1.
+#[test]
+fn out_writes_the_best_point_with_its_provenance() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("best.toml");
+    let out = grasp_opt(&[
+        "grid",
+        "--start",
+        "starts/paper-barrett-1.toml",
+        "--vary",
+        "x",
+        "--step",
+        "0.03",
+        "--range",
+        "0.03",
+        "--json",
+        "--out",
+        file.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["best"]["offset"], serde_json::json!([0.03]));
+    let text = std::fs::read_to_string(&file).unwrap();
+    let first = text.lines().next().unwrap();
+    assert!(
+        first.contains("--start starts/paper-barrett-1.toml --vary x --step 0.03 --range 0.03")
+            && first.contains("at x = +30.00 mm from the seed"),
+        "{first}"
+    );
+    let eval = grasp_opt(&["eval", file.to_str().unwrap(), "--json"]);
+    let e: serde_json::Value = serde_json::from_slice(&eval.stdout).unwrap();
+    let (grid_eps, eval_eps) = (j["best"]["epsilon"].as_f64(), e["epsilon"].as_f64());
+    assert!((grid_eps.unwrap() - eval_eps.unwrap()).abs() < 1e-12, "{grid_eps:?} {eval_eps:?}");
+}

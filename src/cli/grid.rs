@@ -298,8 +298,20 @@ pub fn run(args: &GridArgs) -> Result<()> {
         std::fs::write(csv, to_csv(&grid)).map_err(|e| Error::write(csv, e))?;
     }
     let best_config = grid.best.map(|b| point_configuration(&grasp, &grid, &grid.points[b]));
-    if let (Some(out), Some(config)) = (&args.out, &best_config) {
-        crate::cli::start::write_grasp(&grasp, config, "the best grid point", out)?;
+    if let (Some(out), Some(b), Some(config)) = (&args.out, grid.best, &best_config) {
+        let list = |values: &[f64]| values.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
+        let what = format!(
+            "the best grid point of `grasp-opt grid --start {} --vary {} --step {} --range {}`, \
+             at {} from the seed (epsilon {:.4}, volume {:.4})",
+            args.start.display(),
+            grid.vary.join(","),
+            list(&steps),
+            list(&ranges),
+            offset_text(&grid.vary, &grid.points[b].offset, &steps),
+            grid.points[b].epsilon,
+            grid.points[b].volume
+        );
+        crate::cli::start::write_grasp(&grasp, config, &what, out)?;
     }
     let counts = GridCounts::of(&grid);
     if args.json {
@@ -343,6 +355,21 @@ pub fn run(args: &GridArgs) -> Result<()> {
         )]);
     }
     Ok(())
+}
+
+/// A grid point's offset for people: "x = +30.00 mm, y = +0.00 mm", with the decimals the
+/// `steps` need ([`shown_decimals`]).
+fn offset_text(vary: &[String], offset: &[f64], steps: &[f64]) -> String {
+    let at: Vec<String> = vary
+        .iter()
+        .zip(offset)
+        .zip(steps)
+        .map(|((n, &v), &s)| {
+            let shown = signed_fixed(shown_value(n, v), shown_decimals(n, s));
+            format!("{n} = {shown} {}", shown_unit(n))
+        })
+        .collect();
+    at.join(", ")
 }
 
 /// How many grid points are feasible, feasible and touching, and force closure.
@@ -414,19 +441,10 @@ fn to_text(grasp: &GraspFile, grid: &Grid, steps: &[f64], path: &Path, elapsed: 
     match grid.best {
         Some(b) => {
             let p = &grid.points[b];
-            let at: Vec<String> = grid
-                .vary
-                .iter()
-                .zip(&p.offset)
-                .zip(&decimals)
-                .map(|((n, v), &d)| {
-                    format!("{n} = {} {}", signed_fixed(shown_value(n, *v), d), shown_unit(n))
-                })
-                .collect();
             let _ = writeln!(
                 out,
                 "best: {} from the seed: epsilon {:.4}, volume {:.4}, {}",
-                at.join(", "),
+                offset_text(&grid.vary, &p.offset, steps),
                 p.epsilon,
                 p.volume,
                 count(p.contacts, "contact patch", "contact patches")
