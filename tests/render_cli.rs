@@ -158,8 +158,8 @@ fn surface_from_a_grid_csv() {
     assert!(svg_dir.join("surface-3d.svg").exists());
 }
 
-/// A surface with no best point says why in its caption: points that touch but are not force
-/// closure, or no feasible point at all.
+/// A surface with no best point says why in its caption, in the map and the 3-D view: points
+/// that touch but are not force closure, or no feasible point at all.
 #[test]
 fn a_surface_without_force_closure_says_why() {
     let dir = tempfile::tempdir().expect("dir");
@@ -190,8 +190,13 @@ fn a_surface_without_force_closure_says_why() {
             "svg",
         ]);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        let surface = std::fs::read_to_string(out_dir.join("surface.svg")).expect("surface.svg");
-        assert!(surface.contains(caption), "{name}: the caption should say {caption:?}");
+        for file in ["surface.svg", "surface-3d.svg"] {
+            let surface = std::fs::read_to_string(out_dir.join(file)).expect("the surface");
+            assert!(
+                surface.contains(caption),
+                "{name}, {file}: the caption should say {caption:?}"
+            );
+        }
     }
 }
 

@@ -166,6 +166,28 @@ impl GridTable {
         GridTable::parse(&crate::error::read_text(path)?, path)
     }
 
+    /// What the surfaces' captions say: the best point (its ε, v and offset), or that no point
+    /// is force closure, or that none is feasible.
+    pub fn caption(&self) -> String {
+        let Some(b) = self.best() else {
+            return if self.rows.iter().any(|r| r.feasible) {
+                "no grid point is force closure".into()
+            } else {
+                "no feasible grid point".into()
+            };
+        };
+        let r = &self.rows[b];
+        let at: Vec<String> = self
+            .coordinates
+            .iter()
+            .zip(&r.offset)
+            .map(|(n, v)| {
+                format!("{n} = {} {}", signed_fixed(shown_value(n, *v), 1), shown_unit(n))
+            })
+            .collect();
+        format!("best ε = {:.4} (v = {:.4}) at {}", r.epsilon, r.volume, at.join(", "))
+    }
+
     /// The best row, by the grid's own rule ([`best_grasp`]).
     pub fn best(&self) -> Option<usize> {
         best_grasp(self.rows.iter().map(|r| Ranked {
@@ -275,24 +297,7 @@ impl Painter for Surface<'_> {
         let e_max = table.rows.iter().map(|r| r.epsilon).fold(0.0, f64::max);
         let (upper, footer) = root.split_vertically(size.1.saturating_sub(24));
         let (main, bar) = upper.split_horizontally(size.0.saturating_sub(90));
-        let best_text = best.map(|b| {
-            let r = &table.rows[b];
-            let at: Vec<String> = names
-                .iter()
-                .zip(&r.offset)
-                .map(|(n, v)| {
-                    format!("{n} = {} {}", signed_fixed(shown_value(n, *v), 1), shown_unit(n))
-                })
-                .collect();
-            format!("best ε = {:.4} (v = {:.4}) at {}", r.epsilon, r.volume, at.join(", "))
-        });
-        let caption = best_text.clone().unwrap_or_else(|| {
-            if table.rows.iter().any(|r| r.feasible) {
-                "no grid point is force closure".into()
-            } else {
-                "no feasible grid point".into()
-            }
-        });
+        let caption = table.caption();
         let cap_style = TextStyle::from((FONT_FAMILY, 13).into_font()).color(&BLACK);
         if names.len() == 2 {
             let (x_axis, y_axis) = (GridAxis::new(table, 0), GridAxis::new(table, 1));
@@ -467,26 +472,21 @@ pub fn surface_scene(table: &GridTable) -> Option<Scene> {
         }
     }
     let (x0, y0) = (xs[0], ys[0]);
-    let ends = [
+    // The ε axis stands at the corner on the view's left, (x0, y1), where it rises clear of
+    // the surface (at (x0, y0), nearest the eye, it rose over the surface, dark on dark).
+    let (origin, left) = (Point3::new(x0, y0, 0.0), Point3::new(x0, ys[ys.len() - 1], 0.0));
+    let axes = [
         (
+            origin,
             Point3::new(xs[xs.len() - 1], y0, 0.0),
             format!("{} ({})", names[0], shown_unit(&names[0])),
         ),
-        (
-            Point3::new(x0, ys[ys.len() - 1], 0.0),
-            format!("{} ({})", names[1], shown_unit(&names[1])),
-        ),
-        (Point3::new(x0, y0, 0.6 * span), format!("ε (max {e_max:.3})")),
+        (origin, left, format!("{} ({})", names[1], shown_unit(&names[1]))),
+        (left, left + Vector3::new(0.0, 0.0, 0.6 * span), format!("ε (max {e_max:.3})")),
     ];
-    for (b, text) in ends {
+    for (a, b, text) in axes {
         let colour = [0.1, 0.1, 0.1, 1.0];
-        scene.segments.push(Segment {
-            a: Point3::new(x0, y0, 0.0),
-            b,
-            color: colour,
-            width: 1,
-            arrow: true,
-        });
+        scene.segments.push(Segment { a, b, color: colour, width: 1, arrow: true });
         scene.labels.push(Label { at: b, text, color: colour });
     }
     for (x, y) in [(xs[0], ys[0]), (xs[xs.len() - 1], ys[ys.len() - 1])] {
@@ -532,7 +532,7 @@ pub fn render_surface_3d(
     })?;
     let view =
         View { name: "surface", eye: Vector3::new(-0.9, -1.4, 1.1).normalize(), up: Vector3::z() };
-    render_panels(size, format, 1, &[(&scene, view, title.to_string(), Vec::new())])
+    render_panels(size, format, 1, &[(&scene, view, title.to_string(), vec![table.caption()])])
         .map_err(Error::Usage)
 }
 
