@@ -417,6 +417,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
         seed: args.seed,
     };
     settings_probe.validate(6)?;
+    let bar = super::progress_bar(tasks.len(), "{bar:40} {pos}/{len} optimisations, {eta} left");
     let runs: Vec<(usize, Run)> = tasks
         .par_iter()
         .map(|&(h, s)| {
@@ -432,6 +433,9 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
             // The grasp file carries the comparison's method, objective, budget and seed.
             let problem = GraspProblem::from_file(&grasp, args.contact_search);
             let r = problem.optimise(&problem.file_settings(), |_| {});
+            if let Some(b) = &bar {
+                b.inc(1);
+            }
             let feasible = r.optimum.located.infeasible.is_none();
             let q = &r.optimum.quality;
             (
@@ -452,6 +456,9 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
             )
         })
         .collect();
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
     hands
         .iter()
         .enumerate()

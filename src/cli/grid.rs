@@ -206,12 +206,14 @@ pub fn grid_offsets(vary: &[String], steps: &[f64], ranges: &[f64]) -> Result<Ve
     Ok(offsets)
 }
 
-/// Evaluates `grasp` at every offset (in parallel; each worker owns its locator state).
+/// Evaluates `grasp` at every offset (in parallel; each worker owns its locator state), calling
+/// `done` after each point (for a progress bar).
 pub fn run_grid(
     grasp: &GraspFile,
     vary: &[String],
     offsets: &[Vec<f64>],
     search: ContactSearch,
+    done: &(dyn Fn() + Sync),
 ) -> Grid {
     let problem = GraspProblem {
         grasp,
@@ -225,6 +227,7 @@ pub fn run_grid(
         .map_init(LocatorState::default, |state, x| {
             let config = problem.configuration(x);
             let e = evaluate(grasp, &config, search, &full, state);
+            done();
             let feasible = e.located.infeasible.is_none();
             GridPoint {
                 offset: x.clone(),
@@ -292,7 +295,16 @@ pub fn run(args: &GridArgs) -> Result<()> {
     )?;
     crate::cli::start::check_grasp_out(&grasp, args.out.as_deref())?;
     let start = Instant::now();
-    let grid = run_grid(&grasp, &args.vary, &offsets, args.contact_search);
+    let bar = super::progress_bar(offsets.len(), "{bar:40} {pos}/{len} grid points, {eta} left");
+    let done = || {
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    };
+    let grid = run_grid(&grasp, &args.vary, &offsets, args.contact_search, &done);
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
     let elapsed = start.elapsed().as_secs_f64();
     if let Some(csv) = &args.csv {
         std::fs::write(csv, to_csv(&grid)).map_err(|e| Error::write(csv, e))?;

@@ -350,6 +350,19 @@ fn check_outputs(
     Ok(())
 }
 
+/// A progress bar of `len` steps on stderr, drawn by indicatif's `template`, when stderr is a
+/// terminal; `None` when it is a pipe or a file, which get no bar.
+pub(crate) fn progress_bar(len: usize, template: &str) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    std::io::stderr().is_terminal().then(|| {
+        let bar = indicatif::ProgressBar::new(len as u64);
+        let style = indicatif::ProgressStyle::with_template(template)
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+        bar.set_style(style);
+        bar
+    })
+}
+
 /// The parser of an evaluation budget (`--max-evaluations`): a whole number, at least 1.
 fn evaluation_budget(text: &str) -> std::result::Result<usize, String> {
     match text.trim().parse::<usize>() {

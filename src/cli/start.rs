@@ -10,7 +10,6 @@ use crate::optimise::objective::{
 use crate::optimise::{Method, Settings, MAX_EVALUATIONS_REACHED};
 use crate::text::count;
 use crate::{Error, Result};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -77,16 +76,10 @@ pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
         seed: args.seed.unwrap_or(section.seed),
     };
     settings.validate(problem.variables.len())?;
-    let bar = std::io::stderr().is_terminal().then(|| {
-        let bar = indicatif::ProgressBar::new(settings.max_evaluations as u64);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} evaluations, best cost {msg}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        bar
-    });
+    let bar = super::progress_bar(
+        settings.max_evaluations,
+        "{bar:40} {pos}/{len} evaluations, best cost {msg}",
+    );
     let start = Instant::now();
     let result = problem.optimise(&settings, |p| {
         if let Some(bar) = &bar {
