@@ -5,6 +5,12 @@ mod common;
 
 use common::cli::{grasp1_grid, grasp_opt};
 use grasp_opt::render::surface::GridTable;
+use std::process::Output;
+
+/// Runs `grasp-opt grid` around grasp 1 (`starts/paper-barrett-1.toml`) with `args`.
+fn grid_from_grasp1(args: &[&str]) -> Output {
+    grasp_opt(&[&["grid", "--start", "starts/paper-barrett-1.toml"], args].concat())
+}
 
 #[test]
 fn grid_skips_infeasible_points_and_its_best_is_the_largest() {
@@ -51,17 +57,9 @@ fn grid_skips_infeasible_points_and_its_best_is_the_largest() {
 
 #[test]
 fn grid_rejects_bad_coordinates_with_status_2() {
-    let out = grasp_opt(&["grid", "--start", "starts/paper-barrett-1.toml", "--vary", "q"]);
+    let out = grid_from_grasp1(&["--vary", "q"]);
     assert_eq!(out.status.code(), Some(2));
-    let out = grasp_opt(&[
-        "grid",
-        "--start",
-        "starts/paper-barrett-1.toml",
-        "--vary",
-        "x",
-        "--step",
-        "-1",
-    ]);
+    let out = grid_from_grasp1(&["--vary", "x", "--step", "-1"]);
     assert_eq!(out.status.code(), Some(2));
 }
 
@@ -69,9 +67,9 @@ fn grid_rejects_bad_coordinates_with_status_2() {
 /// a translation and a rotation can be stepped in their own units.
 #[test]
 fn grid_steps_each_coordinate_by_its_own_step() {
-    let args = ["grid", "--start", "starts/paper-barrett-1.toml", "--vary", "x,rz", "--json"];
-    let per = ["--step", "0.01,0.05", "--range", "0.01,0.1"];
-    let out = grasp_opt(&[&args[..], &per].concat());
+    let args = ["--vary", "x,rz", "--json"];
+    let out =
+        grid_from_grasp1(&[&args[..], &["--step", "0.01,0.05", "--range", "0.01,0.1"]].concat());
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
     assert_eq!(j["step"], serde_json::json!([0.01, 0.05]), "{}", j["step"]);
@@ -84,12 +82,12 @@ fn grid_steps_each_coordinate_by_its_own_step() {
     assert_eq!(rzs.iter().cloned().fold(f64::MIN, f64::max), 0.1);
     assert!(rzs.contains(&0.05) && rzs.contains(&-0.05), "{rzs:?}");
     // One value stands for both; the default half-width is 6 steps of each coordinate.
-    let out = grasp_opt(&[&args[..], &["--step", "0.02,0.5", "--range", "0"]].concat());
+    let out = grid_from_grasp1(&[&args[..], &["--step", "0.02,0.5", "--range", "0"]].concat());
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
     assert_eq!(j["range"], serde_json::json!([0.0, 0.0]));
     assert_eq!(j["grid_points"], 1);
     // Three values for two coordinates is a usage error that says so.
-    let out = grasp_opt(&[&args[..], &["--step", "0.01,0.05,0.1"]].concat());
+    let out = grid_from_grasp1(&[&args[..], &["--step", "0.01,0.05,0.1"]].concat());
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--step has 3 values, and --vary names 2 coordinates"), "{err}");
@@ -137,18 +135,7 @@ fn grid_notes_links_that_overlap_at_its_best_point() {
 /// nothing. Tied in ε and v, the point nearest the seed wins.
 #[test]
 fn grid_points_tied_to_rounding_go_to_the_nearest_the_seed() {
-    let out = grasp_opt(&[
-        "grid",
-        "--start",
-        "starts/paper-barrett-1.toml",
-        "--vary",
-        "x",
-        "--step",
-        "0.01",
-        "--range",
-        "0.02",
-        "--json",
-    ]);
+    let out = grid_from_grasp1(&["--vary", "x", "--step", "0.01", "--range", "0.02", "--json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
     let points = j["points"].as_array().expect("points");
@@ -165,17 +152,7 @@ fn grid_points_tied_to_rounding_go_to_the_nearest_the_seed() {
 /// throughout), and `--vary` takes names with spaces around them.
 #[test]
 fn the_table_shows_fine_steps_and_vary_takes_spaces() {
-    let out = grasp_opt(&[
-        "grid",
-        "--start",
-        "starts/paper-barrett-1.toml",
-        "--vary",
-        "x, y",
-        "--step",
-        "1e-6,0.01",
-        "--range",
-        "2e-6,0.01",
-    ]);
+    let out = grid_from_grasp1(&["--vary", "x, y", "--step", "1e-6,0.01", "--range", "2e-6,0.01"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
     let rows: Vec<&str> = text.lines().skip(2).take(9).collect();
@@ -197,10 +174,7 @@ fn the_table_shows_fine_steps_and_vary_takes_spaces() {
 fn out_writes_the_best_point_with_its_provenance() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("best.toml");
-    let out = grasp_opt(&[
-        "grid",
-        "--start",
-        "starts/paper-barrett-1.toml",
+    let out = grid_from_grasp1(&[
         "--vary",
         "x",
         "--step",
