@@ -387,6 +387,12 @@ fn open_mesh_warns_and_falls_back() {
             && w.contains("convex hull"),
         "{w}"
     );
+    // An open edge is named by its ends' positions (the file's vertex numbers are gone after
+    // welding): the triangle removed was (1, 0, 0), (1, 1, 1), (1, 0, 1).
+    assert!(
+        w.contains("3 open boundary edges; e.g. the edge from (1, 0, 0) to (1, 0, 1) m"),
+        "{w}"
+    );
     // Fallback volume = convex hull volume = 1; COM = area-weighted centroid of 11 triangles.
     assert!(near(a.volume, 1.0, 1e-9));
     let mut c = Vector3::zeros();

@@ -603,14 +603,21 @@ pub fn analyse_mesh(
         let boundary = bad.iter().filter(|(_, n)| *n == 1).count();
         let (e, n) =
             bad.iter().min_by_key(|(e, _)| **e).map(|(e, n)| (**e, *n)).unwrap_or(((0, 0), 0));
+        // Named by where its ends are: the file's vertex numbers are gone after welding and
+        // dropping unused vertices.
+        let at = |i: u32| {
+            let p = vertices[i as usize];
+            format!("({}, {}, {})", sci(p.x), sci(p.y), sci(p.z))
+        };
         problem = format!(
-            "{} of {} edges {} not shared by exactly two triangles ({}; e.g. the edge between vertices {} and {}, numbered from 0, is used {})",
+            "{} of {} edges {} not shared by exactly two triangles ({}; e.g. the edge from {} to \
+             {} m is used {})",
             bad.len(),
             edges.len(),
             are(bad.len()),
             count(boundary, "open boundary edge", "open boundary edges"),
-            e.0,
-            e.1,
+            at(e.0),
+            at(e.1),
             count(n, "time", "times")
         );
     }
