@@ -13,11 +13,11 @@ use std::path::PathBuf;
 /// tz]}]}. Normals point into the object. Optional: cone_edges (default 8), torque_origin
 /// (default the origin), torque_radius (default the largest distance from the torque origin to a
 /// contact), tangent (the first edge direction of the friction pyramid; default: the unit
-/// vector along n × x, or along n × z when n is near ±x).
+/// vector along n × x, or along n × z when n is within 1e-6 of ±x).
 #[derive(Debug, clap::Args)]
 #[command(
     after_help = "Contact-set JSON: {\"cone_edges\": 8, \"torque_origin\": [0, 0, 0], \"torque_radius\": 0.11, \"contacts\": [{\"position\": [x, y, z], \"normal\": [nx, ny, nz], \"mu\": 0.5, \"tangent\": [tx, ty, tz]}]}\n\
-Normals point into the object (they are normalised on load). Optional fields and defaults: cone_edges 8; torque_origin the origin; torque_radius the largest distance from the torque origin to a contact; tangent (the direction of the friction pyramid's first edge) the unit vector along n × x, or along n × z when n is near ±x.\n\
+Normals point into the object (they are normalised on load). Optional fields and defaults: cone_edges 8; torque_origin the origin; torque_radius the largest distance from the torque origin to a contact; tangent (the direction of the friction pyramid's first edge) the unit vector along n × x, or along n × z when n is within 1e-6 of ±x.\n\
 Errors (malformed JSON, a key given twice, zero normal, mu below 0 or above 1e6, no contacts, ...) name the file and field and exit with status 2."
 )]
 pub struct QualityArgs {
@@ -31,7 +31,7 @@ pub struct QualityArgs {
     /// [file default: 8; 3 to 64].
     #[arg(long, value_name = "M", value_parser = cone_edges)]
     pub cone_edges: Option<usize>,
-    /// Skip the hull volume (reported as 0).
+    /// Skip the hull volume: the text says v is not computed, and --json gives 0.
     #[arg(long)]
     pub no_volume: bool,
 }

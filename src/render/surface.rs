@@ -245,6 +245,9 @@ impl GridAxis {
     }
 }
 
+/// The 1-D curve's colour for a skipped (infeasible) point.
+const CURVE_GREY: RGBColor = RGBColor(160, 160, 160);
+
 /// A viridis-like colour map, t in [0, 1].
 pub fn colour_map(t: f64) -> RGBColor {
     const STOPS: [[f64; 3]; 5] = [
@@ -376,7 +379,7 @@ impl Painter for Surface<'_> {
                 .map_err(draw_error)?;
             chart
                 .draw_series(table.rows.iter().map(|r| {
-                    let c = if r.feasible { BLUE } else { RGBColor(160, 160, 160) };
+                    let c = if r.feasible { BLUE } else { CURVE_GREY };
                     Circle::new((shown_value(&names[0], r.offset[0]), r.epsilon), 3, c.filled())
                 }))
                 .map_err(draw_error)?;
@@ -392,10 +395,24 @@ impl Painter for Surface<'_> {
             }
         }
         footer.draw(&Text::new(caption, (12, 4), cap_style.clone())).map_err(draw_error)?;
-        // Colour bar.
         let (_, bh) = bar.dim_in_pixel();
         let top = 50i32;
         let bottom = bh as i32 - 60;
+        let small = TextStyle::from((FONT_FAMILY, 12).into_font()).color(&BLACK);
+        if names.len() == 1 {
+            // The curve's legend: its points are blue, or grey where skipped (no colour bar:
+            // the height is ε).
+            for (k, (colour, text)) in
+                [(BLUE, "feasible"), (CURVE_GREY, "infeasible")].iter().enumerate()
+            {
+                let y = top + 20 * k as i32;
+                bar.draw(&Circle::new((14, y), 4, colour.filled())).map_err(draw_error)?;
+                bar.draw(&Text::new(text.to_string(), (24, y - 6), small.clone()))
+                    .map_err(draw_error)?;
+            }
+            return Ok(());
+        }
+        // The colour bar.
         let steps = 64;
         for k in 0..steps {
             let t0 = k as f64 / steps as f64;
@@ -407,7 +424,6 @@ impl Painter for Surface<'_> {
             ))
             .map_err(draw_error)?;
         }
-        let small = TextStyle::from((FONT_FAMILY, 12).into_font()).color(&BLACK);
         bar.draw(&Text::new(format!("ε {e_max:.3}"), (4, top - 18), small.clone()))
             .map_err(draw_error)?;
         bar.draw(&Text::new("0".to_string(), (34, bottom - 6), small.clone()))
