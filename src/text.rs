@@ -94,6 +94,46 @@ pub fn wrench(w: &[f64; 6]) -> String {
     format!("({} | {})", part(&w[..3]), part(&w[3..]))
 }
 
+/// `s` as one CSV field (RFC 4180): as it is, or in double quotes, with its quotes doubled,
+/// when it holds a comma, a quote or a line break.
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The fields of one CSV line, each trimmed, where a field in double quotes may hold commas
+/// and doubled quotes (as [`csv_field`] and spreadsheet programs write them); an error for a
+/// quote that is not closed.
+pub fn csv_fields(line: &str) -> Result<Vec<String>, String> {
+    let mut fields = Vec::new();
+    let mut field = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' if quoted && chars.peek() == Some(&'"') => {
+                chars.next();
+                field.push('"');
+            }
+            '"' if quoted => quoted = false,
+            '"' if field.trim().is_empty() => {
+                field.clear();
+                quoted = true;
+            }
+            ',' if !quoted => fields.push(std::mem::take(&mut field).trim().to_string()),
+            c => field.push(c),
+        }
+    }
+    if quoted {
+        return Err("a quoted field is not closed".into());
+    }
+    fields.push(field.trim().to_string());
+    Ok(fields)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -136,5 +176,21 @@ mod tests {
             wrench(&[0.5, -0.0, 1.0, -0.25, 0.0, 1e-9]),
             "(+0.5000, +0.0000, +1.0000 | -0.2500, +0.0000, +0.0000)"
         );
+    }
+
+    /// A field with a comma or a quote goes in quotes and reads back; plain fields stay plain.
+    #[test]
+    fn csv_fields_round_trip() {
+        let reasons =
+            ["", "skipped: link F1 distal starts inside the object", "a, b", "say \"hi\""];
+        let line: Vec<String> = reasons.iter().map(|r| csv_field(r)).collect();
+        let line = line.join(",");
+        assert_eq!(
+            line,
+            ",skipped: link F1 distal starts inside the object,\"a, b\",\"say \"\"hi\"\"\""
+        );
+        assert_eq!(csv_fields(&line).unwrap(), reasons);
+        assert_eq!(csv_fields(" 1 , true ,x").unwrap(), ["1", "true", "x"]);
+        assert!(csv_fields("1,\"open").is_err());
     }
 }

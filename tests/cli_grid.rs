@@ -38,8 +38,13 @@ fn grid_skips_infeasible_points_and_its_best_is_the_largest() {
     assert!(best >= seed["epsilon"].as_f64().expect("ε") && best > 0.0);
     let text = std::fs::read_to_string(csv.path()).expect("csv");
     let mut lines = text.lines();
-    assert_eq!(lines.next(), Some("x,y,feasible,force_closure,epsilon,volume,contacts"));
-    assert_eq!(lines.count(), 25);
+    assert_eq!(lines.next(), Some("x,y,feasible,force_closure,epsilon,volume,contacts,reason"));
+    // Each row ends with its point's reason (empty for force closure), as in the JSON.
+    for (line, p) in lines.zip(points) {
+        let fields = grasp_opt::text::csv_fields(line).expect("fields");
+        assert_eq!(fields.len(), 8, "{line}");
+        assert_eq!(fields[7], p["reason"].as_str().unwrap_or(""), "{line}");
+    }
     // Every number round-trips: each row is its JSON point to the last bit.
     let table = GridTable::parse(&text, csv.path()).expect("the CSV parses as a grid");
     for (row, p) in table.rows.iter().zip(points) {

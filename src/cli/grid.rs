@@ -10,7 +10,7 @@ use crate::optimise::objective::{
     is_rotation, seed_distance, shown_unit, shown_value, GraspProblem,
 };
 use crate::quality::QualityOptions;
-use crate::text::{count, fixed, sci, signed_fixed};
+use crate::text::{count, csv_field, fixed, sci, signed_fixed};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -266,14 +266,19 @@ pub fn point_configuration(grasp: &GraspFile, grid: &Grid, point: &GridPoint) ->
 /// does: ε of neighbouring points often agree to 6 decimals.
 pub fn to_csv(grid: &Grid) -> String {
     let mut out = grid.vary.join(",");
-    out.push_str(",feasible,force_closure,epsilon,volume,contacts\n");
+    out.push_str(",feasible,force_closure,epsilon,volume,contacts,reason\n");
     for p in &grid.points {
         for v in &p.offset {
             out.push_str(&format!("{v},"));
         }
         out.push_str(&format!(
-            "{},{},{},{},{}\n",
-            p.feasible, p.force_closure, p.epsilon, p.volume, p.contacts
+            "{},{},{},{},{},{}\n",
+            p.feasible,
+            p.force_closure,
+            p.epsilon,
+            p.volume,
+            p.contacts,
+            csv_field(p.reason.as_deref().unwrap_or(""))
         ));
     }
     out

@@ -7,7 +7,7 @@ use super::{draw_error, paint, Drawing, Format, Painter, FONT_FAMILY};
 use crate::evaluate::{best_grasp, Ranked};
 use crate::model::grasp::{MAX_GRID_RANGE, POSE_COORDINATES};
 use crate::optimise::objective::{is_rotation, seed_distance, shown_unit, shown_value};
-use crate::text::signed_fixed;
+use crate::text::{csv_fields, signed_fixed};
 use crate::{Error, Result};
 use nalgebra::{Point3, Vector3};
 use plotters::coord::Shift;
@@ -40,6 +40,9 @@ pub struct GridRow {
 
 const TAIL: [&str; 5] = ["feasible", "force_closure", "epsilon", "volume", "contacts"];
 
+/// The optional last column: why a point is not force closure.
+const REASON: &str = "reason";
+
 /// The largest ε or v a grid CSV may hold (both are at least 0), so that the plot's ranges stay
 /// finite.
 const MAX_QUALITY: f64 = 1e12;
@@ -50,12 +53,19 @@ impl GridTable {
         let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
         let (_, header) =
             lines.next().ok_or_else(|| Error::syntax(path, "empty file: expected a grid CSV"))?;
-        let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+        let mut cols =
+            csv_fields(header).map_err(|e| Error::syntax(path, format!("line 1: {e}")))?;
+        // The reason a point is not force closure, last (grid writes it), is not drawn.
+        let has_reason = cols.last().is_some_and(|c| c == REASON);
+        if has_reason {
+            cols.pop();
+        }
         if cols.len() < TAIL.len() + 1 || cols[cols.len() - TAIL.len()..] != TAIL {
             return Err(Error::syntax(
                 path,
                 format!(
-                    "line 1: expected a header `COORDS…,{}` as `grasp-opt grid --csv` writes",
+                    "line 1: expected a header `COORDS…,{},{REASON}` as `grasp-opt grid --csv` \
+                     writes (`{REASON}` may be left out)",
                     TAIL.join(",")
                 ),
             ));
@@ -70,7 +80,7 @@ impl GridTable {
         if nc == 2 && cols[0] == cols[1] {
             return Err(Error::syntax(path, format!("line 1: `{}` is given twice", cols[0])));
         }
-        if let Some(c) = cols[..nc].iter().find(|c| !POSE_COORDINATES.contains(c)) {
+        if let Some(c) = cols[..nc].iter().find(|c| !POSE_COORDINATES.contains(&c.as_str())) {
             return Err(Error::syntax(
                 path,
                 format!(
@@ -86,10 +96,12 @@ impl GridTable {
         let mut first_line: Vec<(Vec<f64>, usize)> = Vec::new();
         for (i, line) in lines {
             let at = |what: &str| Error::syntax(path, format!("line {}: {what}", i + 1));
-            let f: Vec<&str> = line.split(',').map(str::trim).collect();
-            if f.len() != cols.len() {
-                return Err(at(&format!("expected {} fields, found {}", cols.len(), f.len())));
+            let fields = csv_fields(line).map_err(|e| at(&e))?;
+            let expected = cols.len() + usize::from(has_reason);
+            if fields.len() != expected {
+                return Err(at(&format!("expected {expected} fields, found {}", fields.len())));
             }
+            let f: Vec<&str> = fields.iter().map(String::as_str).collect();
             let num = |column: &str, s: &str| -> Result<f64> {
                 s.parse::<f64>()
                     .ok()
@@ -629,6 +641,20 @@ mod tests {
         assert_eq!(t.best(), Some(0));
         assert!(GridTable::parse("", p).is_err());
         assert!(GridTable::parse("a,b\n1,2\n", p).is_err());
+        // With grid's reason column, quoted where it holds a comma (as a spreadsheet writes it).
+        let with_reason = "x,feasible,force_closure,epsilon,volume,contacts,reason\n\
+                           0,true,false,0,0,1,\"not force closure: rank 5, not 6\"\n\
+                           0.01,true,true,0.2,0.5,4,\n";
+        let t = GridTable::parse(with_reason, p).expect("parses");
+        assert_eq!((t.rows.len(), t.best()), (2, Some(1)));
+        let open_quote =
+            "x,feasible,force_closure,epsilon,volume,contacts,reason\n0,true,false,0,0,1,\"a\n";
+        let e = GridTable::parse(open_quote, p).unwrap_err().to_string();
+        assert!(e.contains("line 2: a quoted field is not closed"), "{e}");
+        let short =
+            "x,feasible,force_closure,epsilon,volume,contacts,reason\n0,true,true,0.2,0.5,4\n";
+        let e = GridTable::parse(short, p).unwrap_err().to_string();
+        assert!(e.contains("line 2: expected 7 fields, found 6"), "{e}");
         // pandas' `to_csv` writes its booleans as True and False.
         let pandas = "x,feasible,force_closure,epsilon,volume,contacts\n0,True,False,0,0,1\n";
         let t = GridTable::parse(pandas, p).expect("parses");
