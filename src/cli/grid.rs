@@ -46,7 +46,9 @@ pub struct GridArgs {
     /// tangential graze (README, Known limitations).
     #[arg(long, value_enum, default_value_t = ContactSearch::Cold)]
     pub contact_search: ContactSearch,
-    /// Write every grid point as CSV (coordinates in m / rad).
+    /// Write every grid point as CSV: the varied coordinates (m / rad), feasible,
+    /// force_closure, epsilon, volume, contacts (patches) and reason (why it is not force
+    /// closure; empty where it is).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
     /// Write the best grid point as a grasp file that `grasp-opt eval` reads.
