@@ -294,3 +294,62 @@ fn svg_pictures_are_the_png_set_with_size_faces_and_captions() {
         "grasp-views.svg lacks grasp 1's quality line"
     );
 }
+
+/// An arrow's name is left out in a view where the arrow is a dot (it points at the viewer, or
+/// is tiny), where it lay on the other names there: in the unstable grasp's views (its worst
+/// torque is 0.0002) "τ worst" sat exactly on the y axis's name in the front view, on x's in the
+/// side view and on z's in the top view. No two texts of a view share a place now, and the
+/// exports name each arrow.
+#[test]
+fn no_two_labels_of_a_view_sit_on_one_place() {
+    let dir = tempfile::tempdir().expect("dir");
+    for grasp in ["starts/paper-barrett-unstable.toml", "starts/paper-barrett-1.toml"] {
+        let out_dir = dir.path().join(Path::new(grasp).file_stem().unwrap());
+        let out_s = out_dir.to_str().expect("utf-8");
+        let out = grasp_opt(&["render", grasp, "--out", out_s, "--format", "svg"]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        for view in ["front", "side", "top", "oblique"] {
+            let svg = std::fs::read_to_string(out_dir.join(format!("grasp-{view}.svg"))).unwrap();
+            // Each text's `x="…" y="…"`, the start of its element.
+            let mut places: Vec<&str> = svg
+                .lines()
+                .filter_map(|l| l.trim_start().strip_prefix("<text "))
+                .map(|l| &l[..l.find(" dy=").expect("a text's position")])
+                .collect();
+            let all = places.len();
+            places.sort();
+            places.dedup();
+            assert_eq!(places.len(), all, "{grasp}, {view}: two texts in one place");
+        }
+        let glb = std::fs::read(out_dir.join("scene.glb")).unwrap();
+        let json = String::from_utf8_lossy(&glb);
+        for name in ["\"name\":\"x\"", "\"name\":\"f worst\""] {
+            assert!(json.contains(name), "{grasp}: scene.glb names no {name}");
+        }
+    }
+}
+
+/// A slice OBJ an earlier run left in `--out` is removed, with a warning, when this grasp's
+/// slice is flat or empty: grasp 1's `slice-f0.obj` had stayed beside the unstable grasp's
+/// pictures (whose f = 0 slice is empty) and passed for its own.
+#[test]
+fn an_earlier_runs_slice_is_not_left_to_pass_for_this_ones() {
+    let dir = tempfile::tempdir().expect("dir");
+    let out = dir.path().to_str().expect("utf-8");
+    for grasp in ["starts/paper-barrett-1.toml", "starts/paper-barrett-unstable.toml"] {
+        let run = grasp_opt(&["render", grasp, "--out", out]);
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        let printed = String::from_utf8_lossy(&run.stdout);
+        for slice in ["slice-f0.obj", "slice-tau0.obj"] {
+            let path = dir.path().join(slice);
+            assert_eq!(path.exists(), printed.contains(slice), "{grasp}: {slice}");
+        }
+        if grasp.ends_with("unstable.toml") {
+            let err = String::from_utf8_lossy(&run.stderr);
+            assert!(
+                err.contains("removed") && err.contains("slice-f0.obj, an earlier run's"),
+                "{err}"
+            );
+        }
+    }
+}

@@ -169,6 +169,16 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
             }
         }
     }
+    // A file of this run's set that it did not write is an earlier run's (of a grasp whose
+    // slice was not flat, say): left there, it would pass for this one's.
+    for path in planned.iter().filter(|p| !written.contains(p) && p.is_file()) {
+        std::fs::remove_file(path).map_err(|e| Error::write(path, e))?;
+        super::warn(&[format!(
+            "removed {}, an earlier run's: this run has no such file (a flat or empty slice has \
+             no OBJ, a grid under 2 × 2 no 3-D surface)",
+            path.display()
+        )]);
+    }
     Ok(written)
 }
 

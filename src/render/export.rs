@@ -101,12 +101,16 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
     for (i, s) in scene.segments.iter().enumerate() {
         let a = buf.vec3(&[f(&s.a), f(&s.b)]);
         let c = s.color;
+        let name = s.label.clone().unwrap_or_else(|| format!("segment {i}"));
         materials.push(json!({
-            "name": format!("segment {i}"),
-            "pbrMetallicRoughness": { "baseColorFactor": [c[0], c[1], c[2], 1.0] }
+            "name": name,
+            "pbrMetallicRoughness": {
+                "baseColorFactor": [c[0], c[1], c[2], 1.0],
+                "metallicFactor": 0.0, "roughnessFactor": 0.8
+            }
         }));
         meshes.push(json!({
-            "name": format!("segment {i}"),
+            "name": name,
             "primitives": [{ "attributes": { "POSITION": a }, "material": materials.len() - 1, "mode": 1 }]
         }));
     }

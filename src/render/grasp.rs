@@ -2,7 +2,7 @@
 //! distal, the palm grey), the contacts with their friction cones, the force and torque parts of
 //! the worst-case wrench, and axes through the centre of mass.
 
-use super::scene::{render_panels, Label, Marker, Part, Rgba, Scene, Segment, View};
+use super::scene::{render_panels, Marker, Part, Rgba, Scene, Segment, View};
 use super::{Drawing, Format};
 use crate::evaluate::Evaluation;
 use crate::kinematics;
@@ -114,8 +114,8 @@ pub fn grasp_scene(grasp: &GraspFile, wrist: &nalgebra::Isometry3<f64>, e: &Eval
     for (name, dir, colour) in axes {
         let a = com - dir * 0.6 * radius;
         let b = com + dir * 1.25 * radius;
-        scene.segments.push(Segment { a, b, color: colour, width: 1, arrow: true });
-        scene.labels.push(Label { at: b, text: name.into(), color: colour });
+        let label = Some(name.to_string());
+        scene.segments.push(Segment { a, b, color: colour, width: 1, arrow: true, label });
     }
     // The worst-case wrench (hardest to resist: −u), force and torque parts from the centre.
     let u = e.quality.worst_wrench;
@@ -126,8 +126,8 @@ pub fn grasp_scene(grasp: &GraspFile, wrist: &nalgebra::Isometry3<f64>, e: &Eval
     {
         if v.norm() > 1e-9 {
             let b = com + v / v.norm().max(0.25) * radius;
-            scene.segments.push(Segment { a: com, b, color: colour, width: 3, arrow: true });
-            scene.labels.push(Label { at: b, text: name.into(), color: colour });
+            let label = Some(name.to_string());
+            scene.segments.push(Segment { a: com, b, color: colour, width: 3, arrow: true, label });
         }
     }
     scene

@@ -52,7 +52,14 @@ pub struct Segment {
     pub width: u32,
     /// Draw an arrow head at `b`.
     pub arrow: bool,
+    /// A name drawn at `b` in the segment's colour (and the exports' name for it), left out in
+    /// a view where the segment is shorter than [`MIN_LABELLED_PIXELS`]: it points at the
+    /// viewer, or is tiny, and its name would sit on whatever is drawn at `a`.
+    pub label: Option<String>,
 }
+
+/// The shortest segment, on screen, whose label is drawn (px).
+pub const MIN_LABELLED_PIXELS: f64 = 8.0;
 
 /// A text label at a 3-D point (drawn on top).
 #[derive(Debug, Clone)]
@@ -231,6 +238,12 @@ impl Scene {
             area.draw(&PathElement::new(vec![a, b], style)).map_err(draw_error)?;
             let (dx, dy) = ((b.0 - a.0) as f64, (b.1 - a.1) as f64);
             let len = (dx * dx + dy * dy).sqrt();
+            if let Some(text) = s.label.as_ref().filter(|_| len >= MIN_LABELLED_PIXELS) {
+                let colour = rgba(s.color);
+                let style = TextStyle::from((FONT_FAMILY, 14).into_font()).color(&colour);
+                area.draw(&Text::new(text.clone(), (b.0 + 4, b.1 - 14), style))
+                    .map_err(draw_error)?;
+            }
             if s.arrow && len > 4.0 {
                 let head = (len * 0.3).min(12.0);
                 let (ux, uy) = (dx / len, dy / len);

@@ -1,7 +1,7 @@
 //! Pictures of the four hull slices ([`crate::quality::projection`]), each with its ε ball and
 //! labelled axes (fx, fy, fz or τx, τy, τz).
 
-use super::scene::{render_panels, sphere_faces, Label, Part, Scene, Segment, View};
+use super::scene::{render_panels, sphere_faces, Part, Scene, Segment, View};
 use super::{Drawing, Format};
 use crate::quality::projection::{Projections, Slice};
 use crate::text::signed_fixed;
@@ -51,11 +51,7 @@ pub fn slice_scene(slice: &Slice) -> Scene {
             color: colours[k],
             width: 1,
             arrow: true,
-        });
-        scene.labels.push(Label {
-            at: b,
-            text: format!("{} ({:.2})", labels[k], extent),
-            color: colours[k],
+            label: Some(format!("{} ({:.2})", labels[k], extent)),
         });
     }
     scene

@@ -514,8 +514,14 @@ pub fn surface_scene(table: &GridTable) -> Option<Scene> {
     ];
     for (a, b, text) in axes {
         let colour = [0.1, 0.1, 0.1, 1.0];
-        scene.segments.push(Segment { a, b, color: colour, width: 1, arrow: true });
-        scene.labels.push(Label { at: b, text, color: colour });
+        scene.segments.push(Segment {
+            a,
+            b,
+            color: colour,
+            width: 1,
+            arrow: true,
+            label: Some(text),
+        });
     }
     for (x, y) in [(xs[0], ys[0]), (xs[xs.len() - 1], ys[ys.len() - 1])] {
         let p = Point3::new(x, y, 0.0);
@@ -538,6 +544,7 @@ pub fn surface_scene(table: &GridTable) -> Option<Scene> {
             color: [0.9, 0.0, 0.0, 1.0],
             width: 3,
             arrow: true,
+            label: None,
         });
         scene.labels.push(Label {
             at: p + Vector3::new(0.0, 0.0, 0.25 * span),
