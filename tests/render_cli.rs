@@ -353,3 +353,38 @@ fn an_earlier_runs_slice_is_not_left_to_pass_for_this_ones() {
         }
     }
 }
+
+/// Text grows with the picture, so a picture reads alike at any `--size`: twice the default
+/// size has twice its font sizes (a 8192-px picture had 10-px captions), half of it half, and
+/// below that the text stops shrinking.
+#[test]
+fn text_scales_with_the_picture() {
+    let dir = tempfile::tempdir().expect("dir");
+    let font_sizes = |size: &str| -> Vec<f64> {
+        let out_dir = dir.path().join(size);
+        let out_s = out_dir.to_str().expect("utf-8");
+        let args = ["render", "starts/paper-barrett-1.toml", "--out", out_s, "--format", "svg"];
+        let out = grasp_opt(&[&args[..], &["--composites", "--size", size]].concat());
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let svg = std::fs::read_to_string(out_dir.join("grasp-views.svg")).expect("svg");
+        // The distinct sizes (title, labels, captions), smallest first.
+        let mut sizes: Vec<f64> = svg
+            .split("font-size=\"")
+            .skip(1)
+            .map(|s| s[..s.find('"').expect("a closing quote")].parse().expect("a size"))
+            .collect();
+        sizes.sort_by(f64::total_cmp);
+        sizes.dedup();
+        sizes
+    };
+    let base = font_sizes("800x600");
+    assert!(!base.is_empty());
+    for (size, ratio) in [("1600x1200", 2.0), ("1600x600", 1.0), ("400x300", 0.5), ("200x150", 0.5)]
+    {
+        let sizes = font_sizes(size);
+        assert_eq!(sizes.len(), base.len(), "{size}");
+        for (s, b) in sizes.iter().zip(&base) {
+            assert!((s / b - ratio).abs() < 1e-9, "{size}: font size {s} against {b}");
+        }
+    }
+}

@@ -161,21 +161,28 @@ pub fn paint(
     }
 }
 
+/// How much text, lines and marks grow with the canvas, so that a picture reads alike at any
+/// `--size`: 1 at the default 800x600, otherwise the smaller of the canvas's two ratios to it,
+/// kept within 0.5 (400x300; below that the text overprints) and 8.
+pub fn pixel_scale(canvas: (u32, u32)) -> f64 {
+    (canvas.0 as f64 / 800.0).min(canvas.1 as f64 / 600.0).clamp(0.5, 8.0)
+}
+
 /// Parses a `WxH` size (`800x600`), each side within [`MIN_SIDE`]..=[`MAX_SIDE`].
 pub fn parse_size(text: &str) -> Result<(u32, u32)> {
     let bad =
         || Error::Flag(format!("--size: expected WIDTHxHEIGHT such as 800x600, found `{text}`"));
     let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
-    let w: u32 = w.trim().parse().map_err(|_| bad())?;
-    let h: u32 = h.trim().parse().map_err(|_| bad())?;
-    for side in [w, h] {
-        if !(MIN_SIDE..=MAX_SIDE).contains(&side) {
-            return Err(Error::Flag(format!(
-                "--size: each side must be {MIN_SIDE} to {MAX_SIDE} pixels, found {w}x{h}"
-            )));
-        }
+    // Wide enough that a side too long for a picture gets the range message, not `bad`.
+    let w: u128 = w.trim().parse().map_err(|_| bad())?;
+    let h: u128 = h.trim().parse().map_err(|_| bad())?;
+    let side = |s: u128| u32::try_from(s).ok().filter(|s| (MIN_SIDE..=MAX_SIDE).contains(s));
+    match (side(w), side(h)) {
+        (Some(w), Some(h)) => Ok((w, h)),
+        _ => Err(Error::Flag(format!(
+            "--size: each side must be {MIN_SIDE} to {MAX_SIDE} pixels, found {w}x{h}"
+        ))),
     }
-    Ok((w, h))
 }
 
 /// A drawing failure inside plotters, as a message (it only happens on a backend bug).
@@ -194,5 +201,10 @@ mod tests {
         for bad in ["800", "x600", "0x10", "99999x10", "axb", ""] {
             assert!(parse_size(bad).is_err(), "{bad}");
         }
+        let huge = parse_size("99999999999x600").unwrap_err().to_string();
+        assert!(
+            huge.contains("each side must be 64 to 8192 pixels, found 99999999999x600"),
+            "{huge}"
+        );
     }
 }

@@ -152,21 +152,26 @@ impl Scene {
     }
 
     /// Draws the scene into `area` in `view`, with an optional title and caption lines at the
-    /// bottom left (on a canvas of [`paint`], which provides the font).
+    /// bottom left (on a canvas of [`paint`], which provides the font), its text, lines and
+    /// marks `scale` times their size at 800x600 ([`super::pixel_scale`]).
     fn draw<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,
         view: &View,
         title: &str,
         caption: &[String],
+        scale: f64,
     ) -> Result<(), String> {
         let (w, h) = area.dim_in_pixel();
+        let px = |v: f64| v * scale;
+        let pxi = |v: f64| (v * scale).round() as i32;
+        let font = |size: f64| (FONT_FAMILY, px(size)).into_font();
         let (r, u, e) = view.basis();
-        let title_h = if title.is_empty() { 0.0 } else { 26.0 };
-        let max_chars = ((w as usize).saturating_sub(20) / 8).max(10);
+        let title_h = if title.is_empty() { 0.0 } else { px(26.0) };
+        let max_chars = ((w as f64 - px(20.0)) / px(8.0)).max(10.0) as usize;
         let caption: Vec<String> = caption.iter().flat_map(|l| wrap(l, max_chars)).collect();
         let caption = caption.as_slice();
-        let caption_h = 16.0 * caption.len() as f64;
+        let caption_h = px(16.0) * caption.len() as f64;
         // Fit the projected bounds into the area, keeping the aspect ratio.
         let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
         for p in self.points() {
@@ -182,21 +187,21 @@ impl Scene {
         if x0 > x1 {
             (x0, x1, y0, y1) = (-1.0, 1.0, -1.0, 1.0);
         }
-        let margin = 24.0;
+        let margin = px(24.0);
         // Wider at the sides: labels extend to the right of their anchors.
         let avail_w = (w as f64 - 4.0 * margin).max(1.0);
         let avail_h = (h as f64 - 2.0 * margin - title_h - caption_h).max(1.0);
         let span_x = (x1 - x0).max(1e-12);
         let span_y = (y1 - y0).max(1e-12);
-        let scale = (avail_w / span_x).min(avail_h / span_y);
+        let zoom = (avail_w / span_x).min(avail_h / span_y);
         let cx = 0.5 * (x0 + x1);
         let cy = 0.5 * (y0 + y1);
         let ox = w as f64 / 2.0;
         let oy = title_h + margin + avail_h / 2.0;
         let to_screen = |p: &Point3<f64>| -> (i32, i32) {
             let v = p.coords;
-            let x = ox + (v.dot(&r) - cx) * scale;
-            let y = oy - (v.dot(&u) - cy) * scale;
+            let x = ox + (v.dot(&r) - cx) * zoom;
+            let y = oy - (v.dot(&u) - cy) * zoom;
             (x.round().clamp(-1e6, 1e6) as i32, y.round().clamp(-1e6, 1e6) as i32)
         };
         // Faces back to front.
@@ -228,24 +233,24 @@ impl Scene {
             if let Some(o) = part.outline {
                 let mut closed = pts;
                 closed.push(closed[0]);
-                area.draw(&PathElement::new(closed, rgba(o).stroke_width(1)))
+                area.draw(&PathElement::new(closed, rgba(o).stroke_width(pxi(1.0).max(1) as u32)))
                     .map_err(draw_error)?;
             }
         }
         for s in &self.segments {
             let (a, b) = (to_screen(&s.a), to_screen(&s.b));
-            let style = rgba(s.color).stroke_width(s.width.max(1));
+            let style = rgba(s.color).stroke_width(pxi(s.width.max(1) as f64).max(1) as u32);
             area.draw(&PathElement::new(vec![a, b], style)).map_err(draw_error)?;
             let (dx, dy) = ((b.0 - a.0) as f64, (b.1 - a.1) as f64);
             let len = (dx * dx + dy * dy).sqrt();
-            if let Some(text) = s.label.as_ref().filter(|_| len >= MIN_LABELLED_PIXELS) {
+            if let Some(text) = s.label.as_ref().filter(|_| len >= px(MIN_LABELLED_PIXELS)) {
                 let colour = rgba(s.color);
-                let style = TextStyle::from((FONT_FAMILY, 14).into_font()).color(&colour);
-                area.draw(&Text::new(text.clone(), (b.0 + 4, b.1 - 14), style))
+                let style = TextStyle::from(font(14.0)).color(&colour);
+                area.draw(&Text::new(text.clone(), (b.0 + pxi(4.0), b.1 - pxi(14.0)), style))
                     .map_err(draw_error)?;
             }
-            if s.arrow && len > 4.0 {
-                let head = (len * 0.3).min(12.0);
+            if s.arrow && len > px(4.0) {
+                let head = (len * 0.3).min(px(12.0));
                 let (ux, uy) = (dx / len, dy / len);
                 for side in [-1.0, 1.0] {
                     let hx = b.0 as f64 - head * (ux + 0.5 * side * -uy);
@@ -259,23 +264,26 @@ impl Scene {
             }
         }
         for m in &self.markers {
-            area.draw(&Circle::new(to_screen(&m.at), m.radius, rgba(m.color).filled()))
+            let radius = pxi(m.radius as f64).max(1) as u32;
+            area.draw(&Circle::new(to_screen(&m.at), radius, rgba(m.color).filled()))
                 .map_err(draw_error)?;
         }
         for l in &self.labels {
             let (x, y) = to_screen(&l.at);
             let colour = rgba(l.color);
-            let style = TextStyle::from((FONT_FAMILY, 14).into_font()).color(&colour);
-            area.draw(&Text::new(l.text.clone(), (x + 4, y - 14), style)).map_err(draw_error)?;
+            let style = TextStyle::from(font(14.0)).color(&colour);
+            area.draw(&Text::new(l.text.clone(), (x + pxi(4.0), y - pxi(14.0)), style))
+                .map_err(draw_error)?;
         }
-        let black = TextStyle::from((FONT_FAMILY, 18).into_font()).color(&BLACK);
+        let black = TextStyle::from(font(18.0)).color(&BLACK);
         if !title.is_empty() {
-            area.draw(&Text::new(title.to_string(), (10, 6), black)).map_err(draw_error)?;
+            area.draw(&Text::new(title.to_string(), (pxi(10.0), pxi(6.0)), black))
+                .map_err(draw_error)?;
         }
-        let small = TextStyle::from((FONT_FAMILY, 13).into_font()).color(&RGBColor(40, 40, 40));
+        let small = TextStyle::from(font(13.0)).color(&RGBColor(40, 40, 40));
         for (i, line) in caption.iter().enumerate() {
-            let y = h as f64 - caption_h - 6.0 + 16.0 * i as f64;
-            area.draw(&Text::new(line.clone(), (10, y as i32), small.clone()))
+            let y = h as f64 - caption_h - px(6.0) + px(16.0) * i as f64;
+            area.draw(&Text::new(line.clone(), (pxi(10.0), y as i32), small.clone()))
                 .map_err(draw_error)?;
         }
         Ok(())
@@ -313,8 +321,9 @@ impl Painter for Panels<'_, '_> {
         let cols = self.cols.max(1);
         let rows = self.panels.len().div_ceil(cols).max(1);
         let areas = root.split_evenly((rows, cols));
+        let scale = super::pixel_scale(root.dim_in_pixel());
         for (area, (scene, view, title, caption)) in areas.iter().zip(self.panels) {
-            scene.draw(area, view, title, caption)?;
+            scene.draw(area, view, title, caption, scale)?;
         }
         Ok(())
     }

@@ -307,20 +307,25 @@ impl Painter for Surface<'_> {
     ) -> std::result::Result<(), String> {
         let (table, title) = (self.table, self.title);
         let size = root.dim_in_pixel();
+        // Text, lines and marks in proportion to the canvas (1 at 800x600).
+        let scale = super::pixel_scale(size);
+        let px = |v: f64| v * scale;
+        let pxu = |v: f64| (v * scale).round() as u32;
+        let pxi = |v: f64| (v * scale).round() as i32;
         let names = &table.coordinates;
         let best = table.best();
         let e_max = table.rows.iter().map(|r| r.epsilon).fold(0.0, f64::max);
-        let (upper, footer) = root.split_vertically(size.1.saturating_sub(24));
-        let (main, bar) = upper.split_horizontally(size.0.saturating_sub(90));
+        let (upper, footer) = root.split_vertically(size.1.saturating_sub(pxu(24.0)));
+        let (main, bar) = upper.split_horizontally(size.0.saturating_sub(pxu(90.0)));
         let caption = table.caption();
-        let cap_style = TextStyle::from((FONT_FAMILY, 13).into_font()).color(&BLACK);
+        let cap_style = TextStyle::from((FONT_FAMILY, px(13.0)).into_font()).color(&BLACK);
         if names.len() == 2 {
             let (x_axis, y_axis) = (GridAxis::new(table, 0), GridAxis::new(table, 1));
             let mut chart = ChartBuilder::on(&main)
-                .caption(title, (FONT_FAMILY, 18))
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(56)
+                .caption(title, (FONT_FAMILY, px(18.0)))
+                .margin(pxu(12.0))
+                .x_label_area_size(pxu(40.0))
+                .y_label_area_size(pxu(56.0))
                 .build_cartesian_2d(x_axis.extent(), y_axis.extent())
                 .map_err(draw_error)?;
             chart
@@ -328,7 +333,7 @@ impl Painter for Surface<'_> {
                 .disable_mesh()
                 .x_desc(format!("{} offset ({})", names[0], shown_unit(&names[0])))
                 .y_desc(format!("{} offset ({})", names[1], shown_unit(&names[1])))
-                .label_style((FONT_FAMILY, 12))
+                .label_style((FONT_FAMILY, px(12.0)))
                 .draw()
                 .map_err(draw_error)?;
             chart
@@ -351,25 +356,25 @@ impl Painter for Surface<'_> {
                 let p = (shown_value(&names[0], r.offset[0]), shown_value(&names[1], r.offset[1]));
                 chart
                     .draw_series([
-                        Circle::new(p, 9, RED.stroke_width(3)),
-                        Circle::new(p, 3, RED.filled()),
+                        Circle::new(p, pxu(9.0), RED.stroke_width(pxu(3.0))),
+                        Circle::new(p, pxu(3.0), RED.filled()),
                     ])
                     .map_err(draw_error)?;
             }
         } else {
             let x_axis = GridAxis::new(table, 0);
             let mut chart = ChartBuilder::on(&main)
-                .caption(title, (FONT_FAMILY, 18))
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(56)
+                .caption(title, (FONT_FAMILY, px(18.0)))
+                .margin(pxu(12.0))
+                .x_label_area_size(pxu(40.0))
+                .y_label_area_size(pxu(56.0))
                 .build_cartesian_2d(x_axis.extent(), 0.0..(e_max * 1.1).max(1e-3))
                 .map_err(draw_error)?;
             chart
                 .configure_mesh()
                 .x_desc(format!("{} offset ({})", names[0], shown_unit(&names[0])))
                 .y_desc("ε")
-                .label_style((FONT_FAMILY, 12))
+                .label_style((FONT_FAMILY, px(12.0)))
                 .draw()
                 .map_err(draw_error)?;
             // The curve joins neighbouring feasible points only: an infeasible one (ε 0, grey)
@@ -385,14 +390,18 @@ impl Painter for Surface<'_> {
                 .draw_series(runs.map(|run| {
                     PathElement::new(
                         run.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>(),
-                        BLUE.stroke_width(2),
+                        BLUE.stroke_width(pxu(2.0)),
                     )
                 }))
                 .map_err(draw_error)?;
             chart
                 .draw_series(table.rows.iter().map(|r| {
                     let c = if r.feasible { BLUE } else { CURVE_GREY };
-                    Circle::new((shown_value(&names[0], r.offset[0]), r.epsilon), 3, c.filled())
+                    Circle::new(
+                        (shown_value(&names[0], r.offset[0]), r.epsilon),
+                        pxu(3.0),
+                        c.filled(),
+                    )
                 }))
                 .map_err(draw_error)?;
             if let Some(b) = best {
@@ -400,26 +409,29 @@ impl Painter for Surface<'_> {
                 chart
                     .draw_series([Circle::new(
                         (shown_value(&names[0], r.offset[0]), r.epsilon),
-                        9,
-                        RED.stroke_width(3),
+                        pxu(9.0),
+                        RED.stroke_width(pxu(3.0)),
                     )])
                     .map_err(draw_error)?;
             }
         }
-        footer.draw(&Text::new(caption, (12, 4), cap_style.clone())).map_err(draw_error)?;
+        footer
+            .draw(&Text::new(caption, (pxi(12.0), pxi(4.0)), cap_style.clone()))
+            .map_err(draw_error)?;
         let (_, bh) = bar.dim_in_pixel();
-        let top = 50i32;
-        let bottom = bh as i32 - 60;
-        let small = TextStyle::from((FONT_FAMILY, 12).into_font()).color(&BLACK);
+        let top = pxi(50.0);
+        let bottom = bh as i32 - pxi(60.0);
+        let small = TextStyle::from((FONT_FAMILY, px(12.0)).into_font()).color(&BLACK);
         if names.len() == 1 {
             // The curve's legend: its points are blue, or grey where skipped (no colour bar:
             // the height is ε).
             for (k, (colour, text)) in
                 [(BLUE, "feasible"), (CURVE_GREY, "infeasible")].iter().enumerate()
             {
-                let y = top + 20 * k as i32;
-                bar.draw(&Circle::new((14, y), 4, colour.filled())).map_err(draw_error)?;
-                bar.draw(&Text::new(text.to_string(), (24, y - 6), small.clone()))
+                let y = top + pxi(20.0) * k as i32;
+                bar.draw(&Circle::new((pxi(14.0), y), pxu(4.0), colour.filled()))
+                    .map_err(draw_error)?;
+                bar.draw(&Text::new(text.to_string(), (pxi(24.0), y - pxi(6.0)), small.clone()))
                     .map_err(draw_error)?;
             }
             return Ok(());
@@ -431,21 +443,22 @@ impl Painter for Surface<'_> {
             let ya = bottom - ((bottom - top) as f64 * t0) as i32;
             let yb = bottom - ((bottom - top) as f64 * (t0 + 1.0 / steps as f64)) as i32;
             bar.draw(&Rectangle::new(
-                [(10, yb), (30, ya)],
+                [(pxi(10.0), yb), (pxi(30.0), ya)],
                 colour_map(t0 + 0.5 / steps as f64).filled(),
             ))
             .map_err(draw_error)?;
         }
-        bar.draw(&Text::new(format!("ε {e_max:.3}"), (4, top - 18), small.clone()))
+        bar.draw(&Text::new(format!("ε {e_max:.3}"), (pxi(4.0), top - pxi(18.0)), small.clone()))
             .map_err(draw_error)?;
-        bar.draw(&Text::new("0".to_string(), (34, bottom - 6), small.clone()))
+        bar.draw(&Text::new("0".to_string(), (pxi(34.0), bottom - pxi(6.0)), small.clone()))
             .map_err(draw_error)?;
         bar.draw(&Rectangle::new(
-            [(10, bottom + 14), (30, bottom + 28)],
+            [(pxi(10.0), bottom + pxi(14.0)), (pxi(30.0), bottom + pxi(28.0))],
             RGBColor(200, 200, 200).filled(),
         ))
         .map_err(draw_error)?;
-        bar.draw(&Text::new("infeasible".to_string(), (4, bottom + 32), small)).map_err(draw_error)
+        bar.draw(&Text::new("infeasible".to_string(), (pxi(4.0), bottom + pxi(32.0)), small))
+            .map_err(draw_error)
     }
 }
 
