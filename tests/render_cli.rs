@@ -104,16 +104,26 @@ fn glb_and_obj_exports_parse() {
         .map(|l| l.split_whitespace().map(|i| i.parse().expect("index")).collect())
         .collect();
     assert!(faces.len() > 44, "at least the phone's 44 triangles");
-    assert_eq!(faces.iter().map(Vec::len).sum::<usize>(), nv);
     assert!(faces.iter().flatten().all(|&i| i >= 1 && i <= nv));
-    // The phone is the first object, 44 triangles.
+    // The phone is the first object: its 44 triangles share its 24 vertices (a part is one
+    // surface, not loose triangles), each edge used once each way.
     let first: Vec<&str> = obj
         .lines()
         .skip_while(|l| !l.starts_with("o "))
         .skip(1)
         .take_while(|l| !l.starts_with("o "))
         .collect();
+    assert_eq!(first.iter().filter(|l| l.starts_with("v ")).count(), 24);
+    let phone = &faces[..44];
     assert_eq!(first.iter().filter(|l| l.starts_with("f ")).count(), 44);
+    let mut edges: Vec<(usize, usize)> =
+        phone.iter().flat_map(|f| (0..3).map(move |k| (f[k], f[(k + 1) % 3]))).collect();
+    edges.sort();
+    for &(a, b) in &edges {
+        assert!(edges.binary_search(&(b, a)).is_ok(), "edge {a}-{b} has no twin");
+    }
+    edges.dedup();
+    assert_eq!(edges.len(), 132, "each directed edge once");
     // The slice OBJs.
     let slice = std::fs::read_to_string(dir.path().join("slice-tau0.obj")).expect("slice obj");
     let sv = slice.lines().filter(|l| l.starts_with("v ")).count();

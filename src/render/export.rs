@@ -159,8 +159,10 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
     out
 }
 
-/// The scene's faces as OBJ text: one object (`o`) per part, one `v` per face corner, one `f`
-/// per face (segments are left out). The companion MTL is [`to_mtl`], named `mtl_name`.
+/// The scene's faces as OBJ text: one object (`o`) per part, its corners as `v` lines (a corner
+/// shared by faces of the part, as written to the micrometre, is one vertex, so a part is one
+/// connected surface in a modeller), one `f` per face (segments are left out). The companion
+/// MTL is [`to_mtl`], named `mtl_name`.
 pub fn to_obj(scene: &Scene, mtl_name: Option<&str>) -> String {
     let mut out = String::from("# grasp-opt scene\n");
     if let Some(m) = mtl_name {
@@ -172,13 +174,19 @@ pub fn to_obj(scene: &Scene, mtl_name: Option<&str>) -> String {
         if mtl_name.is_some() {
             let _ = writeln!(out, "usemtl m{i}");
         }
+        let mut index: std::collections::HashMap<String, usize> = Default::default();
         for face in part.faces.iter().filter(|f| f.len() >= 3) {
+            let mut idx = Vec::with_capacity(face.len());
             for p in face {
-                let _ = writeln!(out, "v {:.6} {:.6} {:.6}", p.x, p.y, p.z);
+                let v = format!("{:.6} {:.6} {:.6}", p.x, p.y, p.z);
+                let k = *index.entry(v.clone()).or_insert_with(|| {
+                    let _ = writeln!(out, "v {v}");
+                    next += 1;
+                    next - 1
+                });
+                idx.push(k.to_string());
             }
-            let idx: Vec<String> = (next..next + face.len()).map(|k| k.to_string()).collect();
             let _ = writeln!(out, "f {}", idx.join(" "));
-            next += face.len();
         }
     }
     out

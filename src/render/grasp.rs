@@ -64,12 +64,17 @@ pub fn grasp_scene(grasp: &GraspFile, wrist: &nalgebra::Isometry3<f64>, e: &Eval
                 (*pose, link_colour(c, k, grasp.hand.chains[c].links.len()))
             }
         };
-        for piece in &link.pieces {
+        for (i, piece) in link.pieces.iter().enumerate() {
             let (vertices, triangles) = piece.shape.to_trimesh();
             let world: Vec<Point3<f64>> = vertices.iter().map(|p| pose * piece.local * p).collect();
+            // A link of several pieces names each (the DLR palm's four were all `palm`).
+            let name = match link.pieces.len() {
+                1 => link.name.clone(),
+                _ => format!("{} piece {}", link.name, i + 1),
+            };
             scene.parts.push(Part {
                 outline: Some([0.1, 0.1, 0.1, 0.35]),
-                ..Part::from_mesh(&link.name, colour, &world, &triangles)
+                ..Part::from_mesh(&name, colour, &world, &triangles)
             });
         }
     }
