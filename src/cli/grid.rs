@@ -7,10 +7,10 @@ use crate::contact::locate::{Configuration, ContactSearch, LocatorState};
 use crate::evaluate::{best_grasp, evaluate, Ranked};
 use crate::model::grasp::{GraspFile, MAX_GRID_RANGE, POSE_COORDINATES};
 use crate::optimise::objective::{
-    is_rotation, seed_distance, shown_unit, shown_value, GraspProblem,
+    is_rotation, offset_text, seed_distance, shown_decimals, shown_unit, shown_value, GraspProblem,
 };
 use crate::quality::QualityOptions;
-use crate::text::{count, csv_field, fixed, sci, signed_fixed};
+use crate::text::{count, csv_field, fixed, sci};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -62,14 +62,6 @@ pub struct GridArgs {
 /// A `--vary` name without the spaces around it (`--vary "y, z"`).
 fn trimmed_name(name: &str) -> std::result::Result<String, String> {
     Ok(name.trim().to_string())
-}
-
-/// The decimals that show offsets along a coordinate stepped by `step` (m or rad) in mm or
-/// degrees: 2, or as many as keep the step at 10 units of the last digit or more (a 1 µm step
-/// shows as 0.0010 mm, not 0.00).
-fn shown_decimals(name: &str, step: f64) -> usize {
-    let shown = shown_value(name, step).abs();
-    (2..=9).find(|&d| shown * 10f64.powi(d as i32) >= 10.0 - 1e-9).unwrap_or(9)
 }
 
 /// One evaluated grid point.
@@ -374,21 +366,6 @@ pub fn run(args: &GridArgs) -> Result<()> {
         )]);
     }
     Ok(())
-}
-
-/// A grid point's offset for people: "x = +30.00 mm, y = +0.00 mm", with the decimals the
-/// `steps` need ([`shown_decimals`]).
-fn offset_text(vary: &[String], offset: &[f64], steps: &[f64]) -> String {
-    let at: Vec<String> = vary
-        .iter()
-        .zip(offset)
-        .zip(steps)
-        .map(|((n, &v), &s)| {
-            let shown = signed_fixed(shown_value(n, v), shown_decimals(n, s));
-            format!("{n} = {shown} {}", shown_unit(n))
-        })
-        .collect();
-    at.join(", ")
 }
 
 /// How many grid points are feasible, feasible and touching, and force closure.

@@ -7,6 +7,7 @@ use crate::contact::locate::{Configuration, ContactSearch, LocatorState};
 use crate::evaluate::{evaluate, Evaluation, ROUNDING_GAIN};
 use crate::model::grasp::{GraspFile, ObjectiveKind};
 use crate::quality::QualityOptions;
+use crate::text::signed_fixed;
 use nalgebra::{Isometry3, Vector3};
 use std::cell::Cell;
 use std::time::Duration;
@@ -245,6 +246,32 @@ pub fn shown_value(name: &str, v: f64) -> f64 {
     } else {
         v * 1e3
     }
+}
+
+/// The decimals that show offsets along a coordinate stepped by `step` (m or rad) in mm or
+/// degrees: 2, or as many as keep the step at 10 units of the last digit or more (a 1 µm step
+/// shows as 0.0010 mm, not 0.00). A zero step (a coordinate held at one value) gets 2.
+pub fn shown_decimals(name: &str, step: f64) -> usize {
+    let shown = shown_value(name, step).abs();
+    if shown == 0.0 {
+        return 2;
+    }
+    (2..=9).find(|&d| shown * 10f64.powi(d as i32) >= 10.0 - 1e-9).unwrap_or(9)
+}
+
+/// A grid point's offset for people: "x = +30.00 mm, y = +0.00 mm", with the decimals the
+/// `steps` need ([`shown_decimals`]).
+pub fn offset_text(names: &[String], offset: &[f64], steps: &[f64]) -> String {
+    let at: Vec<String> = names
+        .iter()
+        .zip(offset)
+        .zip(steps)
+        .map(|((n, &v), &s)| {
+            let shown = signed_fixed(shown_value(n, v), shown_decimals(n, s));
+            format!("{n} = {shown} {}", shown_unit(n))
+        })
+        .collect();
+    at.join(", ")
 }
 
 /// The unit of [`shown_value`].

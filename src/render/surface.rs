@@ -6,8 +6,10 @@ use super::scene::{render_panels, Label, Part, Scene, Segment, View};
 use super::{draw_error, paint, Drawing, Format, Painter, FONT_FAMILY};
 use crate::evaluate::{best_grasp, Ranked};
 use crate::model::grasp::{MAX_GRID_RANGE, POSE_COORDINATES};
-use crate::optimise::objective::{is_rotation, seed_distance, shown_unit, shown_value};
-use crate::text::{csv_fields, signed_fixed};
+use crate::optimise::objective::{
+    is_rotation, offset_text, seed_distance, shown_unit, shown_value,
+};
+use crate::text::csv_fields;
 use crate::{Error, Result};
 use nalgebra::{Point3, Vector3};
 use plotters::coord::Shift;
@@ -189,15 +191,25 @@ impl GridTable {
             };
         };
         let r = &self.rows[b];
-        let at: Vec<String> = self
-            .coordinates
-            .iter()
-            .zip(&r.offset)
-            .map(|(n, v)| {
-                format!("{n} = {} {}", signed_fixed(shown_value(n, *v), 1), shown_unit(n))
+        let at = offset_text(&self.coordinates, &r.offset, &self.steps());
+        format!("best ε = {:.4} (v = {:.4}) at {at}", r.epsilon, r.volume)
+    }
+
+    /// Each coordinate's grid spacing (m / rad): the smallest gap between its distinct values
+    /// (0 where it has one value), so the caption shows offsets as `grasp-opt grid` does.
+    fn steps(&self) -> Vec<f64> {
+        (0..self.coordinates.len())
+            .map(|k| {
+                let axis = GridAxis::new(self, k);
+                let gap = axis.values.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
+                if gap.is_finite() {
+                    // GridAxis holds mm or degrees; back to SI for shown_decimals.
+                    gap / shown_value(&self.coordinates[k], 1.0)
+                } else {
+                    0.0
+                }
             })
-            .collect();
-        format!("best ε = {:.4} (v = {:.4}) at {}", r.epsilon, r.volume, at.join(", "))
+            .collect()
     }
 
     /// The best row, by the grid's own rule ([`best_grasp`]).
@@ -627,6 +639,24 @@ mod tests {
         let lone = GridAxis::new(&table(&["rz"], &[(&[0.1], true, 0.1)]), 0);
         let (lo, hi) = lone.cell(lone.values[0]);
         assert!((hi - lo - 1.0).abs() < 1e-12);
+    }
+
+    /// The caption shows the best offset with the decimals the grid's spacing needs, as
+    /// `grasp-opt grid` reports it: a 0.0001 rad (0.0057°) grid's best point had read "+0.0 deg".
+    /// A coordinate held at one value gets two decimals.
+    #[test]
+    fn the_caption_shows_the_grids_spacing() {
+        let rows: Vec<(&[f64], bool, f64)> = vec![
+            (&[-0.0001, 0.0], true, 0.15),
+            (&[0.0, 0.0], true, 0.14),
+            (&[0.0001, 0.0], true, 0.16),
+        ];
+        let caption = table(&["ry", "x"], &rows).caption();
+        assert!(caption.ends_with("at ry = +0.0057 deg, x = +0.00 mm"), "{caption}");
+        let rows: Vec<(&[f64], bool, f64)> =
+            vec![(&[-0.015], true, 0.1), (&[0.0], true, 0.1), (&[0.015], true, 0.2)];
+        let caption = table(&["z"], &rows).caption();
+        assert!(caption.ends_with("at z = +15.00 mm"), "{caption}");
     }
 
     /// The 1-D curve joins feasible neighbours only: an infeasible point between them breaks it
