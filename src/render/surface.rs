@@ -7,9 +7,9 @@ use super::{draw_error, paint, Drawing, Format, Painter, FONT_FAMILY};
 use crate::evaluate::{best_grasp, Ranked};
 use crate::model::grasp::{MAX_GRID_RANGE, POSE_COORDINATES};
 use crate::optimise::objective::{
-    is_rotation, offset_text, seed_distance, shown_unit, shown_value,
+    is_rotation, offset_text, seed_distance, shown_decimals, shown_unit, shown_value,
 };
-use crate::text::csv_fields;
+use crate::text::{csv_fields, trimmed};
 use crate::{Error, Result};
 use nalgebra::{Point3, Vector3};
 use plotters::coord::Shift;
@@ -269,6 +269,39 @@ impl GridAxis {
     }
 }
 
+/// A chart's tick label at `v` on an axis over `range`: the value to a ten-thousandth of the
+/// span, trailing zeros dropped ("-80", "0.0015"). plotters' own labels dropped the sign of
+/// the tick below zero on a narrow axis (-0.0002 mm read "0.0002").
+fn tick_label(v: f64, range: &std::ops::Range<f64>) -> String {
+    let span = (range.end - range.start).abs();
+    let decimals = if span > 0.0 { (4.0 - span.log10().floor()).clamp(0.0, 15.0) } else { 4.0 };
+    trimmed(v, decimals as usize)
+}
+
+/// The width (px at 800x600) of a chart's y label area over `range`: room for its widest tick
+/// label at 12 px beside the axis's rotated title. A fixed 56 px let the title cover the sign
+/// of a narrow axis's labels ("-0.0002" read "0.0002").
+fn y_label_area(range: &std::ops::Range<f64>) -> f64 {
+    // DejaVu Sans Mono's advance is 0.602 em; 30 px holds the tick, the gap and the title.
+    (widest_tick_label(range) as f64 * 12.0 * 0.602 + 30.0).max(56.0)
+}
+
+/// The widest tick label on an axis over `range`, in characters: that of the values plotters
+/// may tick there (the multiples of 1, 2 or 5 × 10^k at most 20 to the span, or finer
+/// ticks' labels could be wider than the estimate).
+fn widest_tick_label(range: &std::ops::Range<f64>) -> usize {
+    let span = (range.end - range.start).abs();
+    if span.is_nan() || span == 0.0 || span.is_infinite() {
+        return 1;
+    }
+    let unit = 10f64.powf((span / 20.0).log10().floor());
+    let step = [1.0, 2.0, 5.0].map(|m| m * unit).into_iter().find(|s| span / s <= 20.0);
+    let step = step.unwrap_or(10.0 * unit);
+    let (lo, hi) = (range.start.min(range.end), range.start.max(range.end));
+    let ticks = (lo / step).ceil() as i64..=(hi / step).floor() as i64;
+    ticks.map(|k| tick_label(k as f64 * step, range).chars().count()).max().unwrap_or(1)
+}
+
 /// The 1-D curve's colour for a skipped (infeasible) point.
 const CURVE_GREY: RGBColor = RGBColor(160, 160, 160);
 
@@ -337,7 +370,7 @@ impl Painter for Surface<'_> {
                 .caption(title, (FONT_FAMILY, px(18.0)))
                 .margin(pxu(12.0))
                 .x_label_area_size(pxu(40.0))
-                .y_label_area_size(pxu(56.0))
+                .y_label_area_size(pxu(y_label_area(&y_axis.extent())))
                 .build_cartesian_2d(x_axis.extent(), y_axis.extent())
                 .map_err(draw_error)?;
             chart
@@ -345,6 +378,8 @@ impl Painter for Surface<'_> {
                 .disable_mesh()
                 .x_desc(format!("{} offset ({})", names[0], shown_unit(&names[0])))
                 .y_desc(format!("{} offset ({})", names[1], shown_unit(&names[1])))
+                .x_label_formatter(&|v| tick_label(*v, &x_axis.extent()))
+                .y_label_formatter(&|v| tick_label(*v, &y_axis.extent()))
                 .label_style((FONT_FAMILY, px(12.0)))
                 .draw()
                 .map_err(draw_error)?;
@@ -375,17 +410,20 @@ impl Painter for Surface<'_> {
             }
         } else {
             let x_axis = GridAxis::new(table, 0);
+            let epsilon_range = 0.0..(e_max * 1.1).max(1e-3);
             let mut chart = ChartBuilder::on(&main)
                 .caption(title, (FONT_FAMILY, px(18.0)))
                 .margin(pxu(12.0))
                 .x_label_area_size(pxu(40.0))
-                .y_label_area_size(pxu(56.0))
-                .build_cartesian_2d(x_axis.extent(), 0.0..(e_max * 1.1).max(1e-3))
+                .y_label_area_size(pxu(y_label_area(&epsilon_range)))
+                .build_cartesian_2d(x_axis.extent(), epsilon_range.clone())
                 .map_err(draw_error)?;
             chart
                 .configure_mesh()
                 .x_desc(format!("{} offset ({})", names[0], shown_unit(&names[0])))
                 .y_desc("ε")
+                .x_label_formatter(&|v| tick_label(*v, &x_axis.extent()))
+                .y_label_formatter(&|v| tick_label(*v, &epsilon_range))
                 .label_style((FONT_FAMILY, px(12.0)))
                 .draw()
                 .map_err(draw_error)?;
@@ -548,11 +586,15 @@ pub fn surface_scene(table: &GridTable) -> Option<Scene> {
             label: Some(text),
         });
     }
+    // The corners' offsets, with the decimals of the grid's spacing (to 0 decimals, a
+    // 0.001 mm grid's corners read "(-0, -0)").
+    let decimals: Vec<usize> =
+        names.iter().zip(table.steps()).map(|(n, s)| shown_decimals(n, s)).collect();
     for (x, y) in [(xs[0], ys[0]), (xs[xs.len() - 1], ys[ys.len() - 1])] {
         let p = Point3::new(x, y, 0.0);
         scene.labels.push(Label {
             at: p,
-            text: format!("({x:.0}, {y:.0})"),
+            text: format!("({}, {})", trimmed(x, decimals[0]), trimmed(y, decimals[1])),
             color: [0.3, 0.3, 0.3, 1.0],
         });
     }
@@ -657,6 +699,45 @@ mod tests {
             vec![(&[-0.015], true, 0.1), (&[0.0], true, 0.1), (&[0.015], true, 0.2)];
         let caption = table(&["z"], &rows).caption();
         assert!(caption.ends_with("at z = +15.00 mm"), "{caption}");
+    }
+
+    /// A narrow axis's tick labels keep their signs and clear the axis's rotated title: on a
+    /// 0.002 mm axis the title had covered the "-" of "-0.0002". Read back from the SVG: each
+    /// right-aligned y label's left end (its characters at DejaVu Sans Mono's 0.602 em) lies
+    /// right of the title's line (its x plus its font size, the rotated text's height).
+    #[test]
+    fn narrow_axis_labels_clear_the_axis_title() {
+        let mut rows: Vec<(Vec<f64>, bool, f64)> = Vec::new();
+        for i in -5..=5 {
+            for j in -5..=5 {
+                rows.push((vec![i as f64 * 1.7e-8, j as f64 * 2e-7], true, 0.15));
+            }
+        }
+        let rows: Vec<(&[f64], bool, f64)> = rows.iter().map(|r| (&r.0[..], r.1, r.2)).collect();
+        let drawing = render_surface(&table(&["ry", "z"], &rows), "t", (800, 600), Format::Svg);
+        let Ok(Drawing::Svg(svg)) = drawing else { panic!("an SVG") };
+        let lines: Vec<&str> = svg.lines().collect();
+        let attr = |tag: &str, name: &str| -> f64 {
+            let start = tag.find(&format!(" {name}=\"")).expect(name) + name.len() + 3;
+            tag[start..].split('"').next().and_then(|v| v.parse().ok()).expect(name)
+        };
+        let title = lines.iter().position(|l| l.contains("rotate(270")).expect("a y title");
+        let title_right = attr(lines[title], "x") + attr(lines[title], "font-size");
+        let labels: Vec<(f64, &str)> = lines
+            .windows(2)
+            .filter(|w| w[0].starts_with("<text") && w[0].contains("text-anchor=\"end\""))
+            .map(|w| {
+                (
+                    attr(w[0], "x") - w[1].chars().count() as f64 * 0.602 * attr(w[0], "font-size"),
+                    w[1],
+                )
+            })
+            .collect();
+        assert!(labels.iter().any(|l| l.1 == "-0.0002"), "{labels:?}");
+        assert!(
+            labels.iter().all(|l| l.0 > title_right),
+            "title ends at {title_right}: {labels:?}"
+        );
     }
 
     /// The 1-D curve joins feasible neighbours only: an infeasible point between them breaks it
