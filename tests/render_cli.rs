@@ -364,6 +364,35 @@ fn an_earlier_runs_slice_is_not_left_to_pass_for_this_ones() {
     }
 }
 
+/// A `--composites` run into a directory where a full run wrote single views and exports
+/// names them (they may be of another grasp) and leaves them; into a fresh directory it warns
+/// of nothing.
+#[test]
+fn composites_name_an_earlier_runs_single_views() {
+    let dir = tempfile::tempdir().expect("dir");
+    let out = dir.path().to_str().expect("utf-8");
+    let small = ["--size", "320x240"];
+    let full =
+        grasp_opt(&[&["render", "starts/paper-barrett-2.toml", "--out", out][..], &small].concat());
+    assert!(full.status.success(), "{}", String::from_utf8_lossy(&full.stderr));
+    let composites = ["render", "starts/paper-barrett-1.toml", "--composites", "--out", out];
+    let run = grasp_opt(&[&composites[..], &small].concat());
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("15 files an earlier run wrote (grasp-front.png,"), "{err}");
+    assert!(err.contains("scene.mtl)") && err.contains("another grasp"), "{err}");
+    assert!(dir.path().join("grasp-front.png").exists() && dir.path().join("scene.glb").exists());
+    let fresh = tempfile::tempdir().expect("dir");
+    let fresh_out = fresh.path().to_str().expect("utf-8");
+    let composites = ["render", "starts/paper-barrett-1.toml", "--composites", "--out", fresh_out];
+    let run = grasp_opt(&[&composites[..], &small].concat());
+    assert!(
+        run.status.success() && run.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
+
 /// Text grows with the picture, so a picture reads alike at any `--size`: twice the default
 /// size has twice its font sizes (a 8192-px picture had 10-px captions), half of it half, and
 /// below that the text stops shrinking.

@@ -9,6 +9,7 @@ use crate::quality::{primitive_wrenches, HullOptions, QualityOptions};
 use crate::render::scene::View;
 use crate::render::surface::{render_surface, render_surface_3d, GridTable};
 use crate::render::{export, grasp as grasp_pic, parse_size, slices, Drawing, Format};
+use crate::text::count;
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -179,6 +180,24 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
             path.display()
         )]);
     }
+    // --composites writes no single views or exports; those an earlier run left may be of
+    // another grasp, so they are named (not removed: they may be this grasp's at another size).
+    if grasp.is_some() && args.composites {
+        let left: Vec<String> = single_files(args)
+            .iter()
+            .filter(|p| p.is_file())
+            .filter_map(|p| p.file_name().and_then(|n| n.to_str()).map(String::from))
+            .collect();
+        if !left.is_empty() {
+            super::warn(&[format!(
+                "{} holds {} an earlier run wrote ({}): this run (--composites) wrote none of \
+                 them, so they may show another grasp",
+                args.out.display(),
+                count(left.len(), "file", "files"),
+                left.join(", ")
+            )]);
+        }
+    }
     Ok(written)
 }
 
@@ -199,17 +218,8 @@ fn picture_file(args: &RenderArgs, stem: &str) -> PathBuf {
 /// grasp's pictures and exports when there is a grasp, the surfaces when there is a grid.
 fn planned_files(args: &RenderArgs, grasp: bool, table: Option<&GridTable>) -> Vec<PathBuf> {
     let mut stems: Vec<String> = Vec::new();
-    let mut files: Vec<String> = Vec::new();
     if grasp {
         stems.extend(["grasp-views".to_string(), "slices".to_string()]);
-        if !args.composites {
-            stems.extend(View::standard().iter().map(|v| format!("grasp-{}", v.name)));
-            for kind in SliceKind::ALL {
-                stems.push(format!("slice-{}", kind.file_stem()));
-                files.push(format!("slice-{}.obj", kind.file_stem()));
-            }
-            files.extend(["scene.glb", "scene.obj", "scene.mtl"].map(String::from));
-        }
     }
     if let Some(table) = table {
         stems.push("surface".into());
@@ -217,6 +227,24 @@ fn planned_files(args: &RenderArgs, grasp: bool, table: Option<&GridTable>) -> V
             stems.push("surface-3d".into());
         }
     }
+    let mut planned: Vec<PathBuf> = stems.iter().map(|s| picture_file(args, s)).collect();
+    if grasp && !args.composites {
+        planned.extend(single_files(args));
+    }
+    planned
+}
+
+/// A grasp's files that `--composites` leaves out: the single views, the single slices, the
+/// slice OBJs and the scene exports.
+fn single_files(args: &RenderArgs) -> Vec<PathBuf> {
+    let mut stems: Vec<String> =
+        View::standard().iter().map(|v| format!("grasp-{}", v.name)).collect();
+    let mut files: Vec<String> = Vec::new();
+    for kind in SliceKind::ALL {
+        stems.push(format!("slice-{}", kind.file_stem()));
+        files.push(format!("slice-{}.obj", kind.file_stem()));
+    }
+    files.extend(["scene.glb", "scene.obj", "scene.mtl"].map(String::from));
     let pictures = stems.iter().map(|s| picture_file(args, s));
     pictures.chain(files.iter().map(|f| output_file(args, f))).collect()
 }
