@@ -226,8 +226,9 @@ fn slices_share_the_quality_hull_and_name_the_facet_budget() {
 /// Every slice of the paper's grasps with a palm plane contact (grasps 1 and 3, the DLR's grasp
 /// 4), whose hulls hold many nearly coplanar facets, is a closed surface of flat convex faces:
 /// each directed edge of a face occurs once and its reverse once, every vertex is used, each face
-/// has at least three corners, and the volume the faces enclose is the volume of the vertices' convex hull, to 1e-7
-/// (their corners are rounding-level off one plane: 2e-9 and 8e-9 on grasp 1's and the DLR's;
+/// has at least three corners, and the volume the faces enclose is the volume of the vertices' convex hull, to 1e-6
+/// (a face's corners may lie up to 1e-5 of the size off one plane, where a straight corner was
+/// dropped: the DLR's τ = 0 slice differs by 6e-7;
 /// the faces built from the dual hull's vertex stars left holes of up to 12 % of the slice's
 /// size here, found by a cross-check against scipy's halfspace intersection).
 #[test]
@@ -252,15 +253,17 @@ fn slices_of_grasps_with_plane_contacts_are_closed_surfaces() {
                     s.kind
                 );
             }
-            // Each face is flat and convex: its corners within 1e-6 of the slice's size of its
-            // plane, and no triangle of a fan from its first corner turned inward beyond
-            // rounding (a viewer that splits faces so draws them right side out).
+            // Each face is flat and convex: its corners within 1e-5 of the slice's size of its
+            // plane (a corner within that of the segment between two neighbours is dropped, so
+            // a face may span the rest; grasp 3's τ = 0 has one 1.5e-6 off), and no triangle of
+            // a fan from its first corner turned inward beyond rounding (a viewer that splits
+            // faces so draws them right side out).
             let size = poly.radius();
             for f in &poly.faces {
                 let Some((n, b)) = poly.face_plane(f) else { continue };
                 let off =
                     f.iter().map(|&i| (n.dot(&poly.vertices[i]) - b).abs()).fold(0.0, f64::max);
-                assert!(off <= 1e-6 * size, "{start} {:?}: a face {off:e} off its plane", s.kind);
+                assert!(off <= 1e-5 * size, "{start} {:?}: a face {off:e} off its plane", s.kind);
                 for k in 1..f.len() - 1 {
                     let [a, b, c] = [f[0], f[k], f[k + 1]].map(|i| poly.vertices[i]);
                     let turned = (b - a).cross(&(c - a)).dot(&n);
@@ -286,7 +289,7 @@ fn slices_of_grasps_with_plane_contacts_are_closed_surfaces() {
                 .sum();
             let hull = Hull::<3>::new(&poly.vertices).expect("solid").volume();
             assert!(
-                (enclosed - hull).abs() <= 1e-7 * hull,
+                (enclosed - hull).abs() <= 1e-6 * hull,
                 "{start} {:?}: {enclosed} vs {hull}",
                 s.kind
             );

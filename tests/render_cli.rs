@@ -364,6 +364,75 @@ fn an_earlier_runs_slice_is_not_left_to_pass_for_this_ones() {
     }
 }
 
+/// The slice OBJs of the plane- and line-contact grasps (1 and 4), whose 6-D hulls have many
+/// facets nearly alike, hold no slivers: no face of area under 1e-8 of the size squared, no two
+/// vertices closer than 1e-6 of the size (the size: the largest distance of a vertex from the
+/// vertices' mean), each face outward (its normal away from the mean), and each edge once each
+/// way. Grasp 1's `slice-tau0.obj` had 229 such faces and 209 such pairs.
+#[test]
+fn slice_objs_hold_no_slivers() {
+    for grasp in ["starts/paper-barrett-1.toml", "starts/paper-dlr-4.toml"] {
+        let dir = tempfile::tempdir().expect("dir");
+        render(grasp, dir.path(), &["--size", "200x150"]);
+        for stem in ["tau0", "f0", "tau-wmin", "f-wmin"] {
+            let path = dir.path().join(format!("slice-{stem}.obj"));
+            let text = std::fs::read_to_string(&path).expect("slice obj");
+            let what = format!("{grasp} slice-{stem}.obj");
+            let number = |s: &str| s.parse::<f64>().expect("number");
+            let vertices: Vec<[f64; 3]> = text
+                .lines()
+                .filter_map(|l| l.strip_prefix("v "))
+                .map(|l| {
+                    let c: Vec<f64> = l.split_whitespace().map(number).collect();
+                    [c[0], c[1], c[2]]
+                })
+                .collect();
+            let faces: Vec<Vec<usize>> = text
+                .lines()
+                .filter_map(|l| l.strip_prefix("f "))
+                .map(|l| {
+                    l.split_whitespace().map(|i| i.parse::<usize>().expect("index") - 1).collect()
+                })
+                .collect();
+            let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+            let cross = |a: [f64; 3], b: [f64; 3]| {
+                [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+            };
+            let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+            let norm = |a: [f64; 3]| dot(a, a).sqrt();
+            let n = vertices.len() as f64;
+            let mean = [0, 1, 2].map(|k| vertices.iter().map(|v| v[k]).sum::<f64>() / n);
+            let size = vertices.iter().map(|&v| norm(sub(v, mean))).fold(0.0, f64::max);
+            let mut edges = std::collections::HashMap::new();
+            for f in &faces {
+                let a = vertices[f[0]];
+                let mut normal = [0.0; 3];
+                for w in f[1..].windows(2) {
+                    let t = cross(sub(vertices[w[0]], a), sub(vertices[w[1]], a));
+                    normal = [normal[0] + t[0], normal[1] + t[1], normal[2] + t[2]];
+                }
+                let area = norm(normal) / 2.0;
+                assert!(area >= 1e-8 * size * size, "{what}: face {f:?} of area {area:e}");
+                let centre = [0, 1, 2].map(|k| f.iter().map(|&i| vertices[i][k]).sum::<f64>());
+                let centre = centre.map(|c| c / f.len() as f64);
+                assert!(dot(normal, sub(centre, mean)) > 0.0, "{what}: face {f:?} faces inward");
+                for k in 0..f.len() {
+                    *edges.entry((f[k], f[(k + 1) % f.len()])).or_insert(0) += 1;
+                }
+            }
+            for (&(a, b), &count) in &edges {
+                assert!(count == 1 && edges.get(&(b, a)) == Some(&1), "{what}: edge {a}-{b}");
+            }
+            for (i, &v) in vertices.iter().enumerate() {
+                for &w in &vertices[i + 1..] {
+                    let d = norm(sub(v, w));
+                    assert!(d >= 1e-6 * size, "{what}: vertices {v:?} and {w:?} {d:e} apart");
+                }
+            }
+        }
+    }
+}
+
 /// A `--composites` run into a directory where a full run wrote single views and exports
 /// names them (they may be of another grasp) and leaves them; into a fresh directory it warns
 /// of nothing.

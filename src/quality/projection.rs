@@ -509,7 +509,10 @@ fn unit_halfspaces(
 /// Around an interior point x0 (the origin if strictly inside, else the Chebyshev centre) each
 /// halfspace `h·y ≤ c` (y = x − x0, c > 0) has the dual point `h / c`; the dual points' convex
 /// hull has one facet per primal vertex (facet `m·d ≤ o` ↦ vertex `x0 + m/o`) and one vertex per
-/// primal face. Returns the polytope and x0, or why the intersection is empty, flat or
+/// primal face. The vertices are welded ([`WELD`]) and cleared of corners the boundary passes straight through
+/// ([`STRAIGHT`]), so the
+/// polytope, for pictures and OBJ export, lies inside the exact one and within about 1e-5 of
+/// its reach from it. Returns the polytope and x0, or why the intersection is empty, flat or
 /// unbounded.
 pub fn intersect_halfspaces(
     normals: &[Vector3<f64>],
@@ -552,27 +555,92 @@ pub fn intersect_halfspaces(
     }
     let dual_hull =
         Hull::<3>::new(&dual).map_err(|e| format!("the slice is unbounded or degenerate: {e}"))?;
-    // Primal vertices, one per dual facet, merged when coplanar dual facets give one vertex.
+    // Primal vertices, one per dual facet.
     let size = dual.iter().map(|d| d.norm()).fold(0.0, f64::max);
-    let mut vertices: Vec<Vector3<f64>> = Vec::new();
+    let mut corners: Vec<Vector3<f64>> = Vec::with_capacity(dual_hull.facets().len());
     for f in dual_hull.facets() {
         if !(f.offset > 1e-12 * size) {
             return Err(
                 "the slice is unbounded (the dual hull does not surround the origin)".into()
             );
         }
-        let y = f.normal / f.offset;
-        let tol = 1e-9 * (1.0 + y.norm());
-        if !vertices.iter().any(|v| (v - y).norm() <= tol) {
-            vertices.push(y);
-        }
+        corners.push(f.normal / f.offset);
     }
+    let reach = corners.iter().map(|y| y.norm()).fold(0.0, f64::max);
+    let vertices = without_straight_corners(welded(corners, WELD * reach), STRAIGHT * reach);
     let planes: Vec<(Vector3<f64>, f64)> = hs.iter().map(|(n, b)| (*n, b - n.dot(&x0))).collect();
     let faces = polygon_faces(&vertices, &planes)?;
-    for v in &mut vertices {
-        *v += x0;
-    }
+    let vertices = vertices.iter().map(|v| v + x0).collect();
     Ok((Polytope3 { vertices, faces }.without_unused_vertices(), x0))
+}
+
+/// Vertices closer than this, relative to the slice's reach from its interior point, are one
+/// ([`welded`]). Many simplicial facets of one flat 6-D facet (a line or plane contact's) give
+/// nearly identical 3-D planes, whose corners lie from 1e-9 to 1e-7 apart: left apart, they
+/// made needle faces (some facing inward) that a mesh tool's "merge by distance" re-knits.
+const WELD: f64 = 1e-6;
+
+/// A vertex closer than this to the segment between two of its neighbours, relative to the
+/// slice's reach, is dropped ([`without_straight_corners`]): it made caps, triangles of height
+/// 1e-10 to 1e-7 on long edges, left apart from the polygon they lie in.
+const STRAIGHT: f64 = 1e-5;
+
+/// `points` with each point within `distance` of an earlier kept one left out.
+fn welded(points: Vec<Vector3<f64>>, distance: f64) -> Vec<Vector3<f64>> {
+    let mut kept: Vec<Vector3<f64>> = Vec::with_capacity(points.len());
+    for p in points {
+        if !kept.iter().any(|k| (k - p).norm() <= distance) {
+            kept.push(p);
+        }
+    }
+    kept
+}
+
+/// `points` without the corners their hull passes nearly straight through: a point within
+/// `height` of the segment between two of its neighbours on the hull (the apex of a cap, a
+/// triangle of that height on its longest edge, or a point on an edge that its triangles fan
+/// out from) is dropped, and the hull rebuilt until none is left. Each point dropped lies
+/// within `height` of the hull of the rest, so the hull moves inward by about `height` at
+/// most; a pass drops no two neighbours, so the two ends of a short edge do not both go.
+/// Points that span no solid are returned as they are (for [`polygon_faces`] to say so).
+fn without_straight_corners(mut points: Vec<Vector3<f64>>, height: f64) -> Vec<Vector3<f64>> {
+    loop {
+        let Ok(hull) = Hull::<3>::new(&points) else { return points };
+        let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); points.len()];
+        for &[a, b, c] in hull.simplices() {
+            for (u, v) in [(a, b), (b, c), (c, a)] {
+                if !neighbours[u].contains(&v) {
+                    neighbours[u].push(v);
+                    neighbours[v].push(u);
+                }
+            }
+        }
+        let on_segment = |v: usize, u: usize, w: usize| {
+            let (p, a, b) = (points[v], points[u], points[w]);
+            let along = (p - a).dot(&(b - a)) / (b - a).norm_squared().max(f64::MIN_POSITIVE);
+            (0.0..=1.0).contains(&along) && (a + (b - a) * along - p).norm() <= height
+        };
+        let mut dropped = vec![false; points.len()];
+        for v in 0..points.len() {
+            let near = &neighbours[v];
+            if near.iter().any(|&u| dropped[u]) {
+                continue;
+            }
+            let straight = near
+                .iter()
+                .enumerate()
+                .any(|(i, &u)| near[i + 1..].iter().any(|&w| on_segment(v, u, w)));
+            dropped[v] = straight;
+        }
+        if !dropped.contains(&true) {
+            return points;
+        }
+        let mut index = 0;
+        points.retain(|_| {
+            index += 1;
+            !dropped[index - 1]
+        });
+    }
 }
 
 /// The faces of the convex hull of `points` as convex polygons, outward counter-clockwise, or
@@ -864,6 +932,67 @@ mod tests {
             let (nrm, off) = p.face_plane(f).expect("face");
             assert!(nrm.dot(&shift) < off);
         }
+    }
+
+    /// Welding and dropping straight corners keep the polytope inside the exact one and close
+    /// to it: the cube's faces, each again three times tilted by 1e-7 (creases and corners
+    /// 1e-7 apart), a corner cut 1e-8 deep (three corners 2e-8 apart, welded), and the face
+    /// x = 1 tilted by 1e-7 over z > 0 (its corners (1, ±1, 0) lie 5e-8 from the edges beside
+    /// them). Every vertex is inside every halfspace (within the 1e-8 to which near-identical
+    /// halfspaces are merged first), each cube corner keeps a vertex within 1e-5, the surface
+    /// is closed (each edge once each way) without a face under 1e-8 in area, and the volume is
+    /// 8 within 1e-5. (The slivers of real slices: `tests/render_cli.rs`.)
+    #[test]
+    fn welding_keeps_the_polytope_inside_and_close_to_the_exact_one() {
+        let (mut n, mut b) = cube_halfspaces(Vector3::zeros());
+        for k in 0..6 {
+            for (j, axis) in [
+                Vector3::new(1.0, 2.0, 3.0),
+                Vector3::new(-3.0, 1.0, 2.0),
+                Vector3::new(2.0, -3.0, 1.0),
+            ]
+            .iter()
+            .enumerate()
+            {
+                let tilt = axis.cross(&n[k]) * 1e-7;
+                n.push((n[k] + tilt).normalize());
+                b.push(1.0 + 1e-9 * j as f64);
+            }
+        }
+        n.push(Vector3::new(1.0, 1.0, 1.0).normalize());
+        b.push(3f64.sqrt() - 1e-8);
+        n.push(Vector3::new(1.0, 0.0, 1e-7));
+        b.push(1.0);
+        let (p, _) = intersect_halfspaces(&n, &b).expect("a cube");
+        for v in &p.vertices {
+            assert!(n.iter().zip(&b).all(|(n, b)| n.dot(v) <= b + 1e-8), "{v} is outside");
+        }
+        for corner in
+            (0..8).map(|i| Vector3::from_fn(|k, _| if i >> k & 1 == 1 { 1.0 } else { -1.0 }))
+        {
+            let nearest =
+                p.vertices.iter().map(|v| (v - corner).norm()).fold(f64::INFINITY, f64::min);
+            assert!(nearest < 1e-5, "corner {corner}: nearest vertex {nearest:e} away");
+        }
+        let mut edges = std::collections::HashMap::new();
+        let mut volume = 0.0;
+        for f in &p.faces {
+            let (a, rest) = (p.vertices[f[0]], &f[1..]);
+            let area: Vector3<f64> = rest
+                .windows(2)
+                .map(|w| (p.vertices[w[0]] - a).cross(&(p.vertices[w[1]] - a)))
+                .sum();
+            assert!(area.norm() / 2.0 > 1e-8, "a sliver face {f:?}");
+            volume += rest
+                .windows(2)
+                .map(|w| a.dot(&p.vertices[w[0]].cross(&p.vertices[w[1]])) / 6.0)
+                .sum::<f64>();
+            for k in 0..f.len() {
+                *edges.entry((f[k], f[(k + 1) % f.len()])).or_insert(0) += 1;
+            }
+        }
+        assert!(edges.iter().all(|(&(a, b), &c)| c == 1 && edges.get(&(b, a)) == Some(&1)));
+        assert!((volume - 8.0).abs() < 1e-5, "volume {volume}");
     }
 
     #[test]
