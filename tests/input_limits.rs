@@ -508,6 +508,56 @@ fn outputs_that_would_replace_inputs_or_cannot_be_written_are_refused_first() {
     }
 }
 
+/// A hand's link mesh (`mesh = "pad.obj"`) is an input like the object's mesh: the main job's
+/// `--out`, grid's `--csv` and `--out`, and render's exports that would write over it are
+/// refused before any work, naming it, and it is left as it was (all four had overwritten it,
+/// exit 0, so the hand no longer loaded; found by a review).
+#[test]
+fn no_output_replaces_a_hands_link_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let cube =
+        "v -5 -5 -5\nv 5 -5 -5\nv 5 5 -5\nv -5 5 -5\nv -5 -5 5\nv 5 -5 5\nv 5 5 5\nv -5 5 5\n\
+                f 1 2 3\n";
+    for mesh in ["pad.obj", "scene.obj"] {
+        std::fs::write(d.join(mesh), cube).unwrap();
+    }
+    let gripper = std::fs::read_to_string(root().join("hands/gripper.toml")).unwrap();
+    let pad = |mesh: &str| {
+        let hand = gripper.replacen("box = [60, 20, 10]", &format!("mesh = {mesh:?}"), 1);
+        assert_ne!(hand, gripper);
+        hand
+    };
+    std::fs::write(d.join("hand.toml"), pad("pad.obj")).unwrap();
+    std::fs::write(d.join("scene-hand.toml"), pad("scene.obj")).unwrap();
+    let grasp = |name: &str, hand: &str| {
+        let text = format!(
+            "hand = {hand:?}\nobject = {:?}\nlength_unit = \"mm\"\n[wrist]\ntranslation = [0, 0, \
+             65]\nrotate_deg = [[180, 0, 0]]\n",
+            root().join("objects/box.toml")
+        );
+        std::fs::write(d.join(name), text).unwrap();
+        d.join(name).to_str().unwrap().to_string()
+    };
+    let (g, scene_g) = (grasp("grasp.toml", "hand.toml"), grasp("scene.toml", "scene-hand.toml"));
+    let ok = grasp_opt(&["eval", &g]);
+    assert!(ok.status.success(), "the test hand loads: {}", String::from_utf8_lossy(&ok.stderr));
+    let pad_obj = d.join("pad.obj");
+    let p = pad_obj.to_str().unwrap();
+    let cases: [Vec<&str>; 4] = [
+        vec!["--start", &g, "--max-evaluations", "5", "--out", p],
+        vec!["grid", "--start", &g, "--vary", "x", "--step", "0.01", "--range", "0.01", "--out", p],
+        vec!["grid", "--start", &g, "--vary", "x", "--step", "0.01", "--range", "0.01", "--csv", p],
+        vec!["render", &scene_g, "--out", d.to_str().unwrap(), "--size", "200x150"],
+    ];
+    for args in cases {
+        fails(&args, &["hand's link mesh file"]);
+        for mesh in ["pad.obj", "scene.obj"] {
+            assert_eq!(std::fs::read_to_string(d.join(mesh)).unwrap(), cube, "{args:?}: {mesh}");
+        }
+    }
+}
+
 /// A negative number on the command line reaches its range check (not clap's "unexpected
 /// argument"), which names the flag and the value.
 #[test]

@@ -400,7 +400,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
     }
     super::warn(&materials.unused_overrides(&used_materials(&hands, &object)));
     let grasp_files = match &args.out_dir {
-        Some(dir) => Some(prepare_out_dir(dir, &args.hands, &object, &materials)?),
+        Some(dir) => Some(prepare_out_dir(dir, &hands, &object, &materials)?),
         None => None,
     };
     let options = SeedOptions { standoff: args.standoff_mm * 1e-3, seed: args.seed };
@@ -507,20 +507,20 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
 
 /// Creates `dir` if missing and returns the grasp file each hand's best grasp goes to: named
 /// after the hand file (`barrett.toml`; `barrett-2.toml` for a second hand file of that name).
-/// Refuses a `dir` that is a file, and a grasp file that would replace an input (a hand file,
-/// the object file, its mesh, the materials file).
+/// Refuses a `dir` that is a file, and a grasp file that would replace an input (a hand file or
+/// its link mesh, the object file, its mesh, the materials file).
 fn prepare_out_dir(
     dir: &Path,
-    hands: &[PathBuf],
+    hands: &[Hand],
     object: &Object,
     materials: &MaterialTable,
 ) -> Result<Vec<PathBuf>> {
     super::check_output_dir("--out-dir", dir)?;
     std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
-    let mut inputs: Vec<(&str, &Path)> = hands.iter().map(|p| ("hand file", p.as_path())).collect();
+    let mut inputs: Vec<(&str, &Path)> = hands.iter().flat_map(super::hand_inputs).collect();
     inputs.extend(super::object_inputs(object, materials));
     let mut files: Vec<PathBuf> = Vec::with_capacity(hands.len());
-    for hand in hands {
+    for hand in hands.iter().map(|h| &h.path) {
         let stem = hand.file_stem().map_or("hand".into(), |s| s.to_string_lossy().into_owned());
         let mut file = dir.join(format!("{stem}.toml"));
         for k in 2.. {

@@ -269,8 +269,16 @@ pub(crate) fn grasp_inputs<'a>(
     grasp: &'a crate::model::grasp::GraspFile,
     what: &'static str,
 ) -> Vec<(&'static str, &'a Path)> {
-    let mut inputs = vec![(what, grasp.path.as_path()), ("hand file", grasp.hand.path.as_path())];
+    let mut inputs = vec![(what, grasp.path.as_path())];
+    inputs.extend(hand_inputs(&grasp.hand));
     inputs.extend(object_inputs(&grasp.object, &grasp.materials));
+    inputs
+}
+
+/// The hand's file and its link mesh files, each with what it is.
+pub(crate) fn hand_inputs(hand: &crate::model::Hand) -> Vec<(&'static str, &Path)> {
+    let mut inputs = vec![("hand file", hand.path.as_path())];
+    inputs.extend(hand.mesh_files.iter().map(|m| ("hand's link mesh file", m.as_path())));
     inputs
 }
 
@@ -302,8 +310,8 @@ pub(crate) fn check_output_dir(flag: &str, dir: &Path) -> crate::Result<()> {
 
 /// Checks, before any work, the files a command will write (`--out`, `--csv`, each with its
 /// flag): each names a file (not a directory, not ending in a separator) in a directory that
-/// exists; it is none of the input files (the start file, its hand, object and mesh files, its
-/// materials file), which it would replace, even through a symbolic link; and no two name the
+/// exists; it is none of the input files (the start file, its hand file and the hand's link
+/// meshes, its object and mesh files, its materials file), which it would replace, even through a symbolic link; and no two name the
 /// same file. So a long run does not end on an unwritable path, and a slip of the keyboard does
 /// not overwrite a start file.
 fn check_outputs(

@@ -112,6 +112,7 @@ pub fn hand(dofs: Vec<Dof>, chains: Vec<Chain>) -> Hand {
         },
         chains,
         warnings: Vec::new(),
+        mesh_files: Vec::new(),
     }
 }
 

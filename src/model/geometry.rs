@@ -7,7 +7,7 @@
 //! `rpy_deg = [roll, pitch, yaw]` (R = Rz(yaw)·Ry(pitch)·Rx(roll)). `rotate` and `rpy` take radians.
 
 use std::f64::consts::PI;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::shape::ConvexPolyhedron;
@@ -179,6 +179,8 @@ pub(crate) struct PieceSource<'a> {
     pub dir: &'a Path,
     /// The mesh files' warnings so far.
     pub warnings: Vec<String>,
+    /// The mesh files read so far.
+    pub mesh_files: Vec<PathBuf>,
 }
 
 /// Reads one convex piece: exactly one shape key (`box = [x, y, z]`, `sphere = r`,
@@ -249,6 +251,9 @@ pub(crate) fn read_piece(tab: &Tab, source: &mut PieceSource) -> Result<ConvexPi
             let file = source.dir.join(tab.str_req("mesh")?);
             let m = super::mesh_io::read_mesh(&file)
                 .map_err(|e| e.referred_from(tab.path, tab.field("mesh")))?;
+            if !source.mesh_files.contains(&file) {
+                source.mesh_files.push(file.clone());
+            }
             let (field, shown) = (tab.field("mesh"), file.display());
             if m.vertices.len() > MAX_PIECE_POINTS {
                 return Err(tab.err(

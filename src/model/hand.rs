@@ -30,6 +30,8 @@ pub struct Hand {
     /// What the user should know about the file that did not stop it loading (a line its link
     /// meshes' reader skipped, joint limits wider than a turn), each naming the field.
     pub warnings: Vec<String>,
+    /// The link mesh files it read (`mesh = "…"` pieces), so no command writes over them.
+    pub mesh_files: Vec<PathBuf>,
 }
 
 /// A degree of freedom: one value that drives one or more joints.
@@ -360,7 +362,7 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
     if palm_tab.has("joint") {
         return Err(palm_tab.err("joint", "the palm is not attached to a joint"));
     }
-    let mut source = PieceSource { scale, dir, warnings: Vec::new() };
+    let mut source = PieceSource { scale, dir, warnings: Vec::new(), mesh_files: Vec::new() };
     let mut warnings = Vec::new();
     let palm = read_link(&palm_tab, "palm", default_material, None, &mut source, materials)?;
 
@@ -740,7 +742,9 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         });
     }
     warnings.extend(source.warnings);
-    let mut hand = Hand { name, path: path.to_path_buf(), dofs, palm, chains, warnings };
+    let mesh_files = source.mesh_files;
+    let mut hand =
+        Hand { name, path: path.to_path_buf(), dofs, palm, chains, warnings, mesh_files };
     let closing = hand.closing_dofs();
     for (i, d) in hand.dofs.iter().enumerate() {
         if d.breakaway && !closing.contains(&i) {
