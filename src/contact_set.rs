@@ -215,6 +215,7 @@ impl ContactSet {
     /// origin), `torque_radius` (the largest distance from the torque origin to a contact),
     /// `tangent` (DESIGN.md's recipe). Normals are normalised; a given tangent is projected onto
     /// the contact plane and normalised. Unknown fields are errors (they are usually typos).
+    /// `grasp-opt eval --json` output, which holds the set under `contact_set`, is read too.
     pub fn from_json_str(text: &str, path: &Path) -> Result<ContactSet> {
         let root = parse_without_duplicate_keys(text).map_err(|e| {
             Error::syntax(
@@ -232,6 +233,14 @@ impl ContactSet {
                 ),
             )
         })?;
+        match root.get("contact_set") {
+            Some(set) => Self::from_value(set, path).map_err(|e| e.within("contact_set")),
+            None => Self::from_value(&root, path),
+        }
+    }
+
+    /// The contact set of the JSON value `root` (the format of [`ContactSet::from_json_str`]).
+    fn from_value(root: &Value, path: &Path) -> Result<ContactSet> {
         let obj = root
             .as_object()
             .ok_or_else(|| Error::invalid(path, "(top level)", "expected a JSON object"))?;
@@ -275,7 +284,11 @@ impl ContactSet {
             if !(len > 1e-12) {
                 return Err(Error::invalid(path, field("normal"), "has zero length"));
             }
-            let normal = normal / len;
+            // A unit vector as written is kept bit for bit, so `eval --json`'s set gives
+            // `eval`'s own wrenches (renormalised, their last bits changed, and so did the
+            // triangulation of the hull's coplanar facets: 4529 facets for 4672 on grasp 2).
+            let normal =
+                if (len - 1.0).abs() <= 4.0 * f64::EPSILON { normal } else { normal / len };
             let mu = number(path, &field("mu"), get("mu")?)?;
             if let Some(problem) = crate::model::material::mu_problem(mu) {
                 return Err(Error::invalid(path, field("mu"), problem));
@@ -283,17 +296,15 @@ impl ContactSet {
             let tangent = match co.get("tangent") {
                 None | Some(Value::Null) => None,
                 Some(v) => {
-                    let t = vec3(path, &field("tangent"), v)?;
-                    let tn = t.norm();
-                    let t = t - normal * normal.dot(&t);
-                    if !(tn > 0.0) || !(t.norm() > 1e-6 * tn) {
-                        return Err(Error::invalid(
+                    let given = vec3(path, &field("tangent"), v)?;
+                    let t = crate::quality::plane_tangent(&given, &normal).ok_or_else(|| {
+                        Error::invalid(
                             path,
                             field("tangent"),
                             "has zero length or is parallel to the normal",
-                        ));
-                    }
-                    Some(t.normalize())
+                        )
+                    })?;
+                    Some(t)
                 }
             };
             contacts.push(PointContact { position, normal, mu, tangent });

@@ -69,6 +69,22 @@ impl Error {
         Error::Invalid { path: path.to_path_buf(), field: field.into(), message: message.into() }
     }
 
+    /// This error, of a field inside the member `member` of its file (`contact_set` of `eval
+    /// --json` output): its field becomes `member.field`.
+    pub fn within(self, member: &str) -> Self {
+        match self {
+            Error::Invalid { path, field, message } => {
+                let field = if field == "(top level)" {
+                    member.to_string()
+                } else {
+                    format!("{member}.{field}")
+                };
+                Error::Invalid { path, field, message }
+            }
+            e => e,
+        }
+    }
+
     /// This error, for a file named by `field` of `path`: it becomes an error of that field, so
     /// the message also says which file refers to the one at fault ("grasp.toml: field `hand`:
     /// hands/x.toml: field `chains[0].name`: …"), which matters when the wrong file was named.

@@ -12,20 +12,36 @@ fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// `quality` reads `eval --json`'s `contact_set`, and the whole `eval --json` output too, and
+/// reports what `eval` did, to the bit: the same wrenches give the same ε, v, signed distance,
+/// facets and joggle (reading had renormalised the unit normals and tangents, whose last bits
+/// changed the triangulation of coplanar facets: grasp 2's 4672 facets read back as 4529, the
+/// unstable grasp's 1184 as 1174; found by a review).
 #[test]
 fn eval_json_contact_set_is_what_quality_reads() {
-    let e = json(&grasp_opt(&["eval", "starts/paper-barrett-1.toml", "--json"]));
-    assert_eq!(e["force_closure"], true);
-    let contacts = e["contacts"].as_array().expect("contacts");
-    assert!(contacts.iter().all(|c| c["link"].is_string() && c["kind"].is_string()));
-    let dir = tempfile::tempdir().expect("temp dir");
-    let set: PathBuf = dir.path().join("set.json");
-    std::fs::write(&set, e["contact_set"].to_string()).expect("write");
-    let q = json(&grasp_opt(&["quality", "--contacts", set.to_str().expect("path"), "--json"]));
-    let (a, b) = (e["epsilon"].as_f64().expect("ε"), q["epsilon"].as_f64().expect("ε"));
-    assert!((a - b).abs() <= 1e-12 * a.max(1.0), "eval ε {a}, quality ε {b}");
-    let (a, b) = (e["volume"].as_f64().expect("v"), q["volume"].as_f64().expect("v"));
-    assert!((a - b).abs() <= 1e-9 * a.max(1.0), "eval v {a}, quality v {b}");
+    for start in ["paper-barrett-1", "paper-barrett-2", "paper-barrett-unstable"] {
+        let e = json(&grasp_opt(&["eval", &format!("starts/{start}.toml"), "--json"]));
+        assert_eq!(e["force_closure"], start != "paper-barrett-unstable");
+        let contacts = e["contacts"].as_array().expect("contacts");
+        assert!(contacts.iter().all(|c| c["link"].is_string() && c["kind"].is_string()));
+        let dir = tempfile::tempdir().expect("temp dir");
+        let set: PathBuf = dir.path().join("set.json");
+        std::fs::write(&set, e["contact_set"].to_string()).expect("write");
+        let whole: PathBuf = dir.path().join("eval.json");
+        std::fs::write(&whole, e.to_string()).expect("write");
+        for file in [&set, &whole] {
+            let q = json(&grasp_opt(&[
+                "quality",
+                "--contacts",
+                file.to_str().expect("path"),
+                "--json",
+            ]));
+            for key in ["force_closure", "epsilon", "volume", "signed_distance", "facets", "joggle"]
+            {
+                assert_eq!(e[key], q[key], "{start} {}: {key}", file.display());
+            }
+        }
+    }
 }
 
 #[test]

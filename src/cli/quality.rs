@@ -21,7 +21,8 @@ Normals point into the object (they are normalised on load). Optional fields and
 Errors (malformed JSON, a key given twice, zero normal, mu below 0 or above 1e6, no contacts, ...) name the file and field and exit with status 2."
 )]
 pub struct QualityArgs {
-    /// The contact-set JSON file (the format `grasp-opt eval --json` writes).
+    /// The contact-set JSON file: the contact-set format, or `grasp-opt eval --json` output
+    /// (whose `contact_set` it reads).
     #[arg(long, value_name = "FILE")]
     pub contacts: PathBuf,
     /// Print one JSON object instead of a table.

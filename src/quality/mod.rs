@@ -64,7 +64,7 @@ pub mod wrench;
 
 pub use hull::{Facet, Hull, HullError, HullOptions};
 pub use metrics::{evaluate, evaluate_wrenches, nearest_point, Quality, QualityOptions};
-pub use wrench::{default_tangent, primitive_wrenches};
+pub use wrench::{default_tangent, plane_tangent, primitive_wrenches};
 
 #[cfg(feature = "qhull")]
 pub mod qhull_backend;

@@ -14,6 +14,22 @@ pub fn default_tangent(normal: &Vector3<f64>) -> Vector3<f64> {
     }
 }
 
+/// The unit first tangent of a contact with unit normal `n` from a given `tangent`: projected
+/// onto the contact plane and normalised, or `tangent` itself, bit for bit, when it is a unit
+/// vector in that plane to rounding already, so a contact set written out and read back gives
+/// the same wrenches (renormalised, their last bits changed, and so did the triangulation of
+/// the hull's coplanar facets: 4529 facets for 4672 on grasp 2). `None` when it is (nearly)
+/// zero or parallel to `n`: under 1e-6 of its length is left in the plane.
+pub fn plane_tangent(tangent: &Vector3<f64>, n: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let length = tangent.norm();
+    let along = n.dot(tangent);
+    if (length - 1.0).abs() <= 4.0 * f64::EPSILON && along.abs() <= 4.0 * f64::EPSILON {
+        return Some(*tangent);
+    }
+    let t = tangent - n * along;
+    (length > 0.0 && t.norm() > 1e-6 * length).then(|| t.normalize())
+}
+
 /// The primitive wrenches of a contact set: for each contact with μ > 0, m = `cone_edges`
 /// pyramid edges f_j = n + μ (cos(2πj/m) t1 + sin(2πj/m) t2), t2 = n × t1 (unit normal force,
 /// pyramid inscribed in the Coulomb cone); with μ = 0 the single wrench f = n. Each wrench is
@@ -33,11 +49,9 @@ pub fn primitive_wrenches(set: &ContactSet) -> Vec<Vector6<f64>> {
             push(n, &mut out);
             continue;
         }
-        // A given tangent is projected onto the contact plane (defensive: loading already does).
-        let t1 = match c.tangent.map(|t| t - n * n.dot(&t)) {
-            Some(t) if t.norm() > 1e-9 => t.normalize(),
-            _ => default_tangent(&n),
-        };
+        // A given tangent in the contact plane (defensive: loading already puts it there).
+        let t1 =
+            c.tangent.and_then(|t| plane_tangent(&t, &n)).unwrap_or_else(|| default_tangent(&n));
         let t2 = n.cross(&t1);
         for j in 0..m {
             let a = std::f64::consts::TAU * j as f64 / m as f64;
