@@ -56,6 +56,38 @@ pub fn sci(x: f64) -> String {
     format!("{mantissa}e{exponent}")
 }
 
+/// `x` with `decimals` decimals, or in exponent form with `exponent_decimals` where the decimals
+/// would hide it (below 1e-4: 1.1e-8 is not 0.000000) or print a long row of digits (1e6 and
+/// up, a volume of 1.8e25); 0 with the decimals.
+pub fn decimals_or_exponent(x: f64, decimals: usize, exponent_decimals: usize) -> String {
+    if x == 0.0 || (1e-4..1e6).contains(&x.abs()) {
+        fixed(x, decimals)
+    } else {
+        format!("{x:.exponent_decimals$e}")
+    }
+}
+
+/// A quality value (ε, v, a signed distance) in a report: four decimals, or four significant
+/// digits in exponent form below 1e-4 and from 1e6 ([`decimals_or_exponent`]): an ε of 6.6e-5
+/// had read "0.0001", and one under 5e-5 "0.0000" beside "force closure: yes".
+pub fn quality_value(x: f64) -> String {
+    decimals_or_exponent(x, 4, 3)
+}
+
+/// A quality value before and after, "a -> b", in [`quality_value`]'s form with as many more
+/// digits (up to ten) as show that they differ: a gain of 2e-6 had read "0.3390 -> 0.3390".
+pub fn quality_change(a: f64, b: f64) -> String {
+    let mut digits = 4;
+    loop {
+        let shown = |x: f64| decimals_or_exponent(x, digits, digits - 1);
+        let (from, to) = (shown(a), shown(b));
+        if from != to || a == b || digits == 10 {
+            return format!("{from} -> {to}");
+        }
+        digits += 1;
+    }
+}
+
 /// `x` with `decimals` decimals, where a value that rounds to zero reads "0.00" rather than
 /// "-0.00" (a coordinate of -1e-17 m is no side of the origin).
 pub fn fixed(x: f64, decimals: usize) -> String {
@@ -158,6 +190,23 @@ mod tests {
         assert_eq!(sci(0.0012346), "0.001235");
         assert_eq!(sci(0.0), "0");
         assert_eq!(sci(f64::INFINITY), "inf");
+    }
+
+    /// A small ε reads as a number, not 0.0000 beside "force closure: yes", and a change shows
+    /// with the digits it needs: grasp 3's accepted gain of 2e-6 had read "0.3390 -> 0.3390".
+    #[test]
+    fn quality_values_show_small_values_and_changes() {
+        assert_eq!(quality_value(6.5856e-5), "6.586e-5");
+        assert_eq!(quality_value(0.150403), "0.1504");
+        assert_eq!(quality_value(0.0), "0.0000");
+        assert_eq!(quality_value(1.8e25), "1.800e25");
+        assert_eq!(quality_value(-2e-5), "-2.000e-5");
+        assert_eq!(quality_change(0.3390012, 0.3390032), "0.339001 -> 0.339003");
+        assert_eq!(quality_change(0.1504, 0.155179), "0.1504 -> 0.1552");
+        assert_eq!(quality_change(0.0, 0.0), "0.0000 -> 0.0000");
+        assert_eq!(quality_change(1.0, 1.0 + 1e-12), "1.0000000000 -> 1.0000000000");
+        assert_eq!(quality_change(6.58512e-5, 6.58538e-5), "6.5851e-5 -> 6.5854e-5");
+        assert_eq!(decimals_or_exponent(1.1e-8, 6, 6), "1.100000e-8");
     }
 
     #[test]

@@ -4,7 +4,7 @@ use crate::contact::locate::{Configuration, ContactSearch, LocatorState, MAX_STA
 use crate::evaluate::{evaluate, Evaluation};
 use crate::model::grasp::GraspFile;
 use crate::quality::QualityOptions;
-use crate::text::{count, fixed, signed_fixed, wrench};
+use crate::text::{count, fixed, quality_value, signed_fixed, wrench};
 use crate::Result;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -200,9 +200,9 @@ pub fn to_text(grasp: &GraspFile, config: &Configuration, e: &Evaluation) -> Str
     }
     let q = &e.quality;
     let _ = writeln!(out, "force closure:    {}", if q.force_closure { "yes" } else { "no" });
-    let _ = writeln!(out, "epsilon:          {:.4}", q.epsilon);
-    let _ = writeln!(out, "volume:           {:.4}", q.volume);
-    let _ = writeln!(out, "signed distance:  {:.4}", q.signed_distance);
+    let _ = writeln!(out, "epsilon:          {}", quality_value(q.epsilon));
+    let _ = writeln!(out, "volume:           {}", quality_value(q.volume));
+    let _ = writeln!(out, "signed distance:  {}", quality_value(q.signed_distance));
     let _ = writeln!(out, "worst wrench:     {}", wrench(&q.worst_wrench));
     if let Some(r) = &q.reason {
         let _ = writeln!(out, "reason:           {r}");

@@ -2,7 +2,7 @@
 
 use crate::contact_set::{check_cone_edges, cone_edges_error, ContactSet};
 use crate::quality::{evaluate, Quality, QualityOptions};
-use crate::text::{sci, wrench};
+use crate::text::{decimals_or_exponent, sci, wrench};
 use crate::Result;
 use std::path::PathBuf;
 
@@ -71,11 +71,7 @@ fn cone_edges(text: &str) -> std::result::Result<usize, String> {
 /// `x` to six decimal places, or to six in exponent form when that would hide it (1.1e-8 is
 /// not 0.000000) or print a long row of digits (a volume of 1.8e25).
 fn six_digits(x: f64) -> String {
-    if x == 0.0 || (1e-4..1e6).contains(&x.abs()) {
-        format!("{x:.6}")
-    } else {
-        format!("{x:.6e}")
-    }
+    decimals_or_exponent(x, 6, 6)
 }
 
 /// The readable form; without the hull (`hull_built` false, `--no-volume`) v and the facet count

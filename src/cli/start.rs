@@ -8,7 +8,7 @@ use crate::optimise::objective::{
     gains_beyond_rounding, GraspOptimum, GraspProblem, INFEASIBLE_COST,
 };
 use crate::optimise::{Method, Settings, MAX_EVALUATIONS_REACHED};
-use crate::text::count;
+use crate::text::{count, quality_change};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -173,11 +173,9 @@ fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed
     );
     let _ = writeln!(
         out,
-        "epsilon {:.4} -> {:.4}, volume {:.4} -> {:.4}",
-        r.initial.quality.epsilon,
-        r.optimum.quality.epsilon,
-        r.initial.quality.volume,
-        r.optimum.quality.volume
+        "epsilon {}, volume {}",
+        quality_change(r.initial.quality.epsilon, r.optimum.quality.epsilon),
+        quality_change(r.initial.quality.volume, r.optimum.quality.volume)
     );
     if let Some(note) = ending_note(grasp, r, settings) {
         let _ = writeln!(out, "{note}");
