@@ -201,7 +201,7 @@ fn a_hand_without_force_closure_says_why() {
     assert_eq!(row["closure_fraction"].as_f64(), Some(0.0), "{row}");
     let reason = row["no_closure"]["reason"].as_str().expect("a reason");
     // Frictionless pads push along one axis only: a flat wrench set.
-    assert_eq!(reason, "the wrenches span fewer than 6 dimensions", "{row}");
+    assert_eq!(reason, "the wrenches' hull has fewer than 6 dimensions", "{row}");
     let seeds = row["no_closure"]["seeds"].as_u64().expect("a count");
     let runs = row["runs"].as_array().expect("runs");
     assert!(runs.iter().all(|r| r["reason"].as_str().is_some()), "{row}");

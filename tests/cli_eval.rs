@@ -335,7 +335,8 @@ fn a_seed_the_search_cannot_leave_is_explained() {
 /// closure with neither budget).
 #[test]
 fn a_search_that_ends_without_force_closure_says_why() {
-    let flat = "span only 5 of 6 dimensions): before force closure the cost is minus the signed \
+    let flat =
+        "hull has only 5 of 6 dimensions): before force closure the cost is minus the signed \
                 distance, which is 0 where the search ended, so it had no slope to follow there; \
                 try --method";
     let local = "): it converged where the origin is nearest the hull";

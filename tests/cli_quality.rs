@@ -82,7 +82,7 @@ fn not_force_closure() {
     assert_eq!(v["force_closure"], false);
     assert_eq!(v["epsilon"], 0.0);
     assert_eq!(v["volume"], 0.0);
-    assert!(v["reason"].as_str().unwrap().contains("span only 5 of 6 dimensions"));
+    assert!(v["reason"].as_str().unwrap().contains("hull has only 5 of 6 dimensions"));
 }
 
 /// A friction coefficient far outside the physical range (μ > 10) is measured as given, with a
@@ -167,7 +167,7 @@ fn a_tiny_but_nonzero_reach_is_not_zero() {
     assert_eq!(code, 0, "{warnings:?}");
     let v: serde_json::Value = serde_json::from_str(&out).expect("one JSON object");
     // Two antipodal contacts, as at any scale: a flat set.
-    assert_eq!(v["reason"], "the wrenches span only 5 of 6 dimensions", "{v}");
+    assert_eq!(v["reason"], "the wrenches' hull has only 5 of 6 dimensions", "{v}");
 }
 
 fn expect_error(name: &str, text: &str, needles: &[&str]) {

@@ -90,6 +90,9 @@ fn cone_edges_have_one_limit_everywhere() {
     );
     let grasp = grasp_file(dir.path(), "g.toml", WRIST, "", "[contact]\ncone_edges = 65\n");
     fails(&["eval", grasp.to_str().unwrap()], &["contact.cone_edges", "3 to 64"]);
+    // A fraction is told the range too (it had read "a whole number ≥ 0, found 8.5").
+    let grasp = grasp_file(dir.path(), "g.toml", WRIST, "", "[contact]\ncone_edges = 8.5\n");
+    fails(&["eval", grasp.to_str().unwrap()], &["contact.cone_edges", "from 3 to 64, found 8.5"]);
 }
 
 #[test]

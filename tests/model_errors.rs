@@ -278,6 +278,16 @@ fn empty_and_degenerate_meshes() {
     let p = write(dir.path(), "h.toml", &hand);
     let e = Hand::load(&p).unwrap_err();
     assert_invalid(&e, &p, "palm.mesh", &["two.obj: its 2 vertices do not span a solid"]);
+    // A link mesh of junk lines says that no vertex was read and why (the skipped line), where it
+    // had said "its 0 vertices do not span a solid" with the hint about thin pieces.
+    write(dir.path(), "junk.obj", "hello world\nfoo bar\n");
+    let hand = barrett_text().replacen("box = [89, 89, 40]", "mesh = \"junk.obj\"", 1);
+    let p = write(dir.path(), "h.toml", &hand);
+    let e = Hand::load(&p).unwrap_err();
+    let words =
+        ["junk.obj: no vertices were read", "line 1: `hello world` is not an OBJ statement"];
+    assert_invalid(&e, &p, "palm.mesh", &words);
+    assert!(!e.to_string().contains("thinner"), "{e}");
     // A box 0.01 mm thick and 89 mm across: its hull comes out flat, and the message says why.
     let (p, e) = barrett_error("box = [89, 89, 40]", "box = [89, 89, 0.01]");
     assert_invalid(&e, &p, "palm.box", &["do not span a solid", "thinner than about 5e-4"]);

@@ -636,3 +636,25 @@ fn binary_stl_bytes_beyond_the_count_are_a_warning() {
     let e = read_mesh(&p).unwrap_err().to_string();
     assert!(e.contains("triangle 2 (of 3), corner 1") && e.contains("NaN"), "{e}");
 }
+
+/// A closed mesh whose volume is next to nothing for its size (the box with one corner 300 km
+/// off: 200 m³ in a 3e5 m diagonal) is an error that gives the volume and why it counts as
+/// none, where it had said "encloses no volume (200 m³)" (found by a review).
+#[test]
+fn a_closed_mesh_of_negligible_volume_says_for_its_size() {
+    let dir = tempfile::tempdir().expect("dir");
+    let obj = std::fs::read_to_string(objects().join("box.obj")).expect("box.obj");
+    let far = obj.replacen("v -30 -20 -50", "v -3e8 -20 -50", 1);
+    assert_ne!(far, obj);
+    std::fs::write(dir.path().join("far.obj"), far).expect("write");
+    let toml = dir.path().join("far.toml");
+    std::fs::write(
+        &toml,
+        "mesh = \"far.obj\"\nlength_unit = \"mm\"\nmaterial = \"wood\"\nmass = 0.2\n",
+    )
+    .expect("write");
+    let e = Object::load(&toml).expect_err("negligible volume").to_string();
+    for words in ["next to no volume for its size", "200 m³", "3e5 m diagonal", "length_unit"] {
+        assert!(e.contains(words), "{words}: {e}");
+    }
+}

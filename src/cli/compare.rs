@@ -180,7 +180,7 @@ pub struct NoClosure {
 
 /// Why an optimum is not force closure, in the evaluator's words without the measures that
 /// would make every seed's differ, so runs that fail alike count together: the locator's reason
-/// for an infeasible pose, "no contacts", "the wrenches span fewer than 6 dimensions" (a flat
+/// for an infeasible pose, "no contacts", "the wrenches' hull has fewer than 6 dimensions" (a flat
 /// wrench set, [`crate::quality::is_flat`]),
 /// "origin outside the hull" (negative signed distance) or "origin on the hull boundary".
 /// `None` for a feasible force-closure optimum.
@@ -190,7 +190,9 @@ pub fn no_closure_reason(e: &Evaluation) -> Option<String> {
         Some(why) => format!("infeasible pose: {why}"),
         None if q.force_closure => return None,
         None if e.contact_set.contacts.is_empty() => "no contacts".into(),
-        None if crate::quality::is_flat(q) => "the wrenches span fewer than 6 dimensions".into(),
+        None if crate::quality::is_flat(q) => {
+            "the wrenches' hull has fewer than 6 dimensions".into()
+        }
         None if q.signed_distance < 0.0 => "origin outside the hull".into(),
         None => "origin on the hull boundary".into(),
     })

@@ -265,7 +265,13 @@ pub(crate) fn read_piece(tab: &Tab, source: &mut PieceSource) -> Result<ConvexPi
                     ),
                 ));
             }
-            points_are = format!("{shown}: its {} vertices", m.vertices.len());
+            // The reader's first note (a line it skipped) goes into an error too: a file of
+            // junk lines had read as "its 0 vertices do not span a solid".
+            let note = m.warnings.first().map(|w| format!(" (note: {w})")).unwrap_or_default();
+            if m.vertices.is_empty() {
+                return Err(tab.err("mesh", format!("{shown}: no vertices were read{note}")));
+            }
+            points_are = format!("{shown}: its {} vertices{note}", m.vertices.len());
             source.warnings.extend(m.warnings.iter().map(|w| format!("{field}: {shown}: {w}")));
             m.vertices.iter().map(|p| Point3::from(p.coords * scale)).collect()
         }

@@ -36,7 +36,7 @@ use super::geometry::read_pose;
 use super::{Hand, JointKind, MaterialTable, Object};
 use crate::contact::analyse::DEFAULT_MERGE_DISTANCE;
 use crate::contact::locate::{Configuration, DEFAULT_THRESHOLD};
-use crate::contact_set::{check_cone_edges, DEFAULT_CONE_EDGES};
+use crate::contact_set::{check_cone_edges, cone_edges_error, DEFAULT_CONE_EDGES};
 use crate::optimise::Method;
 use crate::text::trimmed;
 use crate::{Error, Result};
@@ -314,7 +314,16 @@ impl GraspFile {
                 merge_distance =
                     at_most("merge_mm", positive(&c, "merge_mm", v)?, MAX_MERGE_MM, what)?;
             }
-            if let Some(v) = c.whole_opt("cone_edges", 0)? {
+            // A fraction gets the range too (not whole_opt's "a whole number ≥ 0").
+            let edges = c.whole_opt("cone_edges", 0).map_err(|_| {
+                c.err(
+                    "cone_edges",
+                    cone_edges_error(
+                        c.t.get("cone_edges").map_or(String::new(), |v| v.to_string()),
+                    ),
+                )
+            });
+            if let Some(v) = edges? {
                 cone_edges = check_cone_edges(v).map_err(|e| c.err("cone_edges", e))?;
             }
         }

@@ -718,8 +718,11 @@ pub fn analyse_mesh(
         }
         if vol <= 1e-12 * diag * diag * diag {
             return Err(format!(
-                "the mesh is degenerate: it is closed but encloses no volume ({} m³)",
-                sci(vol)
+                "the mesh is degenerate: it is closed but encloses next to no volume for its size \
+                 ({} m³, under 1e-12 of the cube of its {} m diagonal: a sheet, or a vertex far \
+                 off; is `length_unit` right?)",
+                sci(vol),
+                sci(diag)
             ));
         }
         (vol, reference + moment / vol)

@@ -14,9 +14,11 @@ pub const FORCE_CLOSURE_TOLERANCE: f64 = 1e-9;
 
 /// The start of the reason both quality methods give for a flat wrench set (affine span below 6
 /// dimensions), as [`flat_reason`] writes it and [`is_flat`] reads it.
-const FLAT_REASON: &str = "the wrenches span only";
+const FLAT_REASON: &str = "the wrenches' hull has only";
 
-/// The reason for a wrench set whose affine span has `rank` < 6 dimensions.
+/// The reason for a wrench set whose affine span has `rank` < 6 dimensions. It names the hull,
+/// not the span: one frictional point contact's 8 wrenches span 3 dimensions as vectors, but
+/// their hull, a square, has 2.
 pub fn flat_reason(rank: usize) -> String {
     format!("{FLAT_REASON} {rank} of 6 dimensions")
 }

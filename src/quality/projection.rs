@@ -364,9 +364,9 @@ fn projections_of_flat(space: &WrenchSpace, wrenches: &[Vector6<f64>]) -> Projec
     Projections { epsilon: 0.0, force_closure: false, w_min, slices, reason }
 }
 
-/// "the wrench space spans only k of 6 dimensions".
+/// "the wrenches' hull has only k of 6 dimensions" (its affine dimension).
 fn spans_only(dimensions: usize) -> String {
-    format!("the wrench space spans only {dimensions} of 6 dimensions")
+    format!("the wrenches' hull has only {dimensions} of 6 dimensions")
 }
 
 /// The four slices of `space` (of `wrenches`), the offset ones through `w_min`.
