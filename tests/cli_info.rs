@@ -62,6 +62,12 @@ fn hand_text_lists_dofs_chains_links() {
     assert!(s.contains("hand: Barrett BH8"));
     assert!(s.contains("144.0°") && s.contains("180.0°") && s.contains("breakaway"), "{s}");
     assert!(s.contains("F3 distal link") && s.contains("rubber"));
+    // Couplings without a ratio of ±1 or an offset of 0 (it read "0.3333·f1 + 0.0°",
+    // "1·grip − 45.0 mm" and "-1·grip", two kinds of minus).
+    assert!(s.contains("q = 0.3333·f1 ") && !s.contains("+ 0.0°"), "{s}");
+    let o = run(&["info", "hands/gripper.toml"]);
+    let s = String::from_utf8(o.stdout).unwrap();
+    assert!(s.contains("q = grip - 45.0 mm ") && s.contains("q = -grip + 45.0 mm "), "{s}");
 }
 
 #[test]

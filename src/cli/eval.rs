@@ -203,7 +203,11 @@ pub fn to_text(grasp: &GraspFile, config: &Configuration, e: &Evaluation) -> Str
     let _ = writeln!(out, "epsilon:          {}", quality_value(q.epsilon));
     let _ = writeln!(out, "volume:           {}", quality_value(q.volume));
     let _ = writeln!(out, "signed distance:  {}", quality_value(q.signed_distance));
-    let _ = writeln!(out, "worst wrench:     {}", wrench(&q.worst_wrench));
+    let _ = writeln!(
+        out,
+        "worst wrench:     {}  (force | torque/ρ; resisting −u is hardest)",
+        wrench(&q.worst_wrench)
+    );
     if let Some(r) = &q.reason {
         let _ = writeln!(out, "reason:           {r}");
     }

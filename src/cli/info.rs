@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use serde_json::{json, Value};
 
 use crate::model::{self, Hand, JointKind, Link, ModelKind, Object};
-use crate::text::fixed;
+use crate::text::{fixed, trimmed};
 use crate::Result;
 
 /// Arguments of `grasp-opt info`.
@@ -199,13 +199,19 @@ pub fn hand_text(h: &Hand) -> String {
             c.name, t.x, t.y, t.z, closing
         );
         for j in &c.joints {
-            let coupling = if j.ratio == 1.0 && j.offset == 0.0 {
-                h.dofs[j.dof].name.clone()
+            // "f1", "-grip + 45.0 mm", "0.3333·f1": no ratio of ±1, no offset of 0, and one
+            // minus sign (ASCII, as in every number here).
+            let name = &h.dofs[j.dof].name;
+            let term = match j.ratio {
+                1.0 => name.clone(),
+                -1.0 => format!("-{name}"),
+                r => format!("{}·{name}", trimmed(r, 4)),
+            };
+            let coupling = if j.offset == 0.0 {
+                term
             } else {
-                let r = format!("{:.4}", j.ratio);
-                let r = r.trim_end_matches('0').trim_end_matches('.');
-                let sign = if j.offset < 0.0 { "−" } else { "+" };
-                format!("{r}·{} {sign} {}", h.dofs[j.dof].name, fmt_value(j.kind, j.offset.abs()))
+                let sign = if j.offset < 0.0 { "-" } else { "+" };
+                format!("{term} {sign} {}", fmt_value(j.kind, j.offset.abs()))
             };
             let _ = writeln!(
                 s,

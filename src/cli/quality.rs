@@ -82,7 +82,7 @@ fn table(path: &std::path::Path, set: &ContactSet, q: &Quality, hull_built: bool
     s += &format!("contact set      {}\n", path.display());
     s += &format!("contacts         {}\n", set.contacts.len());
     s += &format!("cone edges       {edges}\n");
-    s += &format!("torque radius    {}\n", sci(set.torque_radius));
+    s += &format!("torque radius    {} m\n", sci(set.torque_radius));
     s += &format!("wrenches         {}\n", q.wrenches);
     s += &format!("force closure    {}\n", if q.force_closure { "yes" } else { "no" });
     s += &format!("epsilon          {}\n", six_digits(q.epsilon));

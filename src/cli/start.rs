@@ -8,7 +8,7 @@ use crate::optimise::objective::{
     gains_beyond_rounding, GraspOptimum, GraspProblem, INFEASIBLE_COST,
 };
 use crate::optimise::{Method, Settings, MAX_EVALUATIONS_REACHED};
-use crate::text::{count, quality_change};
+use crate::text::{count, quality_change, sci};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -231,7 +231,7 @@ fn ending_note(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings) -> Opti
         let local = format!(
             "it converged where the origin is nearest the hull, to its tolerance ({}): a local \
              optimum of the signed distance, unless a smaller --tolerance goes on",
-            settings.tolerance
+            sci(settings.tolerance)
         );
         (local, "")
     } else {
@@ -280,7 +280,7 @@ fn unimproved_seed_note(r: &GraspOptimum, settings: &Settings) -> Option<String>
                 Method::CmaEs => "generation",
             },
             count(n, "evaluation", "evaluations"),
-            crate::text::sci(settings.tolerance)
+            sci(settings.tolerance)
         ));
     }
     let aligned = r.initial.analysis.contacts.iter().any(|c| c.kind != ContactKind::Point);
