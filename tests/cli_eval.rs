@@ -173,10 +173,11 @@ fn bad_grasp_files_are_clear_errors() {
         &eval_text(&format!("{HEAD}[optimise]\nvariables = []\n")),
         &["optimise.variables", "at least one variable"],
     );
-    for budget in ["0", "-5", "2.5"] {
+    // A budget past ten million is a slip too: 2⁶³ − 1 with tolerance 0 had run on silently.
+    for budget in ["0", "-5", "2.5", "10000001", "9223372036854775807"] {
         assert_error(
             &eval_text(&format!("{HEAD}[optimise]\nmax_evaluations = {budget}\n")),
-            &["optimise.max_evaluations", "expected a whole number ≥ 1", budget],
+            &["optimise.max_evaluations", "expected a whole number from 1 to 10000000", budget],
         );
     }
     assert_error(

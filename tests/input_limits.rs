@@ -98,6 +98,12 @@ fn cone_edges_have_one_limit_everywhere() {
 #[test]
 fn compare_and_the_main_job_refuse_runaway_settings() {
     let (object, hand) = ("objects/box.toml", "hands/gripper.toml");
+    for budget in ["10000001", "18446744073709551615"] {
+        let start = ["--start", "starts/gripper-box.toml", "--max-evaluations", budget];
+        fails(&start, &["--max-evaluations", "from 1 to 10000000"]);
+        let compare = ["compare", "--object", object, "--hands", hand, "--max-evaluations", budget];
+        fails(&compare, &["--max-evaluations", "from 1 to 10000000"]);
+    }
     fails(&["compare", "--object", object, "--hands", hand, "--starts", "1001"], &["--starts"]);
     fails(
         &["compare", "--object", object, "--hands", hand, "--max-evaluations", "0"],

@@ -62,7 +62,7 @@ pub struct CompareArgs {
     /// What to maximise.
     #[arg(long, value_enum, default_value_t = ObjectiveKind::Epsilon)]
     pub objective: ObjectiveKind,
-    /// Evaluation budget of each optimisation, beyond the few that settle its seed against the
+    /// Evaluation budget of each optimisation (1 to 10 000 000), beyond the few that settle its seed against the
     /// object (all are counted in `evaluations`). Each stops earlier at the start files'
     /// default tolerance, 1e-5.
     #[arg(long, value_name = "N", default_value_t = 200, value_parser = super::evaluation_budget)]

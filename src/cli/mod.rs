@@ -371,10 +371,12 @@ pub(crate) fn progress_bar(len: usize, template: &str) -> Option<indicatif::Prog
     })
 }
 
-/// The parser of an evaluation budget (`--max-evaluations`): a whole number, at least 1.
+/// The parser of an evaluation budget (`--max-evaluations`): a whole number from 1 to
+/// [`crate::model::grasp::MAX_EVALUATIONS`].
 fn evaluation_budget(text: &str) -> std::result::Result<usize, String> {
-    match text.trim().parse::<usize>() {
-        Ok(n) if n >= 1 => Ok(n),
-        _ => Err(format!("expected a whole number of at least 1, found `{text}`")),
+    use crate::model::grasp::{evaluation_budget_error, MAX_EVALUATIONS};
+    match text.trim().parse::<u64>() {
+        Ok(n) if (1..=MAX_EVALUATIONS).contains(&n) => Ok(n as usize),
+        _ => Err(evaluation_budget_error(format!("`{text}`"))),
     }
 }

@@ -29,7 +29,7 @@ pub struct StartArgs {
     /// Contact search: warm reuses the clearance samples of the last poses; cold starts afresh.
     #[arg(long, value_enum, default_value_t = ContactSearch::Warm)]
     pub contact_search: ContactSearch,
-    /// Evaluation budget [default: the start file's, else 400].
+    /// Evaluation budget, 1 to 10 000 000 [default: the start file's, else 400].
     #[arg(long, value_name = "N", value_parser = super::evaluation_budget)]
     pub max_evaluations: Option<usize>,
     /// Stopping tolerance: Nelder–Mead's spread of simplex costs; CMA-ES's search width in

@@ -54,6 +54,16 @@ pub const MAX_LOCAL_REACH: f64 = 10.0;
 /// rotation (rad, one full turn): a hand's neighbourhood, not a continent.
 pub const MAX_GRID_RANGE: (f64, f64) = (MAX_LOCAL_REACH, std::f64::consts::TAU);
 
+/// The largest evaluation budget (`max_evaluations`, `--max-evaluations`): a local search
+/// needs hundreds, and ten million takes about an hour at 0.3 ms an evaluation, so a larger
+/// one is a slip (a run of 2⁶⁴ − 1 with tolerance 0 went on silently).
+pub const MAX_EVALUATIONS: u64 = 10_000_000;
+
+/// The message of an evaluation budget above [`MAX_EVALUATIONS`] or below 1.
+pub fn evaluation_budget_error(found: impl std::fmt::Display) -> String {
+    format!("expected a whole number from 1 to {MAX_EVALUATIONS}, found {found}")
+}
+
 /// What the optimiser maximises.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -475,8 +485,15 @@ fn read_optimise(o: &Tab, hand: &Hand) -> Result<OptimiseSection> {
         s.step_angle =
             at_most("step_deg", positive(o, "step_deg", v)?, 360.0, "degrees")?.to_radians();
     }
-    if let Some(v) = o.whole_opt("max_evaluations", 1)? {
-        s.max_evaluations = usize::try_from(v).unwrap_or(usize::MAX);
+    let budget = o.whole_opt("max_evaluations", 1).map_err(|_| {
+        let found = o.t.get("max_evaluations").map_or(String::new(), |v| v.to_string());
+        o.err("max_evaluations", evaluation_budget_error(found))
+    });
+    if let Some(v) = budget? {
+        if v > MAX_EVALUATIONS {
+            return Err(o.err("max_evaluations", evaluation_budget_error(v)));
+        }
+        s.max_evaluations = v as usize;
     }
     if let Some(v) = o.num_opt("tolerance")? {
         if v < 0.0 {
