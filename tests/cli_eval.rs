@@ -620,3 +620,24 @@ fn an_infeasible_pose_says_what_its_values_are() {
         assert_eq!(f["reached_limit"], false, "{j}");
     }
 }
+
+/// A finger that broke away names its joints where they stopped, as `--json`'s `joints` gives
+/// them: grasp 1's f1 reads 139.970°, but its proximal joint stopped at 111.8° (a review read
+/// the DOF value as the proximal angle). A finger that did not break away has no such line.
+#[test]
+fn broken_away_fingers_show_their_joints() {
+    let text = success_text(&grasp_opt(&["eval", "starts/paper-barrett-1.toml"]));
+    let e = json(&grasp_opt(&["eval", "starts/paper-barrett-1.toml", "--json"]));
+    let joints = e["joints"][0].as_array().expect("F1's joints");
+    let deg = |k: usize| joints[k].as_f64().expect("joint").to_degrees();
+    let line = format!(
+        "  F1 broke away: joints F1 spread {:.1}°, F1 proximal {:.1}°, F1 distal {:.1}°",
+        deg(0),
+        deg(1),
+        deg(2)
+    );
+    assert!(text.contains(&line), "{line}\n{text}");
+    assert!((deg(1) - 111.8).abs() < 0.05 && text.contains("  f1             139.970°"), "{text}");
+    let gripper = success_text(&grasp_opt(&["eval", "starts/gripper-box.toml"]));
+    assert!(!gripper.contains("broke away"), "{gripper}");
+}

@@ -139,6 +139,33 @@ pub fn to_text(grasp: &GraspFile, config: &Configuration, e: &Evaluation) -> Str
         };
         let _ = writeln!(out, "  {:<12} {}{own}", d.name, shown(*v));
     }
+    // A finger that broke away holds its earlier joints where they touched, so its DOF value
+    // (grasp 1's f1 139.970°) is not what they show (its proximal joint stopped at 111.8°).
+    for f in &e.located.fingers {
+        let chain = &grasp.hand.chains[f.chain];
+        let Some(closing) = chain.closing else { continue };
+        let mut dofs = e.located.dofs.clone();
+        dofs[closing.dof] = f.stop;
+        let coupled = &crate::kinematics::joint_values(&grasp.hand, &dofs)[f.chain];
+        let held = &e.located.joints[f.chain];
+        if coupled.iter().zip(held).all(|(a, b)| (a - b).abs() <= 1e-9) {
+            continue;
+        }
+        let each: Vec<String> = chain
+            .joints
+            .iter()
+            .zip(held)
+            .map(|(j, &q)| match j.kind {
+                crate::model::JointKind::Revolute => {
+                    format!("{} {}°", j.name, fixed(q.to_degrees(), 1))
+                }
+                crate::model::JointKind::Prismatic => {
+                    format!("{} {} mm", j.name, fixed(q * 1e3, 1))
+                }
+            })
+            .collect();
+        let _ = writeln!(out, "  {} broke away: joints {}", chain.name, each.join(", "));
+    }
     for f in &e.located.fingers {
         let chain = &grasp.hand.chains[f.chain].name;
         if f.unconverged {
