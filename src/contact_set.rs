@@ -248,8 +248,11 @@ impl ContactSet {
         let cone_edges = match obj.get("cone_edges") {
             None => DEFAULT_CONE_EDGES,
             Some(v) => {
+                // 8.0 is 8: some JSON writers give every number a fraction.
+                let whole = v.as_f64().filter(|f| f.fract() == 0.0 && (0.0..1e9).contains(f));
                 let m = v
                     .as_u64()
+                    .or(whole.map(|f| f as u64))
                     .ok_or_else(|| Error::invalid(path, "cone_edges", cone_edges_error(v)))?;
                 check_cone_edges(m).map_err(|e| Error::invalid(path, "cone_edges", e))?
             }

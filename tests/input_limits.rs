@@ -83,6 +83,18 @@ fn cone_edges_have_one_limit_everywhere() {
         &["quality", "--contacts", contacts.to_str().unwrap()],
         &["cone_edges", "from 3 to 64, found 65"],
     );
+    // 8.0 is read as 8 (some JSON writers give every number a fraction); 8.5 is not whole.
+    let quality = |edges: &str| {
+        let text = set(8)
+            .replace("\"cone_edges\": 8", &format!("\"cone_edges\": {edges}"))
+            .replace("[0,0,0]", "[1,0,0]");
+        std::fs::write(&contacts, text).unwrap();
+        grasp_opt(&["quality", "--contacts", contacts.to_str().unwrap(), "--json"])
+    };
+    assert_eq!(success_json(&quality("8.0"))["wrenches"], 8);
+    let out = quality("8.5");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("from 3 to 64, found 8.5"));
     std::fs::write(&contacts, set(8)).unwrap();
     fails(
         &["quality", "--contacts", contacts.to_str().unwrap(), "--cone-edges", "65"],
