@@ -522,10 +522,20 @@ pub fn surface_scene(table: &GridTable) -> Option<Scene> {
     }
     let names = &table.coordinates;
     let (x_axis, y_axis) = (GridAxis::new(table, 0), GridAxis::new(table, 1));
-    let (xs, ys) = (&x_axis.values, &y_axis.values);
-    if xs.len() < 2 || ys.len() < 2 {
+    if x_axis.values.len() < 2 || y_axis.values.len() < 2 {
         return None;
     }
+    // Drawn to scale when both are lengths (or both angles); otherwise (mm against degrees,
+    // whose ratio means nothing) the y axis is stretched to the x axis's span, where a 0.0006°
+    // by 0.002 mm grid had been a thin strip.
+    let span_of = |v: &[f64]| v[v.len() - 1] - v[0];
+    let y_stretch = if is_rotation(&names[0]) == is_rotation(&names[1]) {
+        1.0
+    } else {
+        span_of(&x_axis.values) / span_of(&y_axis.values)
+    };
+    let xs = &x_axis.values;
+    let ys: &Vec<f64> = &y_axis.values.iter().map(|y| y * y_stretch).collect();
     let mut cell: Vec<Option<(f64, bool)>> = vec![None; xs.len() * ys.len()];
     for r in &table.rows {
         let (x, y) = (shown_value(&names[0], r.offset[0]), shown_value(&names[1], r.offset[1]));
@@ -592,9 +602,10 @@ pub fn surface_scene(table: &GridTable) -> Option<Scene> {
         names.iter().zip(table.steps()).map(|(n, s)| shown_decimals(n, s)).collect();
     for (x, y) in [(xs[0], ys[0]), (xs[xs.len() - 1], ys[ys.len() - 1])] {
         let p = Point3::new(x, y, 0.0);
+        let (x, y) = (trimmed(x, decimals[0]), trimmed(y / y_stretch, decimals[1]));
         scene.labels.push(Label {
             at: p,
-            text: format!("({}, {})", trimmed(x, decimals[0]), trimmed(y, decimals[1])),
+            text: format!("({x}, {y})"),
             color: [0.3, 0.3, 0.3, 1.0],
         });
     }
@@ -602,7 +613,7 @@ pub fn surface_scene(table: &GridTable) -> Option<Scene> {
         let r = &table.rows[b];
         let p = Point3::new(
             shown_value(&names[0], r.offset[0]),
-            shown_value(&names[1], r.offset[1]),
+            shown_value(&names[1], r.offset[1]) * y_stretch,
             r.epsilon * zscale,
         );
         scene.segments.push(Segment {
@@ -699,6 +710,34 @@ mod tests {
             vec![(&[-0.015], true, 0.1), (&[0.0], true, 0.1), (&[0.015], true, 0.2)];
         let caption = table(&["z"], &rows).caption();
         assert!(caption.ends_with("at z = +15.00 mm"), "{caption}");
+    }
+
+    /// The 3-D surface keeps the grid's aspect when both coordinates have one unit (x, y in mm:
+    /// 20 by 10 mm draws 2:1), and stretches y to x's span when they do not (ry in degrees by z
+    /// in mm, whose ratio means nothing: it had drawn a 0.0006° by 0.002 mm grid as a strip);
+    /// the corner labels give the grid's own values either way.
+    #[test]
+    fn the_3d_surface_keeps_one_units_aspect_and_squares_mixed_units() {
+        let axes = |names: [&str; 2], dx: f64, dy: f64| {
+            let mut rows: Vec<(Vec<f64>, bool, f64)> = Vec::new();
+            for i in 0..3 {
+                for j in 0..3 {
+                    rows.push((vec![i as f64 * dx, j as f64 * dy], true, 0.1 + 0.01 * i as f64));
+                }
+            }
+            let rows: Vec<(&[f64], bool, f64)> =
+                rows.iter().map(|r| (&r.0[..], r.1, r.2)).collect();
+            let scene = surface_scene(&table(&names, &rows)).expect("a 3 × 3 grid");
+            let length = |k: usize| (scene.segments[k].b - scene.segments[k].a).norm();
+            let mut corners = scene.labels.iter().filter(|l| l.text.starts_with('('));
+            let corner = corners.next_back().map(|l| l.text.clone());
+            (length(0) / length(1), corner)
+        };
+        let (ratio, _) = axes(["x", "y"], 0.01, 0.005);
+        assert!((ratio - 2.0).abs() < 1e-12, "{ratio}");
+        let (ratio, corner) = axes(["ry", "z"], 5e-6, 1e-6);
+        assert!((ratio - 1.0).abs() < 1e-12, "{ratio}");
+        assert_eq!(corner.as_deref(), Some("(0.00057, 0.002)"), "the grid's own values");
     }
 
     /// A narrow axis's tick labels keep their signs and clear the axis's rotated title: on a
