@@ -364,14 +364,16 @@ fn an_earlier_runs_slice_is_not_left_to_pass_for_this_ones() {
     }
 }
 
-/// The slice OBJs of the plane- and line-contact grasps (1 and 4), whose 6-D hulls have many
+/// The slice OBJs of the plane- and line-contact grasps (1, 3 and 4), whose 6-D hulls have many
 /// facets nearly alike, hold no slivers: no face of area under 1e-8 of the size squared, no two
 /// vertices closer than 1e-6 of the size (the size: the largest distance of a vertex from the
 /// vertices' mean), each face outward (its normal away from the mean), and each edge once each
 /// way. Grasp 1's `slice-tau0.obj` had 229 such faces and 209 such pairs.
 #[test]
 fn slice_objs_hold_no_slivers() {
-    for grasp in ["starts/paper-barrett-1.toml", "starts/paper-dlr-4.toml"] {
+    for grasp in
+        ["starts/paper-barrett-1.toml", "starts/paper-barrett-3.toml", "starts/paper-dlr-4.toml"]
+    {
         let dir = tempfile::tempdir().expect("dir");
         render(grasp, dir.path(), &["--size", "200x150"]);
         for stem in ["tau0", "f0", "tau-wmin", "f-wmin"] {

@@ -566,10 +566,21 @@ pub fn intersect_halfspaces(
         }
         corners.push(f.normal / f.offset);
     }
-    let reach = corners.iter().map(|y| y.norm()).fold(0.0, f64::max);
-    let vertices = without_straight_corners(welded(corners, WELD * reach), STRAIGHT * reach);
     let planes: Vec<(Vector3<f64>, f64)> = hs.iter().map(|(n, b)| (*n, b - n.dot(&x0))).collect();
+    // The tolerances are of the reach, but at most a thousandth of the slice's narrowest width
+    // across one of its planes, so a thin slice (a slab 1e-6 of its width thick) keeps its two
+    // sides: at the reach's tolerances a corner's twin across it was a point on an edge.
+    let reach = corners.iter().map(|y| y.norm()).fold(0.0, f64::max);
+    let thinnest = planes
+        .iter()
+        .map(|(n, c)| c - corners.iter().map(|y| n.dot(y)).fold(f64::INFINITY, f64::min))
+        .fold(f64::INFINITY, f64::min);
+    let tolerance = |relative: f64| (relative * reach).min(1e-3 * thinnest);
+    let vertices = without_straight_corners(welded(corners, tolerance(WELD)), tolerance(STRAIGHT));
     let faces = polygon_faces(&vertices, &planes)?;
+    if vertices.len() < 4 || faces.len() < 4 {
+        return Err("the slice is flat".into());
+    }
     let vertices = vertices.iter().map(|v| v + x0).collect();
     Ok((Polytope3 { vertices, faces }.without_unused_vertices(), x0))
 }
@@ -993,6 +1004,30 @@ mod tests {
         }
         assert!(edges.iter().all(|(&(a, b), &c)| c == 1 && edges.get(&(b, a)) == Some(&1)));
         assert!((volume - 8.0).abs() < 1e-5, "volume {volume}");
+    }
+
+    /// A thin slab |x|, |y| ≤ 1, |z| ≤ t keeps its 8 corners however thin (the
+    /// straight-corner rule had taken a corner's twin across the slab for a point on an edge:
+    /// at t = 2e-6 a tetrahedron was left, at 1e-6 a flat triangle listed both ways round and
+    /// returned as a polytope; found by a review), and its volume is 8t.
+    #[test]
+    fn thin_slabs_keep_their_two_sides() {
+        for t in [1e-5, 5e-6, 2e-6, 1.5e-6, 1e-6, 6e-7, 1e-7] {
+            let (n, mut b) = cube_halfspaces(Vector3::zeros());
+            b[4] = t;
+            b[5] = t;
+            let (p, _) = intersect_halfspaces(&n, &b).unwrap_or_else(|e| panic!("t = {t}: {e}"));
+            // Its faces squares, or below t = 1e-6 of the width some as their two triangles.
+            assert_eq!(p.vertices.len(), 8, "t = {t}: {p:?}");
+            assert!((6..=12).contains(&p.faces.len()), "t = {t}: {p:?}");
+            let volume: f64 = p
+                .faces
+                .iter()
+                .flat_map(|f| (1..f.len() - 1).map(move |k| (f[0], f[k], f[k + 1])))
+                .map(|(a, b, c)| p.vertices[a].dot(&p.vertices[b].cross(&p.vertices[c])) / 6.0)
+                .sum();
+            assert!((volume - 8.0 * t).abs() < 1e-6 * 8.0 * t, "t = {t}: volume {volume}");
+        }
     }
 
     #[test]
