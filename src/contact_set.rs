@@ -233,9 +233,17 @@ impl ContactSet {
                 ),
             )
         })?;
+        // `eval --json` output: a `contact_set` among keys no contact set has (a contact set
+        // with a stray `contact_set` key is told that key is unknown).
+        let wrapped = root.as_object().is_some_and(|o| {
+            o.contains_key("contact_set")
+                && o.keys().any(|k| !TOP_KEYS.contains(&k.as_str()) && k != "contact_set")
+        });
         match root.get("contact_set") {
-            Some(set) => Self::from_value(set, path).map_err(|e| e.within("contact_set")),
-            None => Self::from_value(&root, path),
+            Some(set) if wrapped => {
+                Self::from_value(set, path).map_err(|e| e.within("contact_set"))
+            }
+            _ => Self::from_value(&root, path),
         }
     }
 

@@ -29,6 +29,17 @@ fn eval_json_contact_set_is_what_quality_reads() {
         std::fs::write(&set, e["contact_set"].to_string()).expect("write");
         let whole: PathBuf = dir.path().join("eval.json");
         std::fs::write(&whole, e.to_string()).expect("write");
+        // A contact set with a stray `contact_set` key is told that key is unknown.
+        let mut stray = e["contact_set"].clone();
+        stray["contact_set"] = serde_json::json!({});
+        let stray_file = dir.path().join("stray.json");
+        std::fs::write(&stray_file, stray.to_string()).expect("write");
+        let out = grasp_opt(&["quality", "--contacts", stray_file.to_str().expect("path")]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            out.status.code() == Some(2) && err.contains("`contact_set`: unknown field"),
+            "{err}"
+        );
         for file in [&set, &whole] {
             let q = json(&grasp_opt(&[
                 "quality",

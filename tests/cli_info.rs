@@ -68,6 +68,29 @@ fn hand_text_lists_dofs_chains_links() {
     let o = run(&["info", "hands/gripper.toml"]);
     let s = String::from_utf8(o.stdout).unwrap();
     assert!(s.contains("q = grip - 45.0 mm ") && s.contains("q = -grip + 45.0 mm "), "{s}");
+    // A ratio near 1 and a tiny offset get the digits that show them ("1·f1", "- 0.0 mm").
+    let dir = tempfile::tempdir().unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let barrett = std::fs::read_to_string(format!("{root}/hands/barrett.toml")).unwrap();
+    let near_one = barrett.replacen("ratio = 0.3333333333333333", "ratio = 0.99999", 1);
+    let tiny = barrett.replacen(
+        "ratio = 0.3333333333333333",
+        "ratio = 0.3333333333333333\noffset_deg = 0.04",
+        1,
+    );
+    for (name, text, words) in
+        [("b.toml", near_one, "q = 0.99999·f1 "), ("t.toml", tiny, "q = 0.3333·f1 + 0.04° ")]
+    {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text.replace("\"../", &format!("\"{root}/"))).unwrap();
+        let o = run(&["info", path.to_str().unwrap()]);
+        let s = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            o.status.success() && s.contains(words),
+            "{words}: {s}{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
 }
 
 #[test]

@@ -150,6 +150,18 @@ fn fmt_value(k: JointKind, x: f64) -> String {
     }
 }
 
+/// `x` by `show` with `decimals`, or more (up to 9) where that would read 0 or ±1 and `x` is
+/// not, or be off by more than 1e-3 of `x`: a ratio of 0.99999 read "1·f2" and an offset of
+/// 0.04° "0.0°".
+fn closely(x: f64, decimals: usize, show: fn(f64, usize) -> String) -> String {
+    let fits = |d: usize| {
+        let read = show(x, d).parse::<f64>().unwrap_or(f64::NAN);
+        let special = [0.0, 1.0, -1.0].iter().any(|&s| read == s && x != s);
+        !special && (read - x).abs() <= 1e-3 * x.abs()
+    };
+    show(x, (decimals..=9).find(|&d| fits(d)).unwrap_or(9))
+}
+
 fn pieces(l: &Link) -> String {
     let n = l.pieces.len();
     format!("{n} convex piece{}", if n == 1 { "" } else { "s" })
@@ -205,13 +217,18 @@ pub fn hand_text(h: &Hand) -> String {
             let term = match j.ratio {
                 1.0 => name.clone(),
                 -1.0 => format!("-{name}"),
-                r => format!("{}·{name}", trimmed(r, 4)),
+                r => format!("{}·{name}", closely(r, 4, trimmed)),
             };
             let coupling = if j.offset == 0.0 {
                 term
             } else {
                 let sign = if j.offset < 0.0 { "-" } else { "+" };
-                format!("{term} {sign} {}", fmt_value(j.kind, j.offset.abs()))
+                let size = j.offset.abs();
+                let shown = match j.kind {
+                    JointKind::Revolute => format!("{}°", closely(size.to_degrees(), 1, fixed)),
+                    JointKind::Prismatic => format!("{} mm", closely(size * 1e3, 1, fixed)),
+                };
+                format!("{term} {sign} {shown}")
             };
             let _ = writeln!(
                 s,
