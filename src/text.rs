@@ -67,19 +67,37 @@ pub fn decimals_or_exponent(x: f64, decimals: usize, exponent_decimals: usize) -
     }
 }
 
-/// A quality value (ε, v, a signed distance) in a report: four decimals, or four significant
-/// digits in exponent form below 1e-4 and from 1e6 ([`decimals_or_exponent`]): an ε of 6.6e-5
-/// had read "0.0001", and one under 5e-5 "0.0000" beside "force closure: yes".
-pub fn quality_value(x: f64) -> String {
-    decimals_or_exponent(x, 4, 3)
+/// Whether a quality value reads plainly with four decimals: 0, or from 1e-3 to 1e6 (at least
+/// two significant digits, not a long row of them).
+fn plain_quality(x: f64) -> bool {
+    x == 0.0 || (1e-3..1e6).contains(&x.abs())
 }
 
-/// A quality value before and after, "a -> b", in [`quality_value`]'s form with as many more
-/// digits (up to ten) as show that they differ: a gain of 2e-6 had read "0.3390 -> 0.3390".
+/// A quality value (ε, v, a signed distance) in a report: four decimals, or four significant
+/// digits in exponent form below 1e-3 and from 1e6: an ε of 6.6e-5 had read "0.0001", one
+/// under 5e-5 "0.0000" beside "force closure: yes", and 1.49e-4 "0.0001".
+pub fn quality_value(x: f64) -> String {
+    if plain_quality(x) {
+        fixed(x, 4)
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+/// A quality value before and after, "a -> b", in [`quality_value`]'s form (one form for both,
+/// exponent where either needs it) with as many more digits (up to ten) as show that they
+/// differ: a gain of 2e-6 had read "0.3390 -> 0.3390", one across 1e-4 "1.000e-4 -> 0.0001".
 pub fn quality_change(a: f64, b: f64) -> String {
+    let exponent = !(plain_quality(a) && plain_quality(b));
     let mut digits = 4;
     loop {
-        let shown = |x: f64| decimals_or_exponent(x, digits, digits - 1);
+        let shown = |x: f64| {
+            if exponent && x != 0.0 {
+                format!("{x:.*e}", digits - 1)
+            } else {
+                fixed(x, digits)
+            }
+        };
         let (from, to) = (shown(a), shown(b));
         if from != to || a == b || digits == 10 {
             return format!("{from} -> {to}");
@@ -206,6 +224,10 @@ mod tests {
         assert_eq!(quality_change(0.0, 0.0), "0.0000 -> 0.0000");
         assert_eq!(quality_change(1.0, 1.0 + 1e-12), "1.0000000000 -> 1.0000000000");
         assert_eq!(quality_change(6.58512e-5, 6.58538e-5), "6.5851e-5 -> 6.5854e-5");
+        assert_eq!(quality_change(9.99999e-5, 1.00001e-4), "9.99999e-5 -> 1.00001e-4");
+        assert_eq!(quality_change(0.0, 6.6e-5), "0.0000 -> 6.600e-5");
+        assert_eq!(quality_value(1.49e-4), "1.490e-4");
+        assert_eq!(quality_value(0.0067), "0.0067");
         assert_eq!(decimals_or_exponent(1.1e-8, 6, 6), "1.100000e-8");
     }
 

@@ -10,7 +10,7 @@ use crate::optimise::objective::{
     is_rotation, offset_text, seed_distance, shown_decimals, shown_unit, shown_value, GraspProblem,
 };
 use crate::quality::QualityOptions;
-use crate::text::{count, csv_field, fixed, sci};
+use crate::text::{count, csv_field, fixed, quality_value, sci};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -313,14 +313,14 @@ pub fn run(args: &GridArgs) -> Result<()> {
         let list = |values: &[f64]| values.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
         let what = format!(
             "the best grid point of `grasp-opt grid --start {} --vary {} --step {} --range {}`, \
-             at {} from the seed (epsilon {:.4}, volume {:.4})",
+             at {} from the seed (epsilon {}, volume {})",
             args.start.display(),
             grid.vary.join(","),
             list(&steps),
             list(&ranges),
             offset_text(&grid.vary, &grid.points[b].offset, &steps),
-            grid.points[b].epsilon,
-            grid.points[b].volume
+            quality_value(grid.points[b].epsilon),
+            quality_value(grid.points[b].volume)
         );
         crate::cli::start::write_grasp(&grasp, config, &what, out)?;
     }
@@ -412,11 +412,11 @@ fn to_text(grasp: &GraspFile, grid: &Grid, steps: &[f64], path: &Path, elapsed: 
         if p.feasible {
             let _ = writeln!(
                 out,
-                "  {:<8}  {:<7}  {:.4}   {:.4}  {}",
+                "  {:<8}  {:<7}  {:<6}   {:<6}  {}",
                 "yes",
                 if p.force_closure { "yes" } else { "no" },
-                p.epsilon,
-                p.volume,
+                quality_value(p.epsilon),
+                quality_value(p.volume),
                 p.contacts
             );
         } else {
@@ -439,10 +439,10 @@ fn to_text(grasp: &GraspFile, grid: &Grid, steps: &[f64], path: &Path, elapsed: 
             let p = &grid.points[b];
             let _ = writeln!(
                 out,
-                "best: {} from the seed: epsilon {:.4}, volume {:.4}, {}",
+                "best: {} from the seed: epsilon {}, volume {}, {}",
                 offset_text(&grid.vary, &p.offset, steps),
-                p.epsilon,
-                p.volume,
+                quality_value(p.epsilon),
+                quality_value(p.volume),
                 count(p.contacts, "contact patch", "contact patches")
             );
             if !p.link_overlaps.is_empty() {

@@ -7,6 +7,7 @@ use super::{Drawing, Format};
 use crate::evaluate::Evaluation;
 use crate::kinematics;
 use crate::model::grasp::GraspFile;
+use crate::text::quality_value;
 use nalgebra::{Point3, Vector3};
 
 /// Base colours of the fingers (chains), in chain order (repeated when there are more).
@@ -144,9 +145,9 @@ pub fn grasp_caption(grasp: &GraspFile, e: &Evaluation) -> Vec<String> {
     let mut lines = vec![
         format!("{} on {}", grasp.hand.name, grasp.object.name),
         format!(
-            "ε = {:.4}  v = {:.4}  force closure: {}  contacts: {} ({} points)",
-            q.epsilon,
-            q.volume,
+            "ε = {}  v = {}  force closure: {}  contacts: {} ({} points)",
+            quality_value(q.epsilon),
+            quality_value(q.volume),
             if q.force_closure { "yes" } else { "no" },
             e.analysis.contacts.len(),
             e.contact_set.contacts.len()

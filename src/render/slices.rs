@@ -4,7 +4,7 @@
 use super::scene::{render_panels, sphere_faces, Part, Scene, Segment, View};
 use super::{Drawing, Format};
 use crate::quality::projection::{Projections, Slice};
-use crate::text::signed_fixed;
+use crate::text::{quality_value, signed_fixed};
 use nalgebra::{Point3, Vector3};
 
 /// The slice polytope's colour (translucent, so the ε ball shows through).
@@ -63,11 +63,11 @@ pub fn slice_caption(slice: &Slice) -> Vec<String> {
     let fixed = if slice.kind.free_is_force() { "τ" } else { "f" };
     let v = slice.fixed;
     let mut lines = vec![format!(
-        "{fixed} fixed at ({}, {}, {});  ε-ball radius {:.4}",
+        "{fixed} fixed at ({}, {}, {});  ε-ball radius {}",
         signed_fixed(v.x, 3),
         signed_fixed(v.y, 3),
         signed_fixed(v.z, 3),
-        slice.ball_radius
+        quality_value(slice.ball_radius)
     )];
     match (&slice.polytope, &slice.reason) {
         (Some(p), _) => {

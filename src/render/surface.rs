@@ -9,7 +9,7 @@ use crate::model::grasp::{MAX_GRID_RANGE, POSE_COORDINATES};
 use crate::optimise::objective::{
     is_rotation, offset_text, seed_distance, shown_decimals, shown_unit, shown_value,
 };
-use crate::text::{csv_fields, trimmed};
+use crate::text::{csv_fields, quality_value, trimmed};
 use crate::{Error, Result};
 use nalgebra::{Point3, Vector3};
 use plotters::coord::Shift;
@@ -192,7 +192,7 @@ impl GridTable {
         };
         let r = &self.rows[b];
         let at = offset_text(&self.coordinates, &r.offset, &self.steps());
-        format!("best ε = {:.4} (v = {:.4}) at {at}", r.epsilon, r.volume)
+        format!("best ε = {} (v = {}) at {at}", quality_value(r.epsilon), quality_value(r.volume))
     }
 
     /// Each coordinate's grid spacing (m / rad): the smallest gap between its distinct values
@@ -498,8 +498,12 @@ impl Painter for Surface<'_> {
             ))
             .map_err(draw_error)?;
         }
-        bar.draw(&Text::new(format!("ε {e_max:.3}"), (pxi(4.0), top - pxi(18.0)), small.clone()))
-            .map_err(draw_error)?;
+        bar.draw(&Text::new(
+            format!("ε {}", quality_value(e_max)),
+            (pxi(4.0), top - pxi(18.0)),
+            small.clone(),
+        ))
+        .map_err(draw_error)?;
         bar.draw(&Text::new("0".to_string(), (pxi(34.0), bottom - pxi(6.0)), small.clone()))
             .map_err(draw_error)?;
         bar.draw(&Rectangle::new(
@@ -583,7 +587,11 @@ pub fn surface_scene(table: &GridTable) -> Option<Scene> {
             format!("{} ({})", names[0], shown_unit(&names[0])),
         ),
         (origin, left, format!("{} ({})", names[1], shown_unit(&names[1]))),
-        (left, left + Vector3::new(0.0, 0.0, 0.6 * span), format!("ε (max {e_max:.3})")),
+        (
+            left,
+            left + Vector3::new(0.0, 0.0, 0.6 * span),
+            format!("ε (max {})", quality_value(e_max)),
+        ),
     ];
     for (a, b, text) in axes {
         let colour = [0.1, 0.1, 0.1, 1.0];
@@ -626,7 +634,7 @@ pub fn surface_scene(table: &GridTable) -> Option<Scene> {
         });
         scene.labels.push(Label {
             at: p + Vector3::new(0.0, 0.0, 0.25 * span),
-            text: format!("best ε {:.4}", r.epsilon),
+            text: format!("best ε {}", quality_value(r.epsilon)),
             color: [0.9, 0.0, 0.0, 1.0],
         });
     }
@@ -710,6 +718,10 @@ mod tests {
             vec![(&[-0.015], true, 0.1), (&[0.0], true, 0.1), (&[0.015], true, 0.2)];
         let caption = table(&["z"], &rows).caption();
         assert!(caption.ends_with("at z = +15.00 mm"), "{caption}");
+        // A tiny ε reads as a number (it read "best ε = 0.0000 (v = 0.0000)").
+        let rows: Vec<(&[f64], bool, f64)> = vec![(&[0.0], true, 4e-5), (&[0.015], true, 0.0)];
+        let caption = table(&["z"], &rows).caption();
+        assert!(caption.starts_with("best ε = 4.000e-5 (v = 4.000e-5)"), "{caption}");
     }
 
     /// The 3-D surface keeps the grid's aspect when both coordinates have one unit (x, y in mm:
