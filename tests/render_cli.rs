@@ -453,6 +453,12 @@ fn composites_name_an_earlier_runs_single_views() {
     assert!(err.contains("15 files an earlier run wrote (grasp-front.png,"), "{err}");
     assert!(err.contains("scene.mtl)") && err.contains("another grasp"), "{err}");
     assert!(dir.path().join("grasp-front.png").exists() && dir.path().join("scene.glb").exists());
+    // As SVG there, the PNG pictures are named too, composites and all: 8 single views and
+    // slices, 7 exports, 2 composites.
+    let run = grasp_opt(&[&composites[..], &small, &["--format", "svg"]].concat());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success() && err.contains("17 files an earlier run wrote"), "{err}");
+    assert!(err.contains("grasp-views.png") && err.contains("slice-f0.png"), "{err}");
     let fresh = tempfile::tempdir().expect("dir");
     let fresh_out = fresh.path().to_str().expect("utf-8");
     let composites = ["render", "starts/paper-barrett-1.toml", "--composites", "--out", fresh_out];

@@ -183,7 +183,18 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
     // --composites writes no single views or exports; those an earlier run left may be of
     // another grasp, so they are named (not removed: they may be this grasp's at another size).
     if grasp.is_some() && args.composites {
-        let left: Vec<String> = single_files(args)
+        // And the grasp's pictures in the other format, composites too (an SVG run after a
+        // PNG one left grasp-views.png beside the new grasp-views.svg).
+        let other = match args.format {
+            Format::Png => Format::Svg,
+            Format::Svg => Format::Png,
+        };
+        let mut candidates = single_files(args);
+        let stems =
+            ["grasp-views".to_string(), "slices".to_string()].into_iter().chain(single_stems());
+        candidates
+            .extend(stems.map(|stem| output_file(args, &format!("{stem}.{}", other.extension()))));
+        let left: Vec<String> = candidates
             .iter()
             .filter(|p| p.is_file())
             .filter_map(|p| p.file_name().and_then(|n| n.to_str()).map(String::from))
@@ -237,16 +248,17 @@ fn planned_files(args: &RenderArgs, grasp: bool, table: Option<&GridTable>) -> V
 /// A grasp's files that `--composites` leaves out: the single views, the single slices, the
 /// slice OBJs and the scene exports.
 fn single_files(args: &RenderArgs) -> Vec<PathBuf> {
-    let mut stems: Vec<String> =
-        View::standard().iter().map(|v| format!("grasp-{}", v.name)).collect();
-    let mut files: Vec<String> = Vec::new();
-    for kind in SliceKind::ALL {
-        stems.push(format!("slice-{}", kind.file_stem()));
-        files.push(format!("slice-{}.obj", kind.file_stem()));
-    }
+    let mut files: Vec<String> =
+        SliceKind::ALL.iter().map(|kind| format!("slice-{}.obj", kind.file_stem())).collect();
     files.extend(["scene.glb", "scene.obj", "scene.mtl"].map(String::from));
-    let pictures = stems.iter().map(|s| picture_file(args, s));
+    let pictures = single_stems().map(|s| picture_file(args, &s));
     pictures.chain(files.iter().map(|f| output_file(args, f))).collect()
+}
+
+/// The stems of the single pictures: each view, each slice.
+fn single_stems() -> impl Iterator<Item = String> {
+    let views = View::standard().into_iter().map(|v| format!("grasp-{}", v.name));
+    views.chain(SliceKind::ALL.iter().map(|kind| format!("slice-{}", kind.file_stem())))
 }
 
 /// Runs `grasp-opt render` and prints the files written.
