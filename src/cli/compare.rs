@@ -435,9 +435,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
             // The grasp file carries the comparison's method, objective, budget and seed.
             let problem = GraspProblem::from_file(&grasp, args.contact_search);
             let r = problem.optimise(&problem.file_settings(), |_| {});
-            if let Some(b) = &bar {
-                b.inc(1);
-            }
+            bar.inc(1);
             let feasible = r.optimum.located.infeasible.is_none();
             let q = &r.optimum.quality;
             (
@@ -458,9 +456,7 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
             )
         })
         .collect();
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
+    bar.finish_and_clear();
     hands
         .iter()
         .enumerate()

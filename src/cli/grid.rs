@@ -295,15 +295,8 @@ pub fn run(args: &GridArgs) -> Result<()> {
     crate::cli::start::check_grasp_out(&grasp, args.out.as_deref())?;
     let start = Instant::now();
     let bar = super::progress_bar(offsets.len(), "{bar:40} {pos}/{len} grid points, {eta} left");
-    let done = || {
-        if let Some(b) = &bar {
-            b.inc(1);
-        }
-    };
-    let grid = run_grid(&grasp, &args.vary, &offsets, args.contact_search, &done);
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
+    let grid = run_grid(&grasp, &args.vary, &offsets, args.contact_search, &|| bar.inc(1));
+    bar.finish_and_clear();
     let elapsed = start.elapsed().as_secs_f64();
     if let Some(csv) = &args.csv {
         std::fs::write(csv, to_csv(&grid)).map_err(|e| Error::write(csv, e))?;

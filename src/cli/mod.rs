@@ -359,16 +359,17 @@ fn check_outputs(
 }
 
 /// A progress bar of `len` steps on stderr, drawn by indicatif's `template`, when stderr is a
-/// terminal; `None` when it is a pipe or a file, which get no bar.
-pub(crate) fn progress_bar(len: usize, template: &str) -> Option<indicatif::ProgressBar> {
+/// terminal; a hidden one (that draws nothing) when it is a pipe or a file.
+pub(crate) fn progress_bar(len: usize, template: &str) -> indicatif::ProgressBar {
     use std::io::IsTerminal;
-    std::io::stderr().is_terminal().then(|| {
-        let bar = indicatif::ProgressBar::new(len as u64);
-        let style = indicatif::ProgressStyle::with_template(template)
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
-        bar.set_style(style);
-        bar
-    })
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len as u64);
+    let style = indicatif::ProgressStyle::with_template(template)
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar
 }
 
 /// The parser of an evaluation budget (`--max-evaluations`): a whole number from 1 to

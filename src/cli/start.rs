@@ -82,15 +82,11 @@ pub fn run(args: &StartArgs, path: &Path) -> Result<()> {
     );
     let start = Instant::now();
     let result = problem.optimise(&settings, |p| {
-        if let Some(bar) = &bar {
-            bar.set_position(p.evaluations as u64);
-            bar.set_message(format!("{:.5}", p.best_cost));
-        }
+        bar.set_position(p.evaluations as u64);
+        bar.set_message(format!("{:.5}", p.best_cost));
     });
     let elapsed = start.elapsed().as_secs_f64();
-    if let Some(bar) = bar {
-        bar.finish_and_clear();
-    }
+    bar.finish_and_clear();
     if let Some(out) = &args.out {
         let what = format!("the optimum of {}", grasp.path.display());
         write_grasp(&grasp, &result.optimum_config, &what, out)?;
