@@ -64,6 +64,15 @@ pub fn evaluation_budget_error(found: impl std::fmt::Display) -> String {
     format!("expected a whole number from 1 to {MAX_EVALUATIONS}, found {found}")
 }
 
+/// `tab`'s whole number `key`, at least `min`, where any error of it is `message` of the value
+/// found, so a fraction is told the whole range (not `whole_opt`'s "a whole number ≥ 0").
+fn whole_or(tab: &Tab, key: &str, min: u64, message: fn(String) -> String) -> Result<Option<u64>> {
+    tab.whole_opt(key, min).map_err(|_| {
+        let found = tab.t.get(key).map_or(String::new(), |v| v.to_string());
+        tab.err(key, message(found))
+    })
+}
+
 /// What the optimiser maximises.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -324,16 +333,7 @@ impl GraspFile {
                 merge_distance =
                     at_most("merge_mm", positive(&c, "merge_mm", v)?, MAX_MERGE_MM, what)?;
             }
-            // A fraction gets the range too (not whole_opt's "a whole number ≥ 0").
-            let edges = c.whole_opt("cone_edges", 0).map_err(|_| {
-                c.err(
-                    "cone_edges",
-                    cone_edges_error(
-                        c.t.get("cone_edges").map_or(String::new(), |v| v.to_string()),
-                    ),
-                )
-            });
-            if let Some(v) = edges? {
+            if let Some(v) = whole_or(&c, "cone_edges", 0, cone_edges_error)? {
                 cone_edges = check_cone_edges(v).map_err(|e| c.err("cone_edges", e))?;
             }
         }
@@ -485,11 +485,7 @@ fn read_optimise(o: &Tab, hand: &Hand) -> Result<OptimiseSection> {
         s.step_angle =
             at_most("step_deg", positive(o, "step_deg", v)?, 360.0, "degrees")?.to_radians();
     }
-    let budget = o.whole_opt("max_evaluations", 1).map_err(|_| {
-        let found = o.t.get("max_evaluations").map_or(String::new(), |v| v.to_string());
-        o.err("max_evaluations", evaluation_budget_error(found))
-    });
-    if let Some(v) = budget? {
+    if let Some(v) = whole_or(o, "max_evaluations", 1, evaluation_budget_error)? {
         if v > MAX_EVALUATIONS {
             return Err(o.err("max_evaluations", evaluation_budget_error(v)));
         }
