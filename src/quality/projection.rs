@@ -945,6 +945,16 @@ mod tests {
         }
     }
 
+    /// The volume `p`'s faces enclose (the divergence theorem, fans from each face's first
+    /// corner).
+    fn enclosed_volume(p: &Polytope3) -> f64 {
+        p.faces
+            .iter()
+            .flat_map(|f| (1..f.len() - 1).map(move |k| (f[0], f[k], f[k + 1])))
+            .map(|(a, b, c)| p.vertices[a].dot(&p.vertices[b].cross(&p.vertices[c])) / 6.0)
+            .sum()
+    }
+
     /// Welding and dropping straight corners keep the polytope inside the exact one and close
     /// to it: the cube's faces, each again three times tilted by 1e-7 (creases and corners
     /// 1e-7 apart), a corner cut 1e-8 deep (three corners 2e-8 apart, welded), and the face
@@ -986,7 +996,6 @@ mod tests {
             assert!(nearest < 1e-5, "corner {corner}: nearest vertex {nearest:e} away");
         }
         let mut edges = std::collections::HashMap::new();
-        let mut volume = 0.0;
         for f in &p.faces {
             let (a, rest) = (p.vertices[f[0]], &f[1..]);
             let area: Vector3<f64> = rest
@@ -994,15 +1003,12 @@ mod tests {
                 .map(|w| (p.vertices[w[0]] - a).cross(&(p.vertices[w[1]] - a)))
                 .sum();
             assert!(area.norm() / 2.0 > 1e-8, "a sliver face {f:?}");
-            volume += rest
-                .windows(2)
-                .map(|w| a.dot(&p.vertices[w[0]].cross(&p.vertices[w[1]])) / 6.0)
-                .sum::<f64>();
             for k in 0..f.len() {
                 *edges.entry((f[k], f[(k + 1) % f.len()])).or_insert(0) += 1;
             }
         }
         assert!(edges.iter().all(|(&(a, b), &c)| c == 1 && edges.get(&(b, a)) == Some(&1)));
+        let volume = enclosed_volume(&p);
         assert!((volume - 8.0).abs() < 1e-5, "volume {volume}");
     }
 
@@ -1020,12 +1026,7 @@ mod tests {
             // Its faces squares, or below t = 1e-6 of the width some as their two triangles.
             assert_eq!(p.vertices.len(), 8, "t = {t}: {p:?}");
             assert!((6..=12).contains(&p.faces.len()), "t = {t}: {p:?}");
-            let volume: f64 = p
-                .faces
-                .iter()
-                .flat_map(|f| (1..f.len() - 1).map(move |k| (f[0], f[k], f[k + 1])))
-                .map(|(a, b, c)| p.vertices[a].dot(&p.vertices[b].cross(&p.vertices[c])) / 6.0)
-                .sum();
+            let volume = enclosed_volume(&p);
             assert!((volume - 8.0 * t).abs() < 1e-6 * 8.0 * t, "t = {t}: volume {volume}");
         }
     }
