@@ -472,17 +472,23 @@ fn composites_name_an_earlier_runs_single_views() {
 
 /// Text grows with the picture, so a picture reads alike at any `--size`: twice the default
 /// size has twice its font sizes (a 8192-px picture had 10-px captions), half of it half, and
-/// below that the text stops shrinking.
+/// below that the text stops shrinking; a caption that would then take over 40 % of a panel (a
+/// 200x150 thumbnail's slices, whose four lines covered the drawings) is left out.
 #[test]
 fn text_scales_with_the_picture() {
     let dir = tempfile::tempdir().expect("dir");
-    let font_sizes = |size: &str| -> Vec<f64> {
+    let picture = |size: &str, name: &str| -> String {
         let out_dir = dir.path().join(size);
-        let out_s = out_dir.to_str().expect("utf-8");
-        let args = ["render", "starts/paper-barrett-1.toml", "--out", out_s, "--format", "svg"];
-        let out = grasp_opt(&[&args[..], &["--composites", "--size", size]].concat());
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        let svg = std::fs::read_to_string(out_dir.join("grasp-views.svg")).expect("svg");
+        if !out_dir.exists() {
+            let out_s = out_dir.to_str().expect("utf-8");
+            let args = ["render", "starts/paper-barrett-1.toml", "--out", out_s, "--format", "svg"];
+            let out = grasp_opt(&[&args[..], &["--composites", "--size", size]].concat());
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        }
+        std::fs::read_to_string(out_dir.join(name)).expect("svg")
+    };
+    let font_sizes = |size: &str| -> Vec<f64> {
+        let svg = picture(size, "grasp-views.svg");
         // The distinct sizes (title, labels, captions), smallest first.
         let mut sizes: Vec<f64> = svg
             .split("font-size=\"")
@@ -495,7 +501,7 @@ fn text_scales_with_the_picture() {
     };
     let base = font_sizes("800x600");
     assert!(!base.is_empty());
-    for (size, ratio) in [("1600x1200", 2.0), ("1600x600", 1.0), ("400x300", 0.5), ("200x150", 0.5)]
+    for (size, ratio) in [("1600x1200", 2.0), ("1600x600", 1.0), ("400x300", 0.5), ("300x225", 0.5)]
     {
         let sizes = font_sizes(size);
         assert_eq!(sizes.len(), base.len(), "{size}");
@@ -503,4 +509,11 @@ fn text_scales_with_the_picture() {
             assert!((s / b - ratio).abs() < 1e-9, "{size}: font size {s} against {b}");
         }
     }
+    // The thumbnail keeps its titles and axis names at half size, without the captions (the
+    // smallest font).
+    let thumbnail = font_sizes("200x150");
+    let halved: Vec<f64> = base[1..].iter().map(|b| b * 0.5).collect();
+    assert_eq!(thumbnail, halved, "200x150 against half of {base:?}");
+    let has_caption = |size: &str| picture(size, "slices.svg").contains("faces");
+    assert!(has_caption("400x300") && !has_caption("200x150"));
 }

@@ -29,7 +29,8 @@ pub struct RenderArgs {
     /// The output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Picture size in pixels, WIDTHxHEIGHT (an SVG's width and height).
+    /// Picture size in pixels, WIDTHxHEIGHT (an SVG's width and height). Text shrinks with it down
+    /// to 400x300; below that a caption that would cover its panel is left out.
     #[arg(long, default_value = "800x600")]
     pub size: String,
     /// Picture format: png (pixels) or svg (vectors with text, for papers and editing).

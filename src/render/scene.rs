@@ -61,6 +61,10 @@ pub struct Segment {
 /// The shortest segment, on screen, whose label is drawn (px).
 pub const MIN_LABELLED_PIXELS: f64 = 8.0;
 
+/// A panel's caption is drawn only when its lines take at most this share of the panel's
+/// height: below about 400x300 a slice's four lines would cover its drawing.
+pub const MAX_CAPTION_SHARE: f64 = 0.4;
+
 /// A text label at a 3-D point (drawn on top).
 #[derive(Debug, Clone)]
 pub struct Label {
@@ -169,7 +173,12 @@ impl Scene {
         let (r, u, e) = view.basis();
         let title_h = if title.is_empty() { 0.0 } else { px(26.0) };
         let max_chars = ((w as f64 - px(20.0)) / px(8.0)).max(10.0) as usize;
-        let caption: Vec<String> = caption.iter().flat_map(|l| wrap(l, max_chars)).collect();
+        let mut caption: Vec<String> = caption.iter().flat_map(|l| wrap(l, max_chars)).collect();
+        // A caption taller than [`MAX_CAPTION_SHARE`] of the area (a thumbnail) is left out:
+        // it would cover the drawing and run off the edge.
+        if px(16.0) * caption.len() as f64 > MAX_CAPTION_SHARE * h as f64 {
+            caption.clear();
+        }
         let caption = caption.as_slice();
         let caption_h = px(16.0) * caption.len() as f64;
         // Fit the projected bounds into the area, keeping the aspect ratio.
