@@ -5,7 +5,7 @@
 //!
 //! Grasp 1 has the paper's palm plane contact and line contacts on the distal links (the
 //! handset's middle section is a sheared prism, so a link lying along its sloping faces touches
-//! them along an edge).
+//! them along an edge); grasp 4 the paper's two palm line contacts.
 
 use grasp_opt::contact::analyse::ContactKind;
 use grasp_opt::contact::locate::{ContactSearch, LocatorState};
@@ -83,11 +83,22 @@ fn grasp1_has_a_palm_plane_contact_and_distal_line_contacts() {
     }
 }
 
+/// The paper's grasp 4: "curved palm: two narrow line contacts; rounded fingertips: point contacts
+/// on the other side". The palm's two outer facets touch the handset's face 104 mm apart, across
+/// the trough; they were one plane patch of four corners, spanning the gap, when a link's points
+/// were grouped by normal alone.
 #[test]
-fn grasp4_palm_against_one_face_fingertip_points_on_the_other() {
+fn grasp4_palm_lines_on_one_face_fingertip_points_on_the_other() {
     let g = eval("paper-dlr-4.toml");
     let palm: Vec<_> = g.analysis.contacts.iter().filter(|c| c.chain.is_none()).collect();
-    assert_eq!(palm.len(), 1, "one palm patch");
+    assert_eq!(palm.len(), 2, "two palm patches: {palm:?}");
+    for line in &palm {
+        assert_eq!(line.kind, ContactKind::Line, "{:?}", line.points);
+        let cos = line.normal.dot(&palm[0].normal);
+        assert!(cos > 1.0 - 1e-9, "one face: cos {cos}");
+    }
+    let apart = palm[0].points.iter().all(|p| palm[1].points.iter().all(|q| (p - q).norm() > 0.1));
+    assert!(apart, "the lines lie over 100 mm apart: {:?}", palm);
     let tips: Vec<_> = g.analysis.contacts.iter().filter(|c| c.link.contains("distal")).collect();
     assert!(tips.len() >= 2, "at least two fingertip contacts");
     for t in &tips {

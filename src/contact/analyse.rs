@@ -8,9 +8,14 @@
 //!   direction, which is perpendicular to both);
 //! - vertex on edge, vertex on vertex: no tangent plane; the point is discarded as unstable.
 //!
-//! A link's points are grouped by normal (cos > [`SAME_NORMAL_COS`]); within a group, points
-//! closer than the merge distance are merged and the rest reduced to the corners of their 2-D
-//! convex hull. A group of one point is a point contact, two a line contact, more a plane contact.
+//! A link's points are grouped by normal (cos > [`SAME_NORMAL_COS`]), and a group is split into
+//! the parts that touch each other: the points of one convex piece are one part (a convex piece
+//! meets a plane in one convex region), and two pieces' parts join when some of their points lie
+//! within the merge distance (neighbouring facets touching across their shared edge). So the DLR
+//! palm's two outer facets on a handset face are two line contacts, as in the paper's grasp 4,
+//! not one plane patch spanning the trough between them. Within a part, points closer than the
+//! merge distance are merged and the rest reduced to the corners of their 2-D convex hull. A part
+//! of one point is a point contact, two a line contact, more a plane contact.
 //! Normals point into the object: the direction the link pushes.
 
 use super::clearance::TOUCH_DEPTH;
@@ -99,7 +104,7 @@ pub fn analyse(
         // Friction: the loaders check every link–object pair against the table (`GraspFile::load`;
         // the built-in table, which `compare` uses, has every pair), so this is found.
         let mu = materials.mu(&link.material, &object.material).unwrap_or(0.0);
-        for (normal, group) in group_by_normal(manifolds, options) {
+        for (normal, group) in patches(manifolds, options) {
             let corners = patch_corners(group, &normal, options.merge_distance);
             let kind = match corners.len() {
                 1 => ContactKind::Point,
@@ -124,6 +129,8 @@ type SeparatedPoint = (Point3<f64>, f64);
 
 /// The contact points of a link piece against one object triangle, within the prediction.
 struct Manifold {
+    /// The link piece (its index in the link's pieces).
+    piece: usize,
     /// Unit normal into the object.
     normal: Vector3<f64>,
     /// The points, each with its separation.
@@ -157,7 +164,7 @@ fn link_manifolds(
     let mut manifolds = Vec::new();
     let mut discarded = 0;
     let mesh = &object.mesh;
-    for piece in &link.pieces {
+    for (piece_index, piece) in link.pieces.iter().enumerate() {
         let piece_pose = pose * piece.local;
         let reach = piece.shape.compute_aabb(&piece_pose).loosened(2.0 * prediction);
         for triangle_id in mesh.bvh().intersect_aabb(&reach) {
@@ -191,7 +198,7 @@ fn link_manifolds(
             if !normal.iter().all(|x| x.is_finite()) {
                 continue;
             }
-            let mut found = Manifold { normal, points: Vec::new() };
+            let mut found = Manifold { piece: piece_index, normal, points: Vec::new() };
             for contact in &manifold.points {
                 let separation = contact.dist - lift;
                 if separation > prediction {
@@ -254,44 +261,95 @@ fn triangle_manifold(
     manifold
 }
 
-/// Groups the manifolds whose normals agree (cos > [`SAME_NORMAL_COS`] with the group's closest
-/// manifold; manifolds are taken closest first, so the grouping does not depend on the mesh's
-/// triangle order); a group's points are its manifolds' points.
-///
-/// A group's normal is the mean of its manifolds' normals, one weight per manifold (not per
-/// point: parry repeats a manifold's closest point a number of times that changes with
-/// rounding). A manifold whose closest point is within the contact threshold weighs 1; one
-/// between the threshold and the prediction weighs less the farther it is, down to 0 at the
-/// prediction, so a manifold that enters there (a neighbouring facet of a curved object) turns
-/// the normal continuously as the hand moves.
-fn group_by_normal(
-    mut manifolds: Vec<Manifold>,
+/// The contact patches of a link: its manifolds grouped by normal ([`group_by_normal`]), each
+/// group split into its parts that touch ([`touching_parts`]), with each part's normal and points.
+fn patches(
+    manifolds: Vec<Manifold>,
     options: &AnalyseOptions,
 ) -> Vec<(Vector3<f64>, Vec<SeparatedPoint>)> {
-    let ramp = (options.prediction - options.threshold).max(f64::MIN_POSITIVE);
+    group_by_normal(manifolds)
+        .into_iter()
+        .flat_map(|group| touching_parts(group, options.merge_distance))
+        .map(|part| patch_normal_and_points(part, options))
+        .collect()
+}
+
+/// Groups the manifolds whose normals agree (cos > [`SAME_NORMAL_COS`] with the group's closest
+/// manifold; manifolds are taken closest first, so the grouping does not depend on the mesh's
+/// triangle order). Each group keeps that order.
+fn group_by_normal(mut manifolds: Vec<Manifold>) -> Vec<Vec<Manifold>> {
     manifolds.sort_by(|a, b| a.closest().total_cmp(&b.closest()));
-    // (closest manifold's normal, weighted sum of normals, points)
-    type Group = (Vector3<f64>, Vector3<f64>, Vec<SeparatedPoint>);
-    let mut groups: Vec<Group> = Vec::new();
+    let mut groups: Vec<Vec<Manifold>> = Vec::new();
     for m in manifolds {
-        let weight = ((options.prediction - m.closest()) / ramp).clamp(0.0, 1.0);
-        let weighted = m.normal * weight;
-        match groups.iter_mut().find(|(first, _, _)| first.dot(&m.normal) > SAME_NORMAL_COS) {
-            Some((_, sum, points)) => {
-                *sum += weighted;
-                points.extend(m.points);
-            }
-            None => groups.push((m.normal, weighted, m.points)),
+        match groups.iter_mut().find(|g| g[0].normal.dot(&m.normal) > SAME_NORMAL_COS) {
+            Some(group) => group.push(m),
+            None => groups.push(vec![m]),
         }
     }
     groups
-        .into_iter()
-        .map(|(first, sum, points)| {
-            // All at the prediction exactly: the closest manifold's normal.
-            let normal = sum.try_normalize(0.0).unwrap_or(first);
-            (normal, points)
-        })
-        .collect()
+}
+
+/// Splits a group of manifolds into the parts that touch: the manifolds of one piece are one
+/// part, and two parts join when a point of one lies within `merge` of a point of the other.
+/// Parts keep the group's order (closest manifold first), each part where its first manifold was.
+fn touching_parts(group: Vec<Manifold>, merge: f64) -> Vec<Vec<Manifold>> {
+    // Union–find over the manifolds, by index.
+    let mut root: Vec<usize> = (0..group.len()).collect();
+    fn find(root: &mut [usize], mut i: usize) -> usize {
+        while root[i] != i {
+            root[i] = root[root[i]];
+            i = root[i];
+        }
+        i
+    }
+    for i in 0..group.len() {
+        for j in 0..i {
+            let near = || {
+                group[i]
+                    .points
+                    .iter()
+                    .any(|(p, _)| group[j].points.iter().any(|(q, _)| (p - q).norm() < merge))
+            };
+            if group[i].piece == group[j].piece || near() {
+                let (a, b) = (find(&mut root, i), find(&mut root, j));
+                root[a.max(b)] = a.min(b);
+            }
+        }
+    }
+    let mut parts: Vec<(usize, Vec<Manifold>)> = Vec::new();
+    for (i, m) in group.into_iter().enumerate() {
+        let r = find(&mut root, i);
+        match parts.iter_mut().find(|(pr, _)| *pr == r) {
+            Some((_, part)) => part.push(m),
+            None => parts.push((r, vec![m])),
+        }
+    }
+    parts.into_iter().map(|(_, part)| part).collect()
+}
+
+/// A patch's normal and points from its manifolds (closest first).
+///
+/// The normal is the mean of the manifolds' normals, one weight per manifold (not per point:
+/// parry repeats a manifold's closest point a number of times that changes with rounding). A
+/// manifold whose closest point is within the contact threshold weighs 1; one between the
+/// threshold and the prediction weighs less the farther it is, down to 0 at the prediction, so a
+/// manifold that enters there (a neighbouring facet of a curved object) turns the normal
+/// continuously as the hand moves.
+fn patch_normal_and_points(
+    part: Vec<Manifold>,
+    options: &AnalyseOptions,
+) -> (Vector3<f64>, Vec<SeparatedPoint>) {
+    let ramp = (options.prediction - options.threshold).max(f64::MIN_POSITIVE);
+    let first = part[0].normal;
+    let mut sum = Vector3::zeros();
+    let mut points = Vec::new();
+    for m in part {
+        let weight = ((options.prediction - m.closest()) / ramp).clamp(0.0, 1.0);
+        sum += m.normal * weight;
+        points.extend(m.points);
+    }
+    // All at the prediction exactly: the closest manifold's normal.
+    (sum.try_normalize(0.0).unwrap_or(first), points)
 }
 
 /// Merges points closer than `merge` (closest to the link first, so each cluster keeps the point
@@ -408,6 +466,38 @@ pub fn contact_set(analysis: &Analysis, object: &Object, cone_edges: Option<usiz
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A manifold of `piece` with points at these x (m), on the plane z = 0.
+    fn manifold_at(piece: usize, xs: &[f64]) -> Manifold {
+        let points = xs.iter().map(|x| (Point3::new(*x, 0.0, 0.0), 0.0)).collect();
+        Manifold { piece, normal: Vector3::z(), points }
+    }
+
+    /// The pieces of each part [`touching_parts`] makes of these manifolds.
+    fn parts_of(group: Vec<Manifold>) -> Vec<Vec<usize>> {
+        let parts = touching_parts(group, DEFAULT_MERGE_DISTANCE);
+        parts.iter().map(|part| part.iter().map(|m| m.piece).collect()).collect()
+    }
+
+    #[test]
+    fn parts_join_within_a_piece_and_where_pieces_touch() {
+        // One piece's manifolds are one part however far apart; two pieces' join when a point of
+        // one is within the merge distance of the other's (neighbouring facets across an edge).
+        let far_within_one_piece = vec![manifold_at(0, &[0.0, 0.01]), manifold_at(0, &[0.5])];
+        assert_eq!(parts_of(far_within_one_piece), vec![vec![0, 0]]);
+        let neighbours = vec![manifold_at(0, &[0.0, 0.01]), manifold_at(1, &[0.0105, 0.03])];
+        assert_eq!(parts_of(neighbours), vec![vec![0, 1]]);
+        let apart = vec![manifold_at(0, &[0.0, 0.01]), manifold_at(1, &[0.012, 0.03])];
+        assert_eq!(parts_of(apart), vec![vec![0], vec![1]]);
+        // A chain: piece 2 touches 0 and 1, which do not touch each other; piece 3 stands apart.
+        let chain = vec![
+            manifold_at(0, &[0.0]),
+            manifold_at(3, &[0.2]),
+            manifold_at(1, &[0.1]),
+            manifold_at(2, &[0.0005, 0.05, 0.0995]),
+        ];
+        assert_eq!(parts_of(chain), vec![vec![0, 1, 2], vec![3]]);
+    }
 
     #[test]
     fn hull_2d_keeps_corners_and_drops_interior_and_collinear_points() {
