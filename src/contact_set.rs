@@ -276,9 +276,6 @@ impl ContactSet {
             })?
             .as_array()
             .ok_or_else(|| Error::invalid(path, "contacts", "expected an array of contacts"))?;
-        if list.is_empty() {
-            return Err(Error::invalid(path, "contacts", "no contacts: at least one is required"));
-        }
         let mut contacts = Vec::with_capacity(list.len());
         for (i, c) in list.iter().enumerate() {
             let field = |name: &str| format!("contacts[{i}].{name}");
@@ -348,6 +345,8 @@ impl ContactSet {
                 }
                 r
             }
+            // No contact, no torque to scale (the set is not force closure: "no contacts").
+            None if contacts.is_empty() => 1.0,
             None => {
                 let r = reach;
                 if !(r > 0.0) {

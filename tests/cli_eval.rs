@@ -16,12 +16,19 @@ fn root() -> &'static Path {
 /// reports what `eval` did, to the bit: the same wrenches give the same ε, v, signed distance,
 /// facets and joggle (reading had renormalised the unit normals and tangents, whose last bits
 /// changed the triangulation of coplanar facets: grasp 2's 4672 facets read back as 4529, the
-/// unstable grasp's 1184 as 1174; found by a review).
+/// unstable grasp's 1184 as 1174; found by a review). A grasp without contacts (the hand far
+/// above the phone) is "no contacts" in both (`quality` had refused its empty list).
 #[test]
 fn eval_json_contact_set_is_what_quality_reads() {
-    for start in ["paper-barrett-1", "paper-barrett-2", "paper-barrett-unstable"] {
-        let e = json(&grasp_opt(&["eval", &format!("starts/{start}.toml"), "--json"]));
-        assert_eq!(e["force_closure"], start != "paper-barrett-unstable");
+    let grasps = [
+        ("starts/paper-barrett-1.toml", true),
+        ("starts/paper-barrett-2.toml", true),
+        ("starts/paper-barrett-unstable.toml", false),
+        ("tests/data/barrett-phone-far.toml", false),
+    ];
+    for (start, closure) in grasps {
+        let e = json(&grasp_opt(&["eval", start, "--json"]));
+        assert_eq!(e["force_closure"], closure, "{start}");
         let contacts = e["contacts"].as_array().expect("contacts");
         assert!(contacts.iter().all(|c| c["link"].is_string() && c["kind"].is_string()));
         let dir = tempfile::tempdir().expect("temp dir");
@@ -47,8 +54,16 @@ fn eval_json_contact_set_is_what_quality_reads() {
                 file.to_str().expect("path"),
                 "--json",
             ]));
-            for key in ["force_closure", "epsilon", "volume", "signed_distance", "facets", "joggle"]
-            {
+            let keys = [
+                "force_closure",
+                "epsilon",
+                "volume",
+                "signed_distance",
+                "facets",
+                "joggle",
+                "reason",
+            ];
+            for key in keys {
                 assert_eq!(e[key], q[key], "{start} {}: {key}", file.display());
             }
         }

@@ -87,6 +87,18 @@ fn not_force_closure() {
 
 /// A friction coefficient far outside the physical range (μ > 10) is measured as given, with a
 /// warning on stderr that names the file and the contact; a plausible one warns of nothing.
+/// An empty list is an ordinary result, as `eval` reports a grasp that touches nothing.
+#[test]
+fn no_contacts_is_not_force_closure_with_its_reason() {
+    let (code, out, warnings) = quality_of("none.json", r#"{"contacts": []}"#, &["--json"]);
+    assert_eq!((code, warnings), (0, Vec::<String>::new()), "{out}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("one JSON object");
+    assert_eq!(v["force_closure"], false);
+    assert_eq!(v["reason"], "no contacts");
+    assert_eq!((v["epsilon"].as_f64(), v["volume"].as_f64()), (Some(0.0), Some(0.0)));
+    assert_eq!(v["wrenches"], 0);
+}
+
 #[test]
 fn an_implausible_mu_warns_and_is_still_measured() {
     let (code, out, warnings) = quality_of(
@@ -199,7 +211,6 @@ fn errors_exit_2_naming_file_and_field() {
         r#"{"contacts": [{"position": [1,0,0], "normal": [-1,0,0], "mu": 1e7}]}"#,
         &["contacts[0].mu", "from 0 to 1e6"],
     );
-    expect_error("none.json", r#"{"contacts": []}"#, &["contacts", "no contacts"]);
     expect_error("missing.json", r#"{"torque_radius": 1}"#, &["contacts"]);
     expect_error(
         "edges.json",

@@ -18,7 +18,8 @@ use std::path::PathBuf;
 #[command(
     after_help = "Contact-set JSON: {\"cone_edges\": 8, \"torque_origin\": [0, 0, 0], \"torque_radius\": 0.11, \"contacts\": [{\"position\": [x, y, z], \"normal\": [nx, ny, nz], \"mu\": 0.5, \"tangent\": [tx, ty, tz]}]}\n\
 Normals point into the object (they are normalised on load). Optional fields and defaults: cone_edges 8; torque_origin the origin; torque_radius the largest distance from the torque origin to a contact; tangent (the direction of the friction pyramid's first edge) the unit vector along n × x, or along n × z when n is within 1e-6 of ±x.\n\
-Errors (malformed JSON, a key given twice, zero normal, mu below 0 or above 1e6, no contacts, ...) name the file and field and exit with status 2."
+An empty contact list is measured (not force closure: no contacts; torque_radius then defaults to 1), as `eval` reports a grasp that touches nothing.\n\
+Errors (malformed JSON, a key given twice, zero normal, mu below 0 or above 1e6, a missing contact list, ...) name the file and field and exit with status 2."
 )]
 pub struct QualityArgs {
     /// The contact-set JSON file: the contact-set format, or `grasp-opt eval --json` output
