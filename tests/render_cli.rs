@@ -83,6 +83,25 @@ fn glb_and_obj_exports_parse() {
     assert_eq!(doc["buffers"][0]["byteLength"].as_u64(), Some(bin_len as u64));
     let meshes = doc["meshes"].as_array().expect("meshes");
     assert!(meshes.len() >= 5, "object, palm, links, cones");
+    // One root node holds every mesh's node, turned so that the object frame's +z is glTF's up
+    // (+y): the quaternion (x, y, z, w) of −90° about x.
+    let nodes = doc["nodes"].as_array().expect("nodes");
+    let roots = doc["scenes"][0]["nodes"].as_array().expect("scene nodes");
+    assert_eq!(roots.len(), 1);
+    let root = &nodes[roots[0].as_u64().expect("index") as usize];
+    assert_eq!(root["name"], "object frame (z up)");
+    let children: Vec<u64> =
+        root["children"].as_array().expect("children").iter().filter_map(|c| c.as_u64()).collect();
+    let mesh_nodes: Vec<u64> =
+        (0..nodes.len() as u64).filter(|&i| nodes[i as usize]["mesh"].is_u64()).collect();
+    assert_eq!((children.clone(), mesh_nodes.len()), (mesh_nodes, meshes.len()));
+    let q: Vec<f64> =
+        root["rotation"].as_array().expect("rotation").iter().filter_map(|v| v.as_f64()).collect();
+    let (x, w) = (q[0], q[3]);
+    assert!(q[1] == 0.0 && q[2] == 0.0 && (x * x + w * w - 1.0).abs() < 1e-12);
+    // The rotation's image of +z (its matrix's third column) is (2(xz + wy), 2(yz − wx),
+    // 1 − 2(x² + y²)) = +y.
+    assert!((-2.0 * w * x - 1.0).abs() < 1e-12 && (1.0 - 2.0 * x * x).abs() < 1e-12, "{q:?}");
     for view in doc["bufferViews"].as_array().expect("views") {
         let end = view["byteOffset"].as_u64().expect("offset")
             + view["byteLength"].as_u64().expect("len");

@@ -3,11 +3,17 @@
 //! Both write each [`Part`](super::scene::Part) as its own mesh (faces fanned into triangles in
 //! the glb, kept as polygons in the OBJ) with flat normals; the glb also carries the scene's
 //! segments (axes, worst-wrench arrows) as line primitives. Coordinates are the scene's (metres
-//! for a grasp; the glTF's +y is the scene's +y, so a viewer shows the object frame as is).
+//! for a grasp, in the object frame). The object frame is z-up, as robotics frames are, where
+//! glTF's is y-up: the glb's mesh nodes hang from one root node, [`GLB_ROOT`], turned −90° about
+//! x, so that a glTF viewer (Blender, three.js) shows +z up; the vertex data stay in the object
+//! frame. The OBJ, which has no frame convention, holds the object frame as is.
 
 use super::scene::Scene;
 use serde_json::json;
 use std::fmt::Write;
+
+/// The name of the glb's root node, which turns the object frame's +z to glTF's +y.
+pub const GLB_ROOT: &str = "object frame (z up)";
 
 /// The glb magic (`glTF`).
 pub const GLB_MAGIC: u32 = 0x4654_6C67;
@@ -117,12 +123,19 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
     while buf.bytes.len() % 4 != 0 {
         buf.bytes.push(0);
     }
-    let nodes: Vec<_> =
+    let mut nodes: Vec<_> =
         meshes.iter().enumerate().map(|(i, m)| json!({ "mesh": i, "name": m["name"] })).collect();
+    let half = std::f64::consts::FRAC_1_SQRT_2;
+    nodes.push(json!({
+        "name": GLB_ROOT,
+        // The unit quaternion (x, y, z, w) of −90° about x: +z to +y, +y to −z.
+        "rotation": [-half, 0.0, 0.0, half],
+        "children": (0..meshes.len()).collect::<Vec<_>>(),
+    }));
     let mut doc = json!({
         "asset": { "version": "2.0", "generator": "grasp-opt" },
         "scene": 0,
-        "scenes": [{ "nodes": (0..nodes.len()).collect::<Vec<_>>() }],
+        "scenes": [{ "nodes": [nodes.len() - 1] }],
         "nodes": nodes,
         "meshes": meshes,
         "materials": materials,
