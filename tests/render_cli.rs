@@ -455,8 +455,8 @@ fn slice_objs_hold_no_slivers() {
 }
 
 /// A `--composites` run into a directory where a full run wrote single views and exports
-/// names them (they may be of another grasp) and leaves them; into a fresh directory it warns
-/// of nothing.
+/// names them (they may be of another grasp) and leaves them, and so does any run the other
+/// format's pictures; into a fresh directory it warns of nothing.
 #[test]
 fn composites_name_an_earlier_runs_single_views() {
     let dir = tempfile::tempdir().expect("dir");
@@ -478,6 +478,13 @@ fn composites_name_an_earlier_runs_single_views() {
     let err = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success() && err.contains("17 files an earlier run wrote"), "{err}");
     assert!(err.contains("grasp-views.png") && err.contains("slice-f0.png"), "{err}");
+    // A full SVG run there names the 10 PNG pictures (it rewrites the exports); it had been
+    // silent.
+    let full_svg = ["render", "starts/paper-barrett-1.toml", "--out", out, "--format", "svg"];
+    let run = grasp_opt(&[&full_svg[..], &small].concat());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success() && err.contains("10 files an earlier run wrote"), "{err}");
+    assert!(err.contains("grasp-views.png") && err.contains(": this run wrote none"), "{err}");
     let fresh = tempfile::tempdir().expect("dir");
     let fresh_out = fresh.path().to_str().expect("utf-8");
     let composites = ["render", "starts/paper-barrett-1.toml", "--composites", "--out", fresh_out];

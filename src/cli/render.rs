@@ -181,16 +181,17 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
             path.display()
         )]);
     }
-    // --composites writes no single views or exports; those an earlier run left may be of
-    // another grasp, so they are named (not removed: they may be this grasp's at another size).
-    if grasp.is_some() && args.composites {
-        // And the grasp's pictures in the other format, composites too (an SVG run after a
-        // PNG one left grasp-views.png beside the new grasp-views.svg).
+    // Pictures an earlier run left that this one did not replace may be of another grasp, so
+    // they are named (not removed: they may be this grasp's at another size or format): the
+    // grasp's pictures in the other format, composites too (an SVG run after a PNG one left
+    // grasp-views.png beside the new grasp-views.svg), and with --composites, which writes no
+    // single views or exports, those.
+    if grasp.is_some() {
         let other = match args.format {
             Format::Png => Format::Svg,
             Format::Svg => Format::Png,
         };
-        let mut candidates = single_files(args);
+        let mut candidates = if args.composites { single_files(args) } else { Vec::new() };
         let stems =
             ["grasp-views".to_string(), "slices".to_string()].into_iter().chain(single_stems());
         candidates
@@ -201,9 +202,10 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
             .filter_map(|p| p.file_name().and_then(|n| n.to_str()).map(String::from))
             .collect();
         if !left.is_empty() {
+            let this_run = if args.composites { "this run (--composites)" } else { "this run" };
             super::warn(&[format!(
-                "{} holds {} an earlier run wrote ({}): this run (--composites) wrote none of \
-                 them, so they may show another grasp",
+                "{} holds {} an earlier run wrote ({}): {this_run} wrote none of them, so they \
+                 may show another grasp",
                 args.out.display(),
                 count(left.len(), "file", "files"),
                 left.join(", ")
