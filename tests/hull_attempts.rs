@@ -80,3 +80,19 @@ fn attempts_count_constructions() {
     // Grasp 1 needs a joggle: without one, its plain construction is all there is, and fails.
     assert!(Hull::with_options(&wrenches("paper-barrett-1"), &plain_only).is_err());
 }
+
+/// The reported quality names the hull's joggle where ε is the fast method's and v the hull's:
+/// grasp 4's hull is built on a copy joggled by 1e-8 (its fourth construction), and its quality
+/// had said 0 (found by a review, whose Qhull `QJ` put that v 1.6e-9 higher, relative, on an
+/// earlier version of the grasp's contacts).
+#[test]
+fn a_joggled_hulls_volume_reports_its_joggle() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts/paper-dlr-4.toml");
+    let grasp = GraspFile::load(&path).expect("grasp 4");
+    let mut state = LocatorState::default();
+    let options = QualityOptions { compute_volume: true };
+    let e = evaluate(&grasp, &grasp.config, ContactSearch::Cold, &options, &mut state);
+    let h = hull("paper-dlr-4");
+    assert!(h.joggle() > 0.0, "grasp 4's hull is built without a joggle now: tighten the tests");
+    assert_eq!((e.quality.joggle, e.quality.volume), (h.joggle(), h.volume()));
+}

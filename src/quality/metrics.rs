@@ -46,10 +46,12 @@ pub struct Quality {
     pub reason: Option<String>,
     /// The joggle, as a fraction of the wrench set's scale, of the perturbed copy the answer
     /// was built on, when the exact construction gave up on rounding (the hull's
-    /// [`Hull::joggle`], or the fast method's [`super::fast::BoundaryDistance::joggle`]); the
-    /// answer is then re-measured on the original wrenches, but ε is certified only to within
-    /// a small multiple of joggle × scale (√6 × for the fast method), not to rounding. 0 almost
-    /// always.
+    /// [`Hull::joggle`], or the fast method's [`super::fast::BoundaryDistance::joggle`]; the
+    /// larger of the two where ε is the fast method's and v the hull's); the answer is then
+    /// re-measured on the original wrenches, but ε is certified only to within a small multiple
+    /// of joggle × scale (√6 × for the fast method), not to rounding, and v can fall short by
+    /// about as much relative (a wrench on the true hull that the joggled copy's hides). 0
+    /// almost always.
     pub joggle: f64,
 }
 
@@ -163,7 +165,9 @@ fn quality_of_hull(
                 // Beyond rounding only, so that where the two agree the hull's facet stands.
                 let smaller = uncertain.is_some() || fast.signed_distance < d * (1.0 - 1e-10);
                 if smaller && !super::fast::is_epa_failure(&fast) {
-                    return Quality { volume, facets, ..fast.quality(n) };
+                    // v is the hull's: its joggle is reported too, where it is the larger.
+                    let q = fast.quality(n);
+                    return Quality { volume, facets, joggle: q.joggle.max(hull.joggle()), ..q };
                 }
             }
             if certain_closure {
