@@ -304,14 +304,15 @@ fn touching_parts(group: Vec<Manifold>, merge: f64) -> Vec<Vec<Manifold>> {
     }
     for i in 0..group.len() {
         for j in 0..i {
+            let (a, b) = (find(&mut root, i), find(&mut root, j));
+            // Points are compared only between manifolds of two parts not yet joined.
             let near = || {
                 group[i]
                     .points
                     .iter()
                     .any(|(p, _)| group[j].points.iter().any(|(q, _)| (p - q).norm() < merge))
             };
-            if group[i].piece == group[j].piece || near() {
-                let (a, b) = (find(&mut root, i), find(&mut root, j));
+            if a != b && (group[i].piece == group[j].piece || near()) {
                 root[a.max(b)] = a.min(b);
             }
         }
