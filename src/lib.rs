@@ -5,6 +5,8 @@
 //! `quality` builds the grasp wrench space and measures it, `optimise` searches the wrist pose,
 //! `render` draws, and `cli` is the thin command-line layer.
 
+#![warn(missing_docs)]
+
 pub mod cli;
 pub mod contact;
 pub mod contact_set;
