@@ -214,7 +214,8 @@ fn a_hand_without_force_closure_says_why() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let note = format!(
-        "no seed reached force closure; the most common reason ({seeds} of 3 optima): {reason}"
+        "no seed reached force closure; the most common reason ({seeds} of 3 optima): {reason}; \
+         try --method cma-es"
     );
     assert!(text.contains(&note), "{text}");
     // A hand that closes has no such note.

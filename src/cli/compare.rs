@@ -17,7 +17,7 @@ use crate::optimise::objective::GraspProblem;
 use crate::optimise::seed::{grasp_frame, hand_seed_poses, SeedOptions};
 use crate::optimise::{Method, Settings};
 use crate::quality::QualityOptions;
-use crate::text::count;
+use crate::text::{count, quality_value};
 use crate::{Error, Result};
 use nalgebra::{Isometry3, Translation3, Unit, Vector3};
 use rayon::prelude::*;
@@ -603,11 +603,11 @@ fn table(args: &CompareArgs, rows: &[HandRow], elapsed: f64) -> String {
     for (r, label) in rows.iter().zip(&labels) {
         let _ = writeln!(
             out,
-            "{:<w$} {:>8.4} {:>9.4} {:>8.4} {:>7.0}% {:>11} {:>8.2}",
+            "{:<w$} {:>8} {:>9} {:>8} {:>7.0}% {:>11} {:>8.2}",
             label,
-            r.best_epsilon,
-            r.median_epsilon,
-            r.best_volume,
+            quality_value(r.best_epsilon),
+            quality_value(r.median_epsilon),
+            quality_value(r.best_volume),
             100.0 * r.closure_fraction,
             r.evaluations,
             r.time_s
@@ -649,9 +649,17 @@ fn table(args: &CompareArgs, rows: &[HandRow], elapsed: f64) -> String {
             );
         }
         if let Some(n) = &r.no_closure {
+            // Nelder–Mead's simplex stays in the seed's neighbourhood, where a two-finger
+            // pinch's wrenches are flat (ε 0 all round): CMA-ES's samples reach wider.
+            let hint = if args.method == Method::NelderMead {
+                "; try --method cma-es (it samples a wider neighbourhood)"
+            } else {
+                ""
+            };
             let _ = writeln!(
                 out,
-                "{}: no seed reached force closure; the most common reason ({} of {} optima): {}",
+                "{}: no seed reached force closure; the most common reason ({} of {} optima): \
+                 {}{hint}",
                 label,
                 n.seeds,
                 r.runs.len(),
@@ -665,6 +673,48 @@ fn table(args: &CompareArgs, rows: &[HandRow], elapsed: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A hand's small ε and v read as `eval` gives them, in exponent form below 1e-3: a best
+    /// ε of 8.34e-5 and a median of 9.6e-6 had read "0.0001" and "0.0000" beside "closure 50%"
+    /// (found by a review). A no-closure note under Nelder–Mead suggests CMA-ES.
+    #[test]
+    fn small_qualities_keep_their_digits_and_no_closure_suggests_cma_es() {
+        let args = CompareArgs {
+            object: PathBuf::from("objects/wedge.toml"),
+            hands: vec![PathBuf::from("hands/two.toml")],
+            with_dofs: false,
+            starts: 2,
+            method: Method::NelderMead,
+            objective: ObjectiveKind::Epsilon,
+            max_evaluations: 200,
+            contact_search: ContactSearch::Warm,
+            seed: 1,
+            standoff_mm: 10.0,
+            json: false,
+            out_dir: None,
+            materials: None,
+        };
+        let row = |best: f64, median: f64, no_closure: Option<NoClosure>| HandRow {
+            hand: "two fingers".into(),
+            file: PathBuf::from("hands/two.toml"),
+            variables: Vec::new(),
+            best_epsilon: best,
+            median_epsilon: median,
+            best_volume: 0.0123,
+            closure_fraction: 0.5,
+            evaluations: 100,
+            time_s: 0.1,
+            no_closure,
+            grasp_file: None,
+            runs: Vec::new(),
+        };
+        let text = table(&args, &[row(8.34e-5, 9.6e-6, None)], 0.1);
+        let line = text.lines().nth(1).expect("a row");
+        assert!(line.contains("8.340e-5  9.600e-6   0.0123"), "{line}");
+        let flat = NoClosure { reason: "no contacts".into(), seeds: 2 };
+        let text = table(&args, &[row(0.0, 0.0, Some(flat))], 0.1);
+        assert!(text.contains("(2 of 0 optima): no contacts; try --method cma-es"), "{text}");
+    }
 
     #[test]
     fn median_of_odd_and_even() {
