@@ -476,6 +476,23 @@ fn other_field_errors() {
         assert!(h.warnings[0].contains(w), "{w:?} missing from {:?}", h.warnings);
     }
     assert!(Hand::load(&write(dir.path(), "b.toml", &text)).unwrap().warnings.is_empty());
+    // A DOF's radians beyond a turn load with a warning naming its degrees key (a geared DOF
+    // may span more than a turn); they had loaded silently. A default there is out of range, an
+    // error with the same hint.
+    let spread_dof = "name = \"spread\"          # F1 and F2 spread synchronously\ndefault_deg = 0";
+    assert_eq!(text.matches(spread_dof).count(), 1);
+    let radians = text.replace(spread_dof, &format!("{spread_dof}\nmin = -11\nmax = 92"));
+    let h = Hand::load(&write(dir.path(), "radians.toml", &radians)).unwrap();
+    assert_eq!(h.warnings.len(), 2, "{:?}", h.warnings);
+    for (w, words) in h.warnings.iter().zip([["dofs[0].min", "-630°"], ["dofs[0].max", "5271°"]])
+    {
+        for word in words.iter().chain(&["more than a turn", "_deg`"]) {
+            assert!(w.contains(word), "{word:?} missing from {w:?}");
+        }
+    }
+    assert_eq!((h.dofs[0].min, h.dofs[0].max), (0.0, std::f64::consts::PI), "the joints' range");
+    let (p, e) = barrett_error(spread_dof, &spread_dof.replace("default_deg = 0", "default = 30"));
+    assert_invalid(&e, &p, "dofs[0].default", &["1718.8734°", "for degrees use `default_deg`"]);
     // A coupling ratio of 1e-300 gave the DOF a 300-digit range.
     let f1_distal = "name = \"F1 distal\"\ntheta_deg = 40\na = 55\ndof = \"f1\"\nratio = ";
     for bad in ["1e-300", "-1e-5", "20000"] {
@@ -677,7 +694,8 @@ fn settings_that_do_nothing_are_named() {
     let jaws = Hand::load(&write(dir.path(), "g.toml", &gripper)).unwrap();
     assert!(jaws.warnings.is_empty(), "{:?}", jaws.warnings);
     assert!(
-        hand.warnings[0].starts_with("dofs[2].default: `f2` is a closing DOF")
+        // The key given (it had read `dofs[2].default` for `default_deg`).
+        hand.warnings[0].starts_with("dofs[2].default_deg: `f2` is a closing DOF")
             && hand.warnings[0].contains("does nothing"),
         "{:?}",
         hand.warnings

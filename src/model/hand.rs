@@ -660,6 +660,21 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         let (mut min, mut max) = ranges[i];
         let umin = read_limit(&d, "min", kind, scale)?;
         let umax = read_limit(&d, "max", kind, scale)?;
+        // A DOF's radians beyond a turn are likely degrees, but a geared DOF may span more than
+        // its joints (its range is theirs divided by the ratio): a warning, not an error.
+        if kind == JointKind::Revolute {
+            for key in ["min", "max", "default"] {
+                if let Some(v) = d.num_opt(key)?.filter(|v| v.abs() > 2.0 * std::f64::consts::PI) {
+                    warnings.push(format!(
+                        "dofs[{i}].{key}: {} rad ({:.0}°) is more than a turn: angles here are \
+                         radians; for degrees use `{key}_deg` (loading it anyway: a geared DOF \
+                         may span more)",
+                        crate::error::shown(v),
+                        v.to_degrees()
+                    ));
+                }
+            }
+        }
         if let (Some(a), Some(b)) = (umin, umax) {
             if a > b {
                 return Err(d.err(
@@ -700,10 +715,16 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         let default = match given {
             Some(v) if v < min - 1e-12 || v > max + 1e-12 => {
                 let key = if d.has("default_deg") { "default_deg" } else { "default" };
+                let radians = kind == JointKind::Revolute && key == "default";
+                let hint = if radians && v.abs() > 2.0 * std::f64::consts::PI {
+                    "; angles here are radians: for degrees use `default_deg`"
+                } else {
+                    ""
+                };
                 return Err(d.err(
                     key,
                     format!(
-                        "default {} is outside the DOF's range [{}, {}]",
+                        "default {} is outside the DOF's range [{}, {}]{hint}",
                         shown(v),
                         shown(min),
                         shown(max)
@@ -727,8 +748,9 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         }
         if let (Some(_), Some(c)) = (given, closes) {
             if (default - c.open_end(min, max)).abs() > 1e-12 {
+                let key = if d.has("default_deg") { "default_deg" } else { "default" };
                 warnings.push(format!(
-                    "dofs[{i}].default: `{name}` is a closing DOF, which the contact locator \
+                    "dofs[{i}].{key}: `{name}` is a closing DOF, which the contact locator \
                      closes from the open end of its range every time, so its default does nothing"
                 ));
             }
