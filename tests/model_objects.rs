@@ -99,6 +99,34 @@ fn a_huge_object_warns_of_its_unit() {
     assert!(load("box.toml").warnings.is_empty());
 }
 
+/// A density outside 1 to 25 000 kg/m³ warns of the unit: the box (240 cm³, 168 g) in metres
+/// read as millimetres, or its mass in grams; a `density` given so too. They had loaded
+/// silently (found by a review).
+#[test]
+fn an_implausible_density_warns_of_its_unit() {
+    let dir = tempfile::tempdir().unwrap();
+    let warnings = |unit: &str, amount: &str| {
+        let mesh = objects().join("box.obj");
+        let text =
+            format!("mesh = {mesh:?}\nlength_unit = \"{unit}\"\nmaterial = \"wood\"\n{amount}\n");
+        let p = dir.path().join("o.toml");
+        std::fs::write(&p, text).unwrap();
+        Object::load(&p).unwrap().warnings
+    };
+    assert_eq!(warnings("mm", "mass = 0.168"), Vec::<String>::new());
+    for (unit, amount, rho) in [
+        ("mm", "mass = 168", "is 7e5 kg/m³"),
+        ("cm", "mass = 0.168", "0.7 kg/m³"),
+        ("mm", "density = 0.5", "0.5 kg/m³"),
+    ] {
+        let w = warnings(unit, amount);
+        assert_eq!(w.len(), 1, "{unit}, {amount}: {w:?}");
+        for word in [rho, "outside the plausible 1 to 25000 kg/m³", "length_unit", "grams"] {
+            assert!(w[0].contains(word), "{unit}, {amount}: {word:?} missing from {w:?}");
+        }
+    }
+}
+
 /// parry's convex hull of a plate thinner than about 5e-4 of its width comes out flat, which
 /// would put the far face outside the hull the clearance search bounds distances by: such an
 /// object gets no hull (the search uses the mesh alone); a plate ten times as thick keeps one.

@@ -66,6 +66,11 @@ pub const MIN_OBJECT_RADIUS: f64 = 1e-6;
 /// mm read as m.
 pub const LARGE_OBJECT_RADIUS: f64 = 10.0;
 
+/// The plausible densities (kg/m³): from an empty box's (a 30 cm carton of 0.5 kg is 19) down
+/// to air's order, up to osmium's 22 590. Outside, the object loads with a warning: a mesh in
+/// metres read as millimetres is 1e9 times too dense, a mass in grams 1000 times.
+pub const PLAUSIBLE_DENSITY: (f64, f64) = (1.0, 25_000.0);
+
 impl Object {
     /// Loads an object file with the built-in material table.
     pub fn load(path: &Path) -> Result<Object> {
@@ -155,6 +160,19 @@ impl Object {
                 ),
             )),
         };
+        if a.volume > 0.0 {
+            let rho = mass / a.volume;
+            let (low, high) = PLAUSIBLE_DENSITY;
+            if !(low..=high).contains(&rho) {
+                let given = if density.is_some() { "`density`" } else { "`mass` / mesh volume" };
+                warnings.push(format!(
+                    "the object's density ({given}) is {} kg/m³, outside the plausible {low} to \
+                     {high} kg/m³ (is `length_unit` right, or `mass` in grams?); the quality \
+                     measures do not use the mass, so they are computed all the same",
+                    crate::text::sci(rho)
+                ));
+            }
+        }
         // A closed mesh gets pseudo-normals, so the contact locator can tell a link inside it.
         let flags = if a.closed { TriMeshFlags::ORIENTED } else { TriMeshFlags::empty() };
         let mesh = TriMesh::with_flags(vertices, a.triangles.clone(), flags)
