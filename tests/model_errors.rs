@@ -114,6 +114,12 @@ fn unknown_material() {
         "palm.material",
         &["unknown material `unobtainium`", "built-in friction table", "rubber"],
     );
+    assert!(!e.to_string().contains("did you mean"), "{e}");
+    // A misspelling, or another case, is told the name it most likely means.
+    for typo in ["Rubber", "rubbr"] {
+        let (p, e) = barrett_error("material = \"rubber\"", &format!("material = \"{typo}\""));
+        assert_invalid(&e, &p, "palm.material", &[&format!("`{typo}`; did you mean `rubber`?")]);
+    }
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(root().join("objects/box.obj"), dir.path().join("box.obj")).unwrap();
     let p = write(dir.path(), "o.toml", "mesh = \"box.obj\"\nmaterial = \"cheese\"\nmass = 1\n");
@@ -854,7 +860,8 @@ fn lengths_that_look_like_millimetres_read_as_metres_warn() {
     assert_eq!(load(&start).far_wrist_warning(), None);
     let far = load(&start.replacen("length_unit = \"mm\"\n", "", 1)).far_wrist_warning();
     assert!(
-        far.as_deref().is_some_and(|w| w.contains("m from the object's centre of mass")),
+        // Four digits of a computed distance (it had printed all 17).
+        far.as_deref().is_some_and(|w| w.contains("is 37.69 m from the object's centre of mass")),
         "{far:?}"
     );
 }

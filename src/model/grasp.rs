@@ -200,7 +200,7 @@ impl GraspFile {
             format!(
                 "wrist.translation: the wrist is {} m from the object's centre of mass, farther \
                  than a hand reaches (is `length_unit` right?)",
-                crate::error::shown(d)
+                crate::text::sci(d)
             )
         })
     }

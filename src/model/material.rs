@@ -217,8 +217,7 @@ impl MaterialTable {
             .iter()
             .filter_map(|(field, a, b)| {
                 let (name, meant) = [a, b].into_iter().find_map(|m| {
-                    let near = |k: &&String| k.eq_ignore_ascii_case(m) || edit_distance(k, m) <= 2;
-                    (!known.contains(m)).then(|| known.iter().find(near).map(|k| (m, k)))?
+                    (!known.contains(m)).then(|| close_name(&known, m).map(|k| (m, k)))?
                 })?;
                 let message = format!(
                     "`{name}` is not a material here; did you mean `{meant}`? The pair ({a}, {b}) \
@@ -262,8 +261,19 @@ impl MaterialTable {
                      a start or grasp file, --materials for compare)"
                 .into(),
         };
-        format!("unknown material `{name}`; {from} has: {}", self.names().join(", "))
+        let names = self.names();
+        let meant = match close_name(&names, name) {
+            Some(k) => format!("; did you mean `{k}`? (names are case-sensitive)"),
+            None => String::new(),
+        };
+        format!("unknown material `{name}`{meant}; {from} has: {}", names.join(", "))
     }
+}
+
+/// The first of `names` that `name` most likely misspells: the same but for case, or one or two
+/// letters apart.
+fn close_name<'n>(names: &'n [String], name: &str) -> Option<&'n String> {
+    names.iter().find(|k| k.eq_ignore_ascii_case(name) || edit_distance(k, name) <= 2)
 }
 
 impl Default for MaterialTable {
