@@ -617,8 +617,9 @@ fn refused_flag_values_show_the_usage() {
     assert!(!String::from_utf8_lossy(&out.stderr).contains("Usage:"));
 }
 
-/// Rotations: radians above one turn are most likely degrees (`rotate = [[180, 0, 0]]`), and an
-/// empty list of rotation vectors is no rotation given; both are errors naming the key to use.
+/// Rotations: radians above one turn are most likely degrees (`rotate = [[180, 0, 0]]`), an
+/// empty list of rotation vectors is no rotation given, and one vector without its brackets is
+/// shown with them; all are errors naming the key to use.
 /// A half turn in radians is fine.
 #[test]
 fn rotations_in_the_wrong_unit_or_empty_are_refused() {
@@ -629,6 +630,8 @@ fn rotations_in_the_wrong_unit_or_empty_are_refused() {
         ("rotate_deg = []", vec!["wrist.rotate_deg", "at least one rotation vector"]),
         ("rpy_deg = [1e9, 0, 0]", vec!["wrist.rpy_deg", "1e9°", "more than a turn"]),
         ("rotate_deg = [[0, 0, 720]]", vec!["wrist.rotate_deg[0]", "720°", "within ±360°"]),
+        // One vector without its brackets had read "expected an array of numbers".
+        ("rotate_deg = [180, 0, 90]", vec!["wrist.rotate_deg", "[[180, 0, 90]]", "`rpy_deg`"]),
     ] {
         let g =
             grasp_file(dir.path(), "r.toml", &format!("translation = [0, 0, 52]\n{wrist}"), "", "");

@@ -62,6 +62,19 @@ pub(crate) fn read_pose(tab: &Tab, scale: f64) -> Result<Isometry3<f64>> {
                      out for no rotation)",
                 ));
             }
+            // One vector written without its brackets: `[180, 0, 90]` for `[[180, 0, 90]]`.
+            if list.iter().all(|v| v.is_integer() || v.is_float()) {
+                let numbers: Vec<String> = list.iter().map(|v| v.to_string()).collect();
+                let one = numbers.join(", ");
+                return Err(tab.err(
+                    k,
+                    format!(
+                        "expected a list of rotation vectors (axis × angle), found numbers: for \
+                         one rotation write [[{one}]]; for roll, pitch and yaw angles use `{}`",
+                        if k == "rotate_deg" { "rpy_deg" } else { "rpy" }
+                    ),
+                ));
+            }
             for (i, v) in list.iter().enumerate() {
                 let at = format!("{field}[{i}]");
                 let x = numbers(tab.path, &at, v, Some(3))?;
