@@ -97,6 +97,14 @@ fn grid_steps_each_coordinate_by_its_own_step() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--step has 3 values, and --vary names 2 coordinates"), "{err}");
     assert!(err.contains("Usage: grasp-opt grid"), "{err}");
+    // A rotation step of a quarter turn or more is most likely degrees: a warning names the
+    // radians that degree value means; the steps above give none.
+    let out = grid_from_grasp1(&["--vary", "rz", "--step", "5", "--range", "5", "--json"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("--step along rz is 5 rad (286°)") && err.contains("0.0873"), "{err}");
+    let out = grid_from_grasp1(&[&args[..], &["--step", "0.01,0.05", "--range", "0"]].concat());
+    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
 /// A hand whose fingers overlap (the Barrett's F2 moved onto F1's side of the palm): the grid's

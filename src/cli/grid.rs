@@ -278,6 +278,28 @@ pub fn to_csv(grid: &Grid) -> String {
     out
 }
 
+/// A rotation step of a quarter turn or more: most likely degrees given for radians (`--step 5`
+/// along rz is 286°, and the grid's points wrap round the seed).
+pub const LARGE_ROTATION_STEP: f64 = std::f64::consts::FRAC_PI_2;
+
+/// A warning for each rotation coordinate whose step is at least [`LARGE_ROTATION_STEP`].
+fn large_rotation_steps(vary: &[String], steps: &[f64]) -> Vec<String> {
+    vary.iter()
+        .zip(steps)
+        .filter(|(v, s)| v.starts_with('r') && **s >= LARGE_ROTATION_STEP)
+        .map(|(v, s)| {
+            format!(
+                "--step along {v} is {} rad ({:.0}°): rotation steps are in radians (for {} \
+                 degrees give {:.4}); computing with it anyway",
+                crate::error::shown(*s),
+                s.to_degrees(),
+                crate::error::shown(*s),
+                s.to_radians()
+            )
+        })
+        .collect()
+}
+
 /// Runs `grasp-opt grid`.
 pub fn run(args: &GridArgs) -> Result<()> {
     let steps = per_coordinate("--step", &args.step, &args.vary)?;
@@ -287,6 +309,7 @@ pub fn run(args: &GridArgs) -> Result<()> {
         per_coordinate("--range", &args.range, &args.vary)?
     };
     let offsets = grid_offsets(&args.vary, &steps, &ranges)?;
+    super::warn(&large_rotation_steps(&args.vary, &steps));
     let grasp = super::load_grasp(&args.start)?;
     super::check_outputs(
         &[("--csv", args.csv.as_deref()), ("--out", args.out.as_deref())],
