@@ -54,6 +54,34 @@ fn hand_json_has_dofs_and_chains() {
     assert_eq!(v["dofs"][0]["kind"], "prismatic");
 }
 
+/// Each chain's tip (its last joint frame) open and closed, in the palm frame: the Barrett's
+/// open fingertips are REFERENCE.md's fixture for q = 0, s = 0, (±25, 158.6, 44) and
+/// (0, −158.6, 44) mm; the gripper's jaws close from ∓45 to ∓5 mm along x.
+#[test]
+fn hand_tips_open_and_closed_check_the_dh_frames() {
+    let mm = |p: &serde_json::Value| -> Vec<f64> {
+        p.as_array().unwrap().iter().map(|x| x.as_f64().unwrap() * 1e3).collect()
+    };
+    let near = |a: &[f64], b: [f64; 3], tol: f64| a.iter().zip(b).all(|(x, y)| (x - y).abs() < tol);
+    let v = json(&["info", "hands/barrett.toml", "--json"]);
+    let expected = [[25.0, 158.6, 44.0], [-25.0, 158.6, 44.0], [0.0, -158.6, 44.0]];
+    for (chain, open) in v["chains"].as_array().unwrap().iter().zip(expected) {
+        let tip = &chain["tip"];
+        assert!(near(&mm(&tip["open"]), open, 0.05), "{}: {tip}", chain["name"]);
+        assert!(!near(&mm(&tip["closed"]), open, 10.0), "{}: {tip}", chain["name"]);
+    }
+    let v = json(&["info", "hands/gripper.toml", "--json"]);
+    for (chain, x) in v["chains"].as_array().unwrap().iter().zip([-1.0, 1.0]) {
+        let tip = &chain["tip"];
+        assert!(near(&mm(&tip["open"]), [45.0 * x, 0.0, 0.0], 1e-9), "{tip}");
+        assert!(near(&mm(&tip["closed"]), [5.0 * x, 0.0, 0.0], 1e-9), "{tip}");
+    }
+    let out = run(&["info", "hands/barrett.toml"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let f1 = "tip   (frame after `F1 distal`, palm frame) at (25.0, 158.6, 44.0) mm open";
+    assert!(text.contains(f1), "{text}");
+}
+
 #[test]
 fn hand_text_lists_dofs_chains_links() {
     let o = run(&["info", "hands/barrett.toml"]);

@@ -3,8 +3,10 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
+use nalgebra::{Isometry3, Point3};
 use serde_json::{json, Value};
 
+use crate::kinematics;
 use crate::model::{self, Hand, JointKind, Link, ModelKind, Object};
 use crate::text::{fixed, trimmed};
 use crate::Result;
@@ -14,8 +16,9 @@ use crate::Result;
 /// Loads FILE (a hand file such as hands/barrett.toml, or an object file such as
 /// objects/phone.toml; the kind is told from its keys) and prints a summary. Hands: DOFs with
 /// their ranges (degrees for revolute DOFs, mm for prismatic ones), chains with their joints,
-/// links with their materials, and the hand's warnings (a skipped line of a link mesh, joint
-/// limits wider than a turn). Objects: volume, mass, centre of mass, ρ (largest distance from
+/// links with their materials, each chain's tip (its last joint frame) open and closed in the
+/// palm frame, and the hand's warnings (a skipped line of a link mesh, joint limits wider than
+/// a turn). Objects: volume, mass, centre of mass, ρ (largest distance from
 /// the centre of mass to a vertex), triangle count and any warnings about the mesh.
 /// With --json all values are in SI units (m, rad, kg, m³).
 #[derive(Debug, clap::Args)]
@@ -23,7 +26,9 @@ use crate::Result;
     after_help = "FILE is a hand file (with `chains`, `dofs`, `palm`, e.g. hands/barrett.toml) or an \
 object file (with `mesh`, e.g. objects/phone.toml).\n\
 Hands: DOFs with ranges (degrees for revolute, mm for prismatic), chains with their joints, links \
-with their materials, and warnings (a skipped line of a link mesh, limits wider than a turn).\n\
+with their materials, each chain's tip (its last joint frame, in the palm frame, with the DOFs at \
+their defaults: closing DOFs open, then closed as if nothing were in the way; a check of the DH \
+frames), and warnings (a skipped line of a link mesh, limits wider than a turn).\n\
 Objects: volume, mass, centre of mass, max radius (rho: largest distance from the centre of mass \
 to a vertex), triangle count, and warnings about the mesh.\n\
 --json prints SI units (m, rad, kg, m^3); keys include `dofs` and `chains` (hands) or `volume`, \
@@ -88,8 +93,37 @@ fn kind_name(k: JointKind) -> &'static str {
     }
 }
 
+/// Where each chain's last joint frame (the fingertip of the shipped hands) lies in the palm
+/// frame with every DOF at its default and the closing DOFs open, and with them closed (at the
+/// other end of their ranges, as if nothing were in the way): a check of the DH frames without
+/// an object. `None` for a chain that does not close.
+fn chain_tips(h: &Hand) -> Vec<(Point3<f64>, Option<Point3<f64>>)> {
+    let at = |closed: bool| -> Vec<Point3<f64>> {
+        let mut dofs: Vec<f64> = h.dofs.iter().map(|d| d.default).collect();
+        for cl in h.chains.iter().filter_map(|c| c.closing) {
+            let (min, max) = (h.dofs[cl.dof].min, h.dofs[cl.dof].max);
+            let open = cl.open_end(min, max);
+            dofs[cl.dof] = if closed { min + max - open } else { open };
+        }
+        let poses =
+            kinematics::forward(h, &Isometry3::identity(), &kinematics::joint_values(h, &dofs));
+        poses
+            .chains
+            .iter()
+            .map(|c| Point3::from(c.frames[c.frames.len() - 1].translation.vector))
+            .collect()
+    };
+    let (open, closed) = (at(false), at(true));
+    h.chains
+        .iter()
+        .zip(open.into_iter().zip(closed))
+        .map(|(c, (o, cl))| (o, c.closing.map(|_| cl)))
+        .collect()
+}
+
 /// The JSON form of a hand (SI units: m, rad).
 pub fn hand_json(h: &Hand) -> Value {
+    let tips = chain_tips(h);
     let dofs: Vec<Value> = h
         .dofs
         .iter()
@@ -122,12 +156,15 @@ pub fn hand_json(h: &Hand) -> Value {
                 json!({ "dof": h.dofs[cl.dof].name, "direction": cl.direction,
                         "joints": c.closing_joints().iter().map(|&j| c.joints[j].name.clone()).collect::<Vec<_>>() })
             });
+            let (open, closed) = tips[ci];
+            let point = |p: Point3<f64>| json!([p.x, p.y, p.z]);
             json!({
                 "name": c.name,
                 "base": super::pose_json(&c.base),
                 "joints": joints,
                 "links": c.links.iter().map(|l| link_json(h, Some(ci), l)).collect::<Vec<_>>(),
                 "closing": closing,
+                "tip": { "open": point(open), "closed": closed.map(point) },
             })
         })
         .collect();
@@ -186,7 +223,8 @@ pub fn hand_text(h: &Hand) -> String {
     }
     let _ = writeln!(s, "palm: {}, {}, {}", h.palm.name, h.palm.material, pieces(&h.palm));
     let _ = writeln!(s, "chains ({}):", h.chains.len());
-    for c in &h.chains {
+    let tips = chain_tips(h);
+    for (c, (open, closed)) in h.chains.iter().zip(&tips) {
         let t = c.base.translation.vector * 1000.0;
         let closing = c.closing.map_or("does not close".to_string(), |cl| {
             format!(
@@ -255,6 +293,16 @@ pub fn hand_text(h: &Hand) -> String {
                 pieces(l)
             );
         }
+        let mm = |p: &Point3<f64>| {
+            let v = p.coords * 1e3;
+            format!("({}, {}, {}) mm", fixed(v.x, 1), fixed(v.y, 1), fixed(v.z, 1))
+        };
+        let last = c.joints.last().map_or("the base".to_string(), |j| format!("`{}`", j.name));
+        let reach = match closed {
+            Some(closed) => format!("{} open, {} closed", mm(open), mm(closed)),
+            None => mm(open),
+        };
+        let _ = writeln!(s, "    tip   (frame after {last}, palm frame) at {reach}");
     }
     for w in &h.warnings {
         let _ = writeln!(s, "warning: {w}");
