@@ -10,8 +10,9 @@
 //!
 //! A link's points are grouped by normal (cos > [`SAME_NORMAL_COS`]), and a group is split into
 //! the parts that touch each other: the points of one convex piece are one part (a convex piece
-//! meets a plane in one convex region), and two pieces' parts join when some of their points lie
-//! within the merge distance (neighbouring facets touching across their shared edge). So the DLR
+//! meets a plane in one convex region), and two pieces' parts join when their regions come within
+//! the merge distance (neighbouring facets touching across their shared edge, overlapping pieces
+//! of one link). So the DLR
 //! palm's two outer facets on a handset face are two line contacts, as in the paper's grasp 4,
 //! not one plane patch spanning the trough between them. Within a part, points closer than the
 //! merge distance are merged and the rest reduced to the corners of their 2-D convex hull. A part
@@ -289,12 +290,29 @@ fn group_by_normal(mut manifolds: Vec<Manifold>) -> Vec<Vec<Manifold>> {
     groups
 }
 
-/// Splits a group of manifolds into the parts that touch: the manifolds of one piece are one
-/// part, and two parts join when a point of one lies within `merge` of a point of the other.
-/// Parts keep the group's order (closest manifold first), each part where its first manifold was.
+/// Splits a group of manifolds into the parts that touch. The manifolds of one piece are one
+/// part (a convex piece meets a plane in one convex region). Two parts join when their regions,
+/// reduced to their corners ([`patch_corners`]), come within `merge` of each other across the
+/// group's normal and along it: neighbouring facets touching across their shared edge, and
+/// overlapping pieces of one link, are one patch. Parts keep the group's order (closest manifold
+/// first), each part where its first manifold was. Linear in the manifolds; the regions are
+/// compared piece by piece, by their few corners.
 fn touching_parts(group: Vec<Manifold>, merge: f64) -> Vec<Vec<Manifold>> {
-    // Union–find over the manifolds, by index.
-    let mut root: Vec<usize> = (0..group.len()).collect();
+    // One part per piece, in the order of each piece's first manifold.
+    let mut parts: Vec<Vec<Manifold>> = Vec::new();
+    for m in group {
+        match parts.iter_mut().find(|part| part[0].piece == m.piece) {
+            Some(part) => part.push(m),
+            None => parts.push(vec![m]),
+        }
+    }
+    if parts.len() < 2 {
+        return parts;
+    }
+    let normal = parts[0][0].normal;
+    let regions: Vec<Region> = parts.iter().map(|part| Region::of(part, &normal, merge)).collect();
+    // Union–find over the parts.
+    let mut root: Vec<usize> = (0..parts.len()).collect();
     fn find(root: &mut [usize], mut i: usize) -> usize {
         while root[i] != i {
             root[i] = root[root[i]];
@@ -302,30 +320,106 @@ fn touching_parts(group: Vec<Manifold>, merge: f64) -> Vec<Vec<Manifold>> {
         }
         i
     }
-    for i in 0..group.len() {
+    for i in 1..parts.len() {
         for j in 0..i {
             let (a, b) = (find(&mut root, i), find(&mut root, j));
-            // Points are compared only between manifolds of two parts not yet joined.
-            let near = || {
-                group[i]
-                    .points
-                    .iter()
-                    .any(|(p, _)| group[j].points.iter().any(|(q, _)| (p - q).norm() < merge))
-            };
-            if a != b && (group[i].piece == group[j].piece || near()) {
+            if a != b && regions[i].within(&regions[j], merge) {
                 root[a.max(b)] = a.min(b);
             }
         }
     }
-    let mut parts: Vec<(usize, Vec<Manifold>)> = Vec::new();
-    for (i, m) in group.into_iter().enumerate() {
+    let mut joined: Vec<(usize, Vec<Manifold>)> = Vec::new();
+    for (i, part) in parts.into_iter().enumerate() {
         let r = find(&mut root, i);
-        match parts.iter_mut().find(|(pr, _)| *pr == r) {
-            Some((_, part)) => part.push(m),
-            None => parts.push((r, vec![m])),
+        match joined.iter_mut().find(|(jr, _)| *jr == r) {
+            Some((_, manifolds)) => manifolds.extend(part),
+            None => joined.push((r, part)),
         }
     }
-    parts.into_iter().map(|(_, part)| part).collect()
+    joined.into_iter().map(|(_, part)| part).collect()
+}
+
+/// A piece's contact region in a same-normal group: its corners in the plane across the normal
+/// (counter-clockwise; one or two for a point or a line) and its span along the normal.
+struct Region {
+    corners: Vec<(f64, f64)>,
+    heights: (f64, f64),
+}
+
+impl Region {
+    /// The region of a part's manifolds, across and along `normal`.
+    fn of(part: &[Manifold], normal: &Vector3<f64>, merge: f64) -> Region {
+        let points: Vec<SeparatedPoint> = part.iter().flat_map(|m| m.points.clone()).collect();
+        let along = |p: &Point3<f64>| p.coords.dot(normal);
+        let heights = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (p, _)| {
+            (lo.min(along(p)), hi.max(along(p)))
+        });
+        let t1 = crate::quality::wrench::default_tangent(normal);
+        let t2 = normal.cross(&t1);
+        let corners = patch_corners(points, normal, merge)
+            .iter()
+            .map(|p| (p.coords.dot(&t1), p.coords.dot(&t2)))
+            .collect();
+        Region { corners, heights }
+    }
+
+    /// Whether the two regions come within `merge` of each other, along the normal and across.
+    fn within(&self, other: &Region, merge: f64) -> bool {
+        let ((a0, a1), (b0, b1)) = (self.heights, other.heights);
+        a0 <= b1 + merge
+            && b0 <= a1 + merge
+            && polygon_distance(&self.corners, &other.corners) < merge
+    }
+}
+
+/// The distance between two convex polygons (counter-clockwise corners; one corner is a point,
+/// two a segment): 0 where they overlap, else the least distance between their edges.
+fn polygon_distance(a: &[(f64, f64)], b: &[(f64, f64)]) -> f64 {
+    let cross = |o: (f64, f64), p: (f64, f64), q: (f64, f64)| {
+        (p.0 - o.0) * (q.1 - o.1) - (p.1 - o.1) * (q.0 - o.0)
+    };
+    let inside = |poly: &[(f64, f64)], p: (f64, f64)| {
+        poly.len() >= 3
+            && (0..poly.len()).all(|k| cross(poly[k], poly[(k + 1) % poly.len()], p) >= 0.0)
+    };
+    if a.iter().any(|p| inside(b, *p)) || b.iter().any(|p| inside(a, *p)) {
+        return 0.0;
+    }
+    // The edges, a point or a segment standing for itself.
+    let edges = |poly: &[(f64, f64)]| -> Vec<((f64, f64), (f64, f64))> {
+        match poly.len() {
+            0 => Vec::new(),
+            1 => vec![(poly[0], poly[0])],
+            2 => vec![(poly[0], poly[1])],
+            n => (0..n).map(|k| (poly[k], poly[(k + 1) % n])).collect(),
+        }
+    };
+    let point_segment = |p: (f64, f64), (s, e): ((f64, f64), (f64, f64))| {
+        let (dx, dy) = (e.0 - s.0, e.1 - s.1);
+        let length2 = dx * dx + dy * dy;
+        let t = if length2 > 0.0 {
+            (((p.0 - s.0) * dx + (p.1 - s.1) * dy) / length2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (p.0 - s.0 - t * dx).hypot(p.1 - s.1 - t * dy)
+    };
+    let mut least = f64::INFINITY;
+    for (p, q) in edges(a) {
+        for (r, t) in edges(b) {
+            let crosses =
+                cross(p, q, r) * cross(p, q, t) < 0.0 && cross(r, t, p) * cross(r, t, q) < 0.0;
+            if crosses {
+                return 0.0;
+            }
+            let d = point_segment(p, (r, t))
+                .min(point_segment(q, (r, t)))
+                .min(point_segment(r, (p, q)))
+                .min(point_segment(t, (p, q)));
+            least = least.min(d);
+        }
+    }
+    least
 }
 
 /// A patch's normal and points from its manifolds (closest first).
@@ -474,6 +568,14 @@ mod tests {
         Manifold { piece, normal: Vector3::z(), points }
     }
 
+    /// A manifold of `piece`: the square of side `side` (m) with its lower corner at (x, y), at
+    /// height z, on planes across z.
+    fn square(piece: usize, x: f64, y: f64, z: f64, side: f64) -> Manifold {
+        let corners = [(0.0, 0.0), (side, 0.0), (side, side), (0.0, side)];
+        let points = corners.iter().map(|(dx, dy)| (Point3::new(x + dx, y + dy, z), 0.0)).collect();
+        Manifold { piece, normal: Vector3::z(), points }
+    }
+
     /// The pieces of each part [`touching_parts`] makes of these manifolds.
     fn parts_of(group: Vec<Manifold>) -> Vec<Vec<usize>> {
         let parts = touching_parts(group, DEFAULT_MERGE_DISTANCE);
@@ -498,6 +600,18 @@ mod tests {
             manifold_at(2, &[0.0005, 0.05, 0.0995]),
         ];
         assert_eq!(parts_of(chain), vec![vec![0, 1, 2], vec![3]]);
+        // Overlapping pieces of one link (two 60 mm boxes of a palm, 30 mm apart): one patch,
+        // though no corner of one is near a corner of the other (they were two); crossing
+        // squares, whose corners all lie outside each other, too.
+        let overlapping = vec![square(0, 0.0, 0.0, 0.0, 0.06), square(1, 0.03, 0.03, 0.0, 0.06)];
+        assert_eq!(parts_of(overlapping), vec![vec![0, 1]]);
+        let mut wide = manifold_at(1, &[-0.01, 0.07]);
+        wide.points.iter_mut().for_each(|(p, _)| p.y = 0.03);
+        let crossing = vec![square(0, 0.0, 0.0, 0.0, 0.06), wide];
+        assert_eq!(parts_of(crossing), vec![vec![0, 1]]);
+        // Overlapping across the normal but 5 mm apart along it (a step of the object): apart.
+        let stepped = vec![square(0, 0.0, 0.0, 0.0, 0.06), square(1, 0.03, 0.03, 0.005, 0.06)];
+        assert_eq!(parts_of(stepped), vec![vec![0], vec![1]]);
     }
 
     #[test]
