@@ -3,7 +3,8 @@
 //!
 //! Grasps 1, 3 and 4 (DLR) are known to need rebuilds: on grasps 1 and 3 the plain construction
 //! stops at a pinched horizon and the first joggle (1e-10) fails too, so the hull is built three
-//! times; the DLR's takes four (joggle 1e-8). Their wrench sets are nearly
+//! times; the DLR's takes two (joggle 1e-10; four, at 1e-8, before its palm became two line
+//! contacts, whose normals differ from the one plane patch's in their last bits). Their wrench sets are nearly
 //! degenerate: two Barrett fingers on one edge of the phone stop one grid step apart, so their
 //! distal normals differ by about 3e-7 rad, and many facets are thinner than 1e-7.
 
@@ -56,7 +57,7 @@ fn assert_built_at_most(name: &str, known: usize) {
 fn rebuilt_grasps_take_no_more_constructions_than_known() {
     assert_built_at_most("paper-barrett-1", 3);
     assert_built_at_most("paper-barrett-3", 3);
-    assert_built_at_most("paper-dlr-4", 4);
+    assert_built_at_most("paper-dlr-4", 2);
 }
 
 /// The counter counts constructions: a set that builds at once takes one, forcing the joggled
@@ -82,9 +83,9 @@ fn attempts_count_constructions() {
 }
 
 /// The reported quality names the hull's joggle where ε is the fast method's and v the hull's:
-/// grasp 4's hull is built on a copy joggled by 1e-8 (its fourth construction), and its quality
-/// had said 0 (found by a review, whose Qhull `QJ` put that v 1.6e-9 higher, relative, on an
-/// earlier version of the grasp's contacts).
+/// grasp 4's hull is built on a copy joggled by 1e-10 (its second construction), and its
+/// quality had said 0 (found by a review, whose Qhull `QJ` put the v of an earlier version of
+/// the grasp's contacts, joggled by 1e-8, 1.6e-9 higher, relative).
 #[test]
 fn a_joggled_hulls_volume_reports_its_joggle() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts/paper-dlr-4.toml");

@@ -48,10 +48,10 @@ pub struct Quality {
     /// was built on, when the exact construction gave up on rounding (the hull's
     /// [`Hull::joggle`], or the fast method's [`super::fast::BoundaryDistance::joggle`]; the
     /// larger of the two where ε is the fast method's and v the hull's); the answer is then
-    /// re-measured on the original wrenches, but ε is certified only to within a small multiple
-    /// of joggle × scale (√6 × for the fast method), not to rounding, and v can fall short by
-    /// about as much relative (a wrench on the true hull that the joggled copy's hides). 0
-    /// almost always.
+    /// re-measured on the original wrenches, but an ε that came from the joggled copy is
+    /// certified only to within a small multiple of joggle × scale (√6 × for the fast method),
+    /// not to rounding, and a v that did can fall short by about as much relative (a wrench on
+    /// the true hull that the joggled copy's hides). 0 almost always.
     pub joggle: f64,
 }
 
