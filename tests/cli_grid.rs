@@ -105,6 +105,13 @@ fn grid_steps_each_coordinate_by_its_own_step() {
     assert!(err.contains("--step along rz is 5 rad (286°)") && err.contains("0.0873"), "{err}");
     let out = grid_from_grasp1(&[&args[..], &["--step", "0.01,0.05", "--range", "0"]].concat());
     assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+    // With the default half-width (6 steps, 30 rad: past a turn) the range error follows the
+    // warning, which says why.
+    let out = grid_from_grasp1(&["--vary", "rz", "--step", "5"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    let (warning, error) = (err.find("rotation steps are in radians"), err.find("half-width"));
+    assert!(warning.is_some() && warning < error, "{err}");
 }
 
 /// A hand whose fingers overlap (the Barrett's F2 moved onto F1's side of the palm): the grid's

@@ -308,8 +308,10 @@ pub fn run(args: &GridArgs) -> Result<()> {
     } else {
         per_coordinate("--range", &args.range, &args.vary)?
     };
-    let offsets = grid_offsets(&args.vary, &steps, &ranges)?;
+    // Before the grid's checks: the default half-width of 6 such steps is past a turn, and
+    // the warning says why.
     super::warn(&large_rotation_steps(&args.vary, &steps));
+    let offsets = grid_offsets(&args.vary, &steps, &ranges)?;
     let grasp = super::load_grasp(&args.start)?;
     super::check_outputs(
         &[("--csv", args.csv.as_deref()), ("--out", args.out.as_deref())],
