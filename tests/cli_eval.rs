@@ -278,6 +278,8 @@ fn a_misspelt_material_in_the_materials_file_warns() {
         for needle in ["typo.toml", field, name, "did you mean", meant, "changes nothing"] {
             assert!(w.contains(needle), "{needle:?} missing from {w:?}");
         }
+        // The case remark only where the names differ by case alone.
+        assert_eq!(w.contains("case-sensitive"), name == "`Rubber`", "{w}");
     }
 }
 

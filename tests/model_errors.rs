@@ -119,6 +119,7 @@ fn unknown_material() {
     for typo in ["Rubber", "rubbr"] {
         let (p, e) = barrett_error("material = \"rubber\"", &format!("material = \"{typo}\""));
         assert_invalid(&e, &p, "palm.material", &[&format!("`{typo}`; did you mean `rubber`?")]);
+        assert_eq!(e.to_string().contains("case-sensitive"), typo == "Rubber", "{e}");
     }
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(root().join("objects/box.obj"), dir.path().join("box.obj")).unwrap();

@@ -63,7 +63,7 @@ pub(crate) fn read_pose(tab: &Tab, scale: f64) -> Result<Isometry3<f64>> {
                 ));
             }
             // One vector written without its brackets: `[180, 0, 90]` for `[[180, 0, 90]]`.
-            if list.iter().all(|v| v.is_integer() || v.is_float()) {
+            if list.len() == 3 && list.iter().all(|v| v.is_integer() || v.is_float()) {
                 let numbers: Vec<String> = list.iter().map(|v| v.to_string()).collect();
                 let one = numbers.join(", ");
                 return Err(tab.err(

@@ -220,8 +220,8 @@ impl MaterialTable {
                     (!known.contains(m)).then(|| close_name(&known, m).map(|k| (m, k)))?
                 })?;
                 let message = format!(
-                    "`{name}` is not a material here; did you mean `{meant}`? The pair ({a}, {b}) \
-                     changes nothing (names are case-sensitive)"
+                    "`{name}` is not a material here; {} The pair ({a}, {b}) changes nothing",
+                    did_you_mean(name, meant)
                 );
                 Some(Error::invalid(path, field.as_str(), message).to_string())
             })
@@ -263,17 +263,29 @@ impl MaterialTable {
         };
         let names = self.names();
         let meant = match close_name(&names, name) {
-            Some(k) => format!("; did you mean `{k}`? (names are case-sensitive)"),
+            Some(k) => format!("; {}", did_you_mean(name, k)),
             None => String::new(),
         };
         format!("unknown material `{name}`{meant}; {from} has: {}", names.join(", "))
     }
 }
 
-/// The first of `names` that `name` most likely misspells: the same but for case, or one or two
-/// letters apart.
+/// The one of `names` that `name` most likely misspells: the same but for case, else the
+/// nearest one or two letters apart (the first of equally near ones).
 fn close_name<'n>(names: &'n [String], name: &str) -> Option<&'n String> {
-    names.iter().find(|k| k.eq_ignore_ascii_case(name) || edit_distance(k, name) <= 2)
+    let case = names.iter().find(|k| k.eq_ignore_ascii_case(name));
+    let nearest = || {
+        let near = names.iter().map(|k| (edit_distance(k, name), k)).filter(|(d, _)| *d <= 2);
+        near.min_by_key(|(d, _)| *d).map(|(_, k)| k)
+    };
+    case.or_else(nearest)
+}
+
+/// "did you mean `meant`?" for a misspelt `name`, saying that names are case-sensitive where the
+/// two differ by case alone.
+fn did_you_mean(name: &str, meant: &str) -> String {
+    let case = if meant.eq_ignore_ascii_case(name) { " (names are case-sensitive)" } else { "" };
+    format!("did you mean `{meant}`?{case}")
 }
 
 impl Default for MaterialTable {
@@ -299,6 +311,17 @@ mod tests {
             assert_eq!(edit_distance(a, b), d, "{a} → {b}");
             assert_eq!(edit_distance(b, a), d, "{b} → {a}");
         }
+    }
+
+    #[test]
+    fn the_nearest_name_is_meant_and_case_is_named_only_when_it_is_the_difference() {
+        let names = ["plaster".to_string(), "plastic".to_string()];
+        // Two letters from `plaster`, one from `plastic` (the first match had been taken).
+        assert_eq!(close_name(&names, "plastc"), Some(&names[1]));
+        assert_eq!(close_name(&names, "PLASTER"), Some(&names[0]));
+        assert_eq!(close_name(&names, "wood"), None);
+        assert!(did_you_mean("Plastic", "plastic").ends_with("(names are case-sensitive)"));
+        assert_eq!(did_you_mean("plastc", "plastic"), "did you mean `plastic`?");
     }
 
     #[test]
