@@ -100,31 +100,44 @@ fn a_huge_object_warns_of_its_unit() {
 }
 
 /// A density outside 1 to 25 000 kg/m³ warns of the unit: the box (240 cm³, 168 g) in metres
-/// read as millimetres, or its mass in grams; a `density` given so too. They had loaded
-/// silently (found by a review).
+/// read as millimetres, or its mass in grams; a `density` below 10 kg/m³ (2.7: aluminium in
+/// g/cm³) warns of its unit. They had loaded silently (found by a review). An open mesh, whose
+/// volume is its convex hull's, is not judged.
 #[test]
 fn an_implausible_density_warns_of_its_unit() {
     let dir = tempfile::tempdir().unwrap();
-    let warnings = |unit: &str, amount: &str| {
-        let mesh = objects().join("box.obj");
+    let warnings = |mesh: &Path, unit: &str, amount: &str| {
         let text =
             format!("mesh = {mesh:?}\nlength_unit = \"{unit}\"\nmaterial = \"wood\"\n{amount}\n");
         let p = dir.path().join("o.toml");
         std::fs::write(&p, text).unwrap();
         Object::load(&p).unwrap().warnings
     };
-    assert_eq!(warnings("mm", "mass = 0.168"), Vec::<String>::new());
-    for (unit, amount, rho) in [
-        ("mm", "mass = 168", "is 7e5 kg/m³"),
-        ("cm", "mass = 0.168", "0.7 kg/m³"),
-        ("mm", "density = 0.5", "0.5 kg/m³"),
+    let boxed = objects().join("box.obj");
+    assert_eq!(warnings(&boxed, "mm", "mass = 0.168"), Vec::<String>::new());
+    let mass_hint = ["outside the plausible 1 to 25000 kg/m³", "length_unit", "grams"];
+    let density_hint = ["outside the plausible 10 to 25000 kg/m³", "`density` is in kg/m³"];
+    for (unit, amount, rho, hint) in [
+        ("mm", "mass = 168", "is 7e5 kg/m³", &mass_hint[..]),
+        ("cm", "mass = 0.168", "is 0.7 kg/m³", &mass_hint),
+        ("mm", "density = 2.7", "is 2.7 kg/m³", &density_hint),
+        ("mm", "density = 2.7e6", "is 2.7e6 kg/m³", &density_hint),
     ] {
-        let w = warnings(unit, amount);
+        let w = warnings(&boxed, unit, amount);
         assert_eq!(w.len(), 1, "{unit}, {amount}: {w:?}");
-        for word in [rho, "outside the plausible 1 to 25000 kg/m³", "length_unit", "grams"] {
+        for word in hint.iter().chain(&[rho]) {
             assert!(w[0].contains(word), "{unit}, {amount}: {word:?} missing from {w:?}");
         }
+        assert!(!w[0].contains(if amount.starts_with("mass") { "`density`" } else { "grams" }));
     }
+    // The box without its top: open, so its warning is the open mesh's alone.
+    let text = std::fs::read_to_string(&boxed).unwrap();
+    let faces: Vec<&str> = text.lines().filter(|l| l.starts_with("f ")).collect();
+    let open: String = text.lines().filter(|l| *l != faces[0]).map(|l| format!("{l}\n")).collect();
+    let open_box = dir.path().join("open.obj");
+    std::fs::write(&open_box, open).unwrap();
+    let w = warnings(&open_box, "mm", "mass = 168");
+    assert!(!w.is_empty() && w.iter().all(|w| !w.contains("density")), "{w:?}");
 }
 
 /// parry's convex hull of a plate thinner than about 5e-4 of its width comes out flat, which

@@ -66,10 +66,15 @@ pub const MIN_OBJECT_RADIUS: f64 = 1e-6;
 /// mm read as m.
 pub const LARGE_OBJECT_RADIUS: f64 = 10.0;
 
-/// The plausible densities (kg/m³): from an empty box's (a 30 cm carton of 0.5 kg is 19) down
-/// to air's order, up to osmium's 22 590. Outside, the object loads with a warning: a mesh in
-/// metres read as millimetres is 1e9 times too dense, a mass in grams 1000 times.
+/// The plausible densities (kg/m³) of an object's mass over its closed mesh's volume: from a
+/// large empty carton's (a 60 cm one of 1 kg is 4.6) up to osmium's 22 590. Outside, the object
+/// loads with a warning: a mesh in metres read as millimetres is 1e9 times too dense, a mass in
+/// grams 1000 times.
 pub const PLAUSIBLE_DENSITY: (f64, f64) = (1.0, 25_000.0);
+
+/// The least plausible `density` given (kg/m³): solids start at about foam's and balsa's; a
+/// `density = 2.7` is aluminium in g/cm³.
+pub const MIN_GIVEN_DENSITY: f64 = 10.0;
 
 impl Object {
     /// Loads an object file with the built-in material table.
@@ -160,15 +165,24 @@ impl Object {
                 ),
             )),
         };
-        if a.volume > 0.0 {
+        // Only a closed mesh's volume is the object's (an open one's is its convex hull's).
+        if a.closed && a.volume > 0.0 {
             let rho = mass / a.volume;
             let (low, high) = PLAUSIBLE_DENSITY;
+            let (low, given, hint) = if density.is_some() {
+                (MIN_GIVEN_DENSITY, "`density`", "`density` is in kg/m³, water's 1000")
+            } else {
+                (
+                    low,
+                    "`mass` over the mesh's volume",
+                    "is `length_unit` right, or `mass` in grams?",
+                )
+            };
             if !(low..=high).contains(&rho) {
-                let given = if density.is_some() { "`density`" } else { "`mass` / mesh volume" };
                 warnings.push(format!(
                     "the object's density ({given}) is {} kg/m³, outside the plausible {low} to \
-                     {high} kg/m³ (is `length_unit` right, or `mass` in grams?); the quality \
-                     measures do not use the mass, so they are computed all the same",
+                     {high} kg/m³ ({hint}); the quality measures do not use the mass, so they are \
+                     computed all the same",
                     crate::text::sci(rho)
                 ));
             }
