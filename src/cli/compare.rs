@@ -711,9 +711,26 @@ mod tests {
         let text = table(&args, &[row(8.34e-5, 9.6e-6, None)], 0.1);
         let line = text.lines().nth(1).expect("a row");
         assert!(line.contains("8.340e-5  9.600e-6   0.0123"), "{line}");
+        let run = |seed_index: usize| Run {
+            seed_index,
+            feasible: true,
+            force_closure: false,
+            epsilon: 0.0,
+            volume: 0.0,
+            dofs: BTreeMap::new(),
+            reason: Some("no contacts".into()),
+            link_overlaps: Vec::new(),
+            evaluations: 50,
+            elapsed_s: 0.05,
+            config: Configuration { wrist: Isometry3::identity(), dofs: Vec::new() },
+        };
         let flat = NoClosure { reason: "no contacts".into(), seeds: 2 };
-        let text = table(&args, &[row(0.0, 0.0, Some(flat))], 0.1);
-        assert!(text.contains("(2 of 0 optima): no contacts; try --method cma-es"), "{text}");
+        let runs = vec![run(0), run(1)];
+        let never = HandRow { runs, closure_fraction: 0.0, ..row(0.0, 0.0, Some(flat)) };
+        let text = table(&args, std::slice::from_ref(&never), 0.1);
+        assert!(text.contains("(2 of 2 optima): no contacts; try --method cma-es"), "{text}");
+        let cma = CompareArgs { method: Method::CmaEs, ..args };
+        assert!(!table(&cma, &[never], 0.1).contains("try --method"));
     }
 
     #[test]

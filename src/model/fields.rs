@@ -89,28 +89,39 @@ pub(crate) fn finite_magnitude(x: f64) -> std::result::Result<f64, String> {
     }
 }
 
+/// Whether an angle in radians is more than a turn (2π): in radians most likely degrees.
+pub(crate) fn beyond_a_turn(angle: f64) -> bool {
+    angle.abs() > 2.0 * std::f64::consts::PI
+}
+
+/// What to say of an angle of `angle` rad that is [`beyond_a_turn`]: most likely degrees, for
+/// which `degrees_key` is the key.
+pub(crate) fn radians_beyond_a_turn(angle: f64, degrees_key: &str) -> String {
+    format!(
+        "an angle of {} rad ({:.0}°) is more than a turn: angles here are radians; for degrees \
+         use `{degrees_key}`",
+        crate::error::shown(angle),
+        angle.to_degrees()
+    )
+}
+
 /// Checks an angle (`angle`, in radians; its size counts) given in radians, then `degrees_key`
 /// names the key for degrees, or given in degrees (`None`). A pose's rotation, a DH angle or a
 /// joint's limit or offset of more than a turn (2π) is a slip: in radians most likely degrees,
 /// in degrees a typo (1e9°; the same angle within ±360° says it). Joint limits more than a turn
-/// apart load with a warning; a DOF's values are not checked, as a geared DOF's range is the
-/// joint's divided by its ratio.
+/// apart load with a warning, and so does a DOF's `min`, `max` or `default` in radians beyond a
+/// turn, as a geared DOF's range is the joint's divided by its ratio.
 pub(crate) fn within_a_turn(
     path: &Path,
     field: &str,
     angle: f64,
     degrees_key: Option<&str>,
 ) -> Result<()> {
-    if angle.abs() <= 2.0 * std::f64::consts::PI {
+    if !beyond_a_turn(angle) {
         return Ok(());
     }
     let message = match degrees_key {
-        Some(key) => format!(
-            "an angle of {} rad ({:.0}°) is more than a turn: angles here are radians; for \
-             degrees use `{key}`",
-            crate::error::shown(angle),
-            angle.to_degrees()
-        ),
+        Some(key) => radians_beyond_a_turn(angle, key),
         None => format!(
             "an angle of {}° is more than a turn; give it within ±360°",
             crate::error::shown(angle.to_degrees())

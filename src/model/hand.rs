@@ -664,13 +664,10 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         // its joints (its range is theirs divided by the ratio): a warning, not an error.
         if kind == JointKind::Revolute {
             for key in ["min", "max", "default"] {
-                if let Some(v) = d.num_opt(key)?.filter(|v| v.abs() > 2.0 * std::f64::consts::PI) {
+                if let Some(v) = d.num_opt(key)?.filter(|v| fields::beyond_a_turn(*v)) {
                     warnings.push(format!(
-                        "dofs[{i}].{key}: {} rad ({:.0}°) is more than a turn: angles here are \
-                         radians; for degrees use `{key}_deg` (loading it anyway: a geared DOF \
-                         may span more)",
-                        crate::error::shown(v),
-                        v.to_degrees()
+                        "dofs[{i}].{key}: {} (loading it anyway: a geared DOF may span more)",
+                        fields::radians_beyond_a_turn(v, &format!("{key}_deg"))
                     ));
                 }
             }
@@ -716,10 +713,10 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
             Some(v) if v < min - 1e-12 || v > max + 1e-12 => {
                 let key = if d.has("default_deg") { "default_deg" } else { "default" };
                 let radians = kind == JointKind::Revolute && key == "default";
-                let hint = if radians && v.abs() > 2.0 * std::f64::consts::PI {
-                    "; angles here are radians: for degrees use `default_deg`"
+                let hint = if radians && fields::beyond_a_turn(v) {
+                    format!("; {}", fields::radians_beyond_a_turn(v, "default_deg"))
                 } else {
-                    ""
+                    String::new()
                 };
                 return Err(d.err(
                     key,

@@ -126,12 +126,16 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
     let mut nodes: Vec<_> =
         meshes.iter().enumerate().map(|(i, m)| json!({ "mesh": i, "name": m["name"] })).collect();
     let half = std::f64::consts::FRAC_1_SQRT_2;
-    nodes.push(json!({
+    let mut root = json!({
         "name": GLB_ROOT,
         // The unit quaternion (x, y, z, w) of −90° about x: +z to +y, +y to −z.
         "rotation": [-half, 0.0, 0.0, half],
-        "children": (0..meshes.len()).collect::<Vec<_>>(),
-    }));
+    });
+    // glTF allows no empty list of children.
+    if !meshes.is_empty() {
+        root["children"] = json!((0..meshes.len()).collect::<Vec<_>>());
+    }
+    nodes.push(root);
     let mut doc = json!({
         "asset": { "version": "2.0", "generator": "grasp-opt" },
         "scene": 0,
@@ -214,4 +218,24 @@ pub fn to_mtl(scene: &Scene) -> String {
             writeln!(out, "newmtl m{i}\nKd {:.3} {:.3} {:.3}\nd {:.3}\n", c[0], c[1], c[2], c[3]);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The JSON chunk of a glb.
+    fn json_of(glb: &[u8]) -> serde_json::Value {
+        let length = u32::from_le_bytes([glb[12], glb[13], glb[14], glb[15]]) as usize;
+        serde_json::from_slice(&glb[20..20 + length]).expect("the JSON chunk")
+    }
+
+    /// An empty scene's root node has no `children` (glTF allows no empty list of them).
+    #[test]
+    fn an_empty_scenes_root_has_no_children_list() {
+        let doc = json_of(&to_glb(&Scene::default()));
+        let root = &doc["nodes"][doc["scenes"][0]["nodes"][0].as_u64().expect("root") as usize];
+        assert_eq!(root["name"], GLB_ROOT);
+        assert!(root.get("children").is_none(), "{root}");
+    }
 }
