@@ -597,13 +597,13 @@ fn table(args: &CompareArgs, rows: &[HandRow], elapsed: f64) -> String {
     let labels = labels(rows);
     let w = labels.iter().map(|l| l.chars().count()).fold(22, usize::max);
     let mut out = format!(
-        "{:<w$} {:>8} {:>9} {:>8} {:>8} {:>11} {:>8}\n",
+        "{:<w$} {:>9} {:>9} {:>9} {:>8} {:>11} {:>8}\n",
         "hand", "best ε", "median ε", "best v", "closure", "evaluations", "time s"
     );
     for (r, label) in rows.iter().zip(&labels) {
         let _ = writeln!(
             out,
-            "{:<w$} {:>8} {:>9} {:>8} {:>7.0}% {:>11} {:>8.2}",
+            "{:<w$} {:>9} {:>9} {:>9} {:>7.0}% {:>11} {:>8.2}",
             label,
             quality_value(r.best_epsilon),
             quality_value(r.median_epsilon),
@@ -708,9 +708,14 @@ mod tests {
             grasp_file: None,
             runs: Vec::new(),
         };
-        let text = table(&args, &[row(8.34e-5, 9.6e-6, None)], 0.1);
-        let line = text.lines().nth(1).expect("a row");
-        assert!(line.contains("8.340e-5  9.600e-6   0.0123"), "{line}");
+        let rows = [row(8.34e-5, 9.6e-6, None), row(1.234e-10, 0.3, None)];
+        let text = table(&args, &rows, 0.1);
+        let lines: Vec<&str> = text.lines().take(3).collect();
+        assert!(lines[1].contains("8.340e-5  9.600e-6    0.0123"), "{text}");
+        // The columns hold the widest form, an exponent of two digits.
+        assert!(lines[2].contains(" 1.234e-10    0.3000    0.0123"), "{text}");
+        let closure = |l: &str| l.find('%').expect("a closure column");
+        assert_eq!(closure(lines[1]), closure(lines[2]), "{text}");
         let run = |seed_index: usize| Run {
             seed_index,
             feasible: true,
