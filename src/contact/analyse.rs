@@ -292,7 +292,7 @@ fn group_by_normal(mut manifolds: Vec<Manifold>) -> Vec<Vec<Manifold>> {
 
 /// Splits a group of manifolds into the parts that touch. The manifolds of one piece are one
 /// part (a convex piece meets a plane in one convex region). Two parts join when their regions,
-/// reduced to their corners ([`patch_corners`]), come within `merge` of each other across the
+/// reduced to the corners of their points' 2-D hull, come within `merge` of each other across the
 /// group's normal and along it: neighbouring facets touching across their shared edge, and
 /// overlapping pieces of one link, are one patch. Parts keep the group's order (closest manifold
 /// first), each part where its first manifold was. Linear in the manifolds; the regions are
@@ -310,7 +310,7 @@ fn touching_parts(group: Vec<Manifold>, merge: f64) -> Vec<Vec<Manifold>> {
         return parts;
     }
     let normal = parts[0][0].normal;
-    let regions: Vec<Region> = parts.iter().map(|part| Region::of(part, &normal, merge)).collect();
+    let regions: Vec<Region> = parts.iter().map(|part| Region::of(part, &normal)).collect();
     // Union–find over the parts.
     let mut root: Vec<usize> = (0..parts.len()).collect();
     fn find(root: &mut [usize], mut i: usize) -> usize {
@@ -348,17 +348,26 @@ struct Region {
 
 impl Region {
     /// The region of a part's manifolds, across and along `normal`.
-    fn of(part: &[Manifold], normal: &Vector3<f64>, merge: f64) -> Region {
-        let points: Vec<SeparatedPoint> = part.iter().flat_map(|m| m.points.clone()).collect();
+    fn of(part: &[Manifold], normal: &Vector3<f64>) -> Region {
+        let points: Vec<Point3<f64>> =
+            part.iter().flat_map(|m| m.points.iter().map(|(p, _)| *p)).collect();
         let along = |p: &Point3<f64>| p.coords.dot(normal);
-        let heights = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (p, _)| {
+        let heights = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
             (lo.min(along(p)), hi.max(along(p)))
         });
+        // The hull of all the points, not of `patch_corners`' merged ones: the merge keeps one
+        // point per cluster (the closest to the link), whose hull can stand up to the merge
+        // distance back from the region's edge, so two pieces sharing an edge came out apart.
         let t1 = crate::quality::wrench::default_tangent(normal);
         let t2 = normal.cross(&t1);
-        let corners = patch_corners(points, normal, merge)
-            .iter()
-            .map(|p| (p.coords.dot(&t1), p.coords.dot(&t2)))
+        let origin = points.first().copied().unwrap_or_else(Point3::origin);
+        let planar: Vec<(f64, f64)> =
+            points.iter().map(|p| ((p - origin).dot(&t1), (p - origin).dot(&t2))).collect();
+        let kept: Vec<usize> =
+            if planar.len() <= 2 { (0..planar.len()).collect() } else { hull_2d(&planar) };
+        let corners = kept
+            .into_iter()
+            .map(|i| (points[i].coords.dot(&t1), points[i].coords.dot(&t2)))
             .collect();
         Region { corners, heights }
     }
@@ -609,6 +618,14 @@ mod tests {
         wide.points.iter_mut().for_each(|(p, _)| p.y = 0.03);
         let crossing = vec![square(0, 0.0, 0.0, 0.0, 0.06), wide];
         assert_eq!(parts_of(crossing), vec![vec![0, 1]]);
+        // Two line pieces sharing the point x = 10 mm, their other points 0.7 mm from it: the
+        // merge to 1 mm had dropped the shared point from both, leaving them 1.4 mm apart
+        // (found by a review's property test).
+        let mut left = manifold_at(0, &[0.0, 0.0093, 0.0100]);
+        let mut right = manifold_at(1, &[0.0100, 0.0107, 0.0200]);
+        left.points[2].1 = 1e-5;
+        right.points[0].1 = 1e-5;
+        assert_eq!(parts_of(vec![left, right]), vec![vec![0, 1]]);
         // Overlapping across the normal but 5 mm apart along it (a step of the object): apart.
         let stepped = vec![square(0, 0.0, 0.0, 0.0, 0.06), square(1, 0.03, 0.03, 0.005, 0.06)];
         assert_eq!(parts_of(stepped), vec![vec![0], vec![1]]);
