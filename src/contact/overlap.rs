@@ -248,7 +248,6 @@ mod tests {
     use crate::contact::test_fixtures::{bar, cuboid, dof, hand, revolute};
     use crate::model::{Chain, ConvexPiece};
     use nalgebra::{Point3, UnitQuaternion};
-    use parry3d_f64::shape::Cuboid;
 
     /// A finger of one 100 mm bar along +x from `base`, turning about z.
     fn finger(name: &str, base: Isometry3<f64>, dof: usize) -> Chain {
@@ -369,14 +368,43 @@ mod tests {
         );
     }
 
-    /// The penetration depth of two boxes (half-sizes about their poses) by parry's
-    /// cuboid–cuboid contact, its own separating-axis test: a second implementation.
+    /// The penetration depth of two boxes (half-sizes about their poses) by the separating-axis
+    /// theorem over all 15 axes (the 3 face normals of each, the 9 cross products of their edge
+    /// directions), exact for boxes: a second implementation, without the Gauss-map pruning of
+    /// [`penetration_depth`]. parry's cuboid–cuboid `contact`, the oracle before, gave 6.34 mm
+    /// for a pair whose depth is 8.53 mm on every axis (found by a review's random seed).
     fn box_depth(a: (&Isometry3<f64>, Vector3<f64>), b: (&Isometry3<f64>, Vector3<f64>)) -> f64 {
-        let (box_a, box_b) = (Cuboid::new(a.1), Cuboid::new(b.1));
-        match parry3d_f64::query::contact(a.0, &box_a, b.0, &box_b, 0.0) {
-            Ok(Some(c)) => (-c.dist).max(0.0),
-            _ => 0.0,
+        let corners = |(pose, half): (&Isometry3<f64>, Vector3<f64>)| -> Vec<Vector3<f64>> {
+            (0..8)
+                .map(|k| {
+                    let sign = |bit: usize| if k & bit == 0 { -1.0 } else { 1.0 };
+                    let local = Vector3::new(sign(1) * half.x, sign(2) * half.y, sign(4) * half.z);
+                    (pose * Point3::from(local)).coords
+                })
+                .collect()
+        };
+        let (corners_a, corners_b) = (corners(a), corners(b));
+        let axes_of = |pose: &Isometry3<f64>| -> [Vector3<f64>; 3] {
+            [Vector3::x(), Vector3::y(), Vector3::z()].map(|e| pose.rotation * e)
+        };
+        let (axes_a, axes_b) = (axes_of(a.0), axes_of(b.0));
+        let mut axes: Vec<Vector3<f64>> = axes_a.iter().chain(&axes_b).copied().collect();
+        for u in &axes_a {
+            for v in &axes_b {
+                axes.extend(u.cross(v).try_normalize(1e-9));
+            }
         }
+        let span = |points: &[Vector3<f64>], axis: &Vector3<f64>| {
+            points
+                .iter()
+                .map(|p| p.dot(axis))
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)))
+        };
+        let overlap = axes.iter().map(|axis| {
+            let ((a0, a1), (b0, b1)) = (span(&corners_a, axis), span(&corners_b, axis));
+            (a1 - b0).min(b1 - a0)
+        });
+        overlap.fold(f64::INFINITY, f64::min).max(0.0)
     }
 
     /// A finger whose one link is a box of half-sizes `half` about the chain base, `base` in the
@@ -462,8 +490,8 @@ mod tests {
     }
 
     proptest::proptest! {
-        /// Two fingers' one-box links in random poses: the depth reported is parry's cuboid
-        /// depth, and nothing is reported for boxes apart.
+        /// Two fingers' one-box links in random poses: the depth reported is the boxes' exact
+        /// separating-axis depth ([`box_depth`]), and nothing is reported for boxes apart.
         #[test]
         fn box_depth_matches_parrys_cuboid_depth(
             half_a in (0.005..0.03f64, 0.005..0.03f64, 0.005..0.03f64),
