@@ -280,11 +280,20 @@ fn patches(
 /// triangle order). Each group keeps that order.
 fn group_by_normal(mut manifolds: Vec<Manifold>) -> Vec<Vec<Manifold>> {
     manifolds.sort_by(|a, b| a.closest().total_cmp(&b.closest()));
-    let mut groups: Vec<Vec<Manifold>> = Vec::new();
-    for m in manifolds {
-        match groups.iter_mut().find(|g| g[0].normal.dot(&m.normal) > SAME_NORMAL_COS) {
-            Some(group) => group.push(m),
-            None => groups.push(vec![m]),
+    group_by_first(manifolds, |first, m| first.normal.dot(&m.normal) > SAME_NORMAL_COS)
+}
+
+/// `items` in groups, in order: each joins the first group whose first item it `matches`, or
+/// starts a new one.
+fn group_by_first<T>(
+    items: impl IntoIterator<Item = T>,
+    matches: impl Fn(&T, &T) -> bool,
+) -> Vec<Vec<T>> {
+    let mut groups: Vec<Vec<T>> = Vec::new();
+    for item in items {
+        match groups.iter_mut().find(|g| matches(&g[0], &item)) {
+            Some(group) => group.push(item),
+            None => groups.push(vec![item]),
         }
     }
     groups
@@ -299,13 +308,7 @@ fn group_by_normal(mut manifolds: Vec<Manifold>) -> Vec<Vec<Manifold>> {
 /// compared piece by piece, by their few corners.
 fn touching_parts(group: Vec<Manifold>, merge: f64) -> Vec<Vec<Manifold>> {
     // One part per piece, in the order of each piece's first manifold.
-    let mut parts: Vec<Vec<Manifold>> = Vec::new();
-    for m in group {
-        match parts.iter_mut().find(|part| part[0].piece == m.piece) {
-            Some(part) => part.push(m),
-            None => parts.push(vec![m]),
-        }
-    }
+    let parts = group_by_first(group, |first, m| first.piece == m.piece);
     if parts.len() < 2 {
         return parts;
     }
@@ -328,15 +331,12 @@ fn touching_parts(group: Vec<Manifold>, merge: f64) -> Vec<Vec<Manifold>> {
             }
         }
     }
-    let mut joined: Vec<(usize, Vec<Manifold>)> = Vec::new();
-    for (i, part) in parts.into_iter().enumerate() {
-        let r = find(&mut root, i);
-        match joined.iter_mut().find(|(jr, _)| *jr == r) {
-            Some((_, manifolds)) => manifolds.extend(part),
-            None => joined.push((r, part)),
-        }
-    }
-    joined.into_iter().map(|(_, part)| part).collect()
+    let roots: Vec<usize> = (0..parts.len()).map(|i| find(&mut root, i)).collect();
+    let joined = group_by_first(roots.into_iter().zip(parts), |first, part| first.0 == part.0);
+    joined
+        .into_iter()
+        .map(|same_root| same_root.into_iter().flat_map(|(_, part)| part).collect())
+        .collect()
 }
 
 /// A piece's contact region in a same-normal group: its corners in the plane across the normal
@@ -358,16 +358,10 @@ impl Region {
         // The hull of all the points, not of `patch_corners`' merged ones: the merge keeps one
         // point per cluster (the closest to the link), whose hull can stand up to the merge
         // distance back from the region's edge, so two pieces sharing an edge came out apart.
-        let t1 = crate::quality::wrench::default_tangent(normal);
-        let t2 = normal.cross(&t1);
-        let origin = points.first().copied().unwrap_or_else(Point3::origin);
-        let planar: Vec<(f64, f64)> =
-            points.iter().map(|p| ((p - origin).dot(&t1), (p - origin).dot(&t2))).collect();
-        let kept: Vec<usize> =
-            if planar.len() <= 2 { (0..planar.len()).collect() } else { hull_2d(&planar) };
-        let corners = kept
-            .into_iter()
-            .map(|i| (points[i].coords.dot(&t1), points[i].coords.dot(&t2)))
+        let (t1, t2) = plane_axes(normal);
+        let corners = plane_hull(&points, normal)
+            .iter()
+            .map(|p| (p.coords.dot(&t1), p.coords.dot(&t2)))
             .collect();
         Region { corners, heights }
     }
@@ -471,15 +465,27 @@ fn patch_corners(
             merged.push(p);
         }
     }
-    if merged.len() <= 2 {
-        return merged;
-    }
+    plane_hull(&merged, normal)
+}
+
+/// The axes of the plane across `normal` in which patches are reduced: the friction pyramid's
+/// default tangent and `normal` × it.
+fn plane_axes(normal: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let t1 = crate::quality::wrench::default_tangent(normal);
-    let t2 = normal.cross(&t1);
-    let origin = merged[0];
+    (t1, normal.cross(&t1))
+}
+
+/// The corners of the 2-D convex hull ([`hull_2d`]) of `points` in the plane across `normal`,
+/// counter-clockwise; all of them when there are at most two.
+fn plane_hull(points: &[Point3<f64>], normal: &Vector3<f64>) -> Vec<Point3<f64>> {
+    if points.len() <= 2 {
+        return points.to_vec();
+    }
+    let (t1, t2) = plane_axes(normal);
+    let origin = points[0];
     let planar: Vec<(f64, f64)> =
-        merged.iter().map(|p| ((p - origin).dot(&t1), (p - origin).dot(&t2))).collect();
-    hull_2d(&planar).into_iter().map(|i| merged[i]).collect()
+        points.iter().map(|p| ((p - origin).dot(&t1), (p - origin).dot(&t2))).collect();
+    hull_2d(&planar).into_iter().map(|i| points[i]).collect()
 }
 
 /// Indices of the convex hull corners of 2-D points (Andrew's monotone chain), counter-clockwise.
