@@ -119,6 +119,13 @@ fn hand_text_lists_dofs_chains_links() {
             String::from_utf8_lossy(&o.stderr)
         );
     }
+    // A limit that rounds to zero reads "0.0°", not "-0.0°".
+    let path = dir.path().join("z.toml");
+    let nearly_zero = barrett.replacen("min_deg = 0", "min_deg = -0.01", 1);
+    std::fs::write(&path, nearly_zero.replace("\"../", &format!("\"{root}/"))).unwrap();
+    let o = run(&["info", path.to_str().unwrap()]);
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && s.contains("q in [0.0°, 180.0°]") && !s.contains("-0.0"), "{s}");
 }
 
 #[test]

@@ -179,11 +179,12 @@ pub fn hand_json(h: &Hand) -> Value {
     })
 }
 
-/// A joint value for people: degrees or mm (`+ 0.0` shows a negative zero as 0.0).
+/// A joint value for people: degrees or mm, by [`fixed`] (a value that rounds to zero reads
+/// "0.0°", not "-0.0°").
 fn fmt_value(k: JointKind, x: f64) -> String {
     match k {
-        JointKind::Revolute => format!("{:.1}°", x.to_degrees() + 0.0),
-        JointKind::Prismatic => format!("{:.1} mm", x * 1000.0 + 0.0),
+        JointKind::Revolute => format!("{}°", fixed(x.to_degrees(), 1)),
+        JointKind::Prismatic => format!("{} mm", fixed(x * 1000.0, 1)),
     }
 }
 
