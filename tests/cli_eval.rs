@@ -548,6 +548,29 @@ fn a_written_optimums_dofs_read_back_exactly() {
     let spread = run["optimum"]["dofs"]["spread"].as_f64().expect("spread");
     assert_ne!(spread, 0.0, "the search moved the spread");
     assert_eq!(again["dofs"]["spread"].as_f64(), Some(spread), "{}", again["dofs"]);
+
+    // A DOF whose name is no bare TOML key is written quoted: `spread angle.1 = …` had been
+    // invalid TOML, and a dotted name read back as a table.
+    let name = "spread angle.1";
+    let hand = std::fs::read_to_string(root().join("hands/barrett.toml")).expect("hand");
+    std::fs::write(
+        dir.path().join("hand.toml"),
+        hand.replace("\"spread\"", &format!("\"{name}\"")),
+    )
+    .expect("write");
+    let start = std::fs::read_to_string(root().join("starts/barrett-can.toml")).expect("start");
+    let start = start
+        .replace("\"../hands/barrett.toml\"", "\"hand.toml\"")
+        .replace("\"../objects/", "\"../../objects/")
+        .replace("spread_deg = 0", &format!("\"{name}\" = 0"))
+        .replace("\"spread\"]", &format!("\"{name}\"]"));
+    let renamed = dir.path().join("renamed.toml");
+    std::fs::write(&renamed, start).expect("write");
+    let args = ["--start", renamed.to_str().expect("utf-8"), "--max-evaluations", "40", "--json"];
+    let run = json(&grasp_opt(&[&args[..], &["--out", out.to_str().expect("utf-8")]].concat()));
+    let again = json(&grasp_opt(&["eval", out.to_str().expect("utf-8"), "--json"]));
+    assert_eq!(run["optimum"]["dofs"][name].as_f64(), Some(spread), "{run}");
+    assert_eq!(again["dofs"][name].as_f64(), Some(spread), "{}", again["dofs"]);
 }
 
 /// Links that overlap at the located joints are reported: the Barrett hand 300 mm above the

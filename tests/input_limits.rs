@@ -173,6 +173,8 @@ fn dofs_variables_and_names_are_given_once() {
         ),
         // A DOF a start file's `variables` could not name apart from the wrist's coordinate.
         ("name = \"spread\"", "name = \"rz\"", ["dofs[0].name", "`rz` is a wrist pose coordinate"]),
+        // A DOF a grasp file's [dofs] could not name apart from another in degrees.
+        ("name = \"spread\"", "name = \"spread_deg\"", ["dofs[0].name", "ends in `_deg`"]),
     ] {
         assert_eq!(barrett.matches(from).count(), 1, "{from}");
         let hand = dir.path().join("hand.toml");

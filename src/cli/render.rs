@@ -165,10 +165,8 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
         );
         let pic = render_surface(table, &title, size, format)?;
         save(pic, picture("surface"), &mut written)?;
-        if table.coordinates.len() == 2 {
-            if let Ok(pic) = render_surface_3d(table, &title, size, format) {
-                save(pic, picture("surface-3d"), &mut written)?;
-            }
+        if let Some(pic) = render_surface_3d(table, &title, size, format)? {
+            save(pic, picture("surface-3d"), &mut written)?;
         }
     }
     // A file of this run's set that it did not write is an earlier run's (of a grasp whose

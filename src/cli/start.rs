@@ -366,14 +366,27 @@ pub(crate) fn write_grasp(
             crate::model::JointKind::Revolute => {
                 // In radians (SI), which read back to the same bits (not every angle in radians
                 // is some double in degrees times π/180); the degrees for people.
-                text.push_str(&format!("{} = {v}  # {}°\n", d.name, v.to_degrees()))
+                text.push_str(&format!("{} = {v}  # {}°\n", toml_key(&d.name), v.to_degrees()))
             }
-            crate::model::JointKind::Prismatic => {
-                text.push_str(&format!("{}_mm = {}\n", d.name, exact_mm(*v)))
-            }
+            crate::model::JointKind::Prismatic => text.push_str(&format!(
+                "{} = {}\n",
+                toml_key(&format!("{}_mm", d.name)),
+                exact_mm(*v)
+            )),
         }
     }
     std::fs::write(out, text).map_err(|e| Error::write(out, e))
+}
+
+/// `name` as a TOML key: bare where TOML allows (letters, digits, `_`, `-`), else quoted, so a
+/// DOF named `finger 1` or `f1.spread` reads back as that one key.
+fn toml_key(name: &str) -> String {
+    let bare = name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    if bare && !name.is_empty() {
+        name.to_string()
+    } else {
+        toml::Value::String(name.to_string()).to_string()
+    }
 }
 
 /// Refuses, before a run, a grasp file at `out` (if any) that could not name `grasp`'s hand,

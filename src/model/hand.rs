@@ -349,6 +349,17 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
                 ),
             ));
         }
+        if let Some(unit) = ["_deg", "_mm"].into_iter().find(|u| n.ends_with(u)) {
+            // `f1_deg = 30` in a grasp file's [dofs] is DOF `f1` in degrees.
+            let stem = &n[..n.len() - unit.len()];
+            return Err(d.err(
+                "name",
+                format!(
+                    "`{n}` ends in `{unit}`, which grasp and start files read as a value's unit \
+                     (`{stem}{unit} = …` sets DOF `{stem}`); give the DOF another name"
+                ),
+            ));
+        }
         if dof_names.insert(n.to_string(), i).is_some() {
             return Err(d.err("name", format!("DOF `{n}` is defined twice")));
         }

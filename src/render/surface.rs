@@ -641,19 +641,19 @@ pub fn surface_scene(table: &GridTable) -> Option<Scene> {
     Some(scene)
 }
 
-/// Draws [`surface_scene`] in an oblique view (the paper's fig. 5).
+/// Draws [`surface_scene`] in an oblique view (the paper's fig. 5), or `None` for a grid that
+/// has no surface (not two coordinates, or under 2 × 2). A drawing that fails is an error.
 pub fn render_surface_3d(
     table: &GridTable,
     title: &str,
     size: (u32, u32),
     format: Format,
-) -> Result<Drawing> {
-    let scene = surface_scene(table).ok_or_else(|| {
-        Error::Usage("the 3-D surface needs a grid of two coordinates, at least 2 × 2".into())
-    })?;
+) -> Result<Option<Drawing>> {
+    let Some(scene) = surface_scene(table) else { return Ok(None) };
     let view =
         View { name: "surface", eye: Vector3::new(-0.9, -1.4, 1.1).normalize(), up: Vector3::z() };
     render_panels(size, format, 1, &[(&scene, view, title.to_string(), vec![table.caption()])])
+        .map(Some)
         .map_err(Error::Usage)
 }
 
