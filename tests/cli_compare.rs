@@ -56,6 +56,35 @@ fn compare_json_has_the_table_fields() {
     }
 }
 
+/// `best v` is over the optima that are force closure: the DLR hand on the phone reaches none
+/// in 4 short runs, though its optima's hulls have a volume (the row read 0.0367).
+#[test]
+fn best_volume_counts_only_force_closure_optima() {
+    let j = compare_json(&[
+        "--object",
+        "objects/phone.toml",
+        "--hands",
+        "hands/dlr.toml",
+        "hands/barrett.toml",
+        "--starts",
+        "4",
+        "--max-evaluations",
+        "60",
+        "--json",
+    ]);
+    let hands = j["hands"].as_array().expect("hands");
+    let mut some_open_volume = false;
+    for h in hands {
+        let runs = h["runs"].as_array().expect("runs");
+        let closure = |r: &&serde_json::Value| r["force_closure"] == true;
+        let volume = |r: &serde_json::Value| r["volume"].as_f64().expect("volume");
+        let best = runs.iter().filter(closure).map(volume).fold(0.0, f64::max);
+        assert_eq!(h["best_volume"].as_f64(), Some(best), "{h}");
+        some_open_volume |= runs.iter().any(|r| !closure(&r) && volume(r) > best);
+    }
+    assert!(some_open_volume, "no run without force closure had a larger volume: {j}");
+}
+
 /// Warm and cold contact search give the same optimiser runs: every located grasp along each
 /// run is the same, or the Nelder–Mead paths part. The DLR hand's fingertips pass close by the
 /// box's and the phone's edges on these paths: a warm start once jumped over such a near miss

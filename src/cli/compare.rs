@@ -15,7 +15,7 @@ use crate::model::material::used_materials;
 use crate::model::{Hand, MaterialTable, Object};
 use crate::optimise::objective::GraspProblem;
 use crate::optimise::seed::{grasp_frame, hand_seed_poses, SeedOptions};
-use crate::optimise::{Method, Settings};
+use crate::optimise::Method;
 use crate::quality::QualityOptions;
 use crate::text::{count, quality_value};
 use crate::{Error, Result};
@@ -153,7 +153,8 @@ pub struct HandRow {
     pub best_epsilon: f64,
     /// The median ε over the seeds.
     pub median_epsilon: f64,
-    /// The best v over the seeds.
+    /// The best v over the seeds whose optimum is force closure (0 when none is): the grasps
+    /// the hand can hold, as `best ε` and `--out-dir` count them.
     pub best_volume: f64,
     /// The fraction of seeds whose optimum is force closure.
     pub closure_fraction: f64,
@@ -411,14 +412,6 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
     let frames: Vec<_> = hands.iter().map(grasp_frame).collect();
     let tasks: Vec<(usize, usize)> =
         (0..hands.len()).flat_map(|h| (0..args.starts).map(move |s| (h, s))).collect();
-    let settings_probe = Settings {
-        method: args.method,
-        max_evaluations: args.max_evaluations,
-        tolerance: OptimiseSection::default().tolerance,
-        initial_step: Vec::new(),
-        seed: args.seed,
-    };
-    settings_probe.validate(6)?;
     let bar = super::progress_bar(tasks.len(), "{bar:40} {pos}/{len} optimisations, {eta} left");
     let runs: Vec<(usize, Run)> = tasks
         .par_iter()
@@ -490,7 +483,11 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
                 variables: variables(hand, args.with_dofs),
                 best_epsilon: eps.iter().cloned().fold(0.0, f64::max),
                 median_epsilon: median(eps),
-                best_volume: runs.iter().map(|r| r.volume).fold(0.0, f64::max),
+                best_volume: runs
+                    .iter()
+                    .filter(|r| r.force_closure)
+                    .map(|r| r.volume)
+                    .fold(0.0, f64::max),
                 closure_fraction: runs.iter().filter(|r| r.force_closure).count() as f64
                     / runs.len().max(1) as f64,
                 evaluations: runs.iter().map(|r| r.evaluations).sum(),

@@ -286,7 +286,7 @@ pub const LARGE_ROTATION_STEP: f64 = std::f64::consts::FRAC_PI_2;
 fn large_rotation_steps(vary: &[String], steps: &[f64]) -> Vec<String> {
     vary.iter()
         .zip(steps)
-        .filter(|(v, s)| v.starts_with('r') && **s >= LARGE_ROTATION_STEP)
+        .filter(|(v, s)| is_rotation(v) && **s >= LARGE_ROTATION_STEP)
         .map(|(v, s)| {
             format!(
                 "--step along {v} is {} rad ({:.0}°): rotation steps are in radians (for {} \
@@ -348,12 +348,7 @@ pub fn run(args: &GridArgs) -> Result<()> {
             let p = &grid.points[b];
             let mut v = serde_json::to_value(p).unwrap_or_default();
             if let Some(c) = &best_config {
-                let t = c.wrist.translation.vector;
-                let r = c.wrist.rotation.scaled_axis();
-                v["pose"] = serde_json::json!({
-                    "translation": [t.x, t.y, t.z],
-                    "rotation_vector": [r.x, r.y, r.z],
-                });
+                v["pose"] = super::pose_json(&c.wrist);
             }
             v
         });

@@ -416,7 +416,8 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
                     ))
                 }
             };
-            let common = [
+            // A prismatic joint's `_deg` forms are read only to say that it takes lengths.
+            let allowed = [
                 "name",
                 "type",
                 "theta",
@@ -427,17 +428,13 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
                 "alpha_deg",
                 "dof",
                 "ratio",
+                "offset",
+                "offset_deg",
+                "min",
+                "min_deg",
+                "max",
+                "max_deg",
             ];
-            let mut allowed: Vec<&str> = common.to_vec();
-            match kind {
-                JointKind::Revolute => {
-                    allowed.extend(["offset", "offset_deg", "min", "min_deg", "max", "max_deg"])
-                }
-                // The `_deg` forms are read only to say that a prismatic joint takes lengths.
-                JointKind::Prismatic => {
-                    allowed.extend(["offset", "offset_deg", "min", "min_deg", "max", "max_deg"])
-                }
-            }
             j.check_keys(&allowed)?;
             let jname = j.name_opt("name")?.map_or(format!("{cname}.joint{ji}"), str::to_string);
             if joints.iter().any(|x: &Joint| x.name == jname) {

@@ -30,6 +30,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
+use super::runner::sanitise;
+
 /// Above this condition number of C the search stops (its eigenvectors are no longer reliable).
 pub const MAX_CONDITION: f64 = 1e14;
 
@@ -61,14 +63,6 @@ pub struct CmaEs {
     ps: DVector<f64>,
     generation: u64,
     rng: ChaCha8Rng,
-}
-
-fn sanitise(c: f64) -> f64 {
-    if c.is_finite() {
-        c
-    } else {
-        f64::INFINITY
-    }
 }
 
 impl CmaEs {

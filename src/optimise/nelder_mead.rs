@@ -18,10 +18,8 @@ pub fn initial_simplex(x0: &[f64], steps: &[f64]) -> Vec<Vec<f64>> {
 /// the vertex costs is below `tolerance` (a negative or non-finite tolerance counts as 0).
 pub fn solver(x0: &[f64], steps: &[f64], tolerance: f64) -> NelderMead<Vec<f64>, f64> {
     let tolerance = if tolerance.is_finite() && tolerance > 0.0 { tolerance } else { 0.0 };
-    let nm = NelderMead::new(initial_simplex(x0, steps));
     // `with_sd_tolerance` only rejects negative values, which were excluded above.
-    match nm.clone().with_sd_tolerance(tolerance) {
-        Ok(nm) => nm,
-        Err(_) => nm,
-    }
+    NelderMead::new(initial_simplex(x0, steps))
+        .with_sd_tolerance(tolerance)
+        .unwrap_or_else(|_| NelderMead::new(initial_simplex(x0, steps)))
 }

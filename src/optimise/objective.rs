@@ -227,9 +227,9 @@ pub fn gains_beyond_rounding(initial: f64, best: f64) -> bool {
     }
 }
 
-/// Whether the pose coordinate `name` is a rotation (`rx`, `ry`, `rz`), not a translation.
+/// Whether `name` is a rotation coordinate of the pose (`rx`, `ry`, `rz`), not a translation.
 pub fn is_rotation(name: &str) -> bool {
-    name.starts_with('r')
+    matches!(name, "rx" | "ry" | "rz")
 }
 
 /// How far a point `offset` (m / rad along the pose coordinates `names`) is from the seed, for

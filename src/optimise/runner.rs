@@ -24,8 +24,9 @@ struct Tracker<F, P> {
     best: RefCell<(Vec<f64>, f64)>,
 }
 
-/// Maps a cost to the value the solvers see: non-finite becomes `+∞`.
-fn sanitise(c: f64) -> f64 {
+/// Maps a cost to the value the solvers see: non-finite becomes `+∞` (CMA-ES, an argmin
+/// solver of its own, applies it too, since its ranking must not meet a NaN).
+pub(super) fn sanitise(c: f64) -> f64 {
     if c.is_finite() {
         c
     } else {
@@ -173,11 +174,8 @@ where
 {
     let n = x0.len();
     let steps = settings.steps_for(n);
-    let tolerance = if settings.tolerance.is_finite() && settings.tolerance > 0.0 {
-        settings.tolerance
-    } else {
-        0.0
-    };
+    // Each solver reads a negative or non-finite tolerance as 0.
+    let tolerance = settings.tolerance;
     let tracker = Tracker {
         cost: RefCell::new(cost),
         progress: RefCell::new(progress),

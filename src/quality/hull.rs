@@ -154,7 +154,6 @@ pub struct Hull<const D: usize> {
     vertices: Vec<usize>,
     volume: f64,
     joggle: f64,
-    dropped: usize,
     attempts: usize,
 }
 
@@ -475,11 +474,6 @@ impl From<Failure> for Stop {
     }
 }
 
-struct Built<const D: usize> {
-    facets: Vec<WorkFacet<D>>,
-    dropped: usize,
-}
-
 impl<const D: usize> Hull<D> {
     /// Builds the hull of `points` with the default [`HullOptions`].
     pub fn new(points: &[SVector<f64, D>]) -> Result<Hull<D>, HullError> {
@@ -557,9 +551,10 @@ impl<const D: usize> Hull<D> {
                 PLANE_TOLERANCE * scale,
                 opt.max_facets,
             ) {
-                Ok(built) => {
+                Ok(facets) => {
                     match finish(
-                        points, &centroid, &index, &work, &pts, &simplex, built, opt, scale, joggle,
+                        points, &centroid, &index, &work, &pts, &simplex, facets, opt, scale,
+                        joggle,
                     ) {
                         Ok(h) => return Ok(Hull { attempts: attempt + 1 - start, ..h }),
                         Err(Failure(m)) => last = m,
@@ -611,11 +606,6 @@ impl<const D: usize> Hull<D> {
         self.attempts
     }
 
-    /// Number of input points dropped as coplanar with (within tolerance of) a facet.
-    pub fn coplanar_dropped(&self) -> usize {
-        self.dropped
-    }
-
     /// Whether `x` satisfies every facet within `tol`: `normal·x <= offset + tol`.
     pub fn contains(&self, x: &SVector<f64, D>, tol: f64) -> bool {
         self.facets.iter().all(|f| f.normal.dot(x) <= f.offset + tol)
@@ -644,7 +634,7 @@ fn construct<const D: usize>(
     eps: f64,
     plane_tol: f64,
     max_facets: usize,
-) -> Result<Built<D>, Stop> {
+) -> Result<Vec<WorkFacet<D>>, Stop> {
     let interior =
         simplex.iter().fold(SVector::<f64, D>::zeros(), |a, &i| a + pts[i]) / (D + 1) as f64;
     let mut facets: Vec<WorkFacet<D>> = Vec::with_capacity(64);
@@ -670,13 +660,10 @@ fn construct<const D: usize>(
     for &i in simplex {
         is_simplex[i] = true;
     }
-    let mut dropped = 0usize;
     for (i, p) in pts.iter().enumerate() {
-        if is_simplex[i] {
-            continue;
-        }
-        if !assign(&mut facets, 0..D + 1, i as u32, p, eps) {
-            dropped += 1;
+        if !is_simplex[i] {
+            // A point within `eps` of every facet it is beyond is inside the hull to tolerance.
+            assign(&mut facets, 0..D + 1, i as u32, p, eps);
         }
     }
     let mut stack: Vec<u32> =
@@ -815,19 +802,14 @@ fn construct<const D: usize>(
             let qp = pts[q as usize];
             if !assign(&mut facets, first_new..last_new, q, &qp, eps) {
                 // Not outside a new facet: check the horizon facets too before dropping it.
-                let mut placed = false;
                 for hi in 0..horizon.len() {
                     let nb = horizon[hi].2 as usize;
                     if assign(&mut facets, nb..nb + 1, q, &qp, eps) {
                         if facets[nb].outside.len() == 1 {
                             stack.push(nb as u32);
                         }
-                        placed = true;
                         break;
                     }
-                }
-                if !placed {
-                    dropped += 1;
                 }
             }
         }
@@ -837,7 +819,7 @@ fn construct<const D: usize>(
             }
         }
     }
-    Ok(Built { facets, dropped })
+    Ok(facets)
 }
 
 /// Puts point `q` in the outside set of the first facet in `range` it lies beyond by more than
@@ -912,13 +894,12 @@ fn finish<const D: usize>(
     work: &[SVector<f64, D>],
     pts: &[SVector<f64, D>],
     simplex: &[usize],
-    built: Built<D>,
+    facets: Vec<WorkFacet<D>>,
     opt: &HullOptions,
     scale: f64,
     joggle: f64,
 ) -> Result<Hull<D>, Failure> {
     let tol = opt.valid_tol * scale + 10.0 * joggle * scale;
-    let facets = built.facets;
     // Compact the live facets.
     let mut new_id = vec![NONE; facets.len()];
     let mut n_alive = 0u32;
@@ -1027,7 +1008,6 @@ fn finish<const D: usize>(
         vertices,
         volume,
         joggle,
-        dropped: built.dropped,
         attempts: 1,
     })
 }
