@@ -38,7 +38,7 @@ pub struct PointContact {
     pub normal: Vector3<f64>,
     /// Static friction coefficient.
     pub mu: f64,
-    /// First tangent of the friction pyramid; `None` uses DESIGN.md's default recipe.
+    /// First tangent of the friction pyramid; `None` uses [`crate::quality::wrench::default_tangent`].
     pub tangent: Option<Vector3<f64>>,
 }
 
@@ -213,8 +213,8 @@ impl ContactSet {
     /// [{"position": [x, y, z], "normal": [nx, ny, nz], "mu": μ, "tangent": [tx, ty, tz]}]}`.
     /// Optional, with defaults: `cone_edges` ([`DEFAULT_CONE_EDGES`]), `torque_origin` (the
     /// origin), `torque_radius` (the largest distance from the torque origin to a contact),
-    /// `tangent` (DESIGN.md's recipe). Normals are normalised; a given tangent is projected onto
-    /// the contact plane and normalised. Unknown fields are errors (they are usually typos).
+    /// `tangent` ([`crate::quality::wrench::default_tangent`]). Normals are normalised; a given
+    /// tangent is projected onto the contact plane and normalised. Unknown fields are errors (they are usually typos).
     /// `grasp-opt eval --json` output, which holds the set under `contact_set`, is read too.
     pub fn from_json_str(text: &str, path: &Path) -> Result<ContactSet> {
         let root = parse_without_duplicate_keys(text).map_err(|e| {

@@ -1,9 +1,9 @@
 //! grasp-opt: grasp analysis and local-optimisation grasp synthesis.
 //!
-//! The modules follow the pipeline (see DESIGN.md): `model` loads hands and objects, `kinematics`
-//! maps joint values to link poses, `contact` closes the fingers and analyses the contacts,
-//! `quality` builds the grasp wrench space and measures it, `optimise` searches the wrist pose,
-//! `render` draws, and `cli` is the thin command-line layer.
+//! The modules follow the pipeline (the README's "The pipeline"): `model` loads hands and
+//! objects, `kinematics` maps joint values to link poses, `contact` closes the fingers and
+//! analyses the contacts, `quality` builds the grasp wrench space and measures it, `optimise`
+//! searches the wrist pose, `render` draws, and `cli` is the thin command-line layer.
 
 #![warn(missing_docs)]
 

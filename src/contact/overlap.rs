@@ -109,7 +109,7 @@ impl Placed<'_> {
 /// one per pair. parry merges a piece's faces whose normals differ by up to about 2e-4 rad, so
 /// on thin pieces (under a millimetre) the depth can come out up to tens of µm high, never low:
 /// every axis's overlap bounds it from above. Pieces with more than [`EXACT_EDGE_PAIRS`] pairs
-/// of edges get an upper bound ([`bounded_depth`]). (parry's own `contact` runs EPA, which on
+/// of edges get an upper bound (`bounded_depth`). (parry's own `contact` runs EPA, which on
 /// polyhedra can stop early: it gives 3.5 mm for two 10 mm bars overlapping by 5 mm, and 0 for
 /// two coincident ones.)
 pub fn penetration_depth(
@@ -156,7 +156,7 @@ pub fn penetration_depth(
 }
 
 /// Pieces with more pairs of edges than this (a 216-edge DLR fingertip against another has
-/// 46 656) get [`bounded_depth`]: the exact test's cost grows with the pairs (two spheres of
+/// 46 656) get `bounded_depth`: the exact test's cost grows with the pairs (two spheres of
 /// 256 segments took 50 s).
 pub const EXACT_EDGE_PAIRS: usize = 1_000_000;
 

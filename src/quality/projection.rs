@@ -509,8 +509,8 @@ fn unit_halfspaces(
 /// Around an interior point x0 (the origin if strictly inside, else the Chebyshev centre) each
 /// halfspace `h·y ≤ c` (y = x − x0, c > 0) has the dual point `h / c`; the dual points' convex
 /// hull has one facet per primal vertex (facet `m·d ≤ o` ↦ vertex `x0 + m/o`) and one vertex per
-/// primal face. The vertices are welded ([`WELD`]) and cleared of corners the boundary passes straight through
-/// ([`STRAIGHT`]), so the
+/// primal face. The vertices are welded (`WELD`) and cleared of corners the boundary passes straight through
+/// (`STRAIGHT`), so the
 /// polytope, for pictures and OBJ export, lies inside the exact one and within about 1e-5 of
 /// its reach from it. Returns the polytope and x0, or why the intersection is empty, flat or
 /// unbounded.

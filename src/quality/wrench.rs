@@ -1,9 +1,9 @@
-//! Friction pyramids and primitive wrenches (DESIGN.md conventions).
+//! Friction pyramids and primitive wrenches (the conventions of docs/readme-quality.md).
 
 use crate::contact_set::ContactSet;
 use nalgebra::{Vector3, Vector6};
 
-/// DESIGN.md's default first tangent of a contact with unit normal `n`: normalize(n × x̂), or
+/// The default first tangent of a contact with unit normal `n`: normalize(n × x̂), or
 /// normalize(n × ẑ) when n is within 1e-6 of ±x̂ (|n × x̂| < 1e-6).
 pub fn default_tangent(normal: &Vector3<f64>) -> Vector3<f64> {
     let c = normal.cross(&Vector3::x());

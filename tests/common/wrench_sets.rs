@@ -1,6 +1,6 @@
 //! Seeded wrench sets for tests and benchmarks.
 //!
-//! Wrenches follow DESIGN.md exactly (computed here, independently of the library): edge j of
+//! Wrenches follow docs/readme-quality.md exactly (computed here, independently of the library): edge j of
 //! m: f = n + μ(cos(2πj/m) t1 + sin(2πj/m) t2), t1 = normalize(n × x̂) (normalize(n × ẑ) when n is
 //! within 1e-6 of ±x̂), t2 = n × t1; w = (f, (p − c) × f / ρ).
 //!
@@ -23,7 +23,7 @@ pub struct Contact {
     pub mu: f64,
 }
 
-/// DESIGN.md's default first tangent.
+/// The default first tangent (docs/readme-quality.md).
 pub fn default_tangent(n: &Vector3<f64>) -> Vector3<f64> {
     let x = Vector3::x();
     if (n - x).norm() < 1e-6 || (n + x).norm() < 1e-6 {
