@@ -312,16 +312,8 @@ pub fn hand_text(h: &Hand) -> String {
 }
 
 fn bounds(o: &Object) -> ([f64; 3], [f64; 3]) {
-    let v = o.mesh.vertices();
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in v {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
-    (lo, hi)
+    let aabb = o.mesh.local_aabb();
+    (aabb.mins.coords.into(), aabb.maxs.coords.into())
 }
 
 /// The JSON form of an object (SI units: m, m³, kg).

@@ -233,6 +233,14 @@ pub struct Hull {
     pub convex: bool,
 }
 
+/// The vertices some triangle of `mesh` uses, each once, in index order.
+fn used_points(mesh: &TriMesh) -> Vec<Point3<f64>> {
+    let mut used: Vec<u32> = mesh.indices().iter().flatten().copied().collect();
+    used.sort_unstable();
+    used.dedup();
+    used.iter().map(|&i| mesh.vertices()[i as usize]).collect()
+}
+
 /// The convex hull of the closed, outward-oriented `mesh` (enclosing `volume`), with the faces
 /// that lie on the mesh's surface; `None` for a mesh of more than [`HULL_MAX_TRIANGLES`]
 /// triangles or when the hull cannot be built.
@@ -240,11 +248,8 @@ pub fn hull_of(mesh: &TriMesh, volume: f64) -> Option<Hull> {
     if mesh.indices().len() > HULL_MAX_TRIANGLES {
         return None;
     }
-    let mut used: Vec<u32> = mesh.indices().iter().flatten().copied().collect();
-    used.sort_unstable();
-    used.dedup();
-    let points: Vec<Point3<f64>> = used.iter().map(|&i| mesh.vertices()[i as usize]).collect();
-    let convex = convex_polyhedron(mesh, volume);
+    let points = used_points(mesh);
+    let convex = convex_polyhedron(mesh, &points, volume);
     let is_convex = convex.is_some();
     let shape = match convex {
         Some(c) => c,
@@ -300,17 +305,18 @@ pub fn hull_of(mesh: &TriMesh, volume: f64) -> Option<Hull> {
 /// The closed, outward-oriented `mesh` (enclosing `volume`) as a [`ConvexPolyhedron`], if it
 /// is convex: its vertices' convex hull has the same volume within 1e-9 relative and no edge
 /// is reflex by more than 1e-9 of the mesh's size (so every vertex lies on the hull's boundary).
-/// `None` for a non-convex or open mesh, or when the hull cannot be built.
-pub fn convex_polyhedron(mesh: &TriMesh, volume: f64) -> Option<ConvexPolyhedron> {
+/// `None` for a non-convex or open mesh, or when the hull cannot be built. `points` are the
+/// vertices the mesh's triangles use.
+pub fn convex_polyhedron(
+    mesh: &TriMesh,
+    points: &[Point3<f64>],
+    volume: f64,
+) -> Option<ConvexPolyhedron> {
     const TOL: f64 = 1e-9;
-    let mut used: Vec<u32> = mesh.indices().iter().flatten().copied().collect();
-    used.sort_unstable();
-    used.dedup();
-    let points: Vec<Point3<f64>> = used.iter().map(|&i| mesh.vertices()[i as usize]).collect();
     if points.len() < 4 || volume <= 0.0 {
         return None;
     }
-    let (hull_points, hull_tris) = parry3d_f64::transformation::try_convex_hull(&points).ok()?;
+    let (hull_points, hull_tris) = parry3d_f64::transformation::try_convex_hull(points).ok()?;
     let aabb = mesh.local_aabb();
     let size = (aabb.maxs - aabb.mins).norm();
     let reference = aabb.center();
