@@ -5,12 +5,12 @@
 //! - [`Method::Mesh`]: parry's `query::distance` against the triangle mesh. Its BVH traversal
 //!   bounds each node by the distance to the piece's axis-aligned box in the mesh frame, loose
 //!   for a rotated link;
-//! - [`Method::Convex`]: the object is convex ([`Hull::convex`]): convex–convex GJK against
+//! - [`Method::Convex`]: the object is convex ([`ObjectHull::convex`]): convex–convex GJK against
 //!   its hull, plus the depth below the hull's faces for a piece wholly inside (the distance to
 //!   the surface, as the mesh gives);
 //! - [`Method::Hull`]: a non-convex closed object with a small hull ([`Object::hull`]): away
 //!   from the mesh, the GJK closest point on the hull; when it lies on a hull face that the
-//!   mesh covers ([`Hull::on_surface`]) the hull distance is the mesh distance (the mesh's solid
+//!   mesh covers ([`ObjectHull::on_surface`]) the hull distance is the mesh distance (the mesh's solid
 //!   lies in the hull and touches it there); otherwise (overlap, or the closest point on a face
 //!   bridging a concavity), and near the mesh, the queries of [`Method::Bvh`];
 //! - [`Method::Bvh`]: the mesh's BVH traversed depth first, closer child first, with a tight
@@ -37,7 +37,7 @@
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
-use crate::model::object::Hull;
+use crate::model::object::ObjectHull;
 use crate::model::{Link, Object};
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::partitioning::BvhNode;
@@ -55,7 +55,7 @@ pub const MAX_CONVEX_VERTICES: usize = 1000;
 pub enum Method {
     /// parry's `query::distance` against the triangle mesh.
     Mesh,
-    /// Convex–convex GJK against the hull of a convex object ([`Hull::convex`]).
+    /// Convex–convex GJK against the hull of a convex object ([`ObjectHull::convex`]).
     Convex,
     /// GJK against the hull of a non-convex object where it certifies the mesh distance, else
     /// [`Method::Bvh`].
@@ -253,7 +253,7 @@ impl<'a> Clearance<'a> {
     /// ([`hull_distance`], [`Method::Hull`]), or by a plain traversal.
     fn mesh_query(
         &mut self,
-        hull: Option<&Hull>,
+        hull: Option<&ObjectHull>,
         pose: &Isometry3<f64>,
         piece: &ConvexPolyhedron,
         max: f64,
@@ -344,7 +344,11 @@ fn parry_distance(mesh: &TriMesh, pose: &Isometry3<f64>, piece: &ConvexPolyhedro
 /// certifies it: the piece is clear of the hull and the closest point of the hull lies on a
 /// face that the mesh covers (in its plane and inside its polygon, within 1e-9 of the hull's
 /// size). `None` otherwise.
-pub fn hull_distance(hull: &Hull, pose: &Isometry3<f64>, piece: &ConvexPolyhedron) -> Option<f64> {
+pub fn hull_distance(
+    hull: &ObjectHull,
+    pose: &Isometry3<f64>,
+    piece: &ConvexPolyhedron,
+) -> Option<f64> {
     let ClosestPoints::WithinMargin(on_hull, on_piece) =
         query::closest_points(&Isometry3::identity(), &hull.shape, pose, piece, f64::INFINITY)
             .ok()?

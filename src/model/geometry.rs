@@ -361,13 +361,14 @@ pub fn solid_hull(points: &[Point3<f64>]) -> Option<ConvexPolyhedron> {
 
 /// A UV sphere of `radius` about `centre` with `lat` latitude bands and `lon` longitudes:
 /// vertices and outward-oriented triangles, 2·lon·(lat − 1) of them (a test and benchmark mesh
-/// of any size).
+/// of any size). Fewer than 2 bands or 3 longitudes count as that many.
 pub fn uv_sphere(
     centre: Point3<f64>,
     radius: f64,
     lat: usize,
     lon: usize,
 ) -> (Vec<Point3<f64>>, Vec<[u32; 3]>) {
+    let (lat, lon) = (lat.max(2), lon.max(3));
     let mut v = vec![centre + Vector3::z() * radius];
     for i in 1..lat {
         let th = std::f64::consts::PI * i as f64 / lat as f64;

@@ -52,7 +52,7 @@ pub struct Object {
     /// The convex hull of a closed mesh of at most [`HULL_MAX_TRIANGLES`] triangles (see
     /// [`hull_of`]): clearance queries use convex–convex GJK against it where that gives the
     /// distance to the mesh.
-    pub hull: Option<Hull>,
+    pub hull: Option<ObjectHull>,
     /// Things the user should know (open mesh and the fallback used, re-orientation, …).
     pub warnings: Vec<String>,
 }
@@ -218,12 +218,12 @@ impl Object {
     }
 }
 
-/// Meshes with more triangles than this get no [`Hull`] (large hulls make slow GJK).
+/// Meshes with more triangles than this get no [`ObjectHull`] (large hulls make slow GJK).
 pub const HULL_MAX_TRIANGLES: usize = 5000;
 
 /// The convex hull of an object's mesh.
 #[derive(Debug, Clone)]
-pub struct Hull {
+pub struct ObjectHull {
     /// The hull.
     pub shape: ConvexPolyhedron,
     /// Per face of `shape`: whether the mesh's triangles cover it, so that it lies on the mesh's
@@ -244,7 +244,7 @@ fn used_points(mesh: &TriMesh) -> Vec<Point3<f64>> {
 /// The convex hull of the closed, outward-oriented `mesh` (enclosing `volume`), with the faces
 /// that lie on the mesh's surface; `None` for a mesh of more than [`HULL_MAX_TRIANGLES`]
 /// triangles or when the hull cannot be built.
-pub fn hull_of(mesh: &TriMesh, volume: f64) -> Option<Hull> {
+pub fn hull_of(mesh: &TriMesh, volume: f64) -> Option<ObjectHull> {
     if mesh.indices().len() > HULL_MAX_TRIANGLES {
         return None;
     }
@@ -299,7 +299,7 @@ pub fn hull_of(mesh: &TriMesh, volume: f64) -> Option<Hull> {
             face_area > 0.0 && (covered - face_area).abs() <= TOL * face_area
         })
         .collect();
-    Some(Hull { shape, on_surface, convex: is_convex })
+    Some(ObjectHull { shape, on_surface, convex: is_convex })
 }
 
 /// The closed, outward-oriented `mesh` (enclosing `volume`) as a [`ConvexPolyhedron`], if it

@@ -74,9 +74,12 @@ use serde::{Deserialize, Serialize};
 
 pub use cmaes::CmaEs;
 
-/// The default [`Settings::max_evaluations`].
+/// The default [`Settings::max_evaluations`] of [`minimise`] on any cost. (A grasp search takes
+/// its start file's settings, whose defaults are [`crate::model::grasp::OptimiseSection`]'s:
+/// 400 evaluations, tolerance 1e-5.)
 pub const DEFAULT_MAX_EVALUATIONS: usize = 1000;
-/// The default [`Settings::tolerance`].
+/// The default [`Settings::tolerance`] of [`minimise`] on any cost (see
+/// [`DEFAULT_MAX_EVALUATIONS`] for a grasp search's).
 pub const DEFAULT_TOLERANCE: f64 = 1e-6;
 /// The step used for a coordinate whose [`Settings::initial_step`] is missing, zero or not finite.
 pub const DEFAULT_STEP: f64 = 1.0;
