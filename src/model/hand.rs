@@ -8,7 +8,7 @@ use nalgebra::Isometry3;
 use parry3d_f64::shape::ConvexPolyhedron;
 use toml::Value;
 
-use super::fields::{self, Tab};
+use super::fields::{self, OwnedTab, Tab};
 use super::geometry::{self, PieceSource, POSE_KEYS, SHAPE_KEYS};
 use super::material::MaterialTable;
 use crate::contact::overlap;
@@ -325,7 +325,65 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
     if dof_tabs.is_empty() {
         return Err(top.err("dofs", "missing; expected at least one [[dofs]] entry"));
     }
-    let mut dof_names: HashMap<String, usize> = HashMap::new();
+    let dof_index = read_dof_names(&dof_tabs)?;
+    let mut reader = HandReader {
+        scale,
+        default_material,
+        materials,
+        dof_index,
+        kinds: vec![None; dof_tabs.len()],
+        ranges: vec![(f64::NEG_INFINITY, f64::INFINITY); dof_tabs.len()],
+        source: PieceSource { scale, dir, warnings: Vec::new(), mesh_files: Vec::new() },
+        warnings: Vec::new(),
+    };
+
+    let palm_table = top
+        .table_opt("palm")?
+        .ok_or_else(|| top.err("palm", "missing; expected a [palm] table"))?;
+    let palm_at = "palm".to_string();
+    let palm_tab = Tab { t: palm_table, at: &palm_at, path };
+    if palm_tab.has("joint") {
+        return Err(palm_tab.err("joint", "the palm is not attached to a joint"));
+    }
+    let palm = reader.link(&palm_tab, "palm", None)?;
+
+    let chain_tabs = top.tables("chains")?;
+    if chain_tabs.is_empty() {
+        return Err(top.err("chains", "missing; expected at least one [[chains]] entry"));
+    }
+    let mut chains = Vec::new();
+    for (ci, c) in chain_tabs.iter().enumerate() {
+        let chain = reader.chain(&c.tab(), ci, &chains, &palm)?;
+        chains.push(chain);
+    }
+    check_closing_dofs(&top, &chains, &reader.dof_index)?;
+
+    let mut dofs = Vec::new();
+    for (i, d) in dof_tabs.iter().enumerate() {
+        dofs.push(reader.dof(&d.tab(), i, &chains)?);
+    }
+    let mut warnings = reader.warnings;
+    warnings.extend(reader.source.warnings);
+    let mesh_files = reader.source.mesh_files;
+    let mut hand =
+        Hand { name, path: path.to_path_buf(), dofs, palm, chains, warnings, mesh_files };
+    let closing = hand.closing_dofs();
+    for (i, d) in hand.dofs.iter().enumerate() {
+        if d.breakaway && !closing.contains(&i) {
+            hand.warnings.push(format!(
+                "dofs[{i}].breakaway: `{}` closes no chain, so it has no breakaway to do",
+                d.name
+            ));
+        }
+    }
+    hand.warnings.extend(open_overlap_warning(&hand));
+    Ok(hand)
+}
+
+/// Checks each `[[dofs]]` entry's keys and name (unique, not a wrist pose coordinate, no unit
+/// suffix) and returns each DOF's index by name.
+fn read_dof_names(dof_tabs: &[OwnedTab]) -> Result<HashMap<String, usize>> {
+    let mut dof_index: HashMap<String, usize> = HashMap::new();
     for (i, d) in dof_tabs.iter().enumerate() {
         let d = d.tab();
         d.check_keys(&[
@@ -360,173 +418,58 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
                 ),
             ));
         }
-        if dof_names.insert(n.to_string(), i).is_some() {
+        if dof_index.insert(n.to_string(), i).is_some() {
             return Err(d.err("name", format!("DOF `{n}` is defined twice")));
         }
     }
+    Ok(dof_index)
+}
 
-    let palm_table = top
-        .table_opt("palm")?
-        .ok_or_else(|| top.err("palm", "missing; expected a [palm] table"))?;
-    let palm_at = "palm".to_string();
-    let palm_tab = Tab { t: palm_table, at: &palm_at, path };
-    if palm_tab.has("joint") {
-        return Err(palm_tab.err("joint", "the palm is not attached to a joint"));
-    }
-    let mut source = PieceSource { scale, dir, warnings: Vec::new(), mesh_files: Vec::new() };
-    let mut warnings = Vec::new();
-    let palm = read_link(&palm_tab, "palm", default_material, None, &mut source, materials)?;
+/// What reading a hand file carries from one part to the next: the file's unit, the links'
+/// default material and the friction table, the DOFs' names, what the joints read so far say of
+/// each DOF, the link pieces' source, and the warnings so far.
+struct HandReader<'a> {
+    /// Metres per unit of the file.
+    scale: f64,
+    default_material: Option<&'a str>,
+    materials: &'a MaterialTable,
+    /// Each DOF's index in `[[dofs]]`, by name.
+    dof_index: HashMap<String, usize>,
+    /// Per DOF: its kind, from the first joint that uses it.
+    kinds: Vec<Option<JointKind>>,
+    /// Per DOF: the range of values its joints allow so far.
+    ranges: Vec<(f64, f64)>,
+    source: PieceSource<'a>,
+    warnings: Vec<String>,
+}
 
-    let mut chains = Vec::new();
-    // Per DOF: its kind (from the first joint that uses it), and the range its joints allow.
-    let mut kinds: Vec<Option<JointKind>> = vec![None; dof_tabs.len()];
-    let mut ranges: Vec<(f64, f64)> = vec![(f64::NEG_INFINITY, f64::INFINITY); dof_tabs.len()];
-    let chain_tabs = top.tables("chains")?;
-    if chain_tabs.is_empty() {
-        return Err(top.err("chains", "missing; expected at least one [[chains]] entry"));
+impl HandReader<'_> {
+    /// [`read_link`] with the file's defaults.
+    fn link(&mut self, tab: &Tab, default_name: &str, joint: Option<usize>) -> Result<Link> {
+        read_link(tab, default_name, self.default_material, joint, &mut self.source, self.materials)
     }
-    for (ci, c) in chain_tabs.iter().enumerate() {
-        let c = c.tab();
+
+    /// Reads chain `ci` (`[[chains]]` entry `c`): its name (unique among `earlier`), base pose,
+    /// joints, links (named apart from `palm`'s and every earlier link) and closing DOF.
+    fn chain(&mut self, c: &Tab, ci: usize, earlier: &[Chain], palm: &Link) -> Result<Chain> {
         c.check_keys(&["name", "base", "joints", "links", "closing"])?;
         let cname = c.name_opt("name")?.map_or(format!("chain{ci}"), str::to_string);
-        if chains.iter().any(|other: &Chain| other.name == cname) {
+        if earlier.iter().any(|other| other.name == cname) {
             return Err(c.err("name", format!("chain `{cname}` is defined twice")));
         }
         let base = match c.table_opt("base")? {
             None => Isometry3::identity(),
             Some(b) => {
                 let at = c.field("base");
-                let bt = Tab { t: b, at: &at, path };
+                let bt = Tab { t: b, at: &at, path: c.path };
                 bt.check_keys(POSE_KEYS)?;
-                geometry::read_pose(&bt, scale)?
+                geometry::read_pose(&bt, self.scale)?
             }
         };
         let mut joints = Vec::new();
         for (ji, j) in c.tables("joints")?.iter().enumerate() {
-            let j = j.tab();
-            let kind = match j.str_opt("type")?.unwrap_or("revolute") {
-                "revolute" => JointKind::Revolute,
-                "prismatic" => JointKind::Prismatic,
-                other => {
-                    return Err(j.err(
-                        "type",
-                        format!(
-                            "unknown joint type `{other}`; expected \"revolute\" or \"prismatic\""
-                        ),
-                    ))
-                }
-            };
-            // A prismatic joint's `_deg` forms are read only to say that it takes lengths.
-            let allowed = [
-                "name",
-                "type",
-                "theta",
-                "theta_deg",
-                "d",
-                "a",
-                "alpha",
-                "alpha_deg",
-                "dof",
-                "ratio",
-                "offset",
-                "offset_deg",
-                "min",
-                "min_deg",
-                "max",
-                "max_deg",
-            ];
-            j.check_keys(&allowed)?;
-            let jname = j.name_opt("name")?.map_or(format!("{cname}.joint{ji}"), str::to_string);
-            if joints.iter().any(|x: &Joint| x.name == jname) {
-                return Err(
-                    j.err("name", format!("joint `{jname}` appears twice in chain `{cname}`"))
-                );
-            }
-            let dname = j.str_req("dof")?;
-            let dof = *dof_names.get(dname).ok_or_else(|| {
-                let mut known: Vec<&str> = dof_names.keys().map(String::as_str).collect();
-                known.sort();
-                j.err(
-                    "dof",
-                    format!(
-                        "DOF `{dname}` is not defined in [[dofs]] (defined: {})",
-                        known.join(", ")
-                    ),
-                )
-            })?;
-            match kinds[dof] {
-                None => kinds[dof] = Some(kind),
-                Some(k) if k != kind => {
-                    return Err(j.err(
-                        "dof",
-                        format!("DOF `{dname}` drives both revolute and prismatic joints"),
-                    ))
-                }
-                _ => {}
-            }
-            let ratio = j.num_opt("ratio")?.unwrap_or(1.0);
-            if !(MIN_RATIO..=MAX_RATIO).contains(&ratio.abs()) {
-                return Err(j.err(
-                    "ratio",
-                    format!(
-                        "expected a coupling ratio of size {MIN_RATIO} to {MAX_RATIO} (either \
-                         sign), found {}: the DOF's range is the joint's divided by it",
-                        crate::error::shown(ratio)
-                    ),
-                ));
-            }
-            let offset = read_joint_limit(&j, "offset", kind, scale)?.unwrap_or(0.0);
-            let min = read_joint_limit(&j, "min", kind, scale)?.ok_or_else(|| {
-                j.err(
-                    "min",
-                    "missing; every joint needs limits (`min`/`max`, or `min_deg`/`max_deg`)",
-                )
-            })?;
-            let max = read_joint_limit(&j, "max", kind, scale)?.ok_or_else(|| {
-                j.err(
-                    "max",
-                    "missing; every joint needs limits (`min`/`max`, or `min_deg`/`max_deg`)",
-                )
-            })?;
-            if min > max {
-                let key = if j.has("min_deg") { "min_deg" } else { "min" };
-                return Err(j.err(
-                    key,
-                    format!(
-                        "min > max: {} > {} (the lower limit must not exceed the upper)",
-                        num(j.t, key),
-                        num(j.t, if key == "min" { "max" } else { "max_deg" })
-                    ),
-                ));
-            }
-            if kind == JointKind::Revolute && max - min > 2.0 * std::f64::consts::PI {
-                let key = if j.has("min_deg") { "min_deg" } else { "min" };
-                warnings.push(format!(
-                    "{}: joint `{jname}` turns through {:.0}° (more than a turn; are the limits \
-                     in the right unit?)",
-                    j.field(key),
-                    (max - min).to_degrees()
-                ));
-            }
-            let (mut lo, mut hi) = ((min - offset) / ratio, (max - offset) / ratio);
-            if lo > hi {
-                std::mem::swap(&mut lo, &mut hi);
-            }
-            ranges[dof].0 = ranges[dof].0.max(lo);
-            ranges[dof].1 = ranges[dof].1.min(hi);
-            joints.push(Joint {
-                name: jname,
-                kind,
-                theta: j.dh_angle_opt("theta")?.unwrap_or(0.0),
-                d: j.num_opt("d")?.unwrap_or(0.0) * scale,
-                a: j.num_opt("a")?.unwrap_or(0.0) * scale,
-                alpha: j.dh_angle_opt("alpha")?.unwrap_or(0.0),
-                dof,
-                ratio,
-                offset,
-                min,
-                max,
-            });
+            let joint = self.joint(&j.tab(), &cname, ji, &joints)?;
+            joints.push(joint);
         }
         if joints.is_empty() {
             return Err(c.err("joints", "missing; expected at least one [[chains.joints]] entry"));
@@ -534,41 +477,10 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         let mut links = Vec::new();
         for (li, l) in c.tables("links")?.iter().enumerate() {
             let l = l.tab();
-            let joint = match l.t.get("joint") {
-                Some(Value::String(s)) => {
-                    joints.iter().position(|j| &j.name == s).ok_or_else(|| {
-                        l.err("joint", format!("no joint named `{s}` in chain `{cname}`"))
-                    })?
-                }
-                Some(Value::Integer(i)) if *i >= 0 && (*i as usize) < joints.len() => *i as usize,
-                Some(v) => {
-                    return Err(l.err(
-                        "joint",
-                        format!(
-                            "expected a joint name or an index 0…{}, found {v}",
-                            joints.len() - 1
-                        ),
-                    ))
-                }
-                None => {
-                    return Err(
-                        l.err("joint", "missing; expected the name of the joint the link follows")
-                    )
-                }
-            };
-            let default_name = format!("{cname}.link{li}");
-            let link = read_link(
-                &l,
-                &default_name,
-                default_material,
-                Some(joint),
-                &mut source,
-                materials,
-            )?;
-            let mut earlier = std::iter::once(&palm)
-                .chain(chains.iter().flat_map(|c: &Chain| &c.links))
-                .chain(&links);
-            if earlier.any(|other: &Link| other.name == link.name) {
+            let link = self.chain_link(&l, &cname, li, &joints)?;
+            let mut others =
+                std::iter::once(palm).chain(earlier.iter().flat_map(|c| &c.links)).chain(&links);
+            if others.any(|other: &Link| other.name == link.name) {
                 return Err(l.err(
                     "name",
                     format!(
@@ -586,94 +498,193 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
                  never touches the object)",
             ));
         }
-        let closing = match c.table_opt("closing")? {
-            None => None,
-            Some(t) => {
-                let at = c.field("closing");
-                let ct = Tab { t, at: &at, path };
-                ct.check_keys(&["dof", "direction"])?;
-                let dname = ct.str_req("dof")?;
-                let dof = *dof_names.get(dname).ok_or_else(|| {
-                    ct.err("dof", format!("DOF `{dname}` is not defined in [[dofs]]"))
-                })?;
-                if !joints.iter().any(|j| j.dof == dof) {
-                    return Err(
-                        ct.err("dof", format!("DOF `{dname}` drives no joint of chain `{cname}`"))
-                    );
-                }
-                let direction = match ct.t.get("direction") {
-                    None => 1.0,
-                    Some(Value::String(s)) if s == "+" || s == "+1" => 1.0,
-                    Some(Value::String(s)) if s == "-" || s == "-1" => -1.0,
-                    Some(Value::Integer(1)) => 1.0,
-                    Some(Value::Integer(-1)) => -1.0,
-                    Some(v) => {
-                        return Err(
-                            ct.err("direction", format!("expected \"+\" or \"-\", found {v}"))
-                        )
-                    }
-                };
-                Some(Closing { dof, direction })
-            }
-        };
-        chains.push(Chain { name: cname, base, joints, links, closing });
-    }
-    // The locator holds a closing DOF's chains together: the DOF moves only chains that close
-    // with it (a joint of another chain would be left where it opened), all in one direction.
-    for (ci, chain) in chains.iter().enumerate() {
-        if let Some(mine) = chain.closing {
-            let other = chains[..ci].iter().find(|o| {
-                o.closing.is_some_and(|x| x.dof == mine.dof && x.direction != mine.direction)
-            });
-            if let Some(other) = other {
-                return Err(top.err(
-                    &format!("chains[{ci}].closing"),
-                    format!(
-                        "chain `{}` closes this DOF in the other direction; chains that share a closing DOF close it the same way",
-                        other.name
-                    ),
-                ));
-            }
-        }
-        for joint in &chain.joints {
-            let closer = chains.iter().find(|c| c.closing.is_some_and(|x| x.dof == joint.dof));
-            let mine = chain.closing.is_some_and(|x| x.dof == joint.dof);
-            if let (Some(closer), false) = (closer, mine) {
-                let dof = dof_names.iter().find(|(_, &i)| i == joint.dof).map_or("?", |(n, _)| n);
-                let fix = match chain.closing {
-                    None => format!(
-                        "; chain `{}` has no `closing`: give it `closing = {{ dof = \"{dof}\", direction = \"+\" }}` (or \"-\") if `{dof}` closes it too",
-                        chain.name
-                    ),
-                    Some(_) => String::new(),
-                };
-                return Err(top.err(
-                    &format!("chains[{ci}].joints"),
-                    format!(
-                        "joint `{}` is driven by DOF `{dof}`, which closes chain `{}`; a closing DOF may drive only chains that close with it{fix}",
-                        joint.name, closer.name
-                    ),
-                ));
-            }
-        }
+        let closing = self.closing(c, &cname, &joints)?;
+        Ok(Chain { name: cname, base, joints, links, closing })
     }
 
-    let mut dofs = Vec::new();
-    for (i, d) in dof_tabs.iter().enumerate() {
-        let d = d.tab();
+    /// Reads joint `ji` of chain `cname` (named apart from the chain's `earlier` joints), and
+    /// records its DOF's kind and the range it allows the DOF.
+    fn joint(&mut self, j: &Tab, cname: &str, ji: usize, earlier: &[Joint]) -> Result<Joint> {
+        let kind = match j.str_opt("type")?.unwrap_or("revolute") {
+            "revolute" => JointKind::Revolute,
+            "prismatic" => JointKind::Prismatic,
+            other => {
+                return Err(j.err(
+                    "type",
+                    format!("unknown joint type `{other}`; expected \"revolute\" or \"prismatic\""),
+                ))
+            }
+        };
+        // A prismatic joint's `_deg` forms are read only to say that it takes lengths.
+        let allowed = [
+            "name",
+            "type",
+            "theta",
+            "theta_deg",
+            "d",
+            "a",
+            "alpha",
+            "alpha_deg",
+            "dof",
+            "ratio",
+            "offset",
+            "offset_deg",
+            "min",
+            "min_deg",
+            "max",
+            "max_deg",
+        ];
+        j.check_keys(&allowed)?;
+        let jname = j.name_opt("name")?.map_or(format!("{cname}.joint{ji}"), str::to_string);
+        if earlier.iter().any(|x| x.name == jname) {
+            return Err(j.err("name", format!("joint `{jname}` appears twice in chain `{cname}`")));
+        }
+        let dname = j.str_req("dof")?;
+        let dof = *self.dof_index.get(dname).ok_or_else(|| {
+            let mut known: Vec<&str> = self.dof_index.keys().map(String::as_str).collect();
+            known.sort();
+            j.err(
+                "dof",
+                format!("DOF `{dname}` is not defined in [[dofs]] (defined: {})", known.join(", ")),
+            )
+        })?;
+        match self.kinds[dof] {
+            None => self.kinds[dof] = Some(kind),
+            Some(k) if k != kind => {
+                return Err(j.err(
+                    "dof",
+                    format!("DOF `{dname}` drives both revolute and prismatic joints"),
+                ))
+            }
+            _ => {}
+        }
+        let ratio = j.num_opt("ratio")?.unwrap_or(1.0);
+        if !(MIN_RATIO..=MAX_RATIO).contains(&ratio.abs()) {
+            return Err(j.err(
+                "ratio",
+                format!(
+                    "expected a coupling ratio of size {MIN_RATIO} to {MAX_RATIO} (either \
+                     sign), found {}: the DOF's range is the joint's divided by it",
+                    crate::error::shown(ratio)
+                ),
+            ));
+        }
+        let scale = self.scale;
+        let offset = read_joint_limit(j, "offset", kind, scale)?.unwrap_or(0.0);
+        let missing = "missing; every joint needs limits (`min`/`max`, or `min_deg`/`max_deg`)";
+        let min = read_joint_limit(j, "min", kind, scale)?.ok_or_else(|| j.err("min", missing))?;
+        let max = read_joint_limit(j, "max", kind, scale)?.ok_or_else(|| j.err("max", missing))?;
+        if min > max {
+            let key = if j.has("min_deg") { "min_deg" } else { "min" };
+            return Err(j.err(
+                key,
+                format!(
+                    "min > max: {} > {} (the lower limit must not exceed the upper)",
+                    num(j.t, key),
+                    num(j.t, if key == "min" { "max" } else { "max_deg" })
+                ),
+            ));
+        }
+        if kind == JointKind::Revolute && max - min > 2.0 * std::f64::consts::PI {
+            let key = if j.has("min_deg") { "min_deg" } else { "min" };
+            self.warnings.push(format!(
+                "{}: joint `{jname}` turns through {:.0}° (more than a turn; are the limits in \
+                 the right unit?)",
+                j.field(key),
+                (max - min).to_degrees()
+            ));
+        }
+        let (mut lo, mut hi) = ((min - offset) / ratio, (max - offset) / ratio);
+        if lo > hi {
+            std::mem::swap(&mut lo, &mut hi);
+        }
+        let range = &mut self.ranges[dof];
+        range.0 = range.0.max(lo);
+        range.1 = range.1.min(hi);
+        Ok(Joint {
+            name: jname,
+            kind,
+            theta: j.dh_angle_opt("theta")?.unwrap_or(0.0),
+            d: j.num_opt("d")?.unwrap_or(0.0) * scale,
+            a: j.num_opt("a")?.unwrap_or(0.0) * scale,
+            alpha: j.dh_angle_opt("alpha")?.unwrap_or(0.0),
+            dof,
+            ratio,
+            offset,
+            min,
+            max,
+        })
+    }
+
+    /// Reads link `li` of chain `cname`, attached after one of its `joints` (by name or index).
+    fn chain_link(&mut self, l: &Tab, cname: &str, li: usize, joints: &[Joint]) -> Result<Link> {
+        let joint = match l.t.get("joint") {
+            Some(Value::String(s)) => {
+                joints.iter().position(|j| &j.name == s).ok_or_else(|| {
+                    l.err("joint", format!("no joint named `{s}` in chain `{cname}`"))
+                })?
+            }
+            Some(Value::Integer(i)) if *i >= 0 && (*i as usize) < joints.len() => *i as usize,
+            Some(v) => {
+                return Err(l.err(
+                    "joint",
+                    format!("expected a joint name or an index 0…{}, found {v}", joints.len() - 1),
+                ))
+            }
+            None => {
+                return Err(
+                    l.err("joint", "missing; expected the name of the joint the link follows")
+                )
+            }
+        };
+        self.link(l, &format!("{cname}.link{li}"), Some(joint))
+    }
+
+    /// Reads chain `cname`'s `closing` table, if any: a DOF that drives one of its `joints`, and
+    /// the direction it closes in.
+    fn closing(&self, c: &Tab, cname: &str, joints: &[Joint]) -> Result<Option<Closing>> {
+        let Some(t) = c.table_opt("closing")? else { return Ok(None) };
+        let at = c.field("closing");
+        let ct = Tab { t, at: &at, path: c.path };
+        ct.check_keys(&["dof", "direction"])?;
+        let dname = ct.str_req("dof")?;
+        let dof = *self
+            .dof_index
+            .get(dname)
+            .ok_or_else(|| ct.err("dof", format!("DOF `{dname}` is not defined in [[dofs]]")))?;
+        if !joints.iter().any(|j| j.dof == dof) {
+            return Err(ct.err("dof", format!("DOF `{dname}` drives no joint of chain `{cname}`")));
+        }
+        let direction = match ct.t.get("direction") {
+            None => 1.0,
+            Some(Value::String(s)) if s == "+" || s == "+1" => 1.0,
+            Some(Value::String(s)) if s == "-" || s == "-1" => -1.0,
+            Some(Value::Integer(1)) => 1.0,
+            Some(Value::Integer(-1)) => -1.0,
+            Some(v) => {
+                return Err(ct.err("direction", format!("expected \"+\" or \"-\", found {v}")))
+            }
+        };
+        Ok(Some(Closing { dof, direction }))
+    }
+
+    /// Reads DOF `i` (`[[dofs]]` entry `d`) once every joint is read: its range (what its
+    /// joints allow, narrowed by its own `min`/`max`), its default and its breakaway.
+    fn dof(&mut self, d: &Tab, i: usize, chains: &[Chain]) -> Result<Dof> {
+        let scale = self.scale;
         let name = d.name_req("name")?.to_string();
-        let Some(kind) = kinds[i] else {
+        let Some(kind) = self.kinds[i] else {
             return Err(d.err("name", format!("DOF `{name}` drives no joint")));
         };
-        let (mut min, mut max) = ranges[i];
-        let umin = read_limit(&d, "min", kind, scale)?;
-        let umax = read_limit(&d, "max", kind, scale)?;
+        let (mut min, mut max) = self.ranges[i];
+        let umin = read_limit(d, "min", kind, scale)?;
+        let umax = read_limit(d, "max", kind, scale)?;
         // A DOF's radians beyond a turn are likely degrees, but a geared DOF may span more than
         // its joints (its range is theirs divided by the ratio): a warning, not an error.
         if kind == JointKind::Revolute {
             for key in ["min", "max", "default"] {
                 if let Some(v) = d.num_opt(key)?.filter(|v| fields::beyond_a_turn(*v)) {
-                    warnings.push(format!(
+                    self.warnings.push(format!(
                         "dofs[{i}].{key}: {} (loading it anyway: a geared DOF may span more)",
                         fields::radians_beyond_a_turn(v, &format!("{key}_deg"))
                     ));
@@ -716,7 +727,7 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
             ));
         }
         let max = max.max(min);
-        let given = read_limit(&d, "default", kind, scale)?;
+        let given = read_limit(d, "default", kind, scale)?;
         let default = match given {
             Some(v) if v < min - 1e-12 || v > max + 1e-12 => {
                 let key = if d.has("default_deg") { "default_deg" } else { "default" };
@@ -754,35 +765,61 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         if let (Some(_), Some(c)) = (given, closes) {
             if (default - c.open_end(min, max)).abs() > 1e-12 {
                 let key = if d.has("default_deg") { "default_deg" } else { "default" };
-                warnings.push(format!(
+                self.warnings.push(format!(
                     "dofs[{i}].{key}: `{name}` is a closing DOF, which the contact locator \
                      closes from the open end of its range every time, so its default does nothing"
                 ));
             }
         }
-        dofs.push(Dof {
-            name,
-            min,
-            max,
-            default,
-            breakaway: d.bool_opt("breakaway")?.unwrap_or(false),
-        });
+        Ok(Dof { name, min, max, default, breakaway: d.bool_opt("breakaway")?.unwrap_or(false) })
     }
-    warnings.extend(source.warnings);
-    let mesh_files = source.mesh_files;
-    let mut hand =
-        Hand { name, path: path.to_path_buf(), dofs, palm, chains, warnings, mesh_files };
-    let closing = hand.closing_dofs();
-    for (i, d) in hand.dofs.iter().enumerate() {
-        if d.breakaway && !closing.contains(&i) {
-            hand.warnings.push(format!(
-                "dofs[{i}].breakaway: `{}` closes no chain, so it has no breakaway to do",
-                d.name
-            ));
+}
+
+/// The locator holds a closing DOF's chains together: the DOF moves only chains that close with
+/// it (a joint of another chain would be left where it opened), all in one direction.
+fn check_closing_dofs(
+    top: &Tab,
+    chains: &[Chain],
+    dof_index: &HashMap<String, usize>,
+) -> Result<()> {
+    for (ci, chain) in chains.iter().enumerate() {
+        if let Some(mine) = chain.closing {
+            let other = chains[..ci].iter().find(|o| {
+                o.closing.is_some_and(|x| x.dof == mine.dof && x.direction != mine.direction)
+            });
+            if let Some(other) = other {
+                return Err(top.err(
+                    &format!("chains[{ci}].closing"),
+                    format!(
+                        "chain `{}` closes this DOF in the other direction; chains that share a closing DOF close it the same way",
+                        other.name
+                    ),
+                ));
+            }
+        }
+        for joint in &chain.joints {
+            let closer = chains.iter().find(|c| c.closing.is_some_and(|x| x.dof == joint.dof));
+            let mine = chain.closing.is_some_and(|x| x.dof == joint.dof);
+            if let (Some(closer), false) = (closer, mine) {
+                let dof = dof_index.iter().find(|(_, &i)| i == joint.dof).map_or("?", |(n, _)| n);
+                let fix = match chain.closing {
+                    None => format!(
+                        "; chain `{}` has no `closing`: give it `closing = {{ dof = \"{dof}\", direction = \"+\" }}` (or \"-\") if `{dof}` closes it too",
+                        chain.name
+                    ),
+                    Some(_) => String::new(),
+                };
+                return Err(top.err(
+                    &format!("chains[{ci}].joints"),
+                    format!(
+                        "joint `{}` is driven by DOF `{dof}`, which closes chain `{}`; a closing DOF may drive only chains that close with it{fix}",
+                        joint.name, closer.name
+                    ),
+                ));
+            }
         }
     }
-    hand.warnings.extend(open_overlap_warning(&hand));
-    Ok(hand)
+    Ok(())
 }
 
 /// A warning when links of `hand` overlap with the fingers open and the other DOFs at their
