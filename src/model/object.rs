@@ -545,6 +545,130 @@ fn edge_uses(tris: &[[u32; 3]]) -> HashMap<(u32, u32), Vec<(usize, bool)>> {
     edges
 }
 
+/// What is wrong with the `edges` of a mesh that is not closed: how many are not shared by
+/// exactly two triangles, and one of them by where its ends are; `None` when every edge is.
+fn open_edges(
+    vertices: &[Point3<f64>],
+    edges: &HashMap<(u32, u32), Vec<(usize, bool)>>,
+) -> Option<String> {
+    let bad: Vec<(&(u32, u32), usize)> =
+        edges.iter().filter(|(_, u)| u.len() != 2).map(|(e, u)| (e, u.len())).collect();
+    if bad.is_empty() {
+        return None;
+    }
+    let boundary = bad.iter().filter(|(_, n)| *n == 1).count();
+    let (e, n) = bad.iter().min_by_key(|(e, _)| **e).map(|(e, n)| (**e, *n)).unwrap_or(((0, 0), 0));
+    // Named by where its ends are: the file's vertex numbers are gone after welding and
+    // dropping unused vertices.
+    let at = |i: u32| {
+        let p = vertices[i as usize];
+        format!("({}, {}, {})", sci(p.x), sci(p.y), sci(p.z))
+    };
+    Some(format!(
+        "{} of {} edges {} not shared by exactly two triangles ({}; e.g. the edge from {} to {} m \
+         is used {})",
+        bad.len(),
+        edges.len(),
+        are(bad.len()),
+        count(boundary, "open boundary edge", "open boundary edges"),
+        at(e.0),
+        at(e.1),
+        count(n, "time", "times")
+    ))
+}
+
+/// Orients each connected part of the closed mesh `tris` consistently (breadth-first over the
+/// shared `edges`, flipping the fewer triangles), then each part outward by its nesting
+/// ([`orient_parts`]), with a warning for what it changed. An error (the reason) when the
+/// surface is not orientable; `tris` is then left as it was.
+fn orient_closed(
+    vertices: &[Point3<f64>],
+    tris: &mut [[u32; 3]],
+    edges: &HashMap<(u32, u32), Vec<(usize, bool)>>,
+    reference: &Point3<f64>,
+    warnings: &mut Vec<String>,
+) -> std::result::Result<(), String> {
+    let mut flip: Vec<Option<bool>> = vec![None; tris.len()];
+    let mut adj: Vec<Vec<(usize, bool, bool)>> = vec![Vec::new(); tris.len()];
+    for uses in edges.values() {
+        let (t0, d0) = uses[0];
+        let (t1, d1) = uses[1];
+        adj[t0].push((t1, d0, d1));
+        adj[t1].push((t0, d1, d0));
+    }
+    let mut components: Vec<(Vec<usize>, bool)> = Vec::new();
+    for start in 0..tris.len() {
+        if flip[start].is_some() {
+            continue;
+        }
+        flip[start] = Some(false);
+        let mut comp = vec![start];
+        let mut changed = false;
+        let mut i = 0;
+        while i < comp.len() {
+            let t = comp[i];
+            i += 1;
+            let ft = flip[t].unwrap_or(false);
+            for &(u, dt, du) in &adj[t] {
+                // Consistent neighbours traverse the shared edge in opposite directions.
+                let want = (dt ^ ft) == du; // flip u so that (du ^ fu) != (dt ^ ft)
+                match flip[u] {
+                    None => {
+                        flip[u] = Some(want);
+                        changed |= want;
+                        comp.push(u);
+                    }
+                    Some(fu) if fu != want => {
+                        return Err("the surface is not orientable (its triangles cannot be \
+                                    oriented consistently)"
+                            .into());
+                    }
+                    _ => {}
+                }
+            }
+        }
+        components.push((comp, changed));
+    }
+    let mut reoriented = 0usize;
+    for (comp, changed) in &components {
+        if !changed {
+            continue;
+        }
+        // The search started from the part's first triangle as the file has it; when that one
+        // was the odd one out, flip the fewer (the same surface).
+        let flips = comp.iter().filter(|&&t| flip[t] == Some(true)).count();
+        let odd_out = Some(2 * flips <= comp.len());
+        for &t in comp {
+            if flip[t] == odd_out {
+                tris[t].swap(1, 2);
+                reoriented += 1;
+            }
+        }
+    }
+    if reoriented > 0 {
+        warnings.push(format!(
+            "{} {} inconsistently oriented and {} been re-oriented",
+            count(reoriented, "triangle", "triangles"),
+            were(reoriented),
+            has(reoriented)
+        ));
+    }
+    match orient_parts(vertices, tris, &components, reference) {
+        Some(n) if n == components.len() => warnings.push(INSIDE_OUT.into()),
+        Some(n) if n > 0 => warnings.push(format!(
+            "{n} of the mesh's {} separate parts {} inside out (a part inside an odd number of \
+             others is a cavity and faces inward, any other outward); {} been flipped",
+            components.len(),
+            were(n),
+            if n == 1 { "it has" } else { "they have" }
+        )),
+        // Nothing to flip, or too many parts to tell: the whole mesh is flipped afterwards if
+        // it is inside out.
+        _ => {}
+    }
+    Ok(())
+}
+
 /// Checks a triangle mesh and computes its volume, centre of mass and ρ (see the module
 /// documentation for the rules). Vertex indices must be in range. Returns an error message for
 /// an empty or degenerate mesh.
@@ -633,116 +757,15 @@ pub fn analyse_mesh(
             edges = kept_edges;
         }
     }
-    let bad: Vec<(&(u32, u32), usize)> =
-        edges.iter().filter(|(_, u)| u.len() != 2).map(|(e, u)| (e, u.len())).collect();
-    let mut closed = bad.is_empty();
-    let mut problem = String::new();
-    if !closed {
-        let boundary = bad.iter().filter(|(_, n)| *n == 1).count();
-        let (e, n) =
-            bad.iter().min_by_key(|(e, _)| **e).map(|(e, n)| (**e, *n)).unwrap_or(((0, 0), 0));
-        // Named by where its ends are: the file's vertex numbers are gone after welding and
-        // dropping unused vertices.
-        let at = |i: u32| {
-            let p = vertices[i as usize];
-            format!("({}, {}, {})", sci(p.x), sci(p.y), sci(p.z))
-        };
-        problem = format!(
-            "{} of {} edges {} not shared by exactly two triangles ({}; e.g. the edge from {} to \
-             {} m is used {})",
-            bad.len(),
-            edges.len(),
-            are(bad.len()),
-            count(boundary, "open boundary edge", "open boundary edges"),
-            at(e.0),
-            at(e.1),
-            count(n, "time", "times")
-        );
-    }
+    let mut problem = open_edges(vertices, &edges);
+    let mut closed = problem.is_none();
     if closed {
-        // Orient each connected component consistently (breadth-first over shared edges).
-        let mut flip: Vec<Option<bool>> = vec![None; tris.len()];
-        let mut adj: Vec<Vec<(usize, bool, bool)>> = vec![Vec::new(); tris.len()];
-        for uses in edges.values() {
-            let (t0, d0) = uses[0];
-            let (t1, d1) = uses[1];
-            adj[t0].push((t1, d0, d1));
-            adj[t1].push((t0, d1, d0));
-        }
-        let mut reoriented = 0usize;
-        let mut components: Vec<(Vec<usize>, bool)> = Vec::new();
-        'outer: for start in 0..tris.len() {
-            if flip[start].is_some() {
-                continue;
-            }
-            flip[start] = Some(false);
-            let mut comp = vec![start];
-            let mut changed = false;
-            let mut i = 0;
-            while i < comp.len() {
-                let t = comp[i];
-                i += 1;
-                let ft = flip[t].unwrap_or(false);
-                for &(u, dt, du) in &adj[t] {
-                    // Consistent neighbours traverse the shared edge in opposite directions.
-                    let want = (dt ^ ft) == du; // flip u so that (du ^ fu) != (dt ^ ft)
-                    match flip[u] {
-                        None => {
-                            flip[u] = Some(want);
-                            changed |= want;
-                            comp.push(u);
-                        }
-                        Some(fu) if fu != want => {
-                            closed = false;
-                            problem = "the surface is not orientable (its triangles cannot be oriented consistently)".into();
-                            break 'outer;
-                        }
-                        _ => {}
-                    }
-                }
-            }
-            components.push((comp, changed));
-        }
-        if closed {
-            for (comp, changed) in &components {
-                if !changed {
-                    continue;
-                }
-                // The search started from the part's first triangle as the file has it; when
-                // that one was the odd one out, flip the fewer (the same surface).
-                let flips = comp.iter().filter(|&&t| flip[t] == Some(true)).count();
-                let odd_out = Some(2 * flips <= comp.len());
-                for &t in comp {
-                    if flip[t] == odd_out {
-                        tris[t].swap(1, 2);
-                        reoriented += 1;
-                    }
-                }
-            }
-            if reoriented > 0 {
-                warnings.push(format!(
-                    "{} {} inconsistently oriented and {} been re-oriented",
-                    count(reoriented, "triangle", "triangles"),
-                    were(reoriented),
-                    has(reoriented)
-                ));
-            }
-            match orient_parts(vertices, &mut tris, &components, &reference) {
-                Some(n) if n == components.len() => warnings.push(INSIDE_OUT.into()),
-                Some(n) if n > 0 => warnings.push(format!(
-                    "{n} of the mesh's {} separate parts {} inside out (a part inside an odd \
-                     number of others is a cavity and faces inward, any other outward); {} \
-                     been flipped",
-                    components.len(),
-                    were(n),
-                    if n == 1 { "it has" } else { "they have" }
-                )),
-                // Nothing to flip, or too many parts to tell: the whole mesh is flipped below
-                // if it is inside out.
-                _ => {}
-            }
+        if let Err(why) = orient_closed(vertices, &mut tris, &edges, &reference, &mut warnings) {
+            closed = false;
+            problem = Some(why);
         }
     }
+    let problem = problem.unwrap_or_default();
 
     let (volume, com) = if closed {
         let (mut vol, mut moment) = signed_volume(vertices, &tris, &reference);
