@@ -242,101 +242,14 @@ impl GraspFile {
                      an empty one is the identity pose)",
                 )),
             };
-        let mut dofs = hand.default_dofs();
-        if let Some(t) = tab.table_opt("dofs")? {
-            let d = Tab { t, at: "dofs", path };
-            let closing = hand.closing_dofs();
-            let mut given: Vec<(usize, &str)> = Vec::new();
-            for key in t.keys() {
-                let (name, unit) = split_unit(key);
-                let index = hand.dof_index(name).ok_or_else(|| {
-                    let names: Vec<&str> = hand.dofs.iter().map(|d| d.name.as_str()).collect();
-                    d.err(
-                        key,
-                        format!("no DOF `{name}` in the hand; its DOFs are: {}", names.join(", ")),
-                    )
-                })?;
-                if closing.contains(&index) {
-                    return Err(d.err(
-                        key,
-                        format!("`{name}` is a closing DOF: the contact locator finds its value, so a grasp file does not set it"),
-                    ));
-                }
-                if let Some((_, first)) = given.iter().find(|(i, _)| *i == index) {
-                    return Err(d.err(
-                        key,
-                        format!(
-                            "DOF `{name}` is set twice, by `{first}` and `{key}`; give it once"
-                        ),
-                    ));
-                }
-                given.push((index, key));
-                let raw = d.num_req(key)?;
-                // What one unit of the value is in SI, its symbol, and a hint for a plain value.
-                let (per_unit, symbol, hint) = match (unit, hand.dof_kind(index)) {
-                    (Unit::Degrees, JointKind::Revolute) => (1f64.to_radians(), "°".to_string(), None),
-                    (Unit::Millimetres, JointKind::Prismatic) => (1e-3, " mm".to_string(), None),
-                    (Unit::Plain, JointKind::Revolute) => (
-                        1.0,
-                        " rad".to_string(),
-                        Some(format!("a plain value is in radians; `{name}_deg` gives degrees")),
-                    ),
-                    (Unit::Plain, JointKind::Prismatic) => (
-                        scale,
-                        format!(" {unit_name}"),
-                        Some(format!(
-                            "a plain value is in the file's length_unit ({unit_name}); \
-                             `{name}_mm` gives millimetres"
-                        )),
-                    ),
-                    _ => return Err(d.err(key, "this unit suffix does not fit the DOF's kind (`_deg` for revolute, `_mm` for prismatic)")),
-                };
-                let value = raw * per_unit;
-                let dof = &hand.dofs[index];
-                if value < dof.min - 1e-12 || value > dof.max + 1e-12 {
-                    let hint = hint.map(|h| format!(" ({h})")).unwrap_or_default();
-                    return Err(d.err(
-                        key,
-                        format!(
-                            "{raw}{symbol} is outside the DOF's range [{}, {}]{symbol}{hint}",
-                            trimmed(dof.min / per_unit, 6),
-                            trimmed(dof.max / per_unit, 6)
-                        ),
-                    ));
-                }
-                dofs[index] = value;
-            }
-        }
-        let (mut threshold, mut cone_edges, mut merge_distance) =
-            (DEFAULT_THRESHOLD, DEFAULT_CONE_EDGES, DEFAULT_MERGE_DISTANCE);
-        if let Some(t) = tab.table_opt("contact")? {
-            let c = Tab { t, at: "contact", path };
-            c.check_keys(&["threshold_mm", "cone_edges", "merge_mm"])?;
-            let at_most = |key: &str, v: f64, max: f64, what: &str| {
-                if v > max {
-                    Err(c.err(key, format!("expected at most {max} mm ({what}), found {v}")))
-                } else {
-                    Ok(v * 1e-3)
-                }
-            };
-            if let Some(v) = c.num_opt("threshold_mm")? {
-                let what = "a link that far from the object would count as touching it";
-                threshold = at_most(
-                    "threshold_mm",
-                    positive(&c, "threshold_mm", v)?,
-                    MAX_THRESHOLD_MM,
-                    what,
-                )?;
-            }
-            if let Some(v) = c.num_opt("merge_mm")? {
-                let what = "contacts that far apart would merge into one";
-                merge_distance =
-                    at_most("merge_mm", positive(&c, "merge_mm", v)?, MAX_MERGE_MM, what)?;
-            }
-            if let Some(v) = whole_or(&c, "cone_edges", 0, cone_edges_error)? {
-                cone_edges = check_cone_edges(v).map_err(|e| c.err("cone_edges", e))?;
-            }
-        }
+        let dofs = match tab.table_opt("dofs")? {
+            Some(t) => read_dofs(&Tab { t, at: "dofs", path }, &hand, unit_name, scale)?,
+            None => hand.default_dofs(),
+        };
+        let (threshold, cone_edges, merge_distance) = match tab.table_opt("contact")? {
+            Some(t) => read_contact(&Tab { t, at: "contact", path })?,
+            None => (DEFAULT_THRESHOLD, DEFAULT_CONE_EDGES, DEFAULT_MERGE_DISTANCE),
+        };
         let optimise = match tab.table_opt("optimise")? {
             Some(t) => read_optimise(&Tab { t, at: "optimise", path }, &hand)?,
             None => OptimiseSection::default(),
@@ -353,6 +266,98 @@ impl GraspFile {
             optimise,
         })
     }
+}
+
+/// Reads a grasp file's `[dofs]` table `d`: each key a non-closing DOF of `hand`, set once, by
+/// its name (radians, or the file's `length_unit`, `unit_name` of `scale` m) or with a `_deg` or
+/// `_mm` suffix, within the DOF's range. The hand's defaults for the DOFs it does not set.
+fn read_dofs(d: &Tab, hand: &Hand, unit_name: &str, scale: f64) -> Result<Vec<f64>> {
+    let mut dofs = hand.default_dofs();
+    let closing = hand.closing_dofs();
+    let mut given: Vec<(usize, &str)> = Vec::new();
+    for key in d.t.keys() {
+        let (name, unit) = split_unit(key);
+        let index = hand.dof_index(name).ok_or_else(|| {
+            let names: Vec<&str> = hand.dofs.iter().map(|d| d.name.as_str()).collect();
+            d.err(key, format!("no DOF `{name}` in the hand; its DOFs are: {}", names.join(", ")))
+        })?;
+        if closing.contains(&index) {
+            return Err(d.err(
+                key,
+                format!("`{name}` is a closing DOF: the contact locator finds its value, so a grasp file does not set it"),
+            ));
+        }
+        if let Some((_, first)) = given.iter().find(|(i, _)| *i == index) {
+            return Err(d.err(
+                key,
+                format!("DOF `{name}` is set twice, by `{first}` and `{key}`; give it once"),
+            ));
+        }
+        given.push((index, key));
+        let raw = d.num_req(key)?;
+        // What one unit of the value is in SI, its symbol, and a hint for a plain value.
+        let (per_unit, symbol, hint) = match (unit, hand.dof_kind(index)) {
+            (Unit::Degrees, JointKind::Revolute) => (1f64.to_radians(), "°".to_string(), None),
+            (Unit::Millimetres, JointKind::Prismatic) => (1e-3, " mm".to_string(), None),
+            (Unit::Plain, JointKind::Revolute) => (
+                1.0,
+                " rad".to_string(),
+                Some(format!("a plain value is in radians; `{name}_deg` gives degrees")),
+            ),
+            (Unit::Plain, JointKind::Prismatic) => (
+                scale,
+                format!(" {unit_name}"),
+                Some(format!(
+                    "a plain value is in the file's length_unit ({unit_name}); \
+                     `{name}_mm` gives millimetres"
+                )),
+            ),
+            _ => return Err(d.err(key, "this unit suffix does not fit the DOF's kind (`_deg` for revolute, `_mm` for prismatic)")),
+        };
+        let value = raw * per_unit;
+        let dof = &hand.dofs[index];
+        if value < dof.min - 1e-12 || value > dof.max + 1e-12 {
+            let hint = hint.map(|h| format!(" ({h})")).unwrap_or_default();
+            return Err(d.err(
+                key,
+                format!(
+                    "{raw}{symbol} is outside the DOF's range [{}, {}]{symbol}{hint}",
+                    trimmed(dof.min / per_unit, 6),
+                    trimmed(dof.max / per_unit, 6)
+                ),
+            ));
+        }
+        dofs[index] = value;
+    }
+    Ok(dofs)
+}
+
+/// Reads a grasp file's `[contact]` table `c`: the contact threshold and merge distance (mm in
+/// the file, m returned) and the pyramids' edge count, each defaulted when not given.
+fn read_contact(c: &Tab) -> Result<(f64, usize, f64)> {
+    let (mut threshold, mut cone_edges, mut merge_distance) =
+        (DEFAULT_THRESHOLD, DEFAULT_CONE_EDGES, DEFAULT_MERGE_DISTANCE);
+    c.check_keys(&["threshold_mm", "cone_edges", "merge_mm"])?;
+    let at_most = |key: &str, v: f64, max: f64, what: &str| {
+        if v > max {
+            Err(c.err(key, format!("expected at most {max} mm ({what}), found {v}")))
+        } else {
+            Ok(v * 1e-3)
+        }
+    };
+    if let Some(v) = c.num_opt("threshold_mm")? {
+        let what = "a link that far from the object would count as touching it";
+        threshold =
+            at_most("threshold_mm", positive(c, "threshold_mm", v)?, MAX_THRESHOLD_MM, what)?;
+    }
+    if let Some(v) = c.num_opt("merge_mm")? {
+        let what = "contacts that far apart would merge into one";
+        merge_distance = at_most("merge_mm", positive(c, "merge_mm", v)?, MAX_MERGE_MM, what)?;
+    }
+    if let Some(v) = whole_or(c, "cone_edges", 0, cone_edges_error)? {
+        cone_edges = check_cone_edges(v).map_err(|e| c.err("cone_edges", e))?;
+    }
+    Ok((threshold, cone_edges, merge_distance))
 }
 
 /// The unit a `[dofs]` key's suffix names.
