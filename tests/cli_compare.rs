@@ -539,3 +539,25 @@ fn compare_reports_links_that_overlap() {
     assert!(overlaps(0).iter().all(|&n| n > 0), "{j}");
     assert_eq!(overlaps(1), vec![0, 0], "{j}");
 }
+
+/// A hand whose jaw sits 1000 km off the palm (a joint's `d` of 1e9 in a file in mm) loads with
+/// a warning naming the link, and compare's seeds settle in a bounded number of steps (the
+/// back-off search had taken a step of 10 mm per evaluation, and ran for minutes).
+#[test]
+fn a_far_link_warns_and_its_seeds_settle_quickly() {
+    let dir = tempfile::tempdir().expect("dir");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let gripper = std::fs::read_to_string(root.join("hands/gripper.toml")).expect("gripper");
+    let slide = "name = \"left slide\"\ntype = \"prismatic\"\n";
+    assert_eq!(gripper.matches(slide).count(), 1);
+    let hand = dir.path().join("far.toml");
+    std::fs::write(&hand, gripper.replace(slide, &format!("{slide}d = 1e9\n"))).expect("write");
+    let hand = hand.to_str().expect("utf-8");
+    let args = ["--object", "objects/box.toml", "--hands", hand, "--starts", "1"];
+    let out = compare(&[&args[..], &["--max-evaluations", "1", "--json"]].concat());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("link `left pad` is 999999.955 m from the palm"), "{stderr}");
+    let j = success_json(&out);
+    let evaluations = j["hands"][0]["evaluations"].as_u64().expect("evaluations");
+    assert!(evaluations <= 1100, "{evaluations} evaluations");
+}

@@ -31,6 +31,8 @@ use std::time::Instant;
 pub const BACK_OFF: f64 = 0.01;
 /// See [`BACK_OFF`].
 pub const BACK_OFF_PER_RADIUS: f64 = 100.0;
+/// The most steps a seed's search for where the open hand clears the object takes.
+pub const MAX_BACK_OFF_STEPS: usize = 1000;
 /// How many times a seed moves in (when nothing touches) before it is used as is. The search
 /// for where the open hand clears the object takes as many steps as crossing the object needs.
 pub const SETTLE_STEPS: usize = 10;
@@ -290,7 +292,11 @@ fn settle(
     evaluations += 1;
     // Find where along the approach the open hand starts to penetrate: back off while it does,
     // or (when it starts clear) move in until it does, at most `max_travel` either way.
-    let back_off = BACK_OFF.max(grasp.object.max_radius / BACK_OFF_PER_RADIUS);
+    // A hand whose links reach far (a unit slip in a joint's `d`) makes `max_travel` long: the
+    // step grows with it, so the search takes at most MAX_BACK_OFF_STEPS steps.
+    let back_off = BACK_OFF
+        .max(grasp.object.max_radius / BACK_OFF_PER_RADIUS)
+        .max(max_travel / MAX_BACK_OFF_STEPS as f64);
     let steps = (max_travel / back_off).ceil().max(1.0) as usize;
     let clear_at_start = e.located.infeasible.is_none();
     let step = if clear_at_start { back_off } else { -back_off };

@@ -377,7 +377,35 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         }
     }
     hand.warnings.extend(open_overlap_warning(&hand));
+    hand.warnings.extend(far_link_warning(&hand));
     Ok(hand)
+}
+
+/// A link frame more than this (m) from the palm's origin with the fingers open loads with a
+/// warning: a joint's `d` or `a`, or a chain's base, in the wrong unit (as
+/// [`geometry::LARGE_PIECE_SIZE`] is for a piece).
+pub const LARGE_LINK_DISTANCE: f64 = 5.0;
+
+/// A warning naming the link farthest from the palm's origin, with the fingers open and the
+/// other DOFs at their defaults, when it is beyond [`LARGE_LINK_DISTANCE`].
+fn far_link_warning(hand: &Hand) -> Option<String> {
+    let joints = crate::kinematics::joint_values(hand, &hand.opened(&hand.default_dofs()));
+    let poses = crate::kinematics::forward(hand, &Isometry3::identity(), &joints);
+    let (link, distance) = hand
+        .chains
+        .iter()
+        .zip(&poses.chains)
+        .flat_map(|(c, p)| c.links.iter().zip(&p.links))
+        .map(|(l, pose)| (l, pose.translation.vector.norm()))
+        .max_by(|a, b| a.1.total_cmp(&b.1))?;
+    (distance > LARGE_LINK_DISTANCE).then(|| {
+        format!(
+            "link `{}` is {} m from the palm with the fingers open, more than a hand reaches \
+             (is `length_unit` right, or a joint's `d` or `a`, or a chain's base?)",
+            link.name,
+            crate::error::shown(distance)
+        )
+    })
 }
 
 /// Checks each `[[dofs]]` entry's keys and name (unique, not a wrist pose coordinate, no unit
