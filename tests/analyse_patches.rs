@@ -197,3 +197,80 @@ fn the_whole_scene_moved_gives_the_same_patches_and_quality() {
         }
     }
 }
+
+/// The box's faces split into `n` × `n` quads (two triangles each; the same closed surface), as
+/// an OBJ in mm.
+fn fine_box_obj(n: usize) -> String {
+    let (x, y, z) = (30.0, 20.0, 50.0);
+    // Each face: a corner and two edges whose cross product points out of the box.
+    let faces: [([f64; 3], [f64; 3], [f64; 3]); 6] = [
+        ([-x, -y, -z], [0.0, 2.0 * y, 0.0], [2.0 * x, 0.0, 0.0]),
+        ([-x, -y, z], [2.0 * x, 0.0, 0.0], [0.0, 2.0 * y, 0.0]),
+        ([-x, -y, -z], [2.0 * x, 0.0, 0.0], [0.0, 0.0, 2.0 * z]),
+        ([-x, y, -z], [0.0, 0.0, 2.0 * z], [2.0 * x, 0.0, 0.0]),
+        ([-x, -y, -z], [0.0, 0.0, 2.0 * z], [0.0, 2.0 * y, 0.0]),
+        ([x, -y, -z], [0.0, 2.0 * y, 0.0], [0.0, 0.0, 2.0 * z]),
+    ];
+    let mut obj = String::new();
+    let mut count = 0;
+    for (o, u, v) in faces {
+        let at = |i: usize, j: usize| {
+            let (a, b) = (i as f64 / n as f64, j as f64 / n as f64);
+            [0, 1, 2].map(|k| o[k] + u[k] * a + v[k] * b)
+        };
+        for i in 0..n {
+            for j in 0..n {
+                for p in [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)] {
+                    obj.push_str(&format!("v {} {} {}\n", p[0], p[1], p[2]));
+                }
+                let f = count + 1;
+                obj.push_str(&format!(
+                    "f {} {} {}\nf {} {} {}\n",
+                    f,
+                    f + 1,
+                    f + 2,
+                    f,
+                    f + 2,
+                    f + 3
+                ));
+                count += 4;
+            }
+        }
+    }
+    obj
+}
+
+/// A finely meshed box gives the coarse box's patches and quality. Its pads' corners fall inside
+/// triangles 0.67 × 1.67 mm: when points were merged (1 mm) before the hull was taken, a point
+/// near a corner stood for it and cut it off (a heptagon for the rectangle, v 2.4144 for
+/// 2.4378; the Barrett's ε 0.2159 for 0.2164; found by a fuzzing review).
+#[test]
+fn a_finely_meshed_box_gives_the_coarse_boxs_patches_and_quality() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::fs::write(dir.path().join("fine.obj"), fine_box_obj(60)).unwrap();
+    let object =
+        "mesh = \"fine.obj\"\nlength_unit = \"mm\"\nmaterial = \"wood\"\ndensity = 700.0\n";
+    std::fs::write(dir.path().join("fine.toml"), object).unwrap();
+    for name in ["gripper-box.toml", "barrett-box.toml"] {
+        let coarse = eval(name);
+        let start = std::fs::read_to_string(root.join("starts").join(name)).unwrap();
+        let hands = format!("\"{}/hands/", root.display());
+        let fine_start = start
+            .replace("\"../hands/", &hands)
+            .replace("\"../objects/box.toml\"", "\"fine.toml\"");
+        let path = dir.path().join(name);
+        std::fs::write(&path, fine_start).unwrap();
+        let grasp = GraspFile::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let mut state = LocatorState::default();
+        let options = QualityOptions::default();
+        let fine = evaluate(&grasp, &grasp.config, ContactSearch::Cold, &options, &mut state);
+        assert_nearly_same(name, &coarse.quality, &fine.quality, 1e-9);
+        let (a, b) = (coarse.quality.epsilon, fine.quality.epsilon);
+        assert!((a - b).abs() <= 1e-9 * a, "{name}: ε {a} coarse, {b} fine");
+        assert_eq!(coarse.analysis.contacts.len(), fine.analysis.contacts.len(), "{name}");
+        for (a, b) in coarse.analysis.contacts.iter().zip(&fine.analysis.contacts) {
+            assert_eq!((a.kind, a.points.len()), (b.kind, b.points.len()), "{name}: {}", a.link);
+        }
+    }
+}

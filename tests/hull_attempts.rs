@@ -3,8 +3,9 @@
 //!
 //! Grasps 1, 3 and 4 (DLR) are known to need rebuilds: on grasps 1 and 3 the plain construction
 //! stops at a pinched horizon and the first joggle (1e-10) fails too, so the hull is built three
-//! times; the DLR's takes two (joggle 1e-10; four, at 1e-8, before its palm became two line
-//! contacts, whose normals differ from the one plane patch's in their last bits). Their wrench sets are nearly
+//! times; the DLR's takes four (joggle 1e-8). It took two while a palm line's ends were listed
+//! in the other order, which rounding in the 2-D hull's sort decides (the line runs across the
+//! sort's first axis): the set is that close to degenerate. Their wrench sets are nearly
 //! degenerate: two Barrett fingers on one edge of the phone stop one grid step apart, so their
 //! distal normals differ by about 3e-7 rad, and many facets are thinner than 1e-7.
 
@@ -57,7 +58,7 @@ fn assert_built_at_most(name: &str, known: usize) {
 fn rebuilt_grasps_take_no_more_constructions_than_known() {
     assert_built_at_most("paper-barrett-1", 3);
     assert_built_at_most("paper-barrett-3", 3);
-    assert_built_at_most("paper-dlr-4", 2);
+    assert_built_at_most("paper-dlr-4", 4);
 }
 
 /// The counter counts constructions: a set that builds at once takes one, forcing the joggled

@@ -450,23 +450,58 @@ fn patch_normal_and_points(
     (sum.try_normalize(0.0).unwrap_or(first), points)
 }
 
-/// Merges points closer than `merge` (closest to the link first, so each cluster keeps the point
-/// that touches most) and keeps the corners of their convex hull in the plane perpendicular to
-/// `normal` (all of them when they are collinear: the two ends).
+/// The corners of the points' convex hull in the plane perpendicular to `normal` (the two ends
+/// when they are collinear), without corners closer than `merge` to a kept one (closest to the
+/// link first, so each cluster keeps the corner that touches most): counter-clockwise, or
+/// closest to the link first where the points gather in at most two clusters ([`clusters`]).
+///
+/// The hull comes first: merging the points first could let a point near a corner stand for it
+/// (on a finely meshed face, a pad's corner 0.67 mm from a mesh vertex), which cut the corner
+/// off the patch and made it depend on the mesh's triangles.
 fn patch_corners(
     mut points: Vec<SeparatedPoint>,
     normal: &Vector3<f64>,
     merge: f64,
 ) -> Vec<Point3<f64>> {
     points.sort_by(|a, b| a.1.total_cmp(&b.1));
-    let mut merged: Vec<Point3<f64>> = Vec::new();
-    for (p, _) in points {
-        if merged.iter().all(|q| (p - q).norm() >= merge) {
-            merged.push(p);
+    let positions: Vec<Point3<f64>> = points.into_iter().map(|(p, _)| p).collect();
+    let hull = plane_hull_indices(&positions, normal);
+    // In index order, which is closest to the link first.
+    let mut by_separation = hull.clone();
+    by_separation.sort_unstable();
+    let mut kept: Vec<usize> = Vec::new();
+    for i in by_separation {
+        if kept.iter().all(|&k| (positions[i] - positions[k]).norm() >= merge) {
+            kept.push(i);
         }
     }
-    plane_hull(&merged, normal)
+    // A corner stands for its copies (the points adjacent triangles give for it, nanometres
+    // apart): the first of them, the closest to the link.
+    let first_copy = |i: usize| {
+        let same = |j: &usize| (positions[*j] - positions[i]).norm() <= SAME_POINT;
+        positions[(0..i).find(same).unwrap_or(i)]
+    };
+    // A point, or a short line: closest to the link first.
+    if clusters(&positions, merge) <= 2 {
+        return kept.into_iter().map(first_copy).collect();
+    }
+    hull.into_iter().filter(|i| kept.contains(i)).map(first_copy).collect()
 }
+
+/// How many clusters `points` (closest to the link first) gather in: each point that is at least
+/// `merge` from every earlier cluster's first point starts one.
+fn clusters(points: &[Point3<f64>], merge: f64) -> usize {
+    let mut firsts: Vec<Point3<f64>> = Vec::new();
+    for p in points {
+        if firsts.iter().all(|q| (p - q).norm() >= merge) {
+            firsts.push(*p);
+        }
+    }
+    firsts.len()
+}
+
+/// Points of a patch closer than this (m) are copies of one point.
+const SAME_POINT: f64 = 1e-6;
 
 /// The axes of the plane across `normal` in which patches are reduced: the friction pyramid's
 /// default tangent and `normal` × it.
@@ -478,14 +513,19 @@ fn plane_axes(normal: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
 /// The corners of the 2-D convex hull ([`hull_2d`]) of `points` in the plane across `normal`,
 /// counter-clockwise; all of them when there are at most two.
 fn plane_hull(points: &[Point3<f64>], normal: &Vector3<f64>) -> Vec<Point3<f64>> {
+    plane_hull_indices(points, normal).into_iter().map(|i| points[i]).collect()
+}
+
+/// [`plane_hull`]'s corners as indices into `points`.
+fn plane_hull_indices(points: &[Point3<f64>], normal: &Vector3<f64>) -> Vec<usize> {
     if points.len() <= 2 {
-        return points.to_vec();
+        return (0..points.len()).collect();
     }
     let (t1, t2) = plane_axes(normal);
     let origin = points[0];
     let planar: Vec<(f64, f64)> =
         points.iter().map(|p| ((p - origin).dot(&t1), (p - origin).dot(&t2))).collect();
-    hull_2d(&planar).into_iter().map(|i| points[i]).collect()
+    hull_2d(&planar)
 }
 
 /// Indices of the convex hull corners of 2-D points (Andrew's monotone chain), counter-clockwise.
