@@ -57,6 +57,7 @@ pub struct ContactSet {
 
 use crate::model::fields::finite_magnitude;
 use crate::model::material::implausible_mu;
+use crate::text::sci;
 use crate::{Error, Result};
 use serde_json::{json, Map, Value};
 use std::path::Path;
@@ -290,7 +291,15 @@ impl ContactSet {
             let normal = vec3(path, &field("normal"), get("normal")?)?;
             let len = normal.norm();
             if !(len > 1e-12) {
-                return Err(Error::invalid(path, field("normal"), "has zero length"));
+                return Err(Error::invalid(
+                    path,
+                    field("normal"),
+                    format!(
+                        "is too short to give a direction: its length is at most 1e-12 (its \
+                         largest component is {})",
+                        sci(normal.amax())
+                    ),
+                ));
             }
             // A unit vector as written is kept bit for bit, so `eval --json`'s set gives
             // `eval`'s own wrenches (renormalised, their last bits changed, and so did the

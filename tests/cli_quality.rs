@@ -199,7 +199,12 @@ fn errors_exit_2_naming_file_and_field() {
     expect_error(
         "zero.json",
         r#"{"contacts": [{"position": [1,0,0], "normal": [-1,0,0], "mu": 0.5}, {"position": [0,1,0], "normal": [0,0,0], "mu": 0.5}]}"#,
-        &["contacts[1].normal", "zero length"],
+        &["contacts[1].normal", "too short to give a direction", "largest component is 0"],
+    );
+    expect_error(
+        "tiny.json",
+        r#"{"contacts": [{"position": [1,0,0], "normal": [-1e-300,0,0], "mu": 0.5}]}"#,
+        &["contacts[0].normal", "too short", "largest component is 1e-300"],
     );
     expect_error(
         "mu.json",

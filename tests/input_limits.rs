@@ -175,6 +175,15 @@ fn dofs_variables_and_names_are_given_once() {
         ("name = \"spread\"", "name = \"rz\"", ["dofs[0].name", "`rz` is a wrist pose coordinate"]),
         // A DOF a grasp file's [dofs] could not name apart from another in degrees.
         ("name = \"spread\"", "name = \"spread_deg\"", ["dofs[0].name", "ends in `_deg`"]),
+        // Joints that allow their DOF no common range: the message says which allows what.
+        (
+            "name = \"F1 spread\"",
+            "name = \"F1 spread\"\noffset_deg = -200",
+            [
+                "joint `F1 spread` allows 200.0000° to 380.0000°",
+                "joint `F2 spread` allows 0.0000° to 180.0000°",
+            ],
+        ),
     ] {
         assert_eq!(barrett.matches(from).count(), 1, "{from}");
         let hand = dir.path().join("hand.toml");
@@ -774,4 +783,22 @@ fn info_warns_of_a_misspelt_material_in_its_override_file() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert!(err.contains("`Rubber` is not a material here; did you mean `rubber`?"), "{err}");
+}
+
+/// A negative number for a flag that takes a count, a seed or a tolerance gets that flag's range,
+/// not clap's "unexpected argument '-1' found" (which read `-1` as a flag).
+#[test]
+fn negative_flag_values_get_the_flags_range() {
+    let start = ["--start", "starts/paper-barrett-1.toml"];
+    let compare = ["compare", "--object", "objects/box.toml", "--hands", "hands/barrett.toml"];
+    let budget = "expected a whole number from 1 to 10000000, found `-1`";
+    let seed = "expected a whole number from 0 to 18446744073709551615, found `-1`";
+    fails(&[&start[..], &["--max-evaluations", "-1"]].concat(), &[budget]);
+    fails(&[&start[..], &["--seed", "-1"]].concat(), &[seed]);
+    fails(&[&start[..], &["--tolerance", "-inf"]].concat(), &["--tolerance must be from 0"]);
+    fails(&[&compare[..], &["--max-evaluations", "-1"]].concat(), &[budget]);
+    fails(&[&compare[..], &["--seed", "-1"]].concat(), &[seed]);
+    let quality =
+        ["quality", "--contacts", "tests/data/epa_folded_polytope.json", "--cone-edges", "-1"];
+    fails(&quality, &["expected a whole number from 3 to 64, found `-1`"]);
 }

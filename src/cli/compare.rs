@@ -67,14 +67,20 @@ pub struct CompareArgs {
     /// Evaluation budget of each optimisation (1 to 10 000 000), beyond the few that settle its seed against the
     /// object (all are counted in `evaluations`). Each stops earlier at the start files'
     /// default tolerance, 1e-5.
-    #[arg(long, value_name = "N", default_value_t = 200, value_parser = super::evaluation_budget)]
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 200,
+        value_parser = super::evaluation_budget,
+        allow_negative_numbers = true
+    )]
     pub max_evaluations: usize,
     /// Contact search of the optimisations: warm reuses the clearance samples of the last
     /// poses; cold starts afresh (the same results, more clearance queries).
     #[arg(long, value_enum, default_value_t = ContactSearch::Warm)]
     pub contact_search: ContactSearch,
     /// Random seed of the seed poses (and of CMA-ES).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = super::seed_value, allow_negative_numbers = true)]
     pub seed: u64,
     /// Extra stand-off along the approach once the open hand is clear of the object (mm), 0 to
     /// 10 000.
@@ -470,11 +476,11 @@ pub fn compare(args: &CompareArgs) -> Result<Vec<HandRow>> {
                     let wrist = run.config.wrist;
                     let grasp = grasp_file(&args.hands[h], hand, &object, &materials, wrist, args);
                     let what = format!(
-                        "the best grasp of {} on {} that `compare` found from {} seeds \
+                        "the best grasp of {} on {} that `compare` found from {} \
                          (seed_index {}, {})",
                         args.hands[h].display(),
                         args.object.display(),
-                        args.starts,
+                        count(args.starts, "seed", "seeds"),
                         run.seed_index,
                         args.method
                     );

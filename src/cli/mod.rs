@@ -381,3 +381,11 @@ fn evaluation_budget(text: &str) -> std::result::Result<usize, String> {
         _ => Err(evaluation_budget_error(format!("`{text}`"))),
     }
 }
+
+/// The parser of `--seed`: a whole number from 0 to 2⁶⁴ − 1 (clap's own said "invalid digit
+/// found in string" for `-1`).
+fn seed_value(text: &str) -> std::result::Result<u64, String> {
+    text.trim()
+        .parse::<u64>()
+        .map_err(|_| format!("expected a whole number from 0 to {}, found `{text}`", u64::MAX))
+}

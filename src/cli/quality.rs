@@ -31,7 +31,7 @@ pub struct QualityArgs {
     pub json: bool,
     /// Friction pyramid edges per contact, overriding the file's `cone_edges`
     /// [file default: 8; 3 to 64].
-    #[arg(long, value_name = "M", value_parser = cone_edges)]
+    #[arg(long, value_name = "M", value_parser = cone_edges, allow_negative_numbers = true)]
     pub cone_edges: Option<usize>,
     /// Skip the hull volume: the text says v is not computed, and --json gives 0.
     #[arg(long)]

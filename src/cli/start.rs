@@ -8,7 +8,7 @@ use crate::optimise::objective::{
     gains_beyond_rounding, GraspOptimum, GraspProblem, INFEASIBLE_COST,
 };
 use crate::optimise::{Method, Settings, MAX_EVALUATIONS_REACHED};
-use crate::text::{count, quality_change, sci};
+use crate::text::{count, fixed, quality_change, sci};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -30,15 +30,15 @@ pub struct StartArgs {
     #[arg(long, value_enum, default_value_t = ContactSearch::Warm)]
     pub contact_search: ContactSearch,
     /// Evaluation budget, 1 to 10 000 000 [default: the start file's, else 400].
-    #[arg(long, value_name = "N", value_parser = super::evaluation_budget)]
+    #[arg(long, value_name = "N", value_parser = super::evaluation_budget, allow_negative_numbers = true)]
     pub max_evaluations: Option<usize>,
     /// Stopping tolerance: Nelder–Mead's spread of simplex costs; CMA-ES's search width in
     /// initial steps; 0 to 1e9, 0 stopping on the budget alone [default: the start file's, else
     /// 1e-5].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub tolerance: Option<f64>,
     /// Random seed (CMA-ES) [default: the start file's, else 1].
-    #[arg(long)]
+    #[arg(long, value_parser = super::seed_value, allow_negative_numbers = true)]
     pub seed: Option<u64>,
     /// Print one JSON object instead of the report.
     #[arg(long)]
@@ -144,8 +144,13 @@ fn report_text(grasp: &GraspFile, r: &GraspOptimum, settings: &Settings, elapsed
         let _ = writeln!(out, "== {title} ==");
         let _ = writeln!(
             out,
-            "wrist: translation ({:.2}, {:.2}, {:.2}) mm, rotation vector ({:.2}, {:.2}, {:.2})°",
-            t.x, t.y, t.z, rv.x, rv.y, rv.z
+            "wrist: translation ({}, {}, {}) mm, rotation vector ({}, {}, {})°",
+            fixed(t.x, 2),
+            fixed(t.y, 2),
+            fixed(t.z, 2),
+            fixed(rv.x, 2),
+            fixed(rv.y, 2),
+            fixed(rv.z, 2)
         );
         out.push_str(&to_text(grasp, c, e));
     }

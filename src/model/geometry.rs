@@ -284,7 +284,8 @@ pub(crate) fn read_piece(tab: &Tab, source: &mut PieceSource) -> Result<ConvexPi
             if m.vertices.is_empty() {
                 return Err(tab.err("mesh", format!("{shown}: no vertices were read{note}")));
             }
-            points_are = format!("{shown}: its {} vertices{note}", m.vertices.len());
+            let vertices = crate::text::count(m.vertices.len(), "vertex", "vertices");
+            points_are = format!("{shown}: its {vertices}{note}");
             source.warnings.extend(m.warnings.iter().map(|w| format!("{field}: {shown}: {w}")));
             m.vertices.iter().map(|p| Point3::from(p.coords * scale)).collect()
         }

@@ -12,6 +12,7 @@ use super::fields::{self, OwnedTab, Tab};
 use super::geometry::{self, PieceSource, POSE_KEYS, SHAPE_KEYS};
 use super::material::MaterialTable;
 use crate::contact::overlap;
+use crate::text::fixed;
 use crate::Result;
 
 /// A hand: immutable once loaded (joint values and poses live elsewhere).
@@ -332,7 +333,7 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
         materials,
         dof_index,
         kinds: vec![None; dof_tabs.len()],
-        ranges: vec![(f64::NEG_INFINITY, f64::INFINITY); dof_tabs.len()],
+        allowed: vec![Vec::new(); dof_tabs.len()],
         source: PieceSource { scale, dir, warnings: Vec::new(), mesh_files: Vec::new() },
         warnings: Vec::new(),
     };
@@ -465,8 +466,8 @@ struct HandReader<'a> {
     dof_index: HashMap<String, usize>,
     /// Per DOF: its kind, from the first joint that uses it.
     kinds: Vec<Option<JointKind>>,
-    /// Per DOF: the range of values its joints allow so far.
-    ranges: Vec<(f64, f64)>,
+    /// Per DOF: each of its joints so far, with the range of DOF values that joint allows.
+    allowed: Vec<Vec<(String, f64, f64)>>,
     source: PieceSource<'a>,
     warnings: Vec<String>,
 }
@@ -626,9 +627,7 @@ impl HandReader<'_> {
         if lo > hi {
             std::mem::swap(&mut lo, &mut hi);
         }
-        let range = &mut self.ranges[dof];
-        range.0 = range.0.max(lo);
-        range.1 = range.1.min(hi);
+        self.allowed[dof].push((jname.clone(), lo, hi));
         Ok(Joint {
             name: jname,
             kind,
@@ -704,7 +703,9 @@ impl HandReader<'_> {
         let Some(kind) = self.kinds[i] else {
             return Err(d.err("name", format!("DOF `{name}` drives no joint")));
         };
-        let (mut min, mut max) = self.ranges[i];
+        let allowed = &self.allowed[i];
+        let mut min = allowed.iter().map(|a| a.1).fold(f64::NEG_INFINITY, f64::max);
+        let mut max = allowed.iter().map(|a| a.2).fold(f64::INFINITY, f64::min);
         let umin = read_limit(d, "min", kind, scale)?;
         let umax = read_limit(d, "max", kind, scale)?;
         // A DOF's radians beyond a turn are likely degrees, but a geared DOF may span more than
@@ -741,16 +742,30 @@ impl HandReader<'_> {
         }
         // Values in messages: degrees for a revolute DOF, millimetres for a prismatic one.
         let shown = |v: f64| match kind {
-            JointKind::Revolute => format!("{:.4}°", v.to_degrees()),
-            JointKind::Prismatic => format!("{:.4} mm", v * 1e3),
+            JointKind::Revolute => format!("{}°", fixed(v.to_degrees(), 4)),
+            JointKind::Prismatic => format!("{} mm", fixed(v * 1e3, 4)),
         };
         if min > max + 1e-12 {
+            // Which joint (or the DOF's own `min`/`max`) allows what: the mistake is in one of
+            // them (a limit, an `offset`, a `ratio`), not in the DOF's name.
+            let mut each: Vec<String> = allowed
+                .iter()
+                .map(|(joint, lo, hi)| {
+                    format!("joint `{joint}` allows {} to {}", shown(*lo), shown(*hi))
+                })
+                .collect();
+            if umin.is_some() || umax.is_some() {
+                let own = |v: Option<f64>, none: &str| v.map_or(none.to_string(), shown);
+                each.push(format!("its own min/max {} to {}", own(umin, "-"), own(umax, "-")));
+            }
             return Err(d.err(
                 "name",
                 format!(
-                    "the limits of the joints driven by DOF `{name}` leave no common range ({} > {})",
+                    "the limits of the joints driven by DOF `{name}` leave no common range ({} > \
+                     {}): {}; check their limits, offsets and ratios",
                     shown(min),
-                    shown(max)
+                    shown(max),
+                    each.join(", ")
                 ),
             ));
         }
