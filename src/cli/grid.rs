@@ -5,7 +5,7 @@
 
 use crate::contact::locate::{Configuration, ContactSearch, LocatorState};
 use crate::evaluate::{best_grasp, evaluate, Ranked};
-use crate::model::grasp::{GraspFile, MAX_GRID_RANGE, POSE_COORDINATES};
+use crate::model::grasp::{GraspFile, MAX_GRID_RANGE, MIN_GRID_STEP, POSE_COORDINATES};
 use crate::optimise::objective::{
     is_rotation, offset_text, seed_distance, shown_decimals, shown_unit, shown_value, GraspProblem,
 };
@@ -97,10 +97,6 @@ pub struct Grid {
     /// then the nearest the seed); `None` if no point reaches force closure.
     pub best: Option<usize>,
 }
-
-/// The smallest grid step (m or rad): finer steps than a nanometre give points that the
-/// locator's stops (about 1e-7 m) and the output cannot tell apart.
-pub const MIN_GRID_STEP: f64 = 1e-9;
 
 /// `values` of `flag`, one per varied coordinate: a single value stands for every coordinate.
 pub fn per_coordinate(flag: &str, values: &[f64], vary: &[String]) -> Result<Vec<f64>> {

@@ -50,6 +50,10 @@ pub const POSE_COORDINATES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
 /// may reach: a hand's neighbourhood.
 pub const MAX_LOCAL_REACH: f64 = 10.0;
 
+/// The smallest grid step (m or rad): finer steps than a nanometre give points that the
+/// locator's stops (about 1e-7 m) and the output cannot tell apart.
+pub const MIN_GRID_STEP: f64 = 1e-9;
+
 /// The largest half-width of a grid (`grasp-opt grid`) along a translation (m) and along a
 /// rotation (rad, one full turn): a hand's neighbourhood, not a continent.
 pub const MAX_GRID_RANGE: (f64, f64) = (MAX_LOCAL_REACH, std::f64::consts::TAU);

@@ -5,7 +5,7 @@
 use super::scene::{render_panels, Label, Part, Scene, Segment, View};
 use super::{draw_error, paint, Drawing, Format, Painter, FONT_FAMILY};
 use crate::evaluate::{best_grasp, Ranked};
-use crate::model::grasp::{MAX_GRID_RANGE, POSE_COORDINATES};
+use crate::model::grasp::{MAX_GRID_RANGE, MIN_GRID_STEP, POSE_COORDINATES};
 use crate::optimise::objective::{
     is_rotation, offset_text, seed_distance, shown_decimals, shown_unit, shown_value,
 };
@@ -171,6 +171,25 @@ impl GridTable {
         }
         if rows.is_empty() {
             return Err(Error::syntax(path, "no grid points after the header"));
+        }
+        // Offsets closer than `grid`'s smallest step cannot be drawn apart (the axis's ticks and
+        // the caption's decimals would not tell them apart).
+        for (k, name) in coordinates.iter().enumerate() {
+            let mut values: Vec<f64> = rows.iter().map(|r| r.offset[k]).collect();
+            values.sort_by(f64::total_cmp);
+            values.dedup();
+            if let Some(w) = values.windows(2).find(|w| w[1] - w[0] < MIN_GRID_STEP) {
+                return Err(Error::syntax(
+                    path,
+                    format!(
+                        "offsets along {name} {} and {} (m or rad) are closer than \
+                         {MIN_GRID_STEP:e}, the smallest step `grasp-opt grid` takes: they cannot \
+                         be drawn apart",
+                        crate::error::shown(w[0]),
+                        crate::error::shown(w[1])
+                    ),
+                ));
+            }
         }
         Ok(GridTable { coordinates, rows })
     }
@@ -845,6 +864,19 @@ mod tests {
         assert!(GridTable::parse(bad, p).is_err());
         let nan = "x,feasible,force_closure,epsilon,volume,contacts\nNaN,true,true,0.1,0.1,1\n";
         assert!(GridTable::parse(nan, p).is_err());
+    }
+
+    /// Offsets closer than `grid`'s smallest step are refused: at 1e-14 m apart the axis's
+    /// ticks read −0.5 … 0.4 mm and the caption +0.00 mm (found by a fuzzing review).
+    #[test]
+    fn rejects_offsets_closer_than_the_smallest_grid_step() {
+        let p = Path::new("g.csv");
+        let head = "x,feasible,force_closure,epsilon,volume,contacts\n";
+        let fine = format!("{head}-1e-14,true,true,0.3,1,2\n0,true,true,0.4,1.2,2\n");
+        let e = GridTable::parse(&fine, p).unwrap_err().to_string();
+        assert!(e.contains("offsets along x -1e-14 and 0 (m or rad) are closer than 1e-9"), "{e}");
+        let step = format!("{head}-1e-9,true,true,0.3,1,2\n0,true,true,0.4,1.2,2\n");
+        assert!(GridTable::parse(&step, p).is_ok());
     }
 
     /// Values no grid writes, whose plot ranges overflowed (a panic in plotters, or a hang).
