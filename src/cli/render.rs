@@ -3,6 +3,7 @@
 
 use crate::contact::locate::{ContactSearch, LocatorState};
 use crate::evaluate::evaluate_with;
+use crate::model::grasp::GraspFile;
 use crate::quality::metrics::measure_wrenches;
 use crate::quality::projection::{projections_of, SliceKind};
 use crate::quality::{primitive_wrenches, HullOptions, QualityOptions};
@@ -76,9 +77,6 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
         return Err(Error::Flag("--prefix is empty; give a name or leave it out".into()));
     }
     super::check_output_dir("--out", &args.out)?;
-    let format = args.format;
-    let name = |n: &str| output_file(args, n);
-    let picture = |stem: &str| picture_file(args, stem);
     // No file written may replace an input (a grasp file or a grid CSV inside --out, say).
     let mut inputs =
         grasp.as_ref().map(|g| super::grasp_inputs(g, "grasp file")).unwrap_or_default();
@@ -94,83 +92,115 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
     }
     std::fs::create_dir_all(&args.out).map_err(|e| Error::write(&args.out, e))?;
     let mut written = Vec::new();
-    let save = |pic: Drawing, path: PathBuf, written: &mut Vec<PathBuf>| -> Result<()> {
-        pic.save(&path)?;
-        written.push(path);
-        Ok(())
-    };
     if let Some(grasp) = &grasp {
-        // The quality and the slices share one 6-D hull (or the reason it was not built).
-        let (e, (wrenches, hull)) = evaluate_with(
-            grasp,
-            &grasp.config,
-            ContactSearch::Warm,
-            &mut LocatorState::default(),
-            |set| {
-                let wrenches = primitive_wrenches(set);
-                let (q, hull) = measure_wrenches(
-                    &wrenches,
-                    &QualityOptions::default(),
-                    &HullOptions::default(),
-                );
-                (q, (wrenches, hull))
-            },
-        );
-        let scene = grasp_pic::grasp_scene(grasp, &grasp.config.wrist, &e);
-        let caption = grasp_pic::grasp_caption(grasp, &e);
-        let path = picture("grasp-views");
-        let pic = grasp_pic::render_views(&scene, &caption, size, format).map_err(drawn(&path))?;
-        save(pic, path, &mut written)?;
-        if !args.composites {
-            for view in View::standard() {
-                let path = picture(&format!("grasp-{}", view.name));
-                let pic = grasp_pic::render_view(&scene, view, &caption, size, format)
-                    .map_err(drawn(&path))?;
-                save(pic, path, &mut written)?;
-            }
-        }
-        let proj = projections_of(&wrenches, &hull);
-        let path = picture("slices");
-        let pic = slices::render_slices(&proj, size, format).map_err(drawn(&path))?;
-        save(pic, path, &mut written)?;
-        if !args.composites {
-            for s in &proj.slices {
-                let stem = format!("slice-{}", s.kind.file_stem());
-                let path = picture(&stem);
-                let pic = slices::render_slice(s, size, format).map_err(drawn(&path))?;
-                save(pic, path, &mut written)?;
-                if let Some(p) = &s.polytope {
-                    let path = name(&format!("{stem}.obj"));
-                    std::fs::write(&path, p.to_obj(&stem)).map_err(|e| Error::write(&path, e))?;
-                    written.push(path);
-                }
-            }
-            let path = name("scene.glb");
-            std::fs::write(&path, export::to_glb(&scene)).map_err(|e| Error::write(&path, e))?;
-            written.push(path);
-            let mtl = name("scene.mtl");
-            let mtl_name = mtl.file_name().and_then(|n| n.to_str()).unwrap_or("scene.mtl");
-            let path = name("scene.obj");
-            std::fs::write(&path, export::to_obj(&scene, Some(mtl_name)))
-                .map_err(|e| Error::write(&path, e))?;
-            written.push(path);
-            std::fs::write(&mtl, export::to_mtl(&scene)).map_err(|e| Error::write(&mtl, e))?;
-            written.push(mtl);
-        }
+        write_grasp_files(args, grasp, size, &mut written)?;
     }
     if let Some((table, csv)) = &table {
-        let title = format!(
-            "ε over the grid ({})",
-            csv.file_name().and_then(|n| n.to_str()).unwrap_or("grid")
-        );
-        let pic = render_surface(table, &title, size, format)?;
-        save(pic, picture("surface"), &mut written)?;
-        if let Some(pic) = render_surface_3d(table, &title, size, format)? {
-            save(pic, picture("surface-3d"), &mut written)?;
+        write_surface_files(args, table, csv, size, &mut written)?;
+    }
+    remove_stale_files(&planned, &written)?;
+    if grasp.is_some() {
+        warn_of_other_pictures(args);
+    }
+    Ok(written)
+}
+
+/// Saves `pic` at `path`, which joins `written`.
+fn save(pic: Drawing, path: PathBuf, written: &mut Vec<PathBuf>) -> Result<()> {
+    pic.save(&path)?;
+    written.push(path);
+    Ok(())
+}
+
+/// Writes `text` at `path`, which joins `written`.
+fn write_text(path: PathBuf, text: impl AsRef<[u8]>, written: &mut Vec<PathBuf>) -> Result<()> {
+    std::fs::write(&path, text).map_err(|e| Error::write(&path, e))?;
+    written.push(path);
+    Ok(())
+}
+
+/// The grasp's pictures (views and slices; without `--composites`, each view and slice on its
+/// own, each slice's polytope as OBJ and the scene as glb and OBJ), added to `written`.
+fn write_grasp_files(
+    args: &RenderArgs,
+    grasp: &GraspFile,
+    size: (u32, u32),
+    written: &mut Vec<PathBuf>,
+) -> Result<()> {
+    let format = args.format;
+    let name = |n: &str| output_file(args, n);
+    let picture = |stem: &str| picture_file(args, stem);
+    // The quality and the slices share one 6-D hull (or the reason it was not built).
+    let (e, (wrenches, hull)) = evaluate_with(
+        grasp,
+        &grasp.config,
+        ContactSearch::Warm,
+        &mut LocatorState::default(),
+        |set| {
+            let wrenches = primitive_wrenches(set);
+            let (q, hull) =
+                measure_wrenches(&wrenches, &QualityOptions::default(), &HullOptions::default());
+            (q, (wrenches, hull))
+        },
+    );
+    let scene = grasp_pic::grasp_scene(grasp, &grasp.config.wrist, &e);
+    let caption = grasp_pic::grasp_caption(grasp, &e);
+    let path = picture("grasp-views");
+    let pic = grasp_pic::render_views(&scene, &caption, size, format).map_err(drawn(&path))?;
+    save(pic, path, written)?;
+    if !args.composites {
+        for view in View::standard() {
+            let path = picture(&format!("grasp-{}", view.name));
+            let pic = grasp_pic::render_view(&scene, view, &caption, size, format)
+                .map_err(drawn(&path))?;
+            save(pic, path, written)?;
         }
     }
-    // A file of this run's set that it did not write is an earlier run's (of a grasp whose
-    // slice was not flat, say): left there, it would pass for this one's.
+    let proj = projections_of(&wrenches, &hull);
+    let path = picture("slices");
+    let pic = slices::render_slices(&proj, size, format).map_err(drawn(&path))?;
+    save(pic, path, written)?;
+    if args.composites {
+        return Ok(());
+    }
+    for s in &proj.slices {
+        let stem = format!("slice-{}", s.kind.file_stem());
+        let path = picture(&stem);
+        let pic = slices::render_slice(s, size, format).map_err(drawn(&path))?;
+        save(pic, path, written)?;
+        if let Some(p) = &s.polytope {
+            write_text(name(&format!("{stem}.obj")), p.to_obj(&stem), written)?;
+        }
+    }
+    write_text(name("scene.glb"), export::to_glb(&scene), written)?;
+    let mtl = name("scene.mtl");
+    let mtl_name = mtl.file_name().and_then(|n| n.to_str()).unwrap_or("scene.mtl").to_string();
+    write_text(name("scene.obj"), export::to_obj(&scene, Some(&mtl_name)), written)?;
+    write_text(mtl, export::to_mtl(&scene), written)
+}
+
+/// The grid CSV's surfaces (the colour map, and for two coordinates the 3-D surface), added to
+/// `written`.
+fn write_surface_files(
+    args: &RenderArgs,
+    table: &GridTable,
+    csv: &Path,
+    size: (u32, u32),
+    written: &mut Vec<PathBuf>,
+) -> Result<()> {
+    let title =
+        format!("ε over the grid ({})", csv.file_name().and_then(|n| n.to_str()).unwrap_or("grid"));
+    let pic = render_surface(table, &title, size, args.format)?;
+    save(pic, picture_file(args, "surface"), written)?;
+    if let Some(pic) = render_surface_3d(table, &title, size, args.format)? {
+        save(pic, picture_file(args, "surface-3d"), written)?;
+    }
+    Ok(())
+}
+
+/// Removes each file of this run's `planned` set that it did not write: an earlier run's (of a
+/// grasp whose slice was not flat, say), which left there would pass for this one's.
+fn remove_stale_files(planned: &[PathBuf], written: &[PathBuf]) -> Result<()> {
     for path in planned.iter().filter(|p| !written.contains(p) && p.is_file()) {
         std::fs::remove_file(path).map_err(|e| Error::write(path, e))?;
         super::warn(&[format!(
@@ -179,38 +209,38 @@ pub fn render(args: &RenderArgs) -> Result<Vec<PathBuf>> {
             path.display()
         )]);
     }
-    // Pictures an earlier run left that this one did not replace may be of another grasp, so
-    // they are named (not removed: they may be this grasp's at another size or format): the
-    // grasp's pictures in the other format, composites too (an SVG run after a PNG one left
-    // grasp-views.png beside the new grasp-views.svg), and with --composites, which writes no
-    // single views or exports, those.
-    if grasp.is_some() {
-        let other = match args.format {
-            Format::Png => Format::Svg,
-            Format::Svg => Format::Png,
-        };
-        let mut candidates = if args.composites { single_files(args) } else { Vec::new() };
-        let stems =
-            ["grasp-views".to_string(), "slices".to_string()].into_iter().chain(single_stems());
-        candidates
-            .extend(stems.map(|stem| output_file(args, &format!("{stem}.{}", other.extension()))));
-        let left: Vec<String> = candidates
-            .iter()
-            .filter(|p| p.is_file())
-            .filter_map(|p| p.file_name().and_then(|n| n.to_str()).map(String::from))
-            .collect();
-        if !left.is_empty() {
-            let this_run = if args.composites { "this run (--composites)" } else { "this run" };
-            super::warn(&[format!(
-                "{} holds {} an earlier run wrote ({}): {this_run} wrote none of them, so they \
-                 may show another grasp",
-                args.out.display(),
-                count(left.len(), "file", "files"),
-                left.join(", ")
-            )]);
-        }
+    Ok(())
+}
+
+/// Names, in a warning, the grasp pictures an earlier run left that this one did not replace,
+/// which may be of another grasp (they are not removed: they may be this grasp's at another size
+/// or format): the grasp's pictures in the other format, composites too (an SVG run after a PNG
+/// one left grasp-views.png beside the new grasp-views.svg), and with --composites, which writes
+/// no single views or exports, those.
+fn warn_of_other_pictures(args: &RenderArgs) {
+    let other = match args.format {
+        Format::Png => Format::Svg,
+        Format::Svg => Format::Png,
+    };
+    let mut candidates = if args.composites { single_files(args) } else { Vec::new() };
+    let stems = ["grasp-views".to_string(), "slices".to_string()].into_iter().chain(single_stems());
+    candidates
+        .extend(stems.map(|stem| output_file(args, &format!("{stem}.{}", other.extension()))));
+    let left: Vec<String> = candidates
+        .iter()
+        .filter(|p| p.is_file())
+        .filter_map(|p| p.file_name().and_then(|n| n.to_str()).map(String::from))
+        .collect();
+    if !left.is_empty() {
+        let this_run = if args.composites { "this run (--composites)" } else { "this run" };
+        super::warn(&[format!(
+            "{} holds {} an earlier run wrote ({}): {this_run} wrote none of them, so they may \
+             show another grasp",
+            args.out.display(),
+            count(left.len(), "file", "files"),
+            left.join(", ")
+        )]);
     }
-    Ok(written)
 }
 
 /// The file `n` inside `--out`, after `--prefix` if given.
