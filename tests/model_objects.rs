@@ -567,6 +567,27 @@ fn binary_stl_with_a_solid_header_reads_like_its_ascii_twin() {
     assert_eq!(sorted(mb.vertices), sorted(ma.vertices));
 }
 
+/// A binary STL whose header starts with `solid` and whose triangle count is wrong (more than
+/// the file holds) is named as that, not read as an ASCII file without triangles ("the mesh has
+/// no triangles"; found by a fuzzing review).
+#[test]
+fn binary_stl_with_a_solid_header_and_a_wrong_count_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut binary = b"solid fake".to_vec();
+    binary.resize(80, b' ');
+    binary.extend(u32::MAX.to_le_bytes());
+    for face in TETRA {
+        binary.extend([0u8; 12]);
+        binary.extend(face.iter().flatten().flat_map(|c| c.to_le_bytes()));
+        binary.extend([0u8; 2]);
+    }
+    let path = dir.path().join("bad.stl");
+    std::fs::write(&path, &binary).unwrap();
+    let e = read_mesh(&path).unwrap_err().to_string();
+    assert!(e.contains("starts with `solid` but is not text"), "{e}");
+    assert!(e.contains("declares 4294967295 triangles"), "{e}");
+}
+
 /// The ASCII STL of `TETRA`, with `solid_line` as its first line, keywords cased by `case`, and
 /// each facet's lines from `facet`.
 fn ascii_tetra(solid_line: &str, case: fn(&str) -> String) -> String {

@@ -352,7 +352,8 @@ const OBJ_STATEMENTS: [&str; 37] = [
 /// byte-order mark) is ASCII, whatever its first word. Any other is binary when it is long
 /// enough for the triangle count in its bytes 80 to 83 (some exporters start a binary header
 /// with `solid`; a binary STL's count and attribute bytes are not text), else ASCII if it starts
-/// with `solid` (text with a stray control byte, such as a DOS end-of-file mark). Binary files
+/// with `solid` (text with a stray control byte, such as a DOS end-of-file mark; one that reads
+/// as text without a triangle is reported as a binary file with a wrong count). Binary files
 /// are read here (an 80-byte header, a triangle count, 50 bytes per triangle; bytes after the
 /// declared triangles are ignored with a warning), ASCII ones by `read_ascii_stl`.
 pub fn read_stl(path: &Path) -> Result<RawMesh> {
@@ -369,7 +370,23 @@ pub fn read_stl(path: &Path) -> Result<RawMesh> {
         .then(|| u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64);
     let fits = count.is_some_and(|n| bytes.len() as u64 >= 84 + 50 * n);
     if !fits && body.get(..5).is_some_and(|b| b.eq_ignore_ascii_case(b"solid")) {
-        return read_ascii_stl(path, body);
+        let ascii = read_ascii_stl(path, body);
+        // Read as text without an error but without a triangle: most likely a binary file
+        // whose header starts with `solid` and whose count is wrong, which is what to say.
+        let no_triangles = ascii.as_ref().is_ok_and(|m| m.triangles.is_empty());
+        if let (true, Some(n)) = (no_triangles, count) {
+            return Err(Error::syntax(
+                path,
+                format!(
+                    "not a valid STL file: it starts with `solid` but is not text, and as a \
+                     binary STL its header declares {n} triangles ({} bytes), but the file has {} \
+                     bytes",
+                    84 + 50 * n,
+                    bytes.len()
+                ),
+            ));
+        }
+        return ascii;
     }
     let Some(count) = count else {
         return Err(Error::syntax(
