@@ -550,20 +550,19 @@ fn a_written_optimums_dofs_read_back_exactly() {
     assert_eq!(again["dofs"]["spread"].as_f64(), Some(spread), "{}", again["dofs"]);
 
     // A DOF whose name is no bare TOML key is written quoted: `spread angle.1 = …` had been
-    // invalid TOML, and a dotted name read back as a table.
-    let name = "spread angle.1";
+    // invalid TOML, a dotted name read back as a table, and one with both quotes had been
+    // written as a multi-line literal, which is no key. (`{:?}` quotes it as TOML does.)
+    let name = "spread \"angle\".1 'b' \\c";
+    let quoted = format!("{name:?}");
     let hand = std::fs::read_to_string(root().join("hands/barrett.toml")).expect("hand");
-    std::fs::write(
-        dir.path().join("hand.toml"),
-        hand.replace("\"spread\"", &format!("\"{name}\"")),
-    )
-    .expect("write");
+    std::fs::write(dir.path().join("hand.toml"), hand.replace("\"spread\"", &quoted))
+        .expect("write");
     let start = std::fs::read_to_string(root().join("starts/barrett-can.toml")).expect("start");
     let start = start
         .replace("\"../hands/barrett.toml\"", "\"hand.toml\"")
         .replace("\"../objects/", "\"../../objects/")
-        .replace("spread_deg = 0", &format!("\"{name}\" = 0"))
-        .replace("\"spread\"]", &format!("\"{name}\"]"));
+        .replace("spread_deg = 0", &format!("{quoted} = 0"))
+        .replace("\"spread\"]", &format!("{quoted}]"));
     let renamed = dir.path().join("renamed.toml");
     std::fs::write(&renamed, start).expect("write");
     let args = ["--start", renamed.to_str().expect("utf-8"), "--max-evaluations", "40", "--json"];

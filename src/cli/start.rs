@@ -383,15 +383,26 @@ pub(crate) fn write_grasp(
     std::fs::write(out, text).map_err(|e| Error::write(out, e))
 }
 
-/// `name` as a TOML key: bare where TOML allows (letters, digits, `_`, `-`), else quoted, so a
-/// DOF named `finger 1` or `f1.spread` reads back as that one key.
+/// `name` as a TOML key: bare where TOML allows (letters, digits, `_`, `-`), else a basic
+/// string with `"`, `\` and control characters escaped, so a DOF named `finger 1`, `f1.spread`
+/// or `f"1 'a` reads back as that one key (the toml crate writes a name holding both quotes as a
+/// multi-line literal, which is no key).
 fn toml_key(name: &str) -> String {
     let bare = name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
     if bare && !name.is_empty() {
-        name.to_string()
-    } else {
-        toml::Value::String(name.to_string()).to_string()
+        return name.to_string();
     }
+    let mut key = String::from('"');
+    for c in name.chars() {
+        match c {
+            '"' => key.push_str("\\\""),
+            '\\' => key.push_str("\\\\"),
+            c if c.is_control() => key.push_str(&format!("\\u{:04X}", c as u32)),
+            c => key.push(c),
+        }
+    }
+    key.push('"');
+    key
 }
 
 /// Refuses, before a run, a grasp file at `out` (if any) that could not name `grasp`'s hand,

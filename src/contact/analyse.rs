@@ -14,9 +14,10 @@
 //! the merge distance (neighbouring facets touching across their shared edge, overlapping pieces
 //! of one link). So the DLR
 //! palm's two outer facets on a handset face are two line contacts, as in the paper's grasp 4,
-//! not one plane patch spanning the trough between them. Within a part, points closer than the
-//! merge distance are merged and the rest reduced to the corners of their 2-D convex hull. A part
-//! of one point is a point contact, two a line contact, more a plane contact.
+//! not one plane patch spanning the trough between them. Within a part, the points are reduced
+//! to the corners of their 2-D convex hull, and corners closer than the merge distance to one
+//! kept before them (the closest to the link first) are dropped. A part of one corner is a point
+//! contact (at the point closest to the link), two a line contact, more a plane contact.
 //! Normals point into the object: the direction the link pushes.
 
 use super::clearance::TOUCH_DEPTH;
@@ -31,7 +32,8 @@ use parry3d_f64::shape::{ConvexPolyhedron, Shape};
 
 /// Normals within this cosine belong to one contact patch.
 pub const SAME_NORMAL_COS: f64 = 0.999;
-/// The default distance below which two contact points are merged (m).
+/// The default distance below which two corners of a contact patch are merged, and two pieces'
+/// contact regions join (m).
 pub const DEFAULT_MERGE_DISTANCE: f64 = 1e-3;
 
 /// The kind of a contact patch, by its number of corners.
@@ -70,7 +72,7 @@ pub struct AnalyseOptions {
     pub threshold: f64,
     /// Points up to this far from the link (m, at least `threshold`) belong to a patch.
     pub prediction: f64,
-    /// Points closer than this are merged (m).
+    /// Corners of a patch closer than this are merged, and pieces' regions this close join (m).
     pub merge_distance: f64,
 }
 
@@ -450,10 +452,10 @@ fn patch_normal_and_points(
     (sum.try_normalize(0.0).unwrap_or(first), points)
 }
 
-/// The corners of the points' convex hull in the plane perpendicular to `normal` (the two ends
-/// when they are collinear), without corners closer than `merge` to a kept one (closest to the
-/// link first, so each cluster keeps the corner that touches most): counter-clockwise, or
-/// closest to the link first where the points gather in at most two clusters ([`clusters`]).
+/// The corners of the points' convex hull in the plane perpendicular to `normal`, without
+/// corners closer than `merge` to a kept one (closest to the link first, so each cluster keeps
+/// the corner that touches most), counter-clockwise. A patch that keeps one corner is a point:
+/// the point closest to the link. One that keeps two is a line: its ends, closest first.
 ///
 /// The hull comes first: merging the points first could let a point near a corner stand for it
 /// (on a finely meshed face, a pad's corner 0.67 mm from a mesh vertex), which cut the corner
@@ -477,27 +479,16 @@ fn patch_corners(
     }
     // A corner stands for its copies (the points adjacent triangles give for it, nanometres
     // apart): the first of them, the closest to the link.
+    let same = SAME_POINT.min(merge / 2.0);
     let first_copy = |i: usize| {
-        let same = |j: &usize| (positions[*j] - positions[i]).norm() <= SAME_POINT;
-        positions[(0..i).find(same).unwrap_or(i)]
+        positions[(0..i).find(|&j| (positions[j] - positions[i]).norm() <= same).unwrap_or(i)]
     };
-    // A point, or a short line: closest to the link first.
-    if clusters(&positions, merge) <= 2 {
-        return kept.into_iter().map(first_copy).collect();
+    match kept.len() {
+        0 => Vec::new(),
+        1 => vec![positions[0]],
+        2 => kept.into_iter().map(first_copy).collect(),
+        _ => hull.into_iter().filter(|i| kept.contains(i)).map(first_copy).collect(),
     }
-    hull.into_iter().filter(|i| kept.contains(i)).map(first_copy).collect()
-}
-
-/// How many clusters `points` (closest to the link first) gather in: each point that is at least
-/// `merge` from every earlier cluster's first point starts one.
-fn clusters(points: &[Point3<f64>], merge: f64) -> usize {
-    let mut firsts: Vec<Point3<f64>> = Vec::new();
-    for p in points {
-        if firsts.iter().all(|q| (p - q).norm() >= merge) {
-            firsts.push(*p);
-        }
-    }
-    firsts.len()
 }
 
 /// Points of a patch closer than this (m) are copies of one point.
