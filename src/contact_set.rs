@@ -297,7 +297,7 @@ impl ContactSet {
                     format!(
                         "is too short to give a direction: its length is at most 1e-12 (its \
                          largest component is {})",
-                        sci(normal.amax())
+                        sci(normal[normal.iamax()])
                     ),
                 ));
             }

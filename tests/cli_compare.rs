@@ -133,7 +133,9 @@ fn warm_and_cold_contact_search_give_the_same_runs() {
 
 #[test]
 fn compare_rejects_zero_and_negative_starts() {
-    for (starts, words) in [("0", "from 1 to 1000, found 0"), ("-1", "invalid value '-1'")] {
+    for (starts, words) in
+        [("0", "from 1 to 1000, found `0`"), ("-1", "from 1 to 1000, found `-1`")]
+    {
         let out = compare(&[
             "--object",
             "objects/box.toml",
@@ -556,8 +558,16 @@ fn a_far_link_warns_and_its_seeds_settle_quickly() {
     let args = ["--object", "objects/box.toml", "--hands", hand, "--starts", "1"];
     let out = compare(&[&args[..], &["--max-evaluations", "1", "--json"]].concat());
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("link `left pad` is 999999.955 m from the palm"), "{stderr}");
+    assert!(stderr.contains("link `left pad` reaches 1e6 m from the palm"), "{stderr}");
     let j = success_json(&out);
     let evaluations = j["hands"][0]["evaluations"].as_u64().expect("evaluations");
     assert!(evaluations <= 1100, "{evaluations} evaluations");
+    // A piece placed far off in its link's frame warns too (its vertices are measured).
+    let pad = "center = [-40, 0, -5]";
+    assert_eq!(gripper.matches(pad).count(), 1);
+    let hand = dir.path().join("far-piece.toml");
+    std::fs::write(&hand, gripper.replace(pad, "center = [-400000000, 0, -5]")).expect("write");
+    let out = grasp_opt(&["info", hand.to_str().expect("utf-8")]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("link `left pad` reaches 4e5 m from the palm"), "{stdout}");
 }

@@ -204,7 +204,7 @@ fn errors_exit_2_naming_file_and_field() {
     expect_error(
         "tiny.json",
         r#"{"contacts": [{"position": [1,0,0], "normal": [-1e-300,0,0], "mu": 0.5}]}"#,
-        &["contacts[0].normal", "too short", "largest component is 1e-300"],
+        &["contacts[0].normal", "too short", "largest component is -1e-300"],
     );
     expect_error(
         "mu.json",

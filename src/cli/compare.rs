@@ -56,7 +56,7 @@ pub struct CompareArgs {
     #[arg(long)]
     pub with_dofs: bool,
     /// Seeds per hand (the same approach directions for every hand), 1 to 1000.
-    #[arg(long, default_value_t = 8, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 8, value_parser = starts_count, allow_negative_numbers = true)]
     pub starts: usize,
     /// Optimisation method.
     #[arg(long, value_enum, default_value_t = Method::NelderMead)]
@@ -365,6 +365,15 @@ fn settle(
 
 /// The most seeds per hand: a thousand optimisations per hand take minutes already.
 pub const MAX_STARTS: usize = 1000;
+
+/// The parser of `--starts`: a whole number from 1 to [`MAX_STARTS`] (clap's own said "invalid
+/// digit found in string" for `-1`).
+fn starts_count(text: &str) -> std::result::Result<usize, String> {
+    match text.trim().parse::<usize>() {
+        Ok(n) if (1..=MAX_STARTS).contains(&n) => Ok(n),
+        _ => Err(format!("expected a whole number from 1 to {MAX_STARTS}, found `{text}`")),
+    }
+}
 
 /// The largest extra stand-off (mm).
 pub const MAX_STANDOFF_MM: f64 = MAX_LOCAL_REACH * 1e3;

@@ -382,29 +382,37 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
     Ok(hand)
 }
 
-/// A link frame more than this (m) from the palm's origin with the fingers open loads with a
-/// warning: a joint's `d` or `a`, or a chain's base, in the wrong unit (as
-/// [`geometry::LARGE_PIECE_SIZE`] is for a piece).
+/// A link reaching more than this (m) from the palm's origin with the fingers open loads with a
+/// warning: a joint's `d` or `a`, a chain's base or a piece's pose in the wrong unit (as
+/// [`geometry::LARGE_PIECE_SIZE`] is for a piece's size).
 pub const LARGE_LINK_DISTANCE: f64 = 5.0;
 
-/// A warning naming the link farthest from the palm's origin, with the fingers open and the
-/// other DOFs at their defaults, when it is beyond [`LARGE_LINK_DISTANCE`].
+/// A warning naming the link (the palm too) that reaches farthest from the palm's origin, with
+/// the fingers open and the other DOFs at their defaults, when that is beyond
+/// [`LARGE_LINK_DISTANCE`].
 fn far_link_warning(hand: &Hand) -> Option<String> {
     let joints = crate::kinematics::joint_values(hand, &hand.opened(&hand.default_dofs()));
     let poses = crate::kinematics::forward(hand, &Isometry3::identity(), &joints);
-    let (link, distance) = hand
-        .chains
-        .iter()
-        .zip(&poses.chains)
-        .flat_map(|(c, p)| c.links.iter().zip(&p.links))
-        .map(|(l, pose)| (l, pose.translation.vector.norm()))
+    let links =
+        hand.chains.iter().zip(&poses.chains).flat_map(|(c, p)| c.links.iter().zip(&p.links));
+    let reach = |link: &Link, pose: &Isometry3<f64>| {
+        let vertices = link.pieces.iter().flat_map(|piece| {
+            let at = pose * piece.local;
+            piece.shape.points().iter().map(move |v| (at * v).coords.norm())
+        });
+        vertices.fold(0.0, f64::max)
+    };
+    let (link, distance) = std::iter::once((&hand.palm, &Isometry3::identity()))
+        .chain(links)
+        .map(|(l, pose)| (l, reach(l, pose)))
         .max_by(|a, b| a.1.total_cmp(&b.1))?;
     (distance > LARGE_LINK_DISTANCE).then(|| {
         format!(
-            "link `{}` is {} m from the palm with the fingers open, more than a hand reaches \
-             (is `length_unit` right, or a joint's `d` or `a`, or a chain's base?)",
+            "link `{}` reaches {} m from the palm with the fingers open, more than a hand \
+             reaches (is `length_unit` right, or a joint's `d` or `a`, a chain's base or a \
+             piece's pose?)",
             link.name,
-            crate::error::shown(distance)
+            crate::text::sci(distance)
         )
     })
 }

@@ -178,13 +178,15 @@ impl GridTable {
             let mut values: Vec<f64> = rows.iter().map(|r| r.offset[k]).collect();
             values.sort_by(f64::total_cmp);
             values.dedup();
-            if let Some(w) = values.windows(2).find(|w| w[1] - w[0] < MIN_GRID_STEP) {
+            // `grid`'s own points at its smallest step are 1e-9 apart only to rounding.
+            let close = |w: &&[f64]| w[1] - w[0] < MIN_GRID_STEP * (1.0 - 1e-6);
+            if let Some(w) = values.windows(2).find(close) {
                 return Err(Error::syntax(
                     path,
                     format!(
                         "offsets along {name} {} and {} (m or rad) are closer than \
                          {MIN_GRID_STEP:e}, the smallest step `grasp-opt grid` takes: they cannot \
-                         be drawn apart",
+                         be drawn apart (if they are one point of two joined grids, give it once)",
                         crate::error::shown(w[0]),
                         crate::error::shown(w[1])
                     ),
@@ -877,6 +879,9 @@ mod tests {
         assert!(e.contains("offsets along x -1e-14 and 0 (m or rad) are closer than 1e-9"), "{e}");
         let step = format!("{head}-1e-9,true,true,0.3,1,2\n0,true,true,0.4,1.2,2\n");
         assert!(GridTable::parse(&step, p).is_ok());
+        // `grid --step 1e-9` writes k × 1e-9, whose neighbours differ by 9.999999999999999e-10.
+        let rounded = format!("{head}-5e-9,true,true,0.3,1,2\n-4e-9,true,true,0.4,1.2,2\n");
+        assert!(GridTable::parse(&rounded, p).is_ok());
     }
 
     /// Values no grid writes, whose plot ranges overflowed (a panic in plotters, or a hang).
