@@ -98,22 +98,23 @@ fn kind_name(k: JointKind) -> &'static str {
 /// other end of their ranges, as if nothing were in the way): a check of the DH frames without
 /// an object. `None` for a chain that does not close.
 fn chain_tips(h: &Hand) -> Vec<(Point3<f64>, Option<Point3<f64>>)> {
-    let at = |closed: bool| -> Vec<Point3<f64>> {
-        let mut dofs: Vec<f64> = h.dofs.iter().map(|d| d.default).collect();
-        for cl in h.chains.iter().filter_map(|c| c.closing) {
-            let (min, max) = (h.dofs[cl.dof].min, h.dofs[cl.dof].max);
-            let open = cl.open_end(min, max);
-            dofs[cl.dof] = if closed { min + max - open } else { open };
-        }
+    let at = |dofs: &[f64]| -> Vec<Point3<f64>> {
         let poses =
-            kinematics::forward(h, &Isometry3::identity(), &kinematics::joint_values(h, &dofs));
+            kinematics::forward(h, &Isometry3::identity(), &kinematics::joint_values(h, dofs));
         poses
             .chains
             .iter()
             .map(|c| Point3::from(c.frames[c.frames.len() - 1].translation.vector))
             .collect()
     };
-    let (open, closed) = (at(false), at(true));
+    let opened = h.opened(&h.default_dofs());
+    // Closed: each closing DOF at the other end of its range from the open one.
+    let mut closed = opened.clone();
+    for cl in h.chains.iter().filter_map(|c| c.closing) {
+        let (min, max) = (h.dofs[cl.dof].min, h.dofs[cl.dof].max);
+        closed[cl.dof] = min + max - opened[cl.dof];
+    }
+    let (open, closed) = (at(&opened), at(&closed));
     h.chains
         .iter()
         .zip(open.into_iter().zip(closed))

@@ -357,9 +357,9 @@ impl Region {
         let heights = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
             (lo.min(along(p)), hi.max(along(p)))
         });
-        // The hull of all the points, not of `patch_corners`' merged ones: the merge keeps one
-        // point per cluster (the closest to the link), whose hull can stand up to the merge
-        // distance back from the region's edge, so two pieces sharing an edge came out apart.
+        // The hull of all the points, corners unmerged: merged corners can stand up to the
+        // merge distance back from the region's edge, so two pieces sharing an edge came out
+        // apart.
         let (t1, t2) = plane_axes(normal);
         let corners = plane_hull(&points, normal)
             .iter()

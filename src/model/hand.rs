@@ -377,8 +377,10 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
             ));
         }
     }
-    hand.warnings.extend(open_overlap_warning(&hand));
-    hand.warnings.extend(far_link_warning(&hand));
+    // Both checks look at the hand open, the other DOFs at their defaults.
+    let open = crate::kinematics::joint_values(&hand, &hand.opened(&hand.default_dofs()));
+    hand.warnings.extend(open_overlap_warning(&hand, &open));
+    hand.warnings.extend(far_link_warning(&hand, &open));
     Ok(hand)
 }
 
@@ -387,12 +389,11 @@ fn parse_hand(path: &Path, root: &toml::Table, materials: &MaterialTable) -> Res
 /// [`geometry::LARGE_PIECE_SIZE`] is for a piece's size).
 pub const LARGE_LINK_DISTANCE: f64 = 5.0;
 
-/// A warning naming the link (the palm too) that reaches farthest from the palm's origin, with
-/// the fingers open and the other DOFs at their defaults, when that is beyond
+/// A warning naming the link (the palm too) that reaches farthest from the palm's origin, at
+/// joint values `open` (the fingers open, the other DOFs at their defaults), when that is beyond
 /// [`LARGE_LINK_DISTANCE`].
-fn far_link_warning(hand: &Hand) -> Option<String> {
-    let joints = crate::kinematics::joint_values(hand, &hand.opened(&hand.default_dofs()));
-    let poses = crate::kinematics::forward(hand, &Isometry3::identity(), &joints);
+fn far_link_warning(hand: &Hand, open: &[Vec<f64>]) -> Option<String> {
+    let poses = crate::kinematics::forward(hand, &Isometry3::identity(), open);
     let links =
         hand.chains.iter().zip(&poses.chains).flat_map(|(c, p)| c.links.iter().zip(&p.links));
     let reach = |link: &Link, pose: &Isometry3<f64>| {
@@ -873,13 +874,11 @@ fn check_closing_dofs(
     Ok(())
 }
 
-/// A warning when links of `hand` overlap with the fingers open and the other DOFs at their
-/// defaults: most grasps would report them, so the links' geometry or the chains' bases are
-/// likely wrong.
-fn open_overlap_warning(hand: &Hand) -> Option<String> {
-    let defaults: Vec<f64> = hand.dofs.iter().map(|d| d.default).collect();
-    let joints = crate::kinematics::joint_values(hand, &hand.opened(&defaults));
-    let overlaps = overlap::link_overlaps(hand, &Isometry3::identity(), &joints);
+/// A warning when links of `hand` overlap at joint values `open` (the fingers open, the other
+/// DOFs at their defaults): most grasps would report them, so the links' geometry or the chains'
+/// bases are likely wrong.
+fn open_overlap_warning(hand: &Hand, open: &[Vec<f64>]) -> Option<String> {
+    let overlaps = overlap::link_overlaps(hand, &Isometry3::identity(), open);
     (!overlaps.is_empty()).then(|| {
         format!(
             "links overlap with the fingers open and the other DOFs at their defaults: {}; most \
