@@ -22,12 +22,17 @@ use std::path::Path;
 fn eval_moved(name: &str, dt: [f64; 3], dr: [f64; 3]) -> Evaluation {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("starts").join(name);
     let grasp = GraspFile::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+    eval_grasp_moved(&grasp, dt, dr)
+}
+
+/// [`eval_moved`] of a loaded grasp.
+fn eval_grasp_moved(grasp: &GraspFile, dt: [f64; 3], dr: [f64; 3]) -> Evaluation {
     let mut config = grasp.config.clone();
     config.wrist.translation.vector += Vector3::from(dt);
     config.wrist.rotation =
         UnitQuaternion::from_scaled_axis(Vector3::from(dr)) * config.wrist.rotation;
     let mut state = LocatorState::default();
-    evaluate(&grasp, &config, ContactSearch::Cold, &QualityOptions::default(), &mut state)
+    evaluate(grasp, &config, ContactSearch::Cold, &QualityOptions::default(), &mut state)
 }
 
 /// Evaluates a start's seed with the wrist turned by `turn_deg` about `axis` (world frame).
@@ -240,6 +245,35 @@ fn fine_box_obj(n: usize) -> String {
     obj
 }
 
+/// A start on the box (`starts/NAME`) moved onto the box meshed in 60 × 60 quads per face,
+/// written into `dir`.
+fn on_fine_box(dir: &Path, name: &str) -> GraspFile {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    if !dir.join("fine.obj").exists() {
+        std::fs::write(dir.join("fine.obj"), fine_box_obj(60)).unwrap();
+        let object =
+            "mesh = \"fine.obj\"\nlength_unit = \"mm\"\nmaterial = \"wood\"\ndensity = 700.0\n";
+        std::fs::write(dir.join("fine.toml"), object).unwrap();
+    }
+    let start = std::fs::read_to_string(root.join("starts").join(name)).unwrap();
+    let hands = format!("\"{}/hands/", root.display());
+    let fine_start =
+        start.replace("\"../hands/", &hands).replace("\"../objects/box.toml\"", "\"fine.toml\"");
+    let path = dir.join(name);
+    std::fs::write(&path, fine_start).unwrap();
+    GraspFile::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// The same patches (kind and corner count, in order), and ε within `tolerance` of each other.
+fn assert_same_patches(at: &str, coarse: &Evaluation, fine: &Evaluation, tolerance: f64) {
+    let (a, b) = (coarse.quality.epsilon, fine.quality.epsilon);
+    assert!((a - b).abs() <= tolerance * a, "{at}: ε {a} coarse, {b} fine");
+    let kinds = |e: &Evaluation| {
+        e.analysis.contacts.iter().map(|c| (c.link.clone(), c.kind)).collect::<Vec<_>>()
+    };
+    assert_eq!(kinds(coarse), kinds(fine), "{at}");
+}
+
 /// A finely meshed box gives the coarse box's patches and quality. Its pads' corners fall inside
 /// triangles 0.67 × 1.67 mm: when points were merged (1 mm) before the hull was taken, a point
 /// near a corner stood for it and cut it off (a heptagon for the rectangle, v 2.4144 for
@@ -247,30 +281,34 @@ fn fine_box_obj(n: usize) -> String {
 #[test]
 fn a_finely_meshed_box_gives_the_coarse_boxs_patches_and_quality() {
     let dir = tempfile::tempdir().unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    std::fs::write(dir.path().join("fine.obj"), fine_box_obj(60)).unwrap();
-    let object =
-        "mesh = \"fine.obj\"\nlength_unit = \"mm\"\nmaterial = \"wood\"\ndensity = 700.0\n";
-    std::fs::write(dir.path().join("fine.toml"), object).unwrap();
     for name in ["gripper-box.toml", "barrett-box.toml"] {
         let coarse = eval(name);
-        let start = std::fs::read_to_string(root.join("starts").join(name)).unwrap();
-        let hands = format!("\"{}/hands/", root.display());
-        let fine_start = start
-            .replace("\"../hands/", &hands)
-            .replace("\"../objects/box.toml\"", "\"fine.toml\"");
-        let path = dir.path().join(name);
-        std::fs::write(&path, fine_start).unwrap();
-        let grasp = GraspFile::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let mut state = LocatorState::default();
-        let options = QualityOptions::default();
-        let fine = evaluate(&grasp, &grasp.config, ContactSearch::Cold, &options, &mut state);
+        let fine = eval_grasp_moved(&on_fine_box(dir.path(), name), [0.0; 3], [0.0; 3]);
         assert_nearly_same(name, &coarse.quality, &fine.quality, 1e-9);
-        let (a, b) = (coarse.quality.epsilon, fine.quality.epsilon);
-        assert!((a - b).abs() <= 1e-9 * a, "{name}: ε {a} coarse, {b} fine");
-        assert_eq!(coarse.analysis.contacts.len(), fine.analysis.contacts.len(), "{name}");
+        assert_same_patches(name, &coarse, &fine, 1e-9);
         for (a, b) in coarse.analysis.contacts.iter().zip(&fine.analysis.contacts) {
-            assert_eq!((a.kind, a.points.len()), (b.kind, b.points.len()), "{name}: {}", a.link);
+            assert_eq!(a.points.len(), b.points.len(), "{name}: {}", a.link);
         }
+    }
+}
+
+/// The gripper turned 0.5° in the plane of its pads, on the finely meshed box: each pad's edge
+/// passes within the contact band of the mesh's inner vertices, where parry's normal came from
+/// the closest points between the pad's edge and the vertex. The patches then held four point
+/// contacts 2° to 8° off the face (v 2.5449 for the coarse box's 2.4391). Where the surface is
+/// flat the contact takes the face's normal, so the patches are the coarse box's: the same ε,
+/// and v within 1e-4 (the fine mesh's vertices just outside a pad's edge, within the band, add
+/// a corner 0.02 mm outside it).
+#[test]
+fn a_finely_meshed_box_turned_in_the_pads_plane_gives_the_coarse_boxs_patches() {
+    let dir = tempfile::tempdir().unwrap();
+    let turn = [0.5f64.to_radians(), 0.0, 0.0];
+    let coarse = eval_moved("gripper-box.toml", [0.0; 3], turn);
+    let fine = eval_grasp_moved(&on_fine_box(dir.path(), "gripper-box.toml"), [0.0; 3], turn);
+    let at = "gripper-box turned 0.5° about x";
+    assert_same_patches(at, &coarse, &fine, 1e-9);
+    assert_nearly_same(at, &coarse.quality, &fine.quality, 1e-4);
+    for (a, b) in coarse.analysis.contacts.iter().zip(&fine.analysis.contacts) {
+        assert!((a.normal - b.normal).norm() < 1e-9, "{at}: {} {} {}", a.link, a.normal, b.normal);
     }
 }

@@ -8,6 +8,15 @@
 //!   direction, which is perpendicular to both);
 //! - vertex on edge, vertex on vertex: no tangent plane; the point is discarded as unstable.
 //!
+//! The object's features are its own, not its mesh's ([`flat::surface_feature`]): an edge or
+//! vertex between coplanar triangles is part of the face, and a vertex in the middle of a
+//! straight crease is part of the edge. A link's vertex there touches the face (or the edge); a
+//! link's face or edge meeting such a mesh feature is where the triangulation cuts the patch,
+//! and that point is dropped (the link's vertices on the face and its crossings with the
+//! object's real edges bound the patch, as on the face in one triangle). A manifold whose points
+//! all lie on a flat face takes the face's normal. So a face split into many triangles, or a
+//! box face's diagonal, gives the patches of the face in one piece.
+//!
 //! A link's points are grouped by normal (cos > [`SAME_NORMAL_COS`]), and a group is split into
 //! the parts that touch each other: the points of one convex piece are one part (a convex piece
 //! meets a plane in one convex region), and two pieces' parts join when their regions come within
@@ -21,14 +30,15 @@
 //! Normals point into the object: the direction the link pushes.
 
 use super::clearance::TOUCH_DEPTH;
+use super::flat::{self, Surface};
 use crate::contact_set::{ContactSet, PointContact, DEFAULT_CONE_EDGES};
 use crate::kinematics;
 use crate::model::{Hand, Link, MaterialTable, Object};
-use nalgebra::{Isometry3, Point3, Translation3, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, Unit, Vector3};
 use parry3d_f64::bounding_volume::BoundingVolume;
 use parry3d_f64::query::details::NormalConstraints;
 use parry3d_f64::query::{ContactManifold, DefaultQueryDispatcher, PersistentQueryDispatcher};
-use parry3d_f64::shape::{ConvexPolyhedron, Shape};
+use parry3d_f64::shape::{ConvexPolyhedron, Shape, Triangle};
 
 /// Normals within this cosine belong to one contact patch.
 pub const SAME_NORMAL_COS: f64 = 0.999;
@@ -176,6 +186,7 @@ fn link_manifolds(
                 continue;
             }
             let triangle = mesh.triangle(triangle_id);
+            let centre = piece_pose * piece.shape.local_aabb().center();
             let mut lift = 0.0;
             let mut manifold =
                 triangle_manifold(object, triangle_id, &piece.shape, &piece_pose, prediction);
@@ -184,9 +195,7 @@ fn link_manifolds(
                 // Touching (a face put exactly on a face): parry's direction between coincident
                 // closest points is arbitrary (a palm on a box's top gave a normal 22° off, and
                 // points 2 cm "deep"). Measure with the piece lifted off the triangle's plane.
-                let Some(normal) = triangle.normal() else { continue };
-                let centre = piece_pose * piece.shape.local_aabb().center();
-                let up = if normal.dot(&(centre - triangle.a)) < 0.0 { -normal } else { normal };
+                let Some(up) = facing(&triangle, &centre) else { continue };
                 lift = TOUCH_LIFT;
                 let lifted = Translation3::from(up.into_inner() * lift) * piece_pose;
                 manifold = triangle_manifold(
@@ -202,29 +211,67 @@ fn link_manifolds(
                 continue;
             }
             let mut found = Manifold { piece: piece_index, normal, points: Vec::new() };
+            // Whether every point lies on a flat face of the object.
+            let mut all_flat = true;
             for contact in &manifold.points {
                 let separation = contact.dist - lift;
                 if separation > prediction {
                     continue;
                 }
-                let stable = contact.fid1.is_face()
-                    || contact.fid2.is_face()
-                    || (contact.fid1.is_edge() && contact.fid2.is_edge())
-                    || contact.fid1.is_unknown()
-                    || contact.fid2.is_unknown();
+                let link_feature = contact.fid1;
+                let (mesh_feature, surface) =
+                    flat::surface_feature(mesh, triangle_id, contact.fid2, &contact.local_p2);
+                // Points where the mesh's own vertices and edges cut a patch, which the object
+                // in fewer triangles would not have: a link's face or edge meeting a vertex or
+                // edge inside a flat face (inside the patch, or on the link's boundary between
+                // the points that bound it), a link's face over a vertex in the middle of an
+                // edge (on that edge, between the link's crossings with it).
+                let cut = match surface {
+                    Surface::Face => !mesh_feature.is_face() && !link_feature.is_vertex(),
+                    Surface::Edge => {
+                        mesh_feature.is_vertex()
+                            && (link_feature.is_face() || link_feature.is_unknown())
+                    }
+                    Surface::Vertex => false,
+                };
+                if cut {
+                    continue;
+                }
+                // Stable: a face on either side, or edge on edge (a link's vertex on the
+                // object's edge or vertex has no tangent plane).
+                let stable = link_feature.is_face()
+                    || surface == Surface::Face
+                    || (link_feature.is_edge() && surface == Surface::Edge)
+                    || link_feature.is_unknown();
                 if !stable {
                     discarded += 1;
                     continue;
                 }
+                all_flat &= surface == Surface::Face;
                 // The triangle is in the mesh (object) frame.
                 found.points.push((contact.local_p2, separation));
             }
-            if !found.points.is_empty() {
-                manifolds.push(found);
+            if found.points.is_empty() {
+                continue;
             }
+            // Where the surface is flat, the face's normal (into the object: away from the
+            // piece), whatever features parry's direction came from.
+            if all_flat {
+                if let Some(up) = facing(&triangle, &centre) {
+                    found.normal = -up.into_inner();
+                }
+            }
+            manifolds.push(found);
         }
     }
     (manifolds, discarded)
+}
+
+/// The unit normal of `triangle` on the side of `point` (a link piece's centre); `None` for a
+/// degenerate triangle.
+fn facing(triangle: &Triangle, point: &Point3<f64>) -> Option<Unit<Vector3<f64>>> {
+    let normal = triangle.normal()?;
+    Some(if normal.dot(&(point - triangle.a)) < 0.0 { -normal } else { normal })
 }
 
 /// A piece that touches a triangle (separation within [`TOUCH_DEPTH`]) is measured this far

@@ -4,6 +4,7 @@
 
 pub mod analyse;
 pub mod clearance;
+pub mod flat;
 pub mod locate;
 pub mod overlap;
 

@@ -1,0 +1,265 @@
+//! Which feature of the object a feature of its mesh is part of.
+//!
+//! A flat face split into several triangles has edges and vertices inside it that are no
+//! features of the object, and a straight edge of the object can be split by vertices in its
+//! middle. parry does not know this: it measures a link against each triangle on its own, and
+//! where a link passes over an inner vertex or edge it reports points that the face in one
+//! triangle would not have, with normals from the closest points between the link and that
+//! vertex or edge. For example, a gripper pad turned 0.5° in the plane of a box's face, on the
+//! box meshed in 60 × 60 quads per face, gave point contacts 2° to 8° off the face's normal,
+//! where the pad's edge passed within the contact band of the mesh's inner vertices; tilted
+//! instead, the pad's mesh points inside its contact band made a plane where the box in 12
+//! triangles gives a line. [`surface_feature`] tells the contact analysis which feature of the
+//! object a contact touches, so that it can treat the contact as the coarse mesh's would be.
+//!
+//! Neighbours are found through the mesh's BVH, around the few triangles a link touches. The
+//! mesh's vertices are welded when it is read, so triangles that share a point share its index.
+
+use nalgebra::{Point3, Unit, Vector3};
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
+use parry3d_f64::shape::{FeatureId, PackedFeatureId, TriMesh, Triangle};
+
+/// Triangles whose normals lie within this angle (rad) of each other are coplanar: 0.06°, far
+/// above the rounding of single-precision mesh files (about 1e-5 rad on a millimetre triangle)
+/// and far below any crease a hand can feel. Taking one triangle's normal for a feature where
+/// the triangles differ by this much moves the normal by at most as much.
+pub const FLAT_ANGLE: f64 = 1e-3;
+
+/// The feature of the object a point of a mesh triangle lies on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Surface {
+    /// A flat face: the triangle's inside, or an edge or vertex between coplanar triangles.
+    Face,
+    /// An edge of the object: a mesh edge between two triangles that are not coplanar (or on
+    /// the boundary of an open mesh), or a vertex in the middle of a straight crease (its
+    /// triangles lie in two planes, and two of its edges run along the crease).
+    Edge,
+    /// A vertex of the object: where more than two planes meet, or on the boundary of an
+    /// open mesh.
+    Vertex,
+}
+
+/// The mesh feature of triangle `triangle` of `mesh` that `point` (on the triangle, object
+/// frame) lies on, and the feature of the object it is part of. `feature` is parry's name for
+/// the triangle's feature (vertex or edge 0, 1, 2 for a, b, c and ab, bc, ca; its face); an
+/// unknown feature (the closest point parry adds to its clipped points) is found from where the
+/// point lies on the triangle. A degenerate triangle's features are all vertices.
+pub fn surface_feature(
+    mesh: &TriMesh,
+    triangle: u32,
+    feature: PackedFeatureId,
+    point: &Point3<f64>,
+) -> (PackedFeatureId, Surface) {
+    let shape = mesh.triangle(triangle);
+    let Some(normal) = shape.normal() else { return (feature, Surface::Vertex) };
+    let feature = match feature.unpack() {
+        FeatureId::Unknown => feature_at(&shape, point),
+        _ => feature,
+    };
+    let corners = mesh.indices()[triangle as usize];
+    let min_cos = FLAT_ANGLE.cos();
+    let normal_of = |t: u32| mesh.triangle(t).normal();
+    let surface = match feature.unpack() {
+        FeatureId::Edge(i) if i < 3 => {
+            let (p, q) = (corners[i as usize], corners[(i as usize + 1) % 3]);
+            let sharing: Vec<u32> = triangles_around(mesh, p)
+                .into_iter()
+                .filter(|&t| t != triangle && mesh.indices()[t as usize].contains(&q))
+                .collect();
+            let flat = sharing.len() == 1
+                && normal_of(sharing[0]).is_some_and(|n| n.dot(&normal) >= min_cos);
+            if flat {
+                Surface::Face
+            } else {
+                Surface::Edge
+            }
+        }
+        FeatureId::Vertex(i) if i < 3 => vertex_surface(mesh, corners[i as usize]),
+        FeatureId::Face(_) => Surface::Face,
+        _ => Surface::Vertex,
+    };
+    (feature, surface)
+}
+
+/// What the object's surface is at mesh vertex `vertex`: a face when every triangle around it
+/// is coplanar, an edge when they lie in two planes and exactly two of its edges lie between
+/// triangles of different planes, otherwise (or on the boundary of an open mesh) a vertex.
+fn vertex_surface(mesh: &TriMesh, vertex: u32) -> Surface {
+    let around = triangles_around(mesh, vertex);
+    let min_cos = FLAT_ANGLE.cos();
+    // The planes, as the normal of their first triangle, and each triangle's plane.
+    let mut planes: Vec<Unit<Vector3<f64>>> = Vec::new();
+    let mut plane_of = Vec::with_capacity(around.len());
+    for &t in &around {
+        let Some(n) = mesh.triangle(t).normal() else { return Surface::Vertex };
+        let plane = match planes.iter().position(|p| p.dot(&n) >= min_cos) {
+            Some(p) => p,
+            None => {
+                planes.push(n);
+                planes.len() - 1
+            }
+        };
+        plane_of.push(plane);
+    }
+    // Each edge from the vertex, to each other vertex of its triangles: exactly two triangles
+    // share it inside the surface; it is a crease when their planes differ.
+    let mut creases = 0;
+    let mut others: Vec<u32> =
+        around.iter().flat_map(|&t| mesh.indices()[t as usize]).filter(|&v| v != vertex).collect();
+    others.sort_unstable();
+    others.dedup();
+    for other in others {
+        let sharing: Vec<usize> = (0..around.len())
+            .filter(|&k| mesh.indices()[around[k] as usize].contains(&other))
+            .collect();
+        if sharing.len() != 2 {
+            return Surface::Vertex;
+        }
+        if plane_of[sharing[0]] != plane_of[sharing[1]] {
+            creases += 1;
+        }
+    }
+    match (planes.len(), creases) {
+        (1, _) => Surface::Face,
+        (2, 2) => Surface::Edge,
+        _ => Surface::Vertex,
+    }
+}
+
+/// Points this close to a triangle's edge, as a fraction of its longest edge, lie on it.
+const ON_EDGE: f64 = 1e-9;
+
+/// The feature of `triangle` that `point` (on it) lies on: a vertex, an edge (as parry numbers
+/// them) or the face.
+fn feature_at(triangle: &Triangle, point: &Point3<f64>) -> PackedFeatureId {
+    let corners = [triangle.a, triangle.b, triangle.c];
+    let longest = (0..3).map(|i| (corners[(i + 1) % 3] - corners[i]).norm()).fold(0.0, f64::max);
+    // Whether the point lies on edge i (from corner i to corner i + 1).
+    let on_edge = |i: usize| {
+        let (s, e) = (corners[i], corners[(i + 1) % 3]);
+        let along = e - s;
+        let t = ((point - s).dot(&along) / along.norm_squared()).clamp(0.0, 1.0);
+        (point - (s + along * t)).norm() <= ON_EDGE * longest
+    };
+    let on: Vec<usize> = (0..3).filter(|&i| on_edge(i)).collect();
+    match on.as_slice() {
+        [] => PackedFeatureId::face(0),
+        [i] => PackedFeatureId::edge(*i as u32),
+        // Two edges meet at the corner after the first of them (edges 2 and 0 at corner 0).
+        [0, 1] => PackedFeatureId::vertex(1),
+        [1, 2] => PackedFeatureId::vertex(2),
+        _ => PackedFeatureId::vertex(0),
+    }
+}
+
+/// The triangles of `mesh` that use vertex `vertex`, found through the BVH.
+fn triangles_around(mesh: &TriMesh, vertex: u32) -> Vec<u32> {
+    let point: Point3<f64> = mesh.vertices()[vertex as usize];
+    // A box a hair larger than the point, so that rounding in the BVH's boxes cannot miss a
+    // triangle that has the point as a corner.
+    let hair = f64::EPSILON * (1.0 + point.coords.amax());
+    let probe = Aabb::new(point, point).loosened(hair);
+    mesh.bvh()
+        .intersect_aabb(&probe)
+        // The BVH may return padding indices past the last triangle.
+        .filter(|&t| t < mesh.num_triangles() as u32)
+        .filter(|&t| mesh.indices()[t as usize].contains(&vertex))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parry3d_f64::shape::TriMeshFlags;
+
+    /// A square in the z = 0 plane split into four triangles around its centre (vertex 4),
+    /// with the centre raised by `lift` (a shallow pyramid when not 0).
+    fn square(lift: f64) -> TriMesh {
+        let v = vec![
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(1.0, 1.0, 0.0),
+            Point3::new(0.0, 1.0, 0.0),
+            Point3::new(0.5, 0.5, lift),
+        ];
+        let t = vec![[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]];
+        TriMesh::with_flags(v, t, TriMeshFlags::empty()).expect("square")
+    }
+
+    /// The surface at `feature` of triangle 0 of `mesh`, with the point at its first vertex.
+    fn surface(mesh: &TriMesh, feature: PackedFeatureId) -> Surface {
+        surface_feature(mesh, 0, feature, &mesh.vertices()[0]).1
+    }
+
+    #[test]
+    fn inner_features_of_a_flat_face_are_the_face_and_its_boundary_is_not() {
+        let mesh = square(0.0);
+        // Triangle 0 is (0, 1, 4): vertex 2 is the centre, edges 1 and 2 lead to it.
+        assert_eq!(surface(&mesh, PackedFeatureId::vertex(2)), Surface::Face);
+        assert_eq!(surface(&mesh, PackedFeatureId::edge(1)), Surface::Face);
+        assert_eq!(surface(&mesh, PackedFeatureId::edge(2)), Surface::Face);
+        assert_eq!(surface(&mesh, PackedFeatureId::face(0)), Surface::Face);
+        // The outer edge and corners lie on the boundary of the open sheet.
+        assert_eq!(surface(&mesh, PackedFeatureId::edge(0)), Surface::Edge);
+        assert_eq!(surface(&mesh, PackedFeatureId::vertex(0)), Surface::Vertex);
+        assert_eq!(surface(&mesh, PackedFeatureId::vertex(1)), Surface::Vertex);
+    }
+
+    #[test]
+    fn a_crease_above_the_flat_angle_is_not_flat_and_one_below_is() {
+        // The centre raised by h tilts each triangle by atan(2h), and two opposite ones by twice
+        // that: 4e-3 rad apart is a crease, 4e-4 is not. Four planes meet at the raised centre.
+        let creased = square(1e-3);
+        assert_eq!(surface(&creased, PackedFeatureId::vertex(2)), Surface::Vertex);
+        assert_eq!(surface(&creased, PackedFeatureId::edge(1)), Surface::Edge);
+        let nearly = square(1e-4);
+        assert_eq!(surface(&nearly, PackedFeatureId::vertex(2)), Surface::Face);
+        assert_eq!(surface(&nearly, PackedFeatureId::edge(1)), Surface::Face);
+    }
+
+    #[test]
+    fn a_vertex_in_the_middle_of_a_straight_crease_is_an_edge() {
+        // A roof: the planes x = z and z = 1 − x meet along the ridge x = 0.5, split at its
+        // middle vertex 2. Every edge from vertex 2 is shared by two triangles.
+        let v = vec![
+            Point3::new(0.5, -1.0, 0.5), // 0: ridge start
+            Point3::new(0.5, 1.0, 0.5),  // 1: ridge end
+            Point3::new(0.5, 0.0, 0.5),  // 2: ridge middle
+            Point3::new(0.0, -1.0, 0.0), // 3, 4: the left eave
+            Point3::new(0.0, 1.0, 0.0),
+            Point3::new(1.0, -1.0, 0.0), // 5, 6: the right eave
+            Point3::new(1.0, 1.0, 0.0),
+        ];
+        let t = vec![[3, 2, 0], [3, 4, 2], [4, 1, 2], [0, 2, 5], [2, 6, 5], [2, 1, 6]];
+        let mesh = TriMesh::with_flags(v, t, TriMeshFlags::empty()).expect("roof");
+        assert_eq!(vertex_surface(&mesh, 2), Surface::Edge);
+        // The ridge's edges are the object's edge; the eave's corners lie on the boundary.
+        assert_eq!(
+            surface_feature(&mesh, 0, PackedFeatureId::edge(1), &Point3::origin()).1,
+            Surface::Edge
+        );
+        assert_eq!(vertex_surface(&mesh, 3), Surface::Vertex);
+        // A third plane through the middle vertex makes it a vertex of the object.
+        let mut v3 = mesh.vertices().to_vec();
+        v3[4].z = 0.1;
+        let bent = TriMesh::with_flags(v3, mesh.indices().to_vec(), TriMeshFlags::empty()).unwrap();
+        assert_eq!(vertex_surface(&bent, 2), Surface::Vertex);
+    }
+
+    #[test]
+    fn an_unknown_feature_is_found_from_where_the_point_lies() {
+        let t = Triangle::new(
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(0.0, 1.0, 0.0),
+        );
+        let at = |x: f64, y: f64| feature_at(&t, &Point3::new(x, y, 0.0)).unpack();
+        assert_eq!(at(0.25, 0.25), FeatureId::Face(0));
+        assert_eq!(at(0.5, 0.0), FeatureId::Edge(0));
+        assert_eq!(at(0.5, 0.5), FeatureId::Edge(1));
+        assert_eq!(at(0.0, 0.5), FeatureId::Edge(2));
+        assert_eq!(at(0.0, 0.0), FeatureId::Vertex(0));
+        assert_eq!(at(1.0, 0.0), FeatureId::Vertex(1));
+        assert_eq!(at(0.0, 1.0), FeatureId::Vertex(2));
+    }
+}
