@@ -204,8 +204,8 @@ fn the_whole_scene_moved_gives_the_same_patches_and_quality() {
 }
 
 /// The box's faces split into `n` × `n` quads (two triangles each; the same closed surface), as
-/// an OBJ in mm.
-fn fine_box_obj(n: usize) -> String {
+/// an OBJ in mm; `flipped` splits each quad along its other diagonal.
+fn box_obj(n: usize, flipped: bool) -> String {
     let (x, y, z) = (30.0, 20.0, 50.0);
     // Each face: a corner and two edges whose cross product points out of the box.
     let faces: [([f64; 3], [f64; 3], [f64; 3]); 6] = [
@@ -229,14 +229,14 @@ fn fine_box_obj(n: usize) -> String {
                     obj.push_str(&format!("v {} {} {}\n", p[0], p[1], p[2]));
                 }
                 let f = count + 1;
+                let [a, b] = if flipped {
+                    [[f, f + 1, f + 3], [f + 1, f + 2, f + 3]]
+                } else {
+                    [[f, f + 1, f + 2], [f, f + 2, f + 3]]
+                };
                 obj.push_str(&format!(
                     "f {} {} {}\nf {} {} {}\n",
-                    f,
-                    f + 1,
-                    f + 2,
-                    f,
-                    f + 2,
-                    f + 3
+                    a[0], a[1], a[2], b[0], b[1], b[2]
                 ));
                 count += 4;
             }
@@ -245,22 +245,23 @@ fn fine_box_obj(n: usize) -> String {
     obj
 }
 
-/// A start on the box (`starts/NAME`) moved onto the box meshed in 60 × 60 quads per face,
+/// A start on the box (`starts/NAME`) moved onto the box meshed by [`box_obj`]`(n, flipped)`,
 /// written into `dir`.
-fn on_fine_box(dir: &Path, name: &str) -> GraspFile {
+fn on_box_mesh(dir: &Path, name: &str, n: usize, flipped: bool) -> GraspFile {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    if !dir.join("fine.obj").exists() {
-        std::fs::write(dir.join("fine.obj"), fine_box_obj(60)).unwrap();
-        let object =
-            "mesh = \"fine.obj\"\nlength_unit = \"mm\"\nmaterial = \"wood\"\ndensity = 700.0\n";
-        std::fs::write(dir.join("fine.toml"), object).unwrap();
-    }
+    let mesh = format!("box-{n}-{flipped}");
+    std::fs::write(dir.join(format!("{mesh}.obj")), box_obj(n, flipped)).unwrap();
+    let object = format!(
+        "mesh = \"{mesh}.obj\"\nlength_unit = \"mm\"\nmaterial = \"wood\"\ndensity = 700.0\n"
+    );
+    std::fs::write(dir.join(format!("{mesh}.toml")), object).unwrap();
     let start = std::fs::read_to_string(root.join("starts").join(name)).unwrap();
     let hands = format!("\"{}/hands/", root.display());
-    let fine_start =
-        start.replace("\"../hands/", &hands).replace("\"../objects/box.toml\"", "\"fine.toml\"");
-    let path = dir.join(name);
-    std::fs::write(&path, fine_start).unwrap();
+    let moved = start
+        .replace("\"../hands/", &hands)
+        .replace("\"../objects/box.toml\"", &format!("\"{mesh}.toml\""));
+    let path = dir.join(format!("{mesh}-{name}"));
+    std::fs::write(&path, moved).unwrap();
     GraspFile::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
@@ -283,7 +284,7 @@ fn a_finely_meshed_box_gives_the_coarse_boxs_patches_and_quality() {
     let dir = tempfile::tempdir().unwrap();
     for name in ["gripper-box.toml", "barrett-box.toml"] {
         let coarse = eval(name);
-        let fine = eval_grasp_moved(&on_fine_box(dir.path(), name), [0.0; 3], [0.0; 3]);
+        let fine = eval_grasp_moved(&on_box_mesh(dir.path(), name, 60, false), [0.0; 3], [0.0; 3]);
         assert_nearly_same(name, &coarse.quality, &fine.quality, 1e-9);
         assert_same_patches(name, &coarse, &fine, 1e-9);
         for (a, b) in coarse.analysis.contacts.iter().zip(&fine.analysis.contacts) {
@@ -292,23 +293,55 @@ fn a_finely_meshed_box_gives_the_coarse_boxs_patches_and_quality() {
     }
 }
 
-/// The gripper turned 0.5° in the plane of its pads, on the finely meshed box: each pad's edge
-/// passes within the contact band of the mesh's inner vertices, where parry's normal came from
-/// the closest points between the pad's edge and the vertex. The patches then held four point
-/// contacts 2° to 8° off the face (v 2.5449 for the coarse box's 2.4391). Where the surface is
-/// flat the contact takes the face's normal, so the patches are the coarse box's: the same ε,
-/// and v within 1e-4 (the fine mesh's vertices just outside a pad's edge, within the band, add
-/// a corner 0.02 mm outside it).
+/// The gripper turned off its seed, on the box meshed in 60 × 60 quads per face and on the box in
+/// 12 triangles with each face's other diagonal: the shipped box's contacts and quality.
+/// - Turned 0.5° in the plane of its pads, each pad's edge passes within the contact band of
+///   the fine mesh's inner vertices, where parry's normal came from the closest points between
+///   the pad's edge and the vertex: four point contacts 2° to 8° off the face (v 2.5449 for the
+///   coarse box's 2.4391).
+/// - Tilted by (0.3°, 0.4°, 0), the fine mesh's points inside a pad's band made a plane where
+///   the coarse box gives a line (ε 0.0126 for 0.0021), and the coarse box's diagonals added
+///   points of their own.
+/// - Tilted by 0.0025° about y, the diagonals' points kept planes (ε 0.1737) where the pads'
+///   far corners are out of the band.
+///
+/// Where a pad lies along the box's top edge (the tilt by (0.3°, 0.4°, 0)), the patch normal is
+/// still the mean of parry's per-triangle normals, each from the closest points to its own
+/// triangle: the fine mesh's triangles at the line's far end take that end's crossing of the
+/// pad's side edge with the top edge, the coarse triangle only the nearer end's. The normals
+/// differ by 9e-6 rad, and this grasp's ε (0.014, two lines at different heights) by 1.5e-4 of
+/// itself. Elsewhere the contacts agree to rounding.
 #[test]
-fn a_finely_meshed_box_turned_in_the_pads_plane_gives_the_coarse_boxs_patches() {
+fn the_box_in_other_triangles_gives_the_same_contacts_off_the_seed() {
     let dir = tempfile::tempdir().unwrap();
-    let turn = [0.5f64.to_radians(), 0.0, 0.0];
-    let coarse = eval_moved("gripper-box.toml", [0.0; 3], turn);
-    let fine = eval_grasp_moved(&on_fine_box(dir.path(), "gripper-box.toml"), [0.0; 3], turn);
-    let at = "gripper-box turned 0.5° about x";
-    assert_same_patches(at, &coarse, &fine, 1e-9);
-    assert_nearly_same(at, &coarse.quality, &fine.quality, 1e-4);
-    for (a, b) in coarse.analysis.contacts.iter().zip(&fine.analysis.contacts) {
-        assert!((a.normal - b.normal).norm() < 1e-9, "{at}: {} {} {}", a.link, a.normal, b.normal);
+    let deg = |v: [f64; 3]| v.map(f64::to_radians);
+    let meshes = [
+        on_box_mesh(dir.path(), "gripper-box.toml", 60, false),
+        on_box_mesh(dir.path(), "gripper-box.toml", 1, true),
+    ];
+    let turns = [
+        ([0.5, 0.0, 0.0], 1e-9),
+        ([0.3, 0.4, 0.0], 2e-4),
+        ([0.0, 0.0025, 0.0], 1e-9),
+        ([0.01, -0.02, 0.03], 1e-9),
+    ];
+    for (turn, tolerance) in turns {
+        let shipped = eval_moved("gripper-box.toml", [0.0; 3], deg(turn));
+        for (grasp, mesh) in meshes.iter().zip(["60 x 60 quads", "other diagonals"]) {
+            let other = eval_grasp_moved(grasp, [0.0; 3], deg(turn));
+            let at = format!("gripper-box turned by {turn:?}°, box in {mesh}");
+            assert_same_patches(&at, &shipped, &other, tolerance);
+            assert_nearly_same(&at, &shipped.quality, &other.quality, tolerance);
+            for (a, b) in shipped.analysis.contacts.iter().zip(&other.analysis.contacts) {
+                assert_eq!(a.points.len(), b.points.len(), "{at}: {}", a.link);
+                assert!(
+                    (a.normal - b.normal).norm() < tolerance,
+                    "{at}: {} {} {}",
+                    a.link,
+                    a.normal,
+                    b.normal
+                );
+            }
+        }
     }
 }

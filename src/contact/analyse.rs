@@ -13,9 +13,10 @@
 //! straight crease is part of the edge. A link's vertex there touches the face (or the edge); a
 //! link's face or edge meeting such a mesh feature is where the triangulation cuts the patch,
 //! and that point is dropped (the link's vertices on the face and its crossings with the
-//! object's real edges bound the patch, as on the face in one triangle). A manifold whose points
-//! all lie on a flat face takes the face's normal. So a face split into many triangles, or a
-//! box face's diagonal, gives the patches of the face in one piece.
+//! object's real edges bound the patch, as on the face in one triangle), as is parry's closest
+//! point on a flat face, which repeats a clipped point or lies anywhere along a parallel edge. A
+//! manifold whose points all lie on a flat face takes the face's normal. So a face split into
+//! many triangles, or a box face's diagonal, gives the patches of the face in one piece.
 //!
 //! A link's points are grouped by normal (cos > [`SAME_NORMAL_COS`]), and a group is split into
 //! the parts that touch each other: the points of one convex piece are one part (a convex piece
@@ -225,9 +226,15 @@ fn link_manifolds(
                 // in fewer triangles would not have: a link's face or edge meeting a vertex or
                 // edge inside a flat face (inside the patch, or on the link's boundary between
                 // the points that bound it), a link's face over a vertex in the middle of an
-                // edge (on that edge, between the link's crossings with it).
+                // edge (on that edge, between the link's crossings with it). parry's closest
+                // point (features unknown) on a flat face goes too: it repeats a clipped point,
+                // or lies anywhere along a link's edge or face parallel to the face, where it
+                // could win a corner's merge by rounding.
                 let cut = match surface {
-                    Surface::Face => !mesh_feature.is_face() && !link_feature.is_vertex(),
+                    Surface::Face => {
+                        link_feature.is_unknown()
+                            || (!mesh_feature.is_face() && !link_feature.is_vertex())
+                    }
                     Surface::Edge => {
                         mesh_feature.is_vertex()
                             && (link_feature.is_face() || link_feature.is_unknown())
