@@ -180,8 +180,8 @@ fn dofs_variables_and_names_are_given_once() {
             "name = \"F1 spread\"",
             "name = \"F1 spread\"\noffset_deg = -200",
             [
-                "joint `F1 spread` allows 200.0000° to 380.0000°",
-                "joint `F2 spread` allows 0.0000° to 180.0000°",
+                "joint `F1 spread` of chain `F1` allows 200.0000° to 380.0000°",
+                "joint `F2 spread` of chain `F2` allows 0.0000° to 180.0000°",
             ],
         ),
     ] {

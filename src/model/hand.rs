@@ -475,7 +475,8 @@ struct HandReader<'a> {
     dof_index: HashMap<String, usize>,
     /// Per DOF: its kind, from the first joint that uses it.
     kinds: Vec<Option<JointKind>>,
-    /// Per DOF: each of its joints so far, with the range of DOF values that joint allows.
+    /// Per DOF: each of its joints so far (as messages name it, with its chain), with the
+    /// range of DOF values that joint allows.
     allowed: Vec<Vec<(String, f64, f64)>>,
     source: PieceSource<'a>,
     warnings: Vec<String>,
@@ -636,7 +637,8 @@ impl HandReader<'_> {
         if lo > hi {
             std::mem::swap(&mut lo, &mut hi);
         }
-        self.allowed[dof].push((jname.clone(), lo, hi));
+        // Joint names are unique within a chain only: the message names both.
+        self.allowed[dof].push((format!("joint `{jname}` of chain `{cname}`"), lo, hi));
         Ok(Joint {
             name: jname,
             kind,
@@ -759,9 +761,7 @@ impl HandReader<'_> {
             // them (a limit, an `offset`, a `ratio`), not in the DOF's name.
             let mut each: Vec<String> = allowed
                 .iter()
-                .map(|(joint, lo, hi)| {
-                    format!("joint `{joint}` allows {} to {}", shown(*lo), shown(*hi))
-                })
+                .map(|(joint, lo, hi)| format!("{joint} allows {} to {}", shown(*lo), shown(*hi)))
                 .collect();
             if umin.is_some() || umax.is_some() {
                 let own = |v: Option<f64>, none: &str| v.map_or(none.to_string(), shown);
