@@ -345,3 +345,75 @@ fn the_box_in_other_triangles_gives_the_same_contacts_off_the_seed() {
         }
     }
 }
+
+/// A can of radius 33 mm and height 115 mm in `sides` sides (caps fanned from their centres), as
+/// an OBJ in mm.
+fn can_obj(sides: usize) -> String {
+    let (r, h) = (33.0, 115.0);
+    let mut obj = String::new();
+    for z in [0.0, h] {
+        for i in 0..sides {
+            let a = std::f64::consts::TAU * i as f64 / sides as f64;
+            obj.push_str(&format!("v {} {} {z}\n", r * a.cos(), r * a.sin()));
+        }
+    }
+    obj.push_str(&format!("v 0 0 0\nv 0 0 {h}\n"));
+    let (bottom, top) = (2 * sides + 1, 2 * sides + 2);
+    for i in 0..sides {
+        let (a, b) = (i + 1, (i + 1) % sides + 1);
+        let (c, d) = (a + sides, b + sides);
+        obj.push_str(&format!(
+            "f {a} {b} {d}\nf {a} {d} {c}\nf {bottom} {b} {a}\nf {top} {c} {d}\n"
+        ));
+    }
+    obj
+}
+
+/// Contacts the feature rules once dropped, found by a review of them:
+/// - a can in 6 400 sides, whose facets meet at 9.8e-4 rad, was one flat face to a coplanarity
+///   of 1e-3 rad, and the gripper's pads, which touch it along lines, lost every point;
+/// - a pad whose face has more than four vertices (a cylinder's cap, facing the box): parry
+///   clips only four of them, so the cap's vertex that touches had only parry's closest point
+///   to stand for it, which was dropped on a flat face (turned 3° about y: no contact at all).
+#[test]
+fn contacts_that_only_a_mesh_feature_or_the_closest_point_witnesses_are_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let absolute = |text: &str| {
+        text.replace("\"../hands/", &format!("\"{}/hands/", root.display()))
+            .replace("\"../objects/", &format!("\"{}/objects/", root.display()))
+    };
+    std::fs::write(dir.path().join("can.obj"), can_obj(6400)).unwrap();
+    let object = "mesh = \"can.obj\"\nlength_unit = \"mm\"\nmaterial = \"metal\"\nmass = 0.35\n";
+    std::fs::write(dir.path().join("can.toml"), object).unwrap();
+    let start = std::fs::read_to_string(root.join("starts/gripper-can.toml")).unwrap();
+    let path = dir.path().join("fine-can.toml");
+    std::fs::write(
+        &path,
+        absolute(&start)
+            .replace(&format!("\"{}/objects/can.toml\"", root.display()), "\"can.toml\""),
+    )
+    .unwrap();
+    let grasp = GraspFile::load(&path).unwrap();
+    let fine = eval_grasp_moved(&grasp, [0.0; 3], [0.0; 3]);
+    let kinds: Vec<ContactKind> = fine.analysis.contacts.iter().map(|c| c.kind).collect();
+    assert_eq!(kinds, [ContactKind::Line, ContactKind::Line], "the can in 6400 sides");
+    assert!(fine.quality.force_closure && fine.quality.epsilon > 0.35, "{:?}", fine.quality);
+
+    let hand = std::fs::read_to_string(root.join("hands/gripper.toml")).unwrap();
+    let cylinder_pads =
+        hand.replace("box = [60, 20, 10]", "cylinder = [10, 10]\nrotate_deg = [[0, 90, 0]]\n#");
+    assert_eq!(cylinder_pads.matches("cylinder =").count(), 2);
+    std::fs::write(dir.path().join("cylinder-pads.toml"), cylinder_pads).unwrap();
+    let start = std::fs::read_to_string(root.join("starts/gripper-box.toml")).unwrap();
+    let start = absolute(&start)
+        .replace(&format!("\"{}/hands/gripper.toml\"", root.display()), "\"cylinder-pads.toml\"");
+    let path = dir.path().join("cylinder-pads-box.toml");
+    std::fs::write(&path, start).unwrap();
+    let grasp = GraspFile::load(&path).unwrap();
+    for turn in [-3.0f64, 3.0] {
+        let e = eval_grasp_moved(&grasp, [0.0; 3], [0.0, turn.to_radians(), 0.0]);
+        let links: Vec<&str> = e.analysis.contacts.iter().map(|c| c.link.as_str()).collect();
+        assert_eq!(links, ["left pad", "right pad"], "cylinder pads turned {turn}° about y");
+    }
+}

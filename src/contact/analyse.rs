@@ -2,21 +2,28 @@
 //! line or plane contacts, turned into point contacts with normals and friction.
 //!
 //! For each link piece within the contact threshold, parry's contact manifold against the object
-//! mesh gives the patch's corner points, each with the pair of features that touch:
+//! mesh gives the patch's corner points (its clipping pairs a vertex with a face, or an edge with
+//! an edge), and the closest point between the piece and the triangle, whose features it does
+//! not know (it is placed by where it lies: on a vertex of the piece or not, on the triangle's
+//! face, edge or vertex). By the pair of features that touch:
 //! - one feature is a face: the normal is that face's normal (parry's manifold normal);
 //! - edge on edge: the normal is along the cross product of the two edges (parry's closest-point
 //!   direction, which is perpendicular to both);
 //! - vertex on edge, vertex on vertex: no tangent plane; the point is discarded as unstable.
 //!
-//! The object's features are its own, not its mesh's ([`flat::surface_feature`]): an edge or
-//! vertex between coplanar triangles is part of the face, and a vertex in the middle of a
-//! straight crease is part of the edge. A link's vertex there touches the face (or the edge); a
-//! link's face or edge meeting such a mesh feature is where the triangulation cuts the patch,
-//! and that point is dropped (the link's vertices on the face and its crossings with the
-//! object's real edges bound the patch, as on the face in one triangle), as is parry's closest
-//! point on a flat face, which repeats a clipped point or lies anywhere along a parallel edge. A
-//! manifold whose points all lie on a flat face takes the face's normal. So a face split into
-//! many triangles, or a box face's diagonal, gives the patches of the face in one piece.
+//! The object's features are its own, not its mesh's ([`SurfaceFeatures`]): an edge or vertex
+//! between coplanar triangles is part of the face, and a vertex in the middle of a straight
+//! crease is part of the edge. A link's vertex there touches the face (or the edge). A link's
+//! face or edge meeting an inner vertex or edge of a flat face, or a link's face over a vertex in
+//! the middle of an edge, is where the triangulation cuts the patch, and that point is dropped
+//! (the link's vertices on the face and its crossings with the object's real edges bound the
+//! patch, as on the face in one triangle); so is the closest point on a flat face unless it is a
+//! vertex of the piece (then it is that vertex on the face: parry clips at most four vertices of
+//! a piece's face, so a cylinder's cap can touch with a vertex only the closest point stands
+//! for), since otherwise it repeats a clipped point or lies anywhere along a parallel edge. A
+//! manifold whose points within the prediction all lie on flat faces takes the face's normal. So
+//! a face split into many triangles, or a box face's diagonal, gives the patches of the face in
+//! one piece.
 //!
 //! A link's points are grouped by normal (cos > [`SAME_NORMAL_COS`]), and a group is split into
 //! the parts that touch each other: the points of one convex piece are one part (a convex piece
@@ -31,7 +38,7 @@
 //! Normals point into the object: the direction the link pushes.
 
 use super::clearance::TOUCH_DEPTH;
-use super::flat::{self, Surface};
+use super::flat::{Surface, SurfaceFeatures};
 use crate::contact_set::{ContactSet, PointContact, DEFAULT_CONE_EDGES};
 use crate::kinematics;
 use crate::model::{Hand, Link, MaterialTable, Object};
@@ -39,7 +46,7 @@ use nalgebra::{Isometry3, Point3, Translation3, Unit, Vector3};
 use parry3d_f64::bounding_volume::BoundingVolume;
 use parry3d_f64::query::details::NormalConstraints;
 use parry3d_f64::query::{ContactManifold, DefaultQueryDispatcher, PersistentQueryDispatcher};
-use parry3d_f64::shape::{ConvexPolyhedron, Shape, Triangle};
+use parry3d_f64::shape::{ConvexPolyhedron, PackedFeatureId, Shape, Triangle};
 
 /// Normals within this cosine belong to one contact patch.
 pub const SAME_NORMAL_COS: f64 = 0.999;
@@ -107,13 +114,15 @@ pub fn analyse(
 ) -> Analysis {
     let poses = kinematics::forward(hand, wrist, joints);
     let mut analysis = Analysis::default();
+    let mut surface = SurfaceFeatures::new(&object.mesh);
     let links = std::iter::once((None, &hand.palm, poses.palm)).chain(
         hand.chains.iter().enumerate().flat_map(|(c, chain)| {
             chain.links.iter().zip(&poses.chains[c].links).map(move |(l, p)| (Some(c), l, *p))
         }),
     );
     for (chain, link, pose) in links {
-        let (manifolds, discarded) = link_manifolds(link, &pose, object, options.prediction);
+        let (manifolds, discarded) =
+            link_manifolds(link, &pose, object, options.prediction, &mut surface);
         analysis.discarded += discarded;
         // Friction: the loaders check every link–object pair against the table (`GraspFile::load`;
         // the built-in table, which `compare` uses, has every pair), so this is found.
@@ -174,6 +183,7 @@ fn link_manifolds(
     pose: &Isometry3<f64>,
     object: &Object,
     prediction: f64,
+    surface: &mut SurfaceFeatures,
 ) -> (Vec<Manifold>, usize) {
     let mut manifolds = Vec::new();
     let mut discarded = 0;
@@ -212,16 +222,20 @@ fn link_manifolds(
                 continue;
             }
             let mut found = Manifold { piece: piece_index, normal, points: Vec::new() };
-            // Whether every point lies on a flat face of the object.
+            // Whether every point within the prediction lies on a flat face of the object.
             let mut all_flat = true;
             for contact in &manifold.points {
                 let separation = contact.dist - lift;
                 if separation > prediction {
                     continue;
                 }
-                let link_feature = contact.fid1;
+                let link_feature = piece_feature(&piece.shape, contact.fid1, &contact.local_p1);
                 let (mesh_feature, surface) =
-                    flat::surface_feature(mesh, triangle_id, contact.fid2, &contact.local_p2);
+                    surface.classify(triangle_id, contact.fid2, &contact.local_p2);
+                // Every point, kept or not: a manifold that also touches a real edge or vertex
+                // (a fingertip's vertex over a crease, within the band of both faces) keeps
+                // parry's normal, which then lies between the faces'.
+                all_flat &= surface == Surface::Face;
                 // Points where the mesh's own vertices and edges cut a patch, which the object
                 // in fewer triangles would not have: a link's face or edge meeting a vertex or
                 // edge inside a flat face (inside the patch, or on the link's boundary between
@@ -254,7 +268,6 @@ fn link_manifolds(
                     discarded += 1;
                     continue;
                 }
-                all_flat &= surface == Surface::Face;
                 // The triangle is in the mesh (object) frame.
                 found.points.push((contact.local_p2, separation));
             }
@@ -272,6 +285,26 @@ fn link_manifolds(
         }
     }
     (manifolds, discarded)
+}
+
+/// A link piece's feature `feature` at `point` (piece frame): a vertex of the piece when parry
+/// does not know the feature (its closest point) and the point is one of the piece's vertices
+/// (within a billionth of the piece's size), else `feature`. parry clips at most four vertices
+/// of a piece's face, so a piece with larger faces (a cylinder's cap) can touch with a vertex
+/// that only its closest point stands for.
+fn piece_feature(
+    piece: &ConvexPolyhedron,
+    feature: PackedFeatureId,
+    point: &Point3<f64>,
+) -> PackedFeatureId {
+    if !feature.is_unknown() {
+        return feature;
+    }
+    let size = piece.local_aabb().extents().norm();
+    match piece.points().iter().position(|v| (v - point).norm() <= 1e-9 * size) {
+        Some(i) => PackedFeatureId::vertex(i as u32),
+        None => feature,
+    }
 }
 
 /// The unit normal of `triangle` on the side of `point` (a link piece's centre); `None` for a

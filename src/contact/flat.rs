@@ -9,21 +9,31 @@
 //! box meshed in 60 × 60 quads per face, gave point contacts 2° to 8° off the face's normal,
 //! where the pad's edge passed within the contact band of the mesh's inner vertices; tilted
 //! instead, the pad's mesh points inside its contact band made a plane where the box in 12
-//! triangles gives a line. [`surface_feature`] tells the contact analysis which feature of the
+//! triangles gives a line. [`SurfaceFeatures`] tells the contact analysis which feature of the
 //! object a contact touches, so that it can treat the contact as the coarse mesh's would be.
 //!
-//! Neighbours are found through the mesh's BVH, around the few triangles a link touches. The
-//! mesh's vertices are welded when it is read, so triangles that share a point share its index.
+//! Coplanar means within [`FLAT_ANGLE`] of a neighbour, which is not transitive: a curved
+//! surface whose facets meet at less than that (a cylinder of radius 33 mm in more than 62 832
+//! sides, facets 3.3 µm wide) would be taken for one flat face, and the contacts of a link's
+//! face on it dropped as cuts of that face. Meshes whose flat faces do not share their vertices
+//! (T-junctions) keep their mesh's features.
+//!
+//! Neighbours are found through the mesh's BVH, and each vertex and edge is classified once per
+//! analysis, in time linear in the triangles around it. The mesh's vertices are welded when it
+//! is read, so triangles that share a point share its index.
 
 use nalgebra::{Point3, Unit, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::shape::{FeatureId, PackedFeatureId, TriMesh, Triangle};
+use std::collections::HashMap;
 
-/// Triangles whose normals lie within this angle (rad) of each other are coplanar: 0.06°, far
-/// above the rounding of single-precision mesh files (about 1e-5 rad on a millimetre triangle)
-/// and far below any crease a hand can feel. Taking one triangle's normal for a feature where
-/// the triangles differ by this much moves the normal by at most as much.
-pub const FLAT_ANGLE: f64 = 1e-3;
+/// Triangles whose normals lie within this angle (rad) of each other are coplanar: 1e-4 rad,
+/// above the rounding of single-precision mesh files (about 6e-6 rad on a millimetre triangle of
+/// a 10 cm object, 6e-5 on a tenth of a millimetre) and far below the angle between the facets
+/// of any curved mesh a hand is measured against (see the module documentation). Taking one
+/// triangle's normal for a feature where the triangles differ by this much moves the normal by
+/// at most as much.
+pub const FLAT_ANGLE: f64 = 1e-4;
 
 /// The feature of the object a point of a mesh triangle lies on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -31,94 +41,122 @@ pub enum Surface {
     /// A flat face: the triangle's inside, or an edge or vertex between coplanar triangles.
     Face,
     /// An edge of the object: a mesh edge between two triangles that are not coplanar (or on
-    /// the boundary of an open mesh), or a vertex in the middle of a straight crease (its
-    /// triangles lie in two planes, and two of its edges run along the crease).
+    /// the boundary of an open mesh, or shared by three triangles or more), or a vertex in the
+    /// middle of a straight crease (its triangles lie in two planes, and two of its edges run
+    /// along the crease).
     Edge,
-    /// A vertex of the object: where more than two planes meet, or on the boundary of an
-    /// open mesh.
+    /// A vertex of the object: where more than two planes meet, on the boundary of an open
+    /// mesh, or at an edge shared by three triangles or more.
     Vertex,
 }
 
-/// The mesh feature of triangle `triangle` of `mesh` that `point` (on the triangle, object
-/// frame) lies on, and the feature of the object it is part of. `feature` is parry's name for
-/// the triangle's feature (vertex or edge 0, 1, 2 for a, b, c and ab, bc, ca; its face); an
-/// unknown feature (the closest point parry adds to its clipped points) is found from where the
-/// point lies on the triangle. A degenerate triangle's features are all vertices.
-pub fn surface_feature(
-    mesh: &TriMesh,
-    triangle: u32,
-    feature: PackedFeatureId,
-    point: &Point3<f64>,
-) -> (PackedFeatureId, Surface) {
-    let shape = mesh.triangle(triangle);
-    let Some(normal) = shape.normal() else { return (feature, Surface::Vertex) };
-    let feature = match feature.unpack() {
-        FeatureId::Unknown => feature_at(&shape, point),
-        _ => feature,
-    };
-    let corners = mesh.indices()[triangle as usize];
-    let min_cos = FLAT_ANGLE.cos();
-    let normal_of = |t: u32| mesh.triangle(t).normal();
-    let surface = match feature.unpack() {
-        FeatureId::Edge(i) if i < 3 => {
-            let (p, q) = (corners[i as usize], corners[(i as usize + 1) % 3]);
-            let sharing: Vec<u32> = triangles_around(mesh, p)
-                .into_iter()
-                .filter(|&t| t != triangle && mesh.indices()[t as usize].contains(&q))
-                .collect();
-            let flat = sharing.len() == 1
-                && normal_of(sharing[0]).is_some_and(|n| n.dot(&normal) >= min_cos);
-            if flat {
-                Surface::Face
-            } else {
-                Surface::Edge
-            }
+/// The object features of a mesh's vertices and edges, each found once (an analysis meets a
+/// vertex again in each triangle around it: a cap fanned from its centre in 3000 triangles).
+pub struct SurfaceFeatures<'a> {
+    mesh: &'a TriMesh,
+    vertices: HashMap<u32, Surface>,
+    edges: HashMap<(u32, u32), Surface>,
+}
+
+impl<'a> SurfaceFeatures<'a> {
+    /// A classifier of `mesh`'s features, with nothing classified yet.
+    pub fn new(mesh: &'a TriMesh) -> Self {
+        SurfaceFeatures { mesh, vertices: HashMap::new(), edges: HashMap::new() }
+    }
+
+    /// The mesh feature of triangle `triangle` that `point` (on the triangle, object frame)
+    /// lies on, and the feature of the object it is part of. `feature` is parry's name for the
+    /// triangle's feature (vertex or edge 0, 1, 2 for a, b, c and ab, bc, ca; its face); an
+    /// unknown feature (the closest point parry adds to its clipped points) is found from where
+    /// the point lies on the triangle. A degenerate triangle's features are all vertices.
+    pub fn classify(
+        &mut self,
+        triangle: u32,
+        feature: PackedFeatureId,
+        point: &Point3<f64>,
+    ) -> (PackedFeatureId, Surface) {
+        let mesh = self.mesh;
+        let shape = mesh.triangle(triangle);
+        if shape.normal().is_none() {
+            return (feature, Surface::Vertex);
         }
-        FeatureId::Vertex(i) if i < 3 => vertex_surface(mesh, corners[i as usize]),
-        FeatureId::Face(_) => Surface::Face,
-        _ => Surface::Vertex,
-    };
-    (feature, surface)
+        let feature = match feature.unpack() {
+            FeatureId::Unknown => feature_at(&shape, point),
+            _ => feature,
+        };
+        let corners = mesh.indices()[triangle as usize];
+        let surface = match feature.unpack() {
+            FeatureId::Edge(i) if i < 3 => {
+                let (p, q) = (corners[i as usize], corners[(i as usize + 1) % 3]);
+                *self.edges.entry((p.min(q), p.max(q))).or_insert_with(|| edge_surface(mesh, p, q))
+            }
+            FeatureId::Vertex(i) if i < 3 => {
+                let v = corners[i as usize];
+                *self.vertices.entry(v).or_insert_with(|| vertex_surface(mesh, v))
+            }
+            FeatureId::Face(_) => Surface::Face,
+            _ => Surface::Vertex,
+        };
+        (feature, surface)
+    }
+}
+
+/// Whether two triangles of `mesh` are coplanar (normals within [`FLAT_ANGLE`]); never for a
+/// degenerate one.
+fn coplanar(mesh: &TriMesh, a: u32, b: u32) -> bool {
+    match (mesh.triangle(a).normal(), mesh.triangle(b).normal()) {
+        (Some(n), Some(m)) => n.dot(&m) >= FLAT_ANGLE.cos(),
+        _ => false,
+    }
+}
+
+/// What the object's surface is along mesh edge `p`–`q`: a face when exactly two triangles
+/// share it and they are coplanar, otherwise an edge (a crease, the boundary of an open mesh,
+/// or an edge shared by three triangles or more).
+fn edge_surface(mesh: &TriMesh, p: u32, q: u32) -> Surface {
+    let sharing: Vec<u32> = triangles_around(mesh, p)
+        .into_iter()
+        .filter(|&t| mesh.indices()[t as usize].contains(&q))
+        .collect();
+    match sharing.as_slice() {
+        [a, b] if coplanar(mesh, *a, *b) => Surface::Face,
+        _ => Surface::Edge,
+    }
 }
 
 /// What the object's surface is at mesh vertex `vertex`: a face when every triangle around it
 /// is coplanar, an edge when they lie in two planes and exactly two of its edges lie between
-/// triangles of different planes, otherwise (or on the boundary of an open mesh) a vertex.
+/// triangles of different planes, otherwise (or on the boundary of an open mesh, or at an edge
+/// shared by three triangles or more) a vertex. Linear in the triangles around it.
 fn vertex_surface(mesh: &TriMesh, vertex: u32) -> Surface {
     let around = triangles_around(mesh, vertex);
     let min_cos = FLAT_ANGLE.cos();
-    // The planes, as the normal of their first triangle, and each triangle's plane.
+    // The planes (at most two matter), as the normal of their first triangle.
     let mut planes: Vec<Unit<Vector3<f64>>> = Vec::new();
-    let mut plane_of = Vec::with_capacity(around.len());
+    // Each edge from the vertex, by its other end: how many triangles share it, the plane of
+    // the first, and whether another's plane differs.
+    let mut edges: HashMap<u32, (usize, usize, bool)> = HashMap::new();
     for &t in &around {
         let Some(n) = mesh.triangle(t).normal() else { return Surface::Vertex };
         let plane = match planes.iter().position(|p| p.dot(&n) >= min_cos) {
             Some(p) => p,
-            None => {
+            None if planes.len() < 2 => {
                 planes.push(n);
                 planes.len() - 1
             }
+            None => return Surface::Vertex,
         };
-        plane_of.push(plane);
-    }
-    // Each edge from the vertex, to each other vertex of its triangles: exactly two triangles
-    // share it inside the surface; it is a crease when their planes differ.
-    let mut creases = 0;
-    let mut others: Vec<u32> =
-        around.iter().flat_map(|&t| mesh.indices()[t as usize]).filter(|&v| v != vertex).collect();
-    others.sort_unstable();
-    others.dedup();
-    for other in others {
-        let sharing: Vec<usize> = (0..around.len())
-            .filter(|&k| mesh.indices()[around[k] as usize].contains(&other))
-            .collect();
-        if sharing.len() != 2 {
-            return Surface::Vertex;
-        }
-        if plane_of[sharing[0]] != plane_of[sharing[1]] {
-            creases += 1;
+        for &other in mesh.indices()[t as usize].iter().filter(|&&v| v != vertex) {
+            let entry = edges.entry(other).or_insert((0, plane, false));
+            entry.0 += 1;
+            entry.2 |= entry.1 != plane;
         }
     }
+    // Inside the surface: each edge from the vertex is shared by exactly two triangles.
+    if edges.values().any(|&(count, _, _)| count != 2) {
+        return Surface::Vertex;
+    }
+    let creases = edges.values().filter(|&&(_, _, crease)| crease).count();
     match (planes.len(), creases) {
         (1, _) => Surface::Face,
         (2, 2) => Surface::Edge,
@@ -188,7 +226,7 @@ mod tests {
 
     /// The surface at `feature` of triangle 0 of `mesh`, with the point at its first vertex.
     fn surface(mesh: &TriMesh, feature: PackedFeatureId) -> Surface {
-        surface_feature(mesh, 0, feature, &mesh.vertices()[0]).1
+        SurfaceFeatures::new(mesh).classify(0, feature, &mesh.vertices()[0]).1
     }
 
     #[test]
@@ -208,11 +246,12 @@ mod tests {
     #[test]
     fn a_crease_above_the_flat_angle_is_not_flat_and_one_below_is() {
         // The centre raised by h tilts each triangle by atan(2h), and two opposite ones by twice
-        // that: 4e-3 rad apart is a crease, 4e-4 is not. Four planes meet at the raised centre.
-        let creased = square(1e-3);
+        // that: 2e-4 to 4e-4 rad apart is a crease, 2e-5 to 4e-5 is not. Four planes meet at
+        // the raised centre.
+        let creased = square(1e-4);
         assert_eq!(surface(&creased, PackedFeatureId::vertex(2)), Surface::Vertex);
         assert_eq!(surface(&creased, PackedFeatureId::edge(1)), Surface::Edge);
-        let nearly = square(1e-4);
+        let nearly = square(1e-5);
         assert_eq!(surface(&nearly, PackedFeatureId::vertex(2)), Surface::Face);
         assert_eq!(surface(&nearly, PackedFeatureId::edge(1)), Surface::Face);
     }
@@ -234,10 +273,7 @@ mod tests {
         let mesh = TriMesh::with_flags(v, t, TriMeshFlags::empty()).expect("roof");
         assert_eq!(vertex_surface(&mesh, 2), Surface::Edge);
         // The ridge's edges are the object's edge; the eave's corners lie on the boundary.
-        assert_eq!(
-            surface_feature(&mesh, 0, PackedFeatureId::edge(1), &Point3::origin()).1,
-            Surface::Edge
-        );
+        assert_eq!(surface(&mesh, PackedFeatureId::edge(1)), Surface::Edge);
         assert_eq!(vertex_surface(&mesh, 3), Surface::Vertex);
         // A third plane through the middle vertex makes it a vertex of the object.
         let mut v3 = mesh.vertices().to_vec();
