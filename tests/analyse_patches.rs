@@ -325,11 +325,23 @@ fn the_box_in_other_triangles_gives_the_same_contacts_off_the_seed() {
         ([0.0, 0.0025, 0.0], 1e-9),
         ([0.01, -0.02, 0.03], 1e-9),
     ];
-    for (turn, tolerance) in turns {
-        let shipped = eval_moved("gripper-box.toml", [0.0; 3], deg(turn));
+    // The Barrett moved so that a fingertip's edge crosses the box's bottom edge next to a vertex
+    // the fine mesh has in the middle of it: parry clamped the crossing to that vertex, an extra
+    // point 4° off (ε 0.1062 for 0.0954). A review's probe found it.
+    let barrett = [
+        on_box_mesh(dir.path(), "barrett-box.toml", 60, false),
+        on_box_mesh(dir.path(), "barrett-box.toml", 1, true),
+    ];
+    let barrett_move = ([-2.647e-3, -0.576e-3, 1.325e-3], [3.3003, -0.0486, 0.8423]);
+    let cases = turns
+        .iter()
+        .map(|&(turn, tolerance)| ("gripper-box.toml", &meshes, [0.0; 3], turn, tolerance))
+        .chain([("barrett-box.toml", &barrett, barrett_move.0, barrett_move.1, 1e-9)]);
+    for (start, meshes, shift, turn, tolerance) in cases {
+        let shipped = eval_moved(start, shift, deg(turn));
         for (grasp, mesh) in meshes.iter().zip(["60 x 60 quads", "other diagonals"]) {
-            let other = eval_grasp_moved(grasp, [0.0; 3], deg(turn));
-            let at = format!("gripper-box turned by {turn:?}°, box in {mesh}");
+            let other = eval_grasp_moved(grasp, shift, deg(turn));
+            let at = format!("{start} moved by {shift:?} m, {turn:?}°, box in {mesh}");
             assert_same_patches(&at, &shipped, &other, tolerance);
             assert_nearly_same(&at, &shipped.quality, &other.quality, tolerance);
             for (a, b) in shipped.analysis.contacts.iter().zip(&other.analysis.contacts) {

@@ -46,7 +46,7 @@ use nalgebra::{Isometry3, Point3, Translation3, Unit, Vector3};
 use parry3d_f64::bounding_volume::BoundingVolume;
 use parry3d_f64::query::details::NormalConstraints;
 use parry3d_f64::query::{ContactManifold, DefaultQueryDispatcher, PersistentQueryDispatcher};
-use parry3d_f64::shape::{ConvexPolyhedron, PackedFeatureId, Shape, Triangle};
+use parry3d_f64::shape::{ConvexPolyhedron, FeatureId, PackedFeatureId, Shape, Triangle};
 
 /// Normals within this cosine belong to one contact patch.
 pub const SAME_NORMAL_COS: f64 = 0.999;
@@ -114,7 +114,7 @@ pub fn analyse(
 ) -> Analysis {
     let poses = kinematics::forward(hand, wrist, joints);
     let mut analysis = Analysis::default();
-    let mut surface = SurfaceFeatures::new(&object.mesh);
+    let mut surface_features = SurfaceFeatures::new(&object.mesh);
     let links = std::iter::once((None, &hand.palm, poses.palm)).chain(
         hand.chains.iter().enumerate().flat_map(|(c, chain)| {
             chain.links.iter().zip(&poses.chains[c].links).map(move |(l, p)| (Some(c), l, *p))
@@ -122,7 +122,7 @@ pub fn analyse(
     );
     for (chain, link, pose) in links {
         let (manifolds, discarded) =
-            link_manifolds(link, &pose, object, options.prediction, &mut surface);
+            link_manifolds(link, &pose, object, options.prediction, &mut surface_features);
         analysis.discarded += discarded;
         // Friction: the loaders check every link–object pair against the table (`GraspFile::load`;
         // the built-in table, which `compare` uses, has every pair), so this is found.
@@ -183,7 +183,7 @@ fn link_manifolds(
     pose: &Isometry3<f64>,
     object: &Object,
     prediction: f64,
-    surface: &mut SurfaceFeatures,
+    surface_features: &mut SurfaceFeatures,
 ) -> (Vec<Manifold>, usize) {
     let mut manifolds = Vec::new();
     let mut discarded = 0;
@@ -199,6 +199,7 @@ fn link_manifolds(
             let triangle = mesh.triangle(triangle_id);
             let centre = piece_pose * piece.shape.local_aabb().center();
             let mut lift = 0.0;
+            let mut measured_pose = piece_pose;
             let mut manifold =
                 triangle_manifold(object, triangle_id, &piece.shape, &piece_pose, prediction);
             let closest = manifold.points.iter().map(|c| c.dist).fold(f64::INFINITY, f64::min);
@@ -208,12 +209,12 @@ fn link_manifolds(
                 // points 2 cm "deep"). Measure with the piece lifted off the triangle's plane.
                 let Some(up) = facing(&triangle, &centre) else { continue };
                 lift = TOUCH_LIFT;
-                let lifted = Translation3::from(up.into_inner() * lift) * piece_pose;
+                measured_pose = Translation3::from(up.into_inner() * lift) * piece_pose;
                 manifold = triangle_manifold(
                     object,
                     triangle_id,
                     &piece.shape,
-                    &lifted,
+                    &measured_pose,
                     prediction + lift,
                 );
             }
@@ -231,7 +232,7 @@ fn link_manifolds(
                 }
                 let link_feature = piece_feature(&piece.shape, contact.fid1, &contact.local_p1);
                 let (mesh_feature, surface) =
-                    surface.classify(triangle_id, contact.fid2, &contact.local_p2);
+                    surface_features.classify(triangle_id, contact.fid2, &contact.local_p2);
                 // Every point, kept or not: a manifold that also touches a real edge or vertex
                 // (a fingertip's vertex over a crease, within the band of both faces) keeps
                 // parry's normal, which then lies between the faces'.
@@ -249,11 +250,26 @@ fn link_manifolds(
                         link_feature.is_unknown()
                             || (!mesh_feature.is_face() && !link_feature.is_vertex())
                     }
-                    Surface::Edge => {
-                        mesh_feature.is_vertex()
-                            && (link_feature.is_face() || link_feature.is_unknown())
+                    Surface::Edge if mesh_feature.is_vertex() => {
+                        link_feature.is_face() || link_feature.is_unknown()
                     }
-                    Surface::Vertex => false,
+                    // parry clamps an edge–edge pair to the ends of the triangle's edge. At a
+                    // vertex in the middle of a straight crease the point then stands for a
+                    // crossing on the crease's next piece (whose triangles report it), unless
+                    // the link's edge passes through that vertex: its closest points then differ
+                    // only across the crease.
+                    Surface::Edge if link_feature.is_edge() => {
+                        surface_features.ends_mid_crease(
+                            triangle_id,
+                            mesh_feature,
+                            &contact.local_p2,
+                        ) && !across(
+                            &(measured_pose * contact.local_p1),
+                            &contact.local_p2,
+                            &crease_direction(&triangle, mesh_feature),
+                        )
+                    }
+                    Surface::Edge | Surface::Vertex => false,
                 };
                 if cut {
                     continue;
@@ -305,6 +321,22 @@ fn piece_feature(
         Some(i) => PackedFeatureId::vertex(i as u32),
         None => feature,
     }
+}
+
+/// The direction of edge `edge` of `triangle` (parry's numbering: 0, 1, 2 for ab, bc, ca).
+fn crease_direction(triangle: &Triangle, edge: PackedFeatureId) -> Vector3<f64> {
+    let corners = [triangle.a, triangle.b, triangle.c];
+    match edge.unpack() {
+        FeatureId::Edge(i) if i < 3 => corners[(i as usize + 1) % 3] - corners[i as usize],
+        _ => Vector3::zeros(),
+    }
+}
+
+/// Whether the closest points `link` and `object` differ only across `direction` (to a
+/// thousandth of their distance): those of two edges that cross, not of one clamped at an end.
+fn across(link: &Point3<f64>, object: &Point3<f64>, direction: &Vector3<f64>) -> bool {
+    let (gap, along) = (object - link, direction.try_normalize(0.0));
+    along.is_some_and(|e| gap.dot(&e).abs() <= 1e-3 * gap.norm())
 }
 
 /// The unit normal of `triangle` on the side of `point` (a link piece's centre); `None` for a

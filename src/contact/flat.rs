@@ -99,6 +99,20 @@ impl<'a> SurfaceFeatures<'a> {
         };
         (feature, surface)
     }
+
+    /// Whether `point`, on edge `edge` of triangle `triangle`, lies at an end of that edge that
+    /// is a vertex in the middle of a straight crease of the object.
+    pub fn ends_mid_crease(
+        &mut self,
+        triangle: u32,
+        edge: PackedFeatureId,
+        point: &Point3<f64>,
+    ) -> bool {
+        let at = feature_at(&self.mesh.triangle(triangle), point);
+        at.is_vertex()
+            && self.classify(triangle, at, point).1 == Surface::Edge
+            && matches!((edge.unpack(), at.unpack()), (FeatureId::Edge(e), FeatureId::Vertex(v)) if v == e || v == (e + 1) % 3)
+    }
 }
 
 /// Whether two triangles of `mesh` are coplanar (normals within [`FLAT_ANGLE`]); never for a
