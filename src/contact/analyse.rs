@@ -46,7 +46,7 @@ use nalgebra::{Isometry3, Point3, Translation3, Unit, Vector3};
 use parry3d_f64::bounding_volume::BoundingVolume;
 use parry3d_f64::query::details::NormalConstraints;
 use parry3d_f64::query::{ContactManifold, DefaultQueryDispatcher, PersistentQueryDispatcher};
-use parry3d_f64::shape::{ConvexPolyhedron, FeatureId, PackedFeatureId, Shape, Triangle};
+use parry3d_f64::shape::{ConvexPolyhedron, PackedFeatureId, Shape, Triangle};
 
 /// Normals within this cosine belong to one contact patch.
 pub const SAME_NORMAL_COS: f64 = 0.999;
@@ -191,13 +191,13 @@ fn link_manifolds(
     for (piece_index, piece) in link.pieces.iter().enumerate() {
         let piece_pose = pose * piece.local;
         let reach = piece.shape.compute_aabb(&piece_pose).loosened(2.0 * prediction);
+        let centre = piece_pose * piece.shape.local_aabb().center();
         for triangle_id in mesh.bvh().intersect_aabb(&reach) {
             // The BVH may return padding indices past the last triangle.
             if triangle_id >= mesh.num_triangles() as u32 {
                 continue;
             }
             let triangle = mesh.triangle(triangle_id);
-            let centre = piece_pose * piece.shape.local_aabb().center();
             let mut lift = 0.0;
             let mut measured_pose = piece_pose;
             let mut manifold =
@@ -258,17 +258,13 @@ fn link_manifolds(
                     // crossing on the crease's next piece (whose triangles report it), unless
                     // the link's edge passes through that vertex: its closest points then differ
                     // only across the crease.
-                    Surface::Edge if link_feature.is_edge() => {
-                        surface_features.ends_mid_crease(
+                    Surface::Edge if link_feature.is_edge() => surface_features
+                        .clamped_at_mid_crease(
                             triangle_id,
                             mesh_feature,
                             &contact.local_p2,
-                        ) && !across(
                             &(measured_pose * contact.local_p1),
-                            &contact.local_p2,
-                            &crease_direction(&triangle, mesh_feature),
-                        )
-                    }
+                        ),
                     Surface::Edge | Surface::Vertex => false,
                 };
                 if cut {
@@ -321,22 +317,6 @@ fn piece_feature(
         Some(i) => PackedFeatureId::vertex(i as u32),
         None => feature,
     }
-}
-
-/// The direction of edge `edge` of `triangle` (parry's numbering: 0, 1, 2 for ab, bc, ca).
-fn crease_direction(triangle: &Triangle, edge: PackedFeatureId) -> Vector3<f64> {
-    let corners = [triangle.a, triangle.b, triangle.c];
-    match edge.unpack() {
-        FeatureId::Edge(i) if i < 3 => corners[(i as usize + 1) % 3] - corners[i as usize],
-        _ => Vector3::zeros(),
-    }
-}
-
-/// Whether the closest points `link` and `object` differ only across `direction` (to a
-/// thousandth of their distance): those of two edges that cross, not of one clamped at an end.
-fn across(link: &Point3<f64>, object: &Point3<f64>, direction: &Vector3<f64>) -> bool {
-    let (gap, along) = (object - link, direction.try_normalize(0.0));
-    along.is_some_and(|e| gap.dot(&e).abs() <= 1e-3 * gap.norm())
 }
 
 /// The unit normal of `triangle` on the side of `point` (a link piece's centre); `None` for a

@@ -100,18 +100,33 @@ impl<'a> SurfaceFeatures<'a> {
         (feature, surface)
     }
 
-    /// Whether `point`, on edge `edge` of triangle `triangle`, lies at an end of that edge that
-    /// is a vertex in the middle of a straight crease of the object.
-    pub fn ends_mid_crease(
+    /// Whether an edge–edge point that parry reports on edge `edge` of triangle `triangle`, at
+    /// `point` on it and `link_point` on the link's edge (object frame), is one parry clamped
+    /// to an end of the triangle's edge that is a vertex in the middle of a straight crease:
+    /// then the closest points do not differ only across the crease (to a thousandth of their
+    /// distance), as those of two edges that cross do.
+    pub fn clamped_at_mid_crease(
         &mut self,
         triangle: u32,
         edge: PackedFeatureId,
         point: &Point3<f64>,
+        link_point: &Point3<f64>,
     ) -> bool {
-        let at = feature_at(&self.mesh.triangle(triangle), point);
-        at.is_vertex()
-            && self.classify(triangle, at, point).1 == Surface::Edge
-            && matches!((edge.unpack(), at.unpack()), (FeatureId::Edge(e), FeatureId::Vertex(v)) if v == e || v == (e + 1) % 3)
+        let shape = self.mesh.triangle(triangle);
+        let at = feature_at(&shape, point);
+        let (FeatureId::Edge(e), FeatureId::Vertex(v)) = (edge.unpack(), at.unpack()) else {
+            return false;
+        };
+        if e >= 3 || (v != e && v != (e + 1) % 3) {
+            return false;
+        }
+        if self.classify(triangle, at, point).1 != Surface::Edge {
+            return false;
+        }
+        let corners = [shape.a, shape.b, shape.c];
+        let along = (corners[(e as usize + 1) % 3] - corners[e as usize]).try_normalize(0.0);
+        let gap = point - link_point;
+        !along.is_some_and(|a| gap.dot(&a).abs() <= 1e-3 * gap.norm())
     }
 }
 
